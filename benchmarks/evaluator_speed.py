@@ -9,10 +9,14 @@ Grid: 256 positions x = ξ l(t) × 2,000 times on t ∈ [0, 1/ε], 32 modes (a_k
   ``phase``, ``length``) for k = 1..32 as one SymPy expression, compiled with
   ``sympy.lambdify(..., "numpy")``.
 
-Also the harmonic evaluator (case (ii), β = μ = 1, δ = 0; ``modes=64`` explicitly, because
-``modes=None`` raises for these data, see the note printed) against its reference solve.  Prints
-times, ratios (goals: evaluator >= 1000x faster than the solve, >= 10x faster than lambdify) and the
-agreement (approximation error max|u_gen − u_ref|; max|u_gen − u_lambdify| must be round-off).
+Also the harmonic evaluator (case (ii), β = μ = 1, δ = 0, α = 1/2) against its reference solve:
+``modes=None`` sums every mode of the exact infinite chain in closed form (u = Im[S_0(w+) − S_0(w−)],
+S_0 the initial generating polynomial of degree 32, w± Möbius images of points on the unit circle:
+two degree-32 polynomial evaluations per point), compared with a naive lambdify of the same closed form
+from ``ChainSolution.mode_sum_formula``; ``modes=64`` and ``modes=2048`` are the modal sums (the exact
+solution occupies ~2000 modes at τ = 1, so 64 modes truncate it); mode-1 data (S_0 of degree 1) last.
+Prints times, ratios (goals: evaluator >= 1000x faster than the solve, >= 10x faster than lambdify)
+and the agreement (approximation error max|u_gen − u_ref|; max|u_gen − u_lambdify| must be round-off).
 
 Run: ``python benchmarks/evaluator_speed.py`` (about a minute).
 """
@@ -114,19 +118,59 @@ def main() -> None:
     om = np.pi + eps * p2["delta"]
     ell = 1 + eps * p2["beta"] * np.sin(om * t)
     X = xi[None, :] * ell[:, None]
-    try:
-        harmonic.u(X[:2], T[:2], eps=eps, a=a, b=b, **p2)
-    except Exception as exc:  # noqa: BLE001 - reported, then truncated explicitly
-        print(f"note: harmonic.u(modes=None) raised {type(exc).__name__}: {exc}")
-    t_gen, u_gen = best_of(lambda: harmonic.u(X, T, eps=eps, a=a, b=b, modes=64, **p2), repeat=1)
     t0 = time.perf_counter()
     ref = solve_string(*paper_case_ii(eps, **p2), a, b, t, xi)
     t_ref = time.perf_counter() - t0
+    f, t_build = naive_lambdify_closed(p2, eps, a)
+    t_lam, u_lam = best_of(lambda: f(X, T), repeat=1)
+    t_gen, u_gen = best_of(lambda: harmonic.u(X, T, eps=eps, a=a, b=b, **p2))
     print(
-        f"{'harmonic':<10} {t_gen:10.4f} {t_ref:10.2f} {t_ref / t_gen:9.0f} {'-':>10} {'-':>7} "
-        f"{np.max(np.abs(u_gen - ref.u)):10.2e} {'-':>10}  N={ref.n}, {ref.change:.1e}"
+        f"{'harmonic':<10} {t_gen:10.4f} {t_ref:10.2f} {t_ref / t_gen:9.0f} "
+        f"{t_lam:10.3f} {t_lam / t_gen:7.1f} "
+        f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
+        f"{ref.change:.1e}   (modes=None: every mode, closed form; lambdify build {t_build:.1f}s)"
     )
+    for K in (64, 2048):
+        t_k, u_k = best_of(lambda K=K: harmonic.u(X, T, eps=eps, a=a, b=b, modes=K, **p2), repeat=1)
+        print(f"{'  modes=' + str(K):<10} {t_k:10.4f} {t_ref:10.2f} {t_ref / t_k:9.0f} {'-':>10} {'-':>7} "
+              f"{np.max(np.abs(u_k - ref.u)):10.2e} {'-':>10}  truncation |u_K - u_exact| = "
+              f"{np.max(np.abs(u_k - u_gen)):.1e}")
+    a1 = np.zeros(1) + 1.0
+    t0 = time.perf_counter()
+    ref1 = solve_string(*paper_case_ii(eps, **p2), a1, b, t, xi)
+    t_ref1 = time.perf_counter() - t0
+    t_gen1, u_gen1 = best_of(lambda: harmonic.u(X, T, eps=eps, a=a1, b=b, **p2))
+    print(f"{'  mode 1':<10} {t_gen1:10.4f} {t_ref1:10.2f} {t_ref1 / t_gen1:9.0f} {'-':>10} {'-':>7} "
+          f"{np.max(np.abs(u_gen1 - ref1.u)):10.2e} {'-':>10}  N={ref1.n}, {ref1.change:.1e}   "
+          "(data in mode 1 only: S_0 of degree 1)")
 
+
+def naive_lambdify_closed(params: dict[str, float], eps: float, a: np.ndarray):
+    """The harmonic string's approximation as one SymPy expression: the engine's closed-form mode sum
+    (``ChainSolution.mode_sum_formula``) with S_0(w) = sum_j a_j/2 w^j, u = Im[S(e^{i(psi+theta)}) -
+    S(e^{i(psi-theta)})], psi = phase_k/k, theta = pi x/l(t), lambdified with numpy."""
+    from derivations.vertical_string_harmonic import problem
+
+    d = problem.analyse()
+    sol = d.solution[1]
+    ir = problem.derive()
+    fld = dict(next(blk for blk in ir.blocks if blk.name == "u").data)
+    zeta = sp.Symbol("zeta")
+    s0 = sum(sp.Float(float(c) / 2) * zeta ** (j + 1) for j, c in enumerate(a))
+    S = sol.mode_sum_formula(zeta, s0)
+    x = next(s for s in dict(fld["args"]).values() if s.name == "x")
+    t = next(s for s in fld["tau_expr"].free_symbols if s.name == "t")
+    epsilon = next(s for s in fld["tau_expr"].free_symbols if s.name != "t")
+    theta = sp.pi * x / fld["length"]
+    expr = S.subs(zeta, sp.exp(sp.I * (fld["phase_rate"] + theta))) - S.subs(
+        zeta, sp.exp(sp.I * (fld["phase_rate"] - theta)))
+    names = {s.name: s for s in expr.free_symbols}
+    subs = {names[n]: v for n, v in params.items() if n in names}
+    subs[epsilon] = eps
+    expr = sp.im(expr.subs(fld["tau"], fld["tau_expr"]).subs(subs))
+    t0 = time.perf_counter()
+    f = sp.lambdify((x, t), expr, "numpy")
+    return f, time.perf_counter() - t0
 
 if __name__ == "__main__":
     main()

@@ -24,6 +24,7 @@ alpha(beta, mu, delta, *, eps, ...) : The parameter deciding the chain's behavio
 Only numpy is needed at run time.
 """
 
+import math
 import warnings
 
 import numpy
@@ -240,66 +241,153 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
         with numpy.errstate(divide="ignore", invalid="ignore"):
             R = numpy.where(mC == 0, numpy.inf, numpy.abs(mD / numpy.where(mC == 0, 1, mC)))
             rho = numpy.where(R > 1.0 + 1e-12, 1.0, R / 1.1)
-            need = numpy.where(numpy.isfinite(R), 40.0 / numpy.log(R / rho), 0.0)
-        sizes = numpy.left_shift(1, numpy.ceil(numpy.log2(numpy.maximum(
-            max(64, 2 * (a.size + want)), 1.25 * need + a.size + want))).astype(int))
-        if numpy.any(good & (sizes > 4194304)):
-            s = flat[numpy.nonzero(good & (sizes > 4194304))[0][0]]
-            raise ValueError(f"amplitudes(): at tau = {s:g} the exact solution occupies more than "
-                             f"4194304 modes; evaluate at smaller tau")
+            gap = numpy.where(numpy.isfinite(R), numpy.log(R / rho), numpy.inf)
+        # F has a singularity of order p = Re nu + deg F0 at z = -D/C, so its Taylor coefficients behave
+        # like n^(p-1)/Gamma(p) (rho/R)^n: the FFT size M is the first power of two >= 2 (J + want) past that
+        # hump, n log(R/rho) >= max(2 (p - 1), 50) for n = M - J - want, and where rho < 1 also with
+        # M^(p-1)/Gamma(p) (rho/R)^M < 1e-17 (perturb.continuum.chain_numeric.fft_size) ...
+        nz = numpy.nonzero(b0)[0]
+        order = max(1.0, float(numpy.real(_nu)) + (nz[-1] if nz.size else 0))
+        powers = numpy.left_shift(1, numpy.arange(6, 23))
+        n = (powers - a.size - want)[None, :].astype(float)
+        with numpy.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            fits = ((powers[None, :] >= max(64, 2 * (a.size + want))) & (n > 0)
+                    & (n * gap[:, None] >= max(2 * (order - 1), 50.0))
+                    & ((rho[:, None] == 1.0) | ((order - 1) * numpy.log(numpy.maximum(n, 1.0)) - math.lgamma(order)
+                                                - n * gap[:, None] <= -39.2)))
+        sizes = numpy.where(numpy.any(fits, axis=1), powers[numpy.argmax(fits, axis=1)], 2 * powers[-1])
+        sizes = numpy.where(good, sizes, 0)
         columns = [numpy.full(max(want, 1), numpy.nan, dtype=complex)] * flat.size
-        for size in numpy.unique(sizes[good]):
-            rows = numpy.nonzero(good & (sizes == size))[0]
+        # ... and, where the circle is |z| = 1 (no amplification of round-off), checked a posteriori:
+        # a row whose upper half of coefficients is not below 1e-14 max |F| is redone at twice the size
+        while numpy.any(sizes > 0):
+            size = int(numpy.min(sizes[sizes > 0]))
+            if size > 4194304:
+                s = flat[numpy.nonzero(sizes > 4194304)[0][0]]
+                raise ValueError(f"amplitudes(): at tau = {s:g} the exact solution occupies more than "
+                                 f"4194304 modes; evaluate at smaller tau")
+            rows = numpy.nonzero(sizes == size)[0]
+            sizes[rows] = 0
             unit = numpy.exp(2j * numpy.pi * numpy.arange(size) / size)
             k = numpy.arange(1, size + 1)
             scale = _scale(size)
-            for block in numpy.array_split(rows, max(1, (rows.size * int(size)) // (1 << 16))):
+            for block in numpy.array_split(rows, max(1, (rows.size * size) // (1 << 16))):
                 r = rho[block][:, None]
                 zs = r * unit[None, :]
                 den = mC[block][:, None] * zs + mD[block][:, None]
                 w = (mA[block][:, None] * zs + mB[block][:, None]) / den
                 factor = den ** (-_nu)
                 values = numpy.exp(_kappa * flat[block])[:, None] * factor * numpy.polyval(b0[::-1], w)
-                coef = numpy.fft.fft(values, axis=1) / size / r ** numpy.arange(size)[None, :]
-                out = numpy.exp(_phi * k[None, :] * flat[block][:, None]) * scale[None, :] * coef
-                for i, row in zip(block, out):
+                coef = numpy.fft.fft(values, axis=1) / size
+                redo = ((rho[block] == 1.0)
+                        & (numpy.max(numpy.abs(coef[:, size // 2:]), axis=1)
+                           > 1e-14 * numpy.max(numpy.abs(values), axis=1)))
+                sizes[block[redo]] = 2 * size
+                out = numpy.exp(_phi * k[None, :] * flat[block][:, None]) * scale[None, :] * (coef / r ** numpy.arange(size)[None, :])
+                for i, row in zip(block[~redo], out[~redo]):
                     columns[i] = row
         return columns
 
-    # broadcast tau with the parameters; one FFT evaluation per tau, grouped by parameter values
+    def _chain_table(flat, a, K, beta, mu, delta):
+        # A_k(tau), k = 1..K, at every entry of flat: shape (K, flat.size), NaN where tau is not finite.
+        # K None: every mode holding more than 1e-13 of sum |A_k|^2 at some evaluated tau (>= a.size).
+        # Few distinct tau: one FFT evaluation each.  Many: the amplitudes are analytic in tau, so
+        # exp(-i Im(phi k + kappa) tau) A_k(tau) (the gauge oscillation taken out) is interpolated at
+        # Chebyshev points of [min tau, max tau], doubled until the last three Chebyshev coefficients
+        # are below 1e-14 of the largest value (then it is accurate to round-off of the FFT values).
+        flat = numpy.asarray(flat, dtype=float)
+        good = numpy.isfinite(flat)
+        vals, inv = numpy.unique(flat[good], return_inverse=True)
+        _p = complex(1j*delta).imag
+        _q = complex(0).imag
+
+        def _direct(taus, K):
+            cols = _chain_columns(taus, a, a.size if K is None else K, beta, mu, delta)
+            if K is None:
+                K = a.size
+                for col in cols:
+                    cum = numpy.cumsum(numpy.abs(col) ** 2)
+                    K = max(K, int(numpy.searchsorted(cum, cum[-1] * (1 - 1e-13))) + 1)
+            out = numpy.zeros((K, taus.size), dtype=complex)
+            for i, col in enumerate(cols):
+                m = min(K, col.size)
+                out[:m, i] = col[:m]
+            return out
+
+        def _turn(taus, K, sign):
+            return numpy.exp(sign * 1j * (_p * numpy.arange(1, K + 1)[:, None] + _q) * taus[None, :])
+
+        table = None
+        n = 17
+        if vals.size > 4 * n and vals[-1] > vals[0]:
+            lo, hi = vals[0], vals[-1]
+            x = numpy.cos(numpy.pi * numpy.arange(n) / (n - 1))
+            nodes = lo + (hi - lo) * (1 - x) / 2
+            values = _direct(nodes, K)
+            K = values.shape[0]
+            values *= _turn(nodes, K, -1)
+            while True:
+                ext = numpy.concatenate([values, values[:, -2:0:-1]], axis=1)
+                cheb = numpy.fft.fft(ext, axis=1)[:, :n] / (n - 1)
+                converged = numpy.max(numpy.abs(cheb[:, -3:])) <= 1e-14 * numpy.max(numpy.abs(values))
+                if converged or 2 * (2 * n - 1) > vals.size:
+                    break
+                # nested Chebyshev points: the old ones are the even points of 2n - 1
+                x2 = numpy.cos(numpy.pi * numpy.arange(1, 2 * n - 1, 2) / (2 * n - 2))
+                new = lo + (hi - lo) * (1 - x2) / 2
+                more = _direct(new, K) * _turn(new, K, -1)
+                both = numpy.zeros((K, 2 * n - 1), dtype=complex)
+                both[:, ::2], both[:, 1::2] = values, more
+                values, x, n = both, numpy.cos(numpy.pi * numpy.arange(2 * n - 1) / (2 * n - 2)), 2 * n - 1
+            if converged:
+                # barycentric formula (second kind), in blocks of evaluation points
+                w = (-1.0) ** numpy.arange(n)
+                w[0], w[-1] = 0.5 * w[0], 0.5 * w[-1]
+                s = 1 - 2 * (vals - lo) / (hi - lo)
+                table = numpy.empty((K, vals.size), dtype=complex)
+                for block in numpy.array_split(numpy.arange(vals.size), max(1, vals.size * n // (1 << 16))):
+                    d = s[block, None] - x[None, :]
+                    hit = d == 0
+                    W = w / numpy.where(hit, 1.0, d)
+                    rows = numpy.any(hit, axis=1)
+                    W[rows] = hit[rows]
+                    W /= numpy.sum(W, axis=1, keepdims=True)
+                    table[:, block] = values @ W.T
+                table *= _turn(vals, K, 1)
+        if table is None:
+            table = _direct(vals, K)
+            K = table.shape[0]
+        out = numpy.full((K, flat.size), numpy.nan, dtype=complex)
+        out[:, good] = table[:, inv]
+        return out
+
+    # broadcast tau with the parameters; the amplitudes of each group of equal parameter values at once
     _all = numpy.broadcast_arrays(tau, beta, mu, delta)
     shape = _all[0].shape
     flat = _all[0].ravel().astype(float)
     values = numpy.stack([v.ravel() for v in _all[1:]], axis=-1) if len(_all) > 1 else numpy.zeros((flat.size, 0))
-    columns = [None] * flat.size
 
-    def _evaluate(want):
-        # (re)compute the Taylor columns so that each resolves at least `want` modes
+    def _first(K):
+        # (K or the modes that hold the amplitudes, flat.size); K None: see _chain_table
+        parts = []
         if flat.size:
             groups, which = numpy.unique(values, axis=0, return_inverse=True)
             which = numpy.ravel(which)
             for g, pv in enumerate(groups):
                 idx = numpy.nonzero(which == g)[0]
-                for i, col in zip(idx, _chain_columns(flat[idx], A0, want, *pv)):
-                    columns[i] = col
-
-    _evaluate(J if K is None else K)
-
-    def _first(K):
-        if any(col.size < K and numpy.all(numpy.isfinite(col)) for col in columns):
-            _evaluate(K)
-        out = numpy.zeros((K, flat.size), dtype=complex)
-        for i, col in enumerate(columns):
-            m = min(K, col.size)
-            out[:m, i] = col[:m]
-        return out.reshape((K,) + shape)
+                parts.append((idx, _chain_table(flat[idx], A0, K, *pv)))
+        rows = max([J if K is None else K] + [p.shape[0] for _, p in parts])
+        out = numpy.zeros((rows, flat.size), dtype=complex)
+        for idx, p in parts:
+            out[: p.shape[0], idx] = p
+        return out.reshape((rows,) + shape)
 
     if K is not None:
         return _first(K)
     total = numpy.sum(numpy.real(k) * numpy.abs(A0) ** 2)
-    K = max(16, 2 * J)
+    amp = _first(None)[:32768]
+    K = amp.shape[0]
     while True:
-        amp = _first(K)
         k = numpy.arange(1, K + 1, dtype=float).reshape((K,) + (1,) * len(shape))
         held = numpy.sum(numpy.real(k) * numpy.abs(amp) ** 2, axis=0)
         if total == 0 or numpy.all(numpy.abs(held - total) <= 1e-10 * total):
@@ -307,7 +395,8 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
         if K >= 32768:
             raise RuntimeError(f"amplitudes(): {K} modes do not hold the conserved quantity to 1e-10 "
                                "(energy has spread too far for this tau); pass modes= explicitly")
-        K *= 2
+        K = min(2 * K, 32768)
+        amp = _first(K)
 
 
 def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a, b, modes=None, **other):
@@ -319,7 +408,12 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
     phase_k(t) = pi*k*t
     tau = eps*t
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    (summed as a matrix product on tensor grids of times and angles, otherwise by Clenshaw's
+    modes=None: the whole infinite sum in closed form (every mode of the exact chain solution, at any
+    tau): with psi(t) = phase_k(t)/k, theta = pi x/l(t) and S_0(w) = sum_j A_j(0) w^j,
+    u = Im exp(kappa tau) [S_0(w+) - S_0(w-)],  w+- = Phi_tau(exp(gauge tau) exp(i (psi +- theta))),
+    Phi_tau(z) = (A z + B)/(C z + D), [[A, B], [C, D]] = exp(tau N) (see amplitudes());
+    modes=K: the first K modes
+    (modal sums: a matrix product on tensor grids of times and angles, otherwise Clenshaw's
     recurrence; modes below 1e-17 of the largest at every time are left out)
 
     Parameters
@@ -331,7 +425,7 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
     delta : detuning of the length frequency, Omega = pi + eps*delta
     gamma : scaled car-acceleration tension amplitude, beta_d*omega^2/g = eps*gamma (default 0.0)
     a, b : 1-D sequences, sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation)
+    modes : None (exact: the closed form above) or an int (truncation to the first modes)
 
     Returns an array of the broadcast shape of x and t.
     """
@@ -344,7 +438,9 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
     x, t = _broadcast('u', ('x', 't'), (x, t), {'beta': beta, 'mu': mu, 'delta': delta, 'gamma': gamma})
     _check_time('u', t, eps**(-1.0))
     _shape = numpy.broadcast_shapes(numpy.shape(x), numpy.shape(t), numpy.shape(beta), numpy.shape(mu), numpy.shape(delta), numpy.shape(gamma))
-    ell = beta*eps*numpy.sin(t*(delta*eps + numpy.pi)) + 1 + 0 * t
+    # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
+    tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
+    ell = beta*eps*numpy.sin(tc*(delta*eps + numpy.pi)) + 1 + 0 * tc
     if numpy.any(numpy.greater_equal(eps*abs(beta), 1)):
         raise ValueError("u" + "(): " + 'eps*|beta| >= 1: the length 1 + eps*beta*sin(Omega t) is not positive')
     if numpy.any(numpy.greater_equal(eps*abs(gamma), 1)):
@@ -379,6 +475,65 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
         delta = delta.ravel()
         gamma = gamma.ravel()
         tu, inv = t.ravel(), numpy.arange(t.size)
+
+    if modes is None:
+        # every mode of the exact chain at once (ChainSolution.mode_sum_formula): with
+        # S_0(w) = sum_j A_j(0) w^j and psi = phase_k/k, u = Im e^{kappa tau} [S_0(w+) - S_0(w-)],
+        # w+- = Phi_tau(e^{gauge tau} e^{i (psi +- theta)}), Phi_tau(z) = (Az + B)/(Cz + D)
+        a_k = numpy.atleast_1d(numpy.asarray(a, dtype=float))
+        b_k = numpy.atleast_1d(numpy.asarray(b, dtype=float))
+        if a_k.ndim != 1 or b_k.ndim != 1:
+            raise ValueError("u" + "(): a and b must be 1-D sequences of sine coefficients")
+        J = max(a_k.size, b_k.size)
+        a_k = numpy.concatenate([a_k, numpy.zeros(J - a_k.size)])
+        b_k = numpy.concatenate([b_k, numpy.zeros(J - b_k.size)])
+        k = numpy.arange(1.0, J + 1)
+        s0 = ((1/2)*a_k - 1/2*1j*b_k/(numpy.pi*k)) + 0j * k
+        tau = eps * tu
+        lam = numpy.sqrt(numpy.asarray((1/4)*numpy.pi**2*beta**2 - 1/64*(4*delta + numpy.pi*mu)**2, dtype=complex))
+        lt = lam * tau
+        with numpy.errstate(invalid="ignore", divide="ignore"):
+            S = numpy.where(numpy.abs(lt) < 1e-8, tau + 0j, numpy.sinh(lt) / numpy.where(lam == 0, 1, lam))
+        ch = numpy.cosh(lt)
+        mA, mB = ch + S * ((1/2)*1j*(-delta - 1/4*numpy.pi*mu)), S * ((1/2)*numpy.pi*beta) + 0 * tau
+        mC, mD = S * ((1/2)*numpy.pi*beta) + 0 * tau, ch + S * (-1/2*1j*(-delta - 1/4*numpy.pi*mu))
+
+        def _rate(t):
+            return numpy.pi*t + 0 * t
+
+        rot = numpy.exp((1j*delta) * tau + 1j * _rate(tu))
+        grow = numpy.exp((0) * tau + 0j * tau)
+
+        def _s0(w):
+            out = numpy.full(w.shape, s0[-1])
+            for c in s0[-2::-1]:
+                out *= w
+                out += c
+            return out * w
+
+        def _sum(A, B, C, D, q, g, th):
+            # Im g [S_0(Phi(q e^{i th})) - S_0(Phi(q e^{-i th}))], all arrays broadcasting together
+            e = numpy.exp(1j * th)
+            zp, zm = q * e, q * e.conj()
+            return numpy.imag(g * (_s0((A * zp + B) / (C * zp + D)) - _s0((A * zm + B) / (C * zm + D))))
+
+        # the series converges on the circle |zeta| = 1 where |C e^{gauge tau}| < |D|
+        if numpy.all(numpy.abs(mC * rot) < numpy.abs(mD)):
+            if tensor is not None:
+                th = angles[None, :]
+                table = numpy.empty((tu.size, angles.size))
+                for r in range(0, tu.size, max(1, 16384 // max(angles.size, 1))):
+                    sl = slice(r, r + max(1, 16384 // max(angles.size, 1)))
+                    table[sl] = _sum(mA[sl, None], mB[sl, None], mC[sl, None], mD[sl, None], rot[sl, None],
+                                     grow[sl, None], th)
+                return _full(table if tensor == 1 else table.T, _shape)
+            flat_theta = numpy.broadcast_to(theta, t.shape).ravel()
+            where = numpy.ravel(inv)
+            out = numpy.empty(flat_theta.size)
+            for r in range(0, out.size, 8192):
+                i = where[r:r + 8192]
+                out[r:r + 8192] = _sum(mA[i], mB[i], mC[i], mD[i], rot[i], grow[i], flat_theta[r:r + 8192])
+            return _full(out.reshape(t.shape), _shape)
     amp = amplitudes(eps * tu, eps=eps, beta=beta, mu=mu, delta=delta, a=a, b=b, modes=modes)
 
     def _phase(k, t):

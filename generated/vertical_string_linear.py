@@ -200,7 +200,7 @@ def u(x, t, *, eps, v=_REQUIRED, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, *
     phase_k(t) = pi*k*Piecewise((t/l0, Eq(v, 0)), (log((eps*t*v + l0)/l0)/(eps*v), True))
     tau = eps*t
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    (summed as a matrix product on tensor grids of times and angles, otherwise by Clenshaw's
+    (modal sums: a matrix product on tensor grids of times and angles, otherwise Clenshaw's
     recurrence; modes below 1e-17 of the largest at every time are left out)
 
     Parameters
@@ -211,7 +211,7 @@ def u(x, t, *, eps, v=_REQUIRED, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, *
     mu : scaled cable/car mass ratio, rho*L/m = eps*mu
     l0 : initial length over the largest length L (order one)
     a, b : 1-D sequences, sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation)
+    modes : None (converged, see amplitudes()) or an int (truncation to the first modes)
 
     Returns an array of the broadcast shape of x and t.
     """
@@ -223,7 +223,9 @@ def u(x, t, *, eps, v=_REQUIRED, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, *
     x, t = _broadcast('u', ('x', 't'), (x, t), {'v': v, 'mu': mu, 'l0': l0})
     _check_time('u', t, eps**(-1.0))
     _shape = numpy.broadcast_shapes(numpy.shape(x), numpy.shape(t), numpy.shape(v), numpy.shape(mu), numpy.shape(l0))
-    ell = eps*t*v + l0 + 0 * t
+    # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
+    tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
+    ell = eps*tc*v + l0 + 0 * tc
     if numpy.any(numpy.less_equal(eps*t*v + l0, (1/10)*l0)):
         raise ValueError("u" + "(): " + 'the retracting cable has become shorter than l0/10 (l(t) = l0 + eps*v*t must stay positive and of order one); the approximation does not hold there')
     theta = numpy.pi * x / ell

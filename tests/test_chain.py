@@ -152,3 +152,28 @@ def test_stepped_chain_splits_into_residue_classes():
     assert all(sp.simplify(s.alpha_squared - sigma**2) == 0 for s in out.values())
     with pytest.raises(NoClosedFormError, match="not closed"):
         solve_stepped_chain(k + 1, -(k - 1), 0, k, tau, 2)
+
+
+def test_mode_sum_formula_is_the_generating_sum(string_chain):
+    # sum_k A_k(tau) zeta^k = e^{kappa tau}[S_0(Phi(e^{phi tau} zeta)) - S_0(B/D)] (k c_k = 1, nu = 2),
+    # compared with the FFT amplitudes summed over all resolved modes
+    import numpy as np
+
+    from perturb.continuum.chain_numeric import ChainEvaluator
+
+    s = string_chain
+    assert s.mode_sum
+    zeta = sp.Symbol("zeta")
+    a0 = [1.0, 0.5j, -0.25]
+    formula = s.mode_sum_formula(zeta, sum(c * zeta ** (j + 1) for j, c in enumerate(a0)))
+    vals = {beta: 0.7, mu: 0.2, delta: 0.3}
+    ev = ChainEvaluator(s, {"beta": 0.7, "mu": 0.2, "delta": 0.3})
+    for t, zv in [(0.5, 0.9 * np.exp(0.4j)), (2.0, np.exp(2.1j)), (4.0, -1.0)]:
+        amp = ev.coefficients(t, np.array(a0))
+        series = np.sum(amp * zv ** np.arange(1, amp.size + 1))
+        closed = complex(sp.N(formula.subs(vals).subs({tau: t, zeta: zv}), 20))
+        assert abs(closed - series) < 1e-12
+    shifted = solve_chain(2 * k + 1, -2 * (k - 1), sp.I * sp.Symbol("sigma", real=True) * k, k, tau)
+    assert not shifted.mode_sum            # nu = 3/2, k c_k != 1: no closed mode sum
+    with pytest.raises(NoClosedFormError, match="mode sum"):
+        shifted.mode_sum_formula(zeta, zeta)

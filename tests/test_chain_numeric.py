@@ -49,6 +49,21 @@ def test_exact_agrees_with_large_truncation_at_short_times(sol, alpha):
     assert np.max(np.abs(exact[:, 1:])) > 0.1  # nontrivial evolution
 
 
+def test_fft_size_accounts_for_the_order_of_the_singularity(sol, generated):
+    # Data in 32 modes make F = (Cz+D)^-2 F0(Phi(z)) singular of order 33 at z = -D/C: its coefficients
+    # grow like n^32 before they decay, and an FFT sized by the geometric rate alone aliased them back
+    # (A_1 wrong by 3e-4 at tau = 0.86 before the fix).  Reference: Galerkin truncation to 3000 modes,
+    # which holds the solution there (it occupies about 500 modes).
+    vals = {"beta": 1.0, "mu": 1.0, "delta": 0.0}                   # alpha = 1/2
+    a32 = 0.5 / np.arange(1, 33) ** 2 + 0j
+    taus = np.array([0.3, 0.86, 1.0])
+    trunc = truncated_amplitudes(sol, vals, a32, 3000, taus)[:64]
+    for got in (ChainEvaluator(sol, vals).amplitudes(taus, a32, 64),
+                generated.amplitudes(taus, a32, 64, eps=0.01, **vals)):
+        assert np.max(np.abs(got - trunc)) < 1e-11
+    assert np.max(np.abs(trunc[40:, 1])) > 1e-4                     # energy well beyond the data
+
+
 def test_fft_matches_closed_form_kernel(sol):
     vals = {"beta": 0.6, "mu": 0.3, "delta": 0.4}
     vsym = {beta: sp.Rational(3, 5), mu: sp.Rational(3, 10), delta: sp.Rational(2, 5)}

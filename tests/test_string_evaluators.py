@@ -65,6 +65,61 @@ def test_harmonic_modes_none_converges_for_data_in_many_modes():
     assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 2.0
 
 
+@pytest.mark.parametrize("delta", [0.0, 3.0])
+def test_many_times_interpolated_in_tau_agree_with_one_fft_each(delta):
+    # > 68 distinct tau: Chebyshev interpolation in tau of the FFT values at Chebyshev points (with the
+    # gauge oscillation e^{i delta k tau} taken out); <= 68: one FFT evaluation per tau
+    p = dict(eps=EPS, beta=1.0, mu=1.0, delta=delta, a=A32, b=B32)
+    tau = np.sort(np.random.default_rng(1).uniform(0.0, 1.2, 400))
+    many = harmonic.amplitudes(tau, modes=64, **p)
+    one_by_one = np.concatenate([harmonic.amplitudes(tau[i:i + 50], modes=64, **p)
+                                 for i in range(0, tau.size, 50)], axis=1)
+    assert np.max(np.abs(many - one_by_one)) < 1e-13 * np.max(np.abs(one_by_one))
+    assert np.max(np.abs(one_by_one[40:])) > 1e-4
+
+
+def test_harmonic_closed_form_sum_is_the_infinite_modal_sum():
+    # modes=None sums every mode of the exact chain in closed form; modes=K sums K modes.  On a moving
+    # tensor grid to tau = 1 (the solution then occupies ~2000 modes) and at scattered points.
+    p = dict(eps=EPS, beta=1.0, mu=1.0, delta=0.7, a=A32, b=np.linspace(0.3, 0.0, 32))
+    t = np.linspace(0, 1 / EPS, 90)[None, :]
+    x = np.linspace(0, 1, 64)[:, None] * (1 + EPS * np.sin((np.pi + EPS * 0.7) * t))
+    closed = harmonic.u(x, t, **p)
+    modal = harmonic.u(x, t, modes=4096, **p)
+    assert np.max(np.abs(closed - modal)) < 1e-12 * np.max(np.abs(modal))
+    assert np.max(np.abs(closed - harmonic.u(x, t, modes=64, **p))) > 1e-4    # 64 modes are not enough
+    rng = np.random.default_rng(3)
+    ts = rng.uniform(0, 1 / EPS, 50)
+    xs = rng.uniform(0, 1, 50) * (1 + EPS * np.sin((np.pi + EPS * 0.7) * ts))
+    np.testing.assert_allclose(harmonic.u(xs, ts, **p), harmonic.u(xs, ts, modes=4096, **p),
+                               rtol=0, atol=1e-12 * np.max(np.abs(modal)))
+    # parameter arrays pair with their points on the closed path too
+    beta = np.array([1.0, 0.4])
+    both = harmonic.u(np.array([0.3, 0.6]), np.array([40.0, 20.0]), **{**p, "beta": beta})
+    apart = [harmonic.u(np.array([0.3, 0.6])[i], np.array([40.0, 20.0])[i], **{**p, "beta": beta[i]})
+             for i in range(2)]
+    np.testing.assert_allclose(both, np.array(apart, dtype=float), rtol=1e-13, atol=1e-15)
+
+
+def test_harmonic_closed_form_reaches_times_beyond_the_mode_cap():
+    # tau = 2: the coefficients decay like |C/D|^k = e^{-0.0043 k} (mode-1 data, alpha = 1/2); the closed
+    # form costs the same as at tau = 0 and agrees with a 2^15-mode sum; at tau = 6 (where they decay like
+    # e^{-2e-8 k}, far beyond 32768 modes) it still answers
+    p = dict(eps=EPS, beta=1.0, mu=1.0, delta=0.0, a=[1.0], b=[0.0])
+    xs = np.array([0.1, 0.37, 0.8])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                  # t beyond the validity time 1/eps
+        t3 = np.full(3, 2 / EPS)
+        x3 = xs * (1 + EPS * np.sin(np.pi * t3))
+        np.testing.assert_allclose(harmonic.u(x3, t3, **p), harmonic.u(x3, t3, modes=32768, **p),
+                                   rtol=0, atol=1e-13)
+        t6 = np.full(3, 6 / EPS)
+        with pytest.raises(ValueError, match="occupies more than"):   # the modal route cannot
+            harmonic.amplitudes(6.0, **p)
+        u6 = harmonic.u(xs * (1 + EPS * np.sin(np.pi * t6)), t6, **p)
+    assert np.all(np.isfinite(u6)) and np.max(np.abs(u6)) < 1.0
+
+
 def test_modal_energy_exact_chain_vs_truncations_vs_full_pde(tmp_path):
     """Why truncation fails inside |alpha| <= 2: energy leaves every finite set of modes."""
     from perturb import registry

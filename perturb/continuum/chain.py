@@ -40,6 +40,12 @@ them, with no knowledge of where they came from, into a closed-form solution of 
    ``w_k p(k) = -\overline{w_{k+1} q(k+1)}`` with real ``w_k``: ``w_{k+1}/w_k = -p(k)/\overline{q(k+1)}``
    must be real (parameters are taken real).
 
+8.  **The mode sum.**  When ``k c_k = 1`` (then ``\nu = 2``; the string's chain), the generating sum of the
+   amplitudes is closed: ``\sum_k A_k \zeta^k = e^{\kappa\tau}[S_0(\Phi_\tau(z)) - S_0(B/D)]``,
+   ``z = e^{\phi\tau}\zeta``, ``S_0(\zeta) = \sum_j A_j(0)\zeta^j`` (:meth:`ChainSolution.mode_sum_formula`), so a
+   field ``\sum_k A_k e^{ik\psi}\sin k\theta`` is two polynomial evaluations at Möbius images of points of
+   the unit circle, whatever number of modes the solution occupies.
+
 Galerkin truncation replaces the infinite chain by ``k \le N``: it conserves the same quantity, but
 reflects at ``N`` what the exact solution carries to ever higher modes (see
 :mod:`perturb.continuum.chain_numeric`).
@@ -116,7 +122,8 @@ class ChainSolution:
     ``N`` the 2×2 generator; ``lam2`` = ``lambda^2``; ``discriminant`` of ``a``; ``mobius`` the matrix
     ``[[A, B], [C, D]](tau)``; ``kappa, nu``; ``alpha``, ``alpha_squared``; ``weights`` ``w_k`` (or
     ``None``) and ``conserved`` ``sum_k w_k |A_k|^2`` (or ``None``), with ``conserved_reason`` if none;
-    ``derivation`` the log of what was done.
+    ``derivation`` the log of what was done; ``mode_sum``: the generating sum has the closed form of
+    :meth:`mode_sum_formula` (``k c_k = 1`` and ``nu = 2``).
     """
 
     k: sp.Symbol
@@ -145,6 +152,7 @@ class ChainSolution:
     conserved: sp.Expr | None
     conserved_reason: str
     derivation: Derivation = field(compare=False)
+    mode_sum: bool = False
 
     @property
     def params(self) -> tuple[sp.Symbol, ...]:
@@ -171,6 +179,25 @@ class ChainSolution:
         ck = self.scale.subs(self.k, k)
         cj = self.scale.subs(self.k, j)
         return sp.exp(self.gauge * k * self.tau) * ck / cj * hat
+
+    def mode_sum_formula(self, zeta: sp.Symbol, initial_sum: sp.Expr) -> sp.Expr:
+        r"""``S(zeta, tau) = sum_k A_k(tau) zeta^k`` in closed form (only when ``mode_sum``):
+        ``e^{kappa tau} [S_0(Phi_tau(e^{phi tau} zeta)) - S_0(B/D)]`` for the initial generating sum
+        ``initial_sum(zeta) = S_0(zeta) = sum_j A_j(0) zeta^j`` (a polynomial for data in finitely many
+        modes), ``Phi_tau(z) = (Az + B)/(Cz + D)``.
+
+        Why: with ``z = e^{phi tau} zeta``, ``sum_k A_k zeta^k = sum_k c_k B_k z^k = int_0^z F`` because
+        ``k c_k = 1``; with ``nu = 2`` and ``det e^{tau N} = 1``, ``F(z) dz = e^{kappa tau} F(Phi(z), 0) dPhi``,
+        and ``int F(w, 0) dw = S_0(w)`` since ``B_j(0) = j A_j(0)``.  Valid where the series converges,
+        ``|C z| < |D|``.
+        """
+        if not self.mode_sum:
+            raise NoClosedFormError("the mode sum has no closed form for this chain (needs k c_k = 1 and nu = 2)",
+                                    where="chain")
+        A, B, C, D = self.mobius
+        z = sp.exp(self.gauge * self.tau) * zeta
+        s0 = sp.Lambda(zeta, initial_sum)
+        return sp.exp(self.kappa * self.tau) * (s0((A * z + B) / (C * z + D)) - s0(B / D))
 
     def alpha_band(self) -> tuple[sp.Expr, sp.Expr] | None:
         """The interval of ``alpha`` in which the flow is hyperbolic (energy spreads over all modes).
@@ -357,10 +384,24 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
             r"(periodic, bounded energy); $|\alpha| = 2$ is parabolic.",
             sp.Eq(sp.Symbol(r"\Delta"), disc), sp.Eq(sp.Symbol(r"\alpha"), alpha))
     weights, conserved, reason = _conserved(p0, q0, rt, phi, k, tau, log)
+    mode_sum = bool(sp.simplify(sp.gammasimp(k * scale)) == 1 and sp.simplify(nu - 2) == 0)
+    if mode_sum:
+        zeta, S0 = sp.Symbol("zeta"), sp.Function("S_0")
+        Am, Bm, Cm, Dm = sp.symbols("A B C D")
+        zz = sp.exp(phi * tau) * zeta
+        log.add("The mode sum in closed form",
+                r"Here $k c_k = 1$ and $\nu = 2$, so with $z = e^{\phi\tau}\zeta$ the generating sum of the "
+                r"amplitudes is an integral of $F$, $\sum_k A_k \zeta^k = \int_0^z F\,dz'$, and since "
+                r"$\det e^{\tau N} = 1$ gives $F\,dz = e^{\kappa\tau} F(\Phi_\tau(z), 0)\,d\Phi_\tau$, it is the "
+                r"initial sum $S_0(\zeta) = \sum_j A_j(0)\zeta^j$ (a polynomial for data in finitely many modes) "
+                r"carried by the Möbius flow: every mode of the exact solution in one formula, valid where "
+                r"$|Cz| < |D|$ (the disc of convergence).",
+                sp.Eq(sp.Sum(Ak(k) * zeta**k, (k, 1, sp.oo)),
+                      sp.exp(kappa * tau) * (S0((Am * zz + Bm) / (Cm * zz + Dm)) - S0(Bm / Dm))))
     return ChainSolution(k=k, tau=tau, z=z, p=p, q=q, r=r, gauge=phi, shift=shift, scale=scale,
                          p_hat=ph, q_hat=qh, r_hat=rh, a=a, b=b, N=N, lam2=lam2, discriminant=disc,
                          mobius=M, kappa=kappa, nu=nu, alpha=alpha, alpha_squared=alpha2, weights=weights,
-                         conserved=conserved, conserved_reason=reason, derivation=log)
+                         conserved=conserved, conserved_reason=reason, derivation=log, mode_sum=mode_sum)
 
 
 def _conserved(p0: sp.Expr, q0: sp.Expr, rt: sp.Expr, phi: sp.Expr, k: sp.Symbol, tau: sp.Symbol,

@@ -19,6 +19,7 @@ truncation by eigen-decomposition; :func:`truncation_study` compares the two (mo
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -31,6 +32,26 @@ from .chain import ChainSolution
 __all__ = ["ChainEvaluator", "kernel_function", "kernel_mp", "truncated_amplitudes", "truncation_study"]
 
 MAX_FFT = 2**22
+
+
+def fft_size(R: float, rho: float, order: float, J: int, want: int) -> int:
+    """FFT size for the Taylor coefficients of ``F(z) = e^{kappa tau}(Cz+D)^{-nu} F0(Phi(z))`` on ``|z| = rho``.
+
+    ``F`` has a singularity of order ``p = Re nu + deg F0`` at ``z = -D/C`` (``|z| = R``), so its
+    coefficients behave like ``n^(p-1)/Gamma(p) (rho/R)^n``.  The size is the first power of two
+    ``M >= max(64, 2 (J + want))`` past that hump (``n log(R/rho) >= 2 (p - 1)``, ``n = M - J - want``) with
+    ``n log(R/rho) >= 1.25 * 40`` (geometric decay by ``e^-40``) and, when ``rho < 1`` (no a-posteriori
+    check is possible there), ``M^(p-1)/Gamma(p) (rho/R)^M < 1e-17``.  ``MAX_FFT * 2`` when none fits.
+    """
+    gap = np.inf if not np.isfinite(R) else float(np.log(R / rho))
+    size = 64
+    while size <= MAX_FFT:
+        n = float(size - J - want)
+        if size >= max(64, 2 * (J + want)) and n > 0 and n * gap >= max(2 * (order - 1), 50.0):
+            if rho == 1.0 or (order - 1) * np.log(n) - math.lgamma(order) - n * gap <= -39.2:
+                return size
+        size *= 2
+    return 2 * MAX_FFT
 
 
 def _values(sol: ChainSolution, values: dict[Any, float]) -> dict[sp.Symbol, Any]:
@@ -113,22 +134,30 @@ class ChainEvaluator:
         (A, B), (C, D) = self.mobius(tau)
         R = np.inf if C == 0 else abs(D / C)
         rho = 1.0 if R > 1.0 + 1e-12 else R / 1.1
-        need = 40.0 / np.log(R / rho) if np.isfinite(R) else 0.0
-        n = 1 << int(np.ceil(np.log2(max(64, 2 * (J + min_size), 1.25 * need + J + min_size))))
-        if n > MAX_FFT:
-            raise ValueError(f"tau = {tau:g}: the exact solution occupies more than {MAX_FFT} modes "
-                             f"(|C/D| = {1 / R:.12f}); evaluate at smaller tau")
-        zs = rho * np.exp(2j * np.pi * np.arange(n) / n)
-        den = C * zs + D
-        w = (A * zs + B) / den
-        f0 = np.polyval(b0[::-1], w)
-        if self.integer_nu:
-            factor = den ** (-round(self.nu.real))
-        else:
-            ld = np.log(D) if logd is None else logd
-            factor = np.exp(-self.nu * ld) * (1 + (C / D) * zs) ** (-self.nu)
-        F = np.exp(self.kappa * tau) * factor * f0
-        coef = np.fft.fft(F) / n / rho ** np.arange(n)
+        nz = np.nonzero(b0)[0]
+        order = max(1.0, float(np.real(self.nu)) + (nz[-1] if nz.size else 0))
+        n = fft_size(R, rho, order, J, min_size)
+        while True:
+            if n > MAX_FFT:
+                raise ValueError(f"tau = {tau:g}: the exact solution occupies more than {MAX_FFT} modes "
+                                 f"(|C/D| = {1 / R:.12f}); evaluate at smaller tau")
+            zs = rho * np.exp(2j * np.pi * np.arange(n) / n)
+            den = C * zs + D
+            w = (A * zs + B) / den
+            f0 = np.polyval(b0[::-1], w)
+            if self.integer_nu:
+                factor = den ** (-round(self.nu.real))
+            else:
+                ld = np.log(D) if logd is None else logd
+                factor = np.exp(-self.nu * ld) * (1 + (C / D) * zs) ** (-self.nu)
+            F = np.exp(self.kappa * tau) * factor * f0
+            coef = np.fft.fft(F) / n
+            # a posteriori (on |z| = 1 only, where round-off is not amplified): the upper half of the
+            # coefficients must be at round-off, else the size is doubled
+            if rho < 1.0 or np.max(np.abs(coef[n // 2:])) <= 1e-14 * np.max(np.abs(F)):
+                break
+            n *= 2
+        coef = coef / rho ** np.arange(n)
         k = np.arange(1, n + 1)
         return np.exp(self.phi * k * tau) * self.scale(n) * coef
 

@@ -7,6 +7,8 @@ Blocks:
   ``perturb/templates/chain.j2`` (keys of :func:`.chain.chain_data`);
 * ``u`` (macro ``string_field``): ``u(x, t) = sum_k 2 Re(A_k(eps t) e^{i k pi T0(t)}) sin(k pi x / l(t))``
   with the engine's fast time ``T0(t)`` (stretched when the frequencies drift), domain and regime checks;
+  for a chain with a closed mode sum (``ChainSolution.mode_sum``) also the keys ``closed_sum, phase_rate,
+  initial, ak, bk, tau, N, lam2, kappa, gauge`` of the closed-form summation of every mode;
 * ``alpha`` (macro ``string_scalar``, chains only): the parameter deciding spreading vs bounded energy.
 """
 
@@ -78,10 +80,17 @@ def build_ir(spec, d) -> ModuleIR:
             labels=tuple(("refuses" if i < len(errors) else "warns") for i in range(len(errors + warns))))
     for title, prose in spec.findings:
         log.add(title, prose)
+    # the exact chain's mode sum in closed form (ChainSolution.mode_sum_formula): u = Im e^{kappa tau}
+    # [S_0(w+) - S_0(w-)], w+- = Phi_tau(e^{phi tau} e^{i(psi +- theta)}), when phase_k = k psi(t)
+    rate = sp.simplify(phase / k)
+    closed = {}
+    if kind == "chain" and sol.mode_sum and k not in rate.free_symbols:
+        closed = {"closed_sum": 1, "phase_rate": rate, "initial": d.initial, "ak": d.ak, "bk": d.bk,
+                  "tau": tau, **{key: data[key] for key in ("N", "lam2", "kappa", "gauge")}}
     field = Block.make("string_field", "u",
                        "First-order approximation of u at positions x (0 <= x <= l(t)) and times t.",
                        args=(("x", X), ("t", t)), tau_expr=eps * t, length=length, phase=phase, k=k,
-                       regime=warns, errors=errors, source="amplitudes",
+                       regime=warns, errors=errors, source="amplitudes", **({"closed_sum": 0} | closed),
                        extra_exprs=(length, phase, *amp_exprs, *[c for c, _ in regime]), locals=(k, tau, d.ak, d.bk))
     blocks = [amp, field]
     if kind == "chain":
