@@ -39,7 +39,7 @@ sys.path.insert(
 NX, NT, K = 256, 2000, 32
 
 
-def best_of(fn, repeat: int = 3) -> tuple[float, object]:
+def best_of(fn, repeat: int = 7) -> tuple[float, object]:
     best, out = np.inf, None
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -130,9 +130,9 @@ def main() -> None:
         f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
         f"{ref.change:.1e}   (modes=None: every mode, closed form; lambdify build {t_build:.1f}s)"
     )
-    for K in (64, 2048):
-        t_k, u_k = best_of(lambda K=K: harmonic.u(X, T, eps=eps, a=a, b=b, modes=K, **p2), repeat=1)
-        print(f"{'  modes=' + str(K):<10} {t_k:10.4f} {t_ref:10.2f} {t_ref / t_k:9.0f} {'-':>10} {'-':>7} "
+    for modes in (64, 2048):
+        t_k, u_k = best_of(lambda m=modes: harmonic.u(X, T, eps=eps, a=a, b=b, modes=m, **p2), repeat=1)
+        print(f"{'  modes=' + str(modes):<10} {t_k:10.4f} {t_ref:10.2f} {t_ref / t_k:9.0f} {'-':>10} {'-':>7} "
               f"{np.max(np.abs(u_k - ref.u)):10.2e} {'-':>10}  truncation |u_K - u_exact| = "
               f"{np.max(np.abs(u_k - u_gen)):.1e}")
     a1 = np.zeros(1) + 1.0

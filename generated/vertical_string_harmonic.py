@@ -172,7 +172,9 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
     F(z, tau) = exp(kappa tau) (C z + D)^(-nu) F0((A z + B)/(C z + D)), F0(w) = sum_j A_j(0)/c_j w^(j-1),
     A_k(tau) = exp(gauge k tau) c_k [z^(k-1)] F(z, tau): Taylor coefficients by FFT on a circle inside the
     disc of convergence, with enough points that the aliasing error is below round-off (accurate to
-    about 1e-13 relative to max |A_k(0)| while the energy spreads, |alpha| < 2)
+    about 1e-13 relative to max |A_k(0)| while the energy spreads, |alpha| < 2); for many distinct tau
+    by Chebyshev interpolation in tau of FFT values at Chebyshev points (when its coefficients fall to
+    1e-14 of the values; otherwise one FFT per tau)
 
     Parameters
     ----------
@@ -182,7 +184,7 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
     mu : scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu
     delta : detuning of the length frequency, Omega = pi + eps*delta
     a, b : 1-D sequences, sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: K doubled from max(16, 2J) until sum_k w_k |A_k|^2 over k <= K holds the conserved total to 1e-10 (relative) at every tau (at most 32768 modes); the FFT resolves the conserved sum to round-off, about 1e-13) or an int K
+    modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at the evaluated tau, doubled until sum_k w_k |A_k|^2 over k <= K holds the conserved total to 1e-10 (relative) at every tau (at most 32768 modes); the FFT resolves the conserved sum to round-off, about 1e-13) or an int K
 
     Returns a complex array of shape (K,) + shape(tau).
     """
@@ -449,7 +451,7 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
         warnings.warn("u" + "(): " + 'the car-acceleration tension amplitude eps*gamma is not O(eps): the full problem then has a parametric instability of mode 1 (growth rate ~0.29 (eps*gamma)^2 per unit t, benchmarks/string_exact_tension.py) that the first-order theory does not contain; the approximation fails once 0.29 eps*gamma^2 is not small (exact model gamma = beta (pi + eps delta)^2/(eps mu): needs beta << eps mu^2/18)', ValidityWarning, stacklevel=2)
     if numpy.any(numpy.greater(eps*abs(beta), 3/10)):
         warnings.warn("u" + "(): " + 'eps*|beta| > 0.3: the length amplitude is not small', ValidityWarning, stacklevel=2)
-    theta = numpy.pi * x / ell
+    theta = x * (numpy.pi / ell)
     if theta.size and (numpy.min(theta) < -1e-12 * numpy.pi or numpy.max(theta) > numpy.pi * (1 + 1e-12)):
         raise ValueError("u" + "(): x must lie in the domain 0 <= x <= l(t)")
     tensor = None
@@ -458,11 +460,11 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
             # a tensor grid of times and angles (e.g. x = xi l(t) from xi[:, None], t[None, :]):
             # times vary along one axis only and angles theta = pi x/l(t) along the other
             for axis in (0, 1):
-                if (numpy.all(numpy.ptp(t, axis=axis) == 0)
+                if ((t.strides[axis] == 0 or numpy.all(numpy.ptp(t, axis=axis) == 0))
                         and numpy.all(numpy.ptp(theta, axis=1 - axis) <= 1e-14)):
                     tensor = axis
-                    tu = numpy.take(t, 0, axis=axis)
-                    angles = numpy.take(theta, 0, axis=1 - axis)
+                    tu = t[0] if axis == 0 else t[:, 0]
+                    angles = theta[:, 0] if axis == 0 else theta[0]
                     break
         if tensor is None:
             # scalar parameters: amplitudes and phases once per distinct time
@@ -511,28 +513,28 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
                 out += c
             return out * w
 
-        def _sum(A, B, C, D, q, g, th):
-            # Im g [S_0(Phi(q e^{i th})) - S_0(Phi(q e^{-i th}))], all arrays broadcasting together
-            e = numpy.exp(1j * th)
-            zp, zm = q * e, q * e.conj()
-            return numpy.imag(g * (_s0((A * zp + B) / (C * zp + D)) - _s0((A * zm + B) / (C * zm + D))))
+        def _sum(A, B, C, D, g, e):
+            # Im g [S_0(Phi(e)) - S_0(Phi(conj e))] for |e| = 1, with the rotation folded into A and C
+            ec = e.conj()
+            return numpy.imag(g * (_s0((A * e + B) / (C * e + D)) - _s0((A * ec + B) / (C * ec + D))))
 
+        mA, mC = mA * rot, mC * rot
         # the series converges on the circle |zeta| = 1 where |C e^{gauge tau}| < |D|
-        if numpy.all(numpy.abs(mC * rot) < numpy.abs(mD)):
+        if numpy.all(numpy.abs(mC) < numpy.abs(mD)):
             if tensor is not None:
-                th = angles[None, :]
+                e = numpy.exp(1j * angles)[None, :]
                 table = numpy.empty((tu.size, angles.size))
-                for r in range(0, tu.size, max(1, 16384 // max(angles.size, 1))):
-                    sl = slice(r, r + max(1, 16384 // max(angles.size, 1)))
-                    table[sl] = _sum(mA[sl, None], mB[sl, None], mC[sl, None], mD[sl, None], rot[sl, None],
-                                     grow[sl, None], th)
+                step = max(1, 16384 // max(angles.size, 1))
+                for r in range(0, tu.size, step):
+                    sl = slice(r, r + step)
+                    table[sl] = _sum(mA[sl, None], mB[sl, None], mC[sl, None], mD[sl, None], grow[sl, None], e)
                 return _full(table if tensor == 1 else table.T, _shape)
             flat_theta = numpy.broadcast_to(theta, t.shape).ravel()
             where = numpy.ravel(inv)
             out = numpy.empty(flat_theta.size)
-            for r in range(0, out.size, 8192):
-                i = where[r:r + 8192]
-                out[r:r + 8192] = _sum(mA[i], mB[i], mC[i], mD[i], rot[i], grow[i], flat_theta[r:r + 8192])
+            for r in range(0, out.size, 16384):
+                i = where[r:r + 16384]
+                out[r:r + 16384] = _sum(mA[i], mB[i], mC[i], mD[i], grow[i], numpy.exp(1j * flat_theta[r:r + 16384]))
             return _full(out.reshape(t.shape), _shape)
     amp = amplitudes(eps * tu, eps=eps, beta=beta, mu=mu, delta=delta, a=a, b=b, modes=modes)
 

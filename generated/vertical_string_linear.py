@@ -228,7 +228,7 @@ def u(x, t, *, eps, v=_REQUIRED, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, *
     ell = eps*tc*v + l0 + 0 * tc
     if numpy.any(numpy.less_equal(eps*t*v + l0, (1/10)*l0)):
         raise ValueError("u" + "(): " + 'the retracting cable has become shorter than l0/10 (l(t) = l0 + eps*v*t must stay positive and of order one); the approximation does not hold there')
-    theta = numpy.pi * x / ell
+    theta = x * (numpy.pi / ell)
     if theta.size and (numpy.min(theta) < -1e-12 * numpy.pi or numpy.max(theta) > numpy.pi * (1 + 1e-12)):
         raise ValueError("u" + "(): x must lie in the domain 0 <= x <= l(t)")
     tensor = None
@@ -237,11 +237,11 @@ def u(x, t, *, eps, v=_REQUIRED, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, *
             # a tensor grid of times and angles (e.g. x = xi l(t) from xi[:, None], t[None, :]):
             # times vary along one axis only and angles theta = pi x/l(t) along the other
             for axis in (0, 1):
-                if (numpy.all(numpy.ptp(t, axis=axis) == 0)
+                if ((t.strides[axis] == 0 or numpy.all(numpy.ptp(t, axis=axis) == 0))
                         and numpy.all(numpy.ptp(theta, axis=1 - axis) <= 1e-14)):
                     tensor = axis
-                    tu = numpy.take(t, 0, axis=axis)
-                    angles = numpy.take(theta, 0, axis=1 - axis)
+                    tu = t[0] if axis == 0 else t[:, 0]
+                    angles = theta[:, 0] if axis == 0 else theta[0]
                     break
         if tensor is None:
             # scalar parameters: amplitudes and phases once per distinct time
