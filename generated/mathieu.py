@@ -17,7 +17,7 @@ beta0 : initial phase beta(0) (default 0.3)
 
 Functions
 ---------
-slow_flow(tau, *, eps, ...) : The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, integrated numerically (no closed form found).
+slow_flow(tau, *, eps, ...) : The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, solved in closed form (a linear system with constant coefficients).
     dp/dtau = delta_1**2*eps*q/8 - delta_1*q/2 - delta_2*eps*q/2 - 3*eps*q/64 + q/4
     dq/dtau = -delta_1**2*eps*p/8 + delta_1*p/2 + delta_2*eps*p/2 + 3*eps*p/64 + p/4
 amplitudes(tau, *, eps, ...) : Slow amplitudes a_j(tau) and phases beta_j(tau).
@@ -46,7 +46,7 @@ transition_curves(*, eps, ...) : Transition curves delta(eps) between bounded an
     delta_1 = -eps**2/32 - eps/2 + 1
     delta_2 = -eps**2/32 + eps/2 + 1
 
-Only numpy is needed at run time (scipy.integrate for the slow-flow integration).
+Only numpy is needed at run time.
 """
 
 import warnings
@@ -202,12 +202,15 @@ def slow_flow_rhs(tau, y, *, eps, delta_1=1.0, delta_2=0.0, **other):
 
 
 def slow_flow(tau, *, eps, delta_1=1.0, delta_2=0.0, a0=1.0, beta0=0.3, **other):
-    r"""The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, integrated numerically (no closed form found).
+    r"""The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, solved in closed form (a linear system with constant coefficients).
 
     Integrates d(p, q)/dtau = slow_flow_rhs from tau = 0, where
     p(0) = a0*cos(beta0),
     q(0) = a0*sin(beta0),
-    with scipy's DOP853 (rtol=1e-12, atol=1e-14); returns an array of shape (2,) + shape(tau).
+    in closed form: the flow is linear with constant coefficients, d(states)/dtau = M states, so
+    states(tau) = exp(tau M) states(0) = exp(h tau) [cosh(lam tau) I + sinh(lam tau)/lam (M - h I)] states(0),
+    h = tr M/2, lam^2 = h^2 - det M (Cayley-Hamilton; lam^2 < 0: cos and sin, lam = 0: 1 and tau);
+    returns an array of shape (2,) + shape(tau).
 
     Parameters
     ----------
@@ -219,8 +222,6 @@ def slow_flow(tau, *, eps, delta_1=1.0, delta_2=0.0, a0=1.0, beta0=0.3, **other)
     beta0 : initial phase beta(0) (default 0.3)
 
     """
-    from scipy.integrate import solve_ivp
-
     _check_keywords('slow_flow', {'delta_1': delta_1, 'delta_2': delta_2, 'a0': a0, 'beta0': beta0},
         other)
     eps = _check_eps(eps)
@@ -238,14 +239,17 @@ def slow_flow(tau, *, eps, delta_1=1.0, delta_2=0.0, a0=1.0, beta0=0.3, **other)
     if grid.size == 0 or grid[-1] == 0:
         return numpy.broadcast_to(y0.reshape((-1,) + (1,) * tau.ndim), (len(y0),) + tau.shape).copy()
 
-    def rhs(s, y):
-        return slow_flow_rhs(s, y, eps=eps, delta_1=delta_1, delta_2=delta_2)
-
-    sol = solve_ivp(rhs, (0.0, float(grid[-1])), y0, method="DOP853", t_eval=grid, rtol=1e-12, atol=1e-14)
-    if not sol.success:
-        raise RuntimeError(f"slow_flow(): integration of the slow flow failed: {sol.message}")
-    index = numpy.searchsorted(grid, tau.ravel())
-    return sol.y[:, index].reshape((len(y0),) + tau.shape)
+    M = numpy.array([[0, (1/8)*delta_1**2*eps - 1/2*delta_1 - 1/2*delta_2*eps - 3/64*eps + 1/4], [-1/8*delta_1**2*eps + (1/2)*delta_1 + (1/2)*delta_2*eps + (3/64)*eps + 1/4, 0]], dtype=float)
+    h = 0.5 * (M[0, 0] + M[1, 1])
+    lam = numpy.sqrt(complex(h * h - (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0])))
+    s = tau.ravel()
+    lt = lam * s
+    with numpy.errstate(invalid="ignore", divide="ignore"):
+        S = numpy.where(numpy.abs(lt) < 1e-8, s + 0j, numpy.sinh(lt) / (lam if lam != 0 else 1.0)).real
+    C = numpy.cosh(lt).real
+    N = M - h * numpy.eye(2)
+    out = numpy.exp(h * s) * (C * y0[:, None] + S * (N @ y0)[:, None])
+    return out.reshape((2,) + tau.shape)
 
 
 def amplitudes(tau, *, eps, delta_1=1.0, delta_2=0.0, a0=1.0, beta0=0.3, **other):

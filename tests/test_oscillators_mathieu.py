@@ -95,3 +95,37 @@ def test_generated_transition_curves_against_floquet_theory_of_the_full_equation
     s2, _ = fit_slope(eps, miss2)
     assert 2.8 <= s1 <= 3.2 and 3.8 <= s2 <= 4.2, (s1, s2)
     assert all(b < 0.05 * a for a, b in zip(miss1, miss2))
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_slow_flow_closed_form_against_integration(order):
+    """The Cartesian slow flow is linear with constant coefficients: the engine ships exp(tau M) in closed
+    form (numpy only).  Inside the tongue (lambda^2 > 0), outside (< 0) and on the transition (= 0)."""
+    import subprocess
+    import sys
+
+    from scipy.integrate import solve_ivp
+
+    mod = evaluator(problem, order)
+    eps = 0.05
+    d2_edge = (16 - 3 * eps) / (32 * eps) if order == 2 else 0.0     # lambda^2 = 0 at delta_1 = 0 (order 2)
+    cases = [dict(delta_1=0.1), dict(delta_1=1.3), dict(delta_1=0.5 if order == 1 else 0.0, delta_2=d2_edge)]
+    tau = np.linspace(0.0, 3.0, 31)
+    for p in cases:
+        got = mod.slow_flow(tau, eps=eps, a0=0.8, beta0=0.4, **p)
+        y0 = got[:, 0]
+
+        def rhs(s, y, p=p):
+            return mod.slow_flow_rhs(s, y, eps=eps, **p)
+
+        ref = solve_ivp(rhs, (0, 3.0), y0, t_eval=tau, method="DOP853", rtol=1e-12, atol=1e-14).y
+        assert np.max(np.abs(got - ref)) < 1e-10, p
+    from perturb.oscillators.reference import _render
+
+    src = _render(problem.derive(order)).decode()  # exactly what perturb regen writes
+    assert "scipy" not in src
+    code = ("import sys, types; sys.modules['scipy'] = None; sys.modules['sympy'] = None\n"
+            "m = types.ModuleType('m'); exec(compile(sys.stdin.read(), 'm', 'exec'), m.__dict__)\n"
+            "import numpy; print(numpy.shape(m.x([0.0, 5.0], eps=0.1)))")
+    out = subprocess.run([sys.executable, "-c", code], input=src, capture_output=True, text=True, check=False)
+    assert out.returncode == 0 and out.stdout.strip() == "(2,)", out.stderr

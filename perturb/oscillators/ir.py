@@ -119,6 +119,22 @@ def _closed_form_blocks(c: _Ctx, cf: dict, xs: list) -> list:
     return xr
 
 
+def _constant_linear(rhs: tuple, states: list, tau: sp.Symbol) -> sp.Matrix | None:
+    """``M`` when ``rhs = M states`` with ``M`` free of the states and of ``tau`` and two states (the 2x2
+    exponential is then elementary, :func:`_slow_flow_blocks`); otherwise ``None``."""
+    if len(states) != 2:
+        return None
+    y = sp.Matrix(states)
+    M = sp.Matrix(rhs).jacobian(y).applyfunc(sp.expand)
+    if M.free_symbols & (set(states) | {tau}):
+        return None
+    if any(sp.expand(r - (M.row(i) * y)[0]) != 0 for i, r in enumerate(rhs)):
+        return None
+    assert sp.expand((M - M.trace() / 2 * sp.eye(2)) ** 2
+                     - (M.trace() ** 2 / 4 - M.det()) * sp.eye(2)) == sp.zeros(2, 2)   # Cayley-Hamilton
+    return M
+
+
 def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
     """slow_flow (ode, Cartesian A = (p + iq)/2), amplitudes, x, xdot (composite) blocks."""
     res, fix = c.res, c.fix
@@ -131,18 +147,40 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
     states = mod.p + mod.q
     rates = mod.dp + mod.dq
     init = tuple(c.a0[j] * sp.cos(c.b0[j]) for j in range(n)) + tuple(c.a0[j] * sp.sin(c.b0[j]) for j in range(n))
-    c.add("ode", "slow_flow", "The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, integrated "
-          "numerically (no closed form found).", states=states, rhs=tuple(fix(e) for e in rates), tau=tau,
-          initial=init)
+    rhs = tuple(fix(e) for e in rates)
+    matrix = _constant_linear(rhs, states, tau)
+    if matrix is None:
+        c.add("ode", "slow_flow", "The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, integrated "
+              "numerically (no closed form found).", states=states, rhs=rhs, tau=tau, initial=init)
+    else:
+        c.add("ode", "slow_flow", "The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, solved in "
+              "closed form (a linear system with constant coefficients).", states=states, rhs=rhs, tau=tau,
+              initial=init, matrix=tuple(matrix))
     amps = tuple(sp.sqrt(mod.p[j] ** 2 + mod.q[j] ** 2) for j in range(n)) + \
         tuple(sp.atan2(mod.q[j], mod.p[j]) for j in range(n))
     c.add("composite", "amplitudes", "Slow amplitudes a_j(tau) and phases beta_j(tau).", args=(("tau", tau),),
           outputs=amps, output_names=tuple(str(s) for s in mod.a + mod.beta), states=states, source="slow_flow",
           tau_expr=tau)
-    res.log.add("Solution of the amplitude equations", "No closed form was found; the evaluator integrates "
-                "the modulation equations numerically in Cartesian form $A_j = (p_j + i q_j)/2$ (regular at "
-                "$a_j = 0$), from $p_j(0) = a_{j0}\\cos\\beta_{j0}$, $q_j(0) = a_{j0}\\sin\\beta_{j0}$.",
-                *[_Eq(sp.Symbol(f"{s}'"), fix(r)) for s, r in zip(states, rates)])
+    if matrix is None:
+        res.log.add("Solution of the amplitude equations", "No closed form was found; the evaluator integrates "
+                    "the modulation equations numerically in Cartesian form $A_j = (p_j + i q_j)/2$ (regular at "
+                    "$a_j = 0$), from $p_j(0) = a_{j0}\\cos\\beta_{j0}$, $q_j(0) = a_{j0}\\sin\\beta_{j0}$.",
+                    *[_Eq(sp.Symbol(f"{s}'"), fix(r)) for s, r in zip(states, rates)])
+    else:
+        h = sp.simplify(matrix.trace() / 2)
+        lam2 = sp.factor(sp.expand(h**2 - matrix.det()))
+        lam = sp.Symbol("lambda")
+        y, y0 = sp.Matrix(states), sp.Matrix([sp.Symbol(f"{s}_0") for s in states])
+        res.log.add("Solution of the amplitude equations",
+                    "In Cartesian form $A_j = (p_j + i q_j)/2$ the modulation equations are linear with constant "
+                    "coefficients, $y' = M y$, so $y(\\tau) = e^{\\tau M} y(0)$; by Cayley--Hamilton "
+                    "($(M - hI)^2 = \\lambda^2 I$, $h = \\mathrm{tr}\\,M/2$, $\\lambda^2 = h^2 - \\det M$) the "
+                    "exponential is elementary.  $\\lambda^2 > 0$: exponential growth or decay "
+                    "(inside an unstable region); $\\lambda^2 < 0$: bounded oscillation; $\\lambda^2 = 0$: the "
+                    "transition.  Initial values $p_j(0) = a_{j0}\\cos\\beta_{j0}$, $q_j(0) = a_{j0}\\sin\\beta_{j0}$.",
+                    _Eq(sp.Symbol("M"), matrix), _Eq(sp.Symbol("h"), h), _Eq(sp.Symbol("lambda^2"), lam2),
+                    _Eq(y, sp.exp(h * tau) * (sp.cosh(lam * tau) * y0
+                                               + sp.sinh(lam * tau) / lam * (matrix - h * sp.eye(2)) * y0)))
     xr = [_restored_real(res, x.xreplace(cart)) for x in xs]
     xt = [sp.expand(fix(x.xreplace({tau: eps * t}))) for x in xr]
     xd = []
