@@ -53,7 +53,7 @@ stability(a, *, eps, ...) : Trace and determinant of the Jacobian at the steady 
     trace = -2*mu
     det = 27*a**4*alpha**2/64 - 3*a**2*alpha*sigma/2 + mu**2 + sigma**2
 
-Only numpy is needed at run time (scipy.integrate for the slow-flow integration).
+Only numpy is needed at run time.
 """
 
 import warnings
@@ -219,7 +219,9 @@ def slow_flow(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.
     Integrates d(p, q)/dtau = slow_flow_rhs from tau = 0, where
     p(0) = a0*cos(beta0),
     q(0) = a0*sin(beta0),
-    with scipy's DOP853 (rtol=1e-12, atol=1e-14); returns an array of shape (2,) + shape(tau).
+    numerically, by Chebyshev collocation (32 points per interval, Picard iteration, intervals accepted
+    when the last Chebyshev coefficients are below 1e-13 of the solution, barycentric output); returns
+    an array of shape (2,) + shape(tau).
 
     Parameters
     ----------
@@ -233,8 +235,6 @@ def slow_flow(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.
     beta0 : initial phase beta(0) (default 0.0)
 
     """
-    from scipy.integrate import solve_ivp
-
     _check_keywords('slow_flow', {'mu': mu, 'alpha': alpha, 'k': k, 'sigma': sigma, 'a0': a0,
         'beta0': beta0}, other)
     eps = _check_eps(eps)
@@ -254,14 +254,61 @@ def slow_flow(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.
     if grid.size == 0 or grid[-1] == 0:
         return numpy.broadcast_to(y0.reshape((-1,) + (1,) * tau.ndim), (len(y0),) + tau.shape).copy()
 
-    def rhs(s, y):
-        return slow_flow_rhs(s, y, eps=eps, mu=mu, alpha=alpha, k=k, sigma=sigma)
-
-    sol = solve_ivp(rhs, (0.0, float(grid[-1])), y0, method="DOP853", t_eval=grid, rtol=1e-12, atol=1e-14)
-    if not sol.success:
-        raise RuntimeError(f"slow_flow(): integration of the slow flow failed: {sol.message}")
+    # Chebyshev collocation on successive intervals [a, a + h]: on n = 32 Chebyshev points the Picard
+    # iteration Y = y(a) + int_a^s rhs(Y) (exact integration of the interpolant, matrix Q) converges like
+    # (L h)^m/m!; an interval is accepted when its last three Chebyshev coefficients are below 1e-13 of
+    # the solution, else halved; the next one is tried twice as long.  Output by barycentric
+    # interpolation on each interval (spectrally accurate at every tau).
+    n = 32
+    j = numpy.arange(n)
+    x = -numpy.cos(numpy.pi * j / (n - 1))
+    V = numpy.cos(numpy.outer(numpy.arccos(numpy.clip(x, -1.0, 1.0)), numpy.arange(n + 1)))
+    Vinv = numpy.linalg.inv(V[:, :n])
+    B = numpy.zeros((n + 1, n))          # Chebyshev coefficients -> those of the antiderivative
+    B[1, 0] = 1.0
+    for kk in range(1, n + 1):
+        if kk >= 2 and kk - 1 < n:
+            B[kk, kk - 1] = 1.0 / (2 * kk)
+        if kk + 1 < n:
+            B[kk, kk + 1] = -1.0 / (2 * kk)
+    B[0] = -((-1.0) ** numpy.arange(n + 1)) @ B
+    Q = V @ B @ Vinv
+    Q[0] = 0.0                           # the integral vanishes at the left end: y(a) exactly
+    w = (-1.0) ** j
+    w[0], w[-1] = 0.5 * w[0], 0.5 * w[-1]
+    out = numpy.empty((len(y0), grid.size))
+    end = float(grid[-1])
+    a, y, h, done = 0.0, y0.astype(float), min(1.0, end), 0
+    while done < grid.size:
+        h = min(h, end - a)
+        Y = numpy.repeat(y[:, None], n, axis=1)
+        ok = False
+        with numpy.errstate(over="ignore", invalid="ignore"):   # a diverging iteration is caught below
+            for _ in range(60):
+                new = y[:, None] + (h / 2) * (slow_flow_rhs(a + (x + 1) * (h / 2), Y, eps=eps, mu=mu, alpha=alpha, k=k, sigma=sigma) @ Q.T)
+                change = numpy.max(numpy.abs(new - Y))
+                Y = new
+                if not numpy.all(numpy.isfinite(Y)):
+                    break
+                if change <= 1e-15 * (1.0 + numpy.max(numpy.abs(Y))):
+                    ok = numpy.max(numpy.abs((Y @ Vinv.T)[:, -3:])) <= 1e-13 * max(1.0, numpy.max(numpy.abs(Y)))
+                    break
+        if not ok:
+            h /= 2
+            if h < 1e-6 * max(1.0, end):
+                raise RuntimeError(f"slow_flow(): integration of the slow flow failed near tau = {a:g} "
+                                   "(the solution is not smooth there: a singularity of the modulation equations?)")
+            continue
+        stop = done + int(numpy.searchsorted(grid[done:], a + h, side="right")) if a + h < end else grid.size
+        d = (2 * (grid[done:stop] - a) / h - 1)[:, None] - x[None, :]
+        hit = d == 0
+        W = w / numpy.where(hit, 1.0, d)
+        rows = numpy.any(hit, axis=1)
+        W[rows] = hit[rows]
+        out[:, done:stop] = Y @ (W / numpy.sum(W, axis=1, keepdims=True)).T
+        done, a, y, h = stop, a + h, Y[:, -1], 2 * h
     index = numpy.searchsorted(grid, tau.ravel())
-    return sol.y[:, index].reshape((len(y0),) + tau.shape)
+    return out[:, index].reshape((len(y0),) + tau.shape)
 
 
 def amplitudes(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.0, **other):

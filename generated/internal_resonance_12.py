@@ -84,7 +84,7 @@ jacobian(a_1, a_2, gamma, *, eps, ...) : Jacobian d(rhs)/d(states) of the autono
         alpha_1*cos(gamma)/(2*omega_1), -a_1**2*alpha_2*sin(gamma)/(4*a_2*(epsilon*sigma +
         2*omega_1)) + a_2*alpha_1*sin(gamma)/(2*omega_1)]])
 
-Only numpy is needed at run time (scipy.integrate for the slow-flow integration).
+Only numpy is needed at run time.
 """
 
 import warnings
@@ -278,7 +278,9 @@ def slow_flow(tau, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_
     p_2(0) = a2_0*cos(beta2_0),
     q_1(0) = a1_0*sin(beta1_0),
     q_2(0) = a2_0*sin(beta2_0),
-    with scipy's DOP853 (rtol=1e-12, atol=1e-14); returns an array of shape (4,) + shape(tau).
+    numerically, by Chebyshev collocation (32 points per interval, Picard iteration, intervals accepted
+    when the last Chebyshev coefficients are below 1e-13 of the solution, barycentric output); returns
+    an array of shape (4,) + shape(tau).
 
     Parameters
     ----------
@@ -294,8 +296,6 @@ def slow_flow(tau, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_
     beta2_0 : initial phase beta2(0) (default 0.0)
 
     """
-    from scipy.integrate import solve_ivp
-
     _check_keywords('slow_flow', {'omega_1': omega_1, 'alpha_1': alpha_1, 'alpha_2': alpha_2,
         'sigma': sigma, 'a1_0': a1_0, 'beta1_0': beta1_0, 'a2_0': a2_0, 'beta2_0': beta2_0}, other)
     eps = _check_eps(eps)
@@ -317,14 +317,61 @@ def slow_flow(tau, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_
     if grid.size == 0 or grid[-1] == 0:
         return numpy.broadcast_to(y0.reshape((-1,) + (1,) * tau.ndim), (len(y0),) + tau.shape).copy()
 
-    def rhs(s, y):
-        return slow_flow_rhs(s, y, eps=eps, omega_1=omega_1, alpha_1=alpha_1, alpha_2=alpha_2, sigma=sigma)
-
-    sol = solve_ivp(rhs, (0.0, float(grid[-1])), y0, method="DOP853", t_eval=grid, rtol=1e-12, atol=1e-14)
-    if not sol.success:
-        raise RuntimeError(f"slow_flow(): integration of the slow flow failed: {sol.message}")
+    # Chebyshev collocation on successive intervals [a, a + h]: on n = 32 Chebyshev points the Picard
+    # iteration Y = y(a) + int_a^s rhs(Y) (exact integration of the interpolant, matrix Q) converges like
+    # (L h)^m/m!; an interval is accepted when its last three Chebyshev coefficients are below 1e-13 of
+    # the solution, else halved; the next one is tried twice as long.  Output by barycentric
+    # interpolation on each interval (spectrally accurate at every tau).
+    n = 32
+    j = numpy.arange(n)
+    x = -numpy.cos(numpy.pi * j / (n - 1))
+    V = numpy.cos(numpy.outer(numpy.arccos(numpy.clip(x, -1.0, 1.0)), numpy.arange(n + 1)))
+    Vinv = numpy.linalg.inv(V[:, :n])
+    B = numpy.zeros((n + 1, n))          # Chebyshev coefficients -> those of the antiderivative
+    B[1, 0] = 1.0
+    for kk in range(1, n + 1):
+        if kk >= 2 and kk - 1 < n:
+            B[kk, kk - 1] = 1.0 / (2 * kk)
+        if kk + 1 < n:
+            B[kk, kk + 1] = -1.0 / (2 * kk)
+    B[0] = -((-1.0) ** numpy.arange(n + 1)) @ B
+    Q = V @ B @ Vinv
+    Q[0] = 0.0                           # the integral vanishes at the left end: y(a) exactly
+    w = (-1.0) ** j
+    w[0], w[-1] = 0.5 * w[0], 0.5 * w[-1]
+    out = numpy.empty((len(y0), grid.size))
+    end = float(grid[-1])
+    a, y, h, done = 0.0, y0.astype(float), min(1.0, end), 0
+    while done < grid.size:
+        h = min(h, end - a)
+        Y = numpy.repeat(y[:, None], n, axis=1)
+        ok = False
+        with numpy.errstate(over="ignore", invalid="ignore"):   # a diverging iteration is caught below
+            for _ in range(60):
+                new = y[:, None] + (h / 2) * (slow_flow_rhs(a + (x + 1) * (h / 2), Y, eps=eps, omega_1=omega_1, alpha_1=alpha_1, alpha_2=alpha_2, sigma=sigma) @ Q.T)
+                change = numpy.max(numpy.abs(new - Y))
+                Y = new
+                if not numpy.all(numpy.isfinite(Y)):
+                    break
+                if change <= 1e-15 * (1.0 + numpy.max(numpy.abs(Y))):
+                    ok = numpy.max(numpy.abs((Y @ Vinv.T)[:, -3:])) <= 1e-13 * max(1.0, numpy.max(numpy.abs(Y)))
+                    break
+        if not ok:
+            h /= 2
+            if h < 1e-6 * max(1.0, end):
+                raise RuntimeError(f"slow_flow(): integration of the slow flow failed near tau = {a:g} "
+                                   "(the solution is not smooth there: a singularity of the modulation equations?)")
+            continue
+        stop = done + int(numpy.searchsorted(grid[done:], a + h, side="right")) if a + h < end else grid.size
+        d = (2 * (grid[done:stop] - a) / h - 1)[:, None] - x[None, :]
+        hit = d == 0
+        W = w / numpy.where(hit, 1.0, d)
+        rows = numpy.any(hit, axis=1)
+        W[rows] = hit[rows]
+        out[:, done:stop] = Y @ (W / numpy.sum(W, axis=1, keepdims=True)).T
+        done, a, y, h = stop, a + h, Y[:, -1], 2 * h
     index = numpy.searchsorted(grid, tau.ravel())
-    return sol.y[:, index].reshape((len(y0),) + tau.shape)
+    return out[:, index].reshape((len(y0),) + tau.shape)
 
 
 def amplitudes(tau, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_0=1.0, beta1_0=0.0,

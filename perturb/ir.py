@@ -15,12 +15,14 @@ macros and the ``data`` keys they read:
     ``outputs``: tuple of SymPy expressions or matrices (one output is returned bare, several as a tuple);
     ``output_names``: tuple of str, one per output (docstrings).
 
-``"ode"`` — ``name(tau, *, eps, <params>, <initial>)``: integrates the slow-flow system
-    ``d states/d tau = rhs`` from ``tau = 0`` with scipy (DOP853, tight tolerances) and returns an array of
-    shape ``(len(states),) + np.shape(tau)``.  Also emits ``name_rhs(tau, y, *, eps, <params>)``.
+``"ode"`` — ``name(tau, *, eps, <params>, <initial>)``: solves the slow-flow system
+    ``d states/d tau = rhs`` from ``tau = 0`` with numpy alone (piecewise Chebyshev collocation, Picard
+    iteration, intervals accepted by the decay of their Chebyshev coefficients to 1e-13) and returns an
+    array of shape ``(len(states),) + np.shape(tau)``.  Also emits ``name_rhs(tau, y, *, eps, <params>)``.
     ``states``: tuple of Symbols; ``rhs``: tuple of expressions in ``tau``, states and parameters;
     ``tau``: the slow-time Symbol; ``initial``: tuple of expressions in the parameters (e.g. ``a0*cos(beta0)``)
-    giving the states at ``tau = 0``, in the order of ``states``.
+    giving the states at ``tau = 0``, in the order of ``states``; optional ``matrix``: the four entries of
+    ``M`` when ``rhs = M states`` (two states, constant ``M``): then ``exp(tau M)`` in closed form.
 
 ``"composite"`` — ``name(<args>, *, eps, <params>)``: evaluates ``outputs`` after obtaining ``states``
     from the ``"ode"`` block named ``source`` at slow time ``tau_expr`` (an expression in the args, e.g.

@@ -166,10 +166,9 @@ sys.path.insert(0, {str(tmp_path)!r})
 import harmonic
 assert 'scipy' not in sys.modules, 'expr-only module imported scipy'
 harmonic.x(1.0, eps=0.1, a=1.0)
+sys.modules['scipy'] = None                # the ode block integrates with numpy alone
 import logistic
-assert 'scipy' not in sys.modules, 'scipy must be imported lazily, inside the ode block'
 logistic.x([0.0, 1.0], eps=0.1, r0=0.5)
-assert 'scipy.integrate' in sys.modules
 print('ok')
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)

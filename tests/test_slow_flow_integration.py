@@ -1,0 +1,52 @@
+"""The numpy-only integration of slow flows without closed form (the "ode" block of perturb/templates/blocks.j2).
+
+Piecewise Chebyshev collocation (Picard iteration on 32 points per interval, intervals accepted by the decay
+of their Chebyshev coefficients, barycentric output) against scipy's DOP853 at rtol 1e-13, on the committed
+evaluators of the nonlinear slow flows; no scipy at run time; a singular flow is refused.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import generated.duffing_forced as duffing_forced
+import generated.internal_resonance_12 as internal_resonance_12
+
+MODULES = [duffing_forced, internal_resonance_12]
+
+
+@pytest.mark.parametrize("mod", MODULES, ids=lambda m: m.__name__.split(".")[-1])
+def test_chebyshev_collocation_matches_dop853(mod):
+    tau = np.sort(np.random.default_rng(2).uniform(0.0, 8.0, 400))
+    got = mod.slow_flow(tau, eps=0.05)
+    y0 = mod.slow_flow(np.array([0.0]), eps=0.05)[:, 0]
+    ref = solve_ivp(lambda s, y: mod.slow_flow_rhs(s, y, eps=0.05), (0.0, 8.0), y0, t_eval=tau,
+                    method="DOP853", rtol=1e-13, atol=1e-15).y
+    assert np.max(np.abs(got - ref)) < 1e-11 * max(1.0, np.max(np.abs(ref)))
+    assert np.max(np.abs(ref[:, -1] - y0)) > 0.1                  # the flow moved
+    shuffled = np.random.default_rng(3).permutation(tau)             # any order and shape of tau
+    np.testing.assert_array_equal(mod.slow_flow(shuffled.reshape(20, 20), eps=0.05),
+                                  got[:, np.argsort(np.argsort(shuffled))].reshape(-1, 20, 20))
+
+
+@pytest.mark.parametrize("mod", MODULES, ids=lambda m: m.__name__.split(".")[-1])
+def test_no_scipy_at_run_time(mod):
+    code = ("import sys; sys.modules['scipy'] = None; sys.modules['sympy'] = None\n"
+            f"sys.path.insert(0, {str(Path(__file__).resolve().parents[1])!r})\n"
+            f"import generated.{mod.__name__.split('.')[-1]} as m\n"
+            "import numpy; print(numpy.shape(m.x([0.0, 3.0, 10.0], eps=0.1))[-1])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "3"
+
+
+def test_singular_flow_is_refused_with_a_clear_error():
+    # negative damping mu = -50: the amplitude blows up in finite slow time
+    with pytest.raises(RuntimeError, match="integration of the slow flow failed near tau"):
+        duffing_forced.slow_flow(np.array([1.0, 2.0]), eps=0.05, mu=-50.0)
