@@ -220,7 +220,7 @@ def slow_flow(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.
     p(0) = a0*cos(beta0),
     q(0) = a0*sin(beta0),
     numerically, by Chebyshev collocation (32 points per interval, Picard iteration, intervals accepted
-    when the last Chebyshev coefficients are below 1e-13 of the solution, barycentric output); returns
+    when the last Chebyshev coefficients are below 1e-13 max(1, |solution|), barycentric output); returns
     an array of shape (2,) + shape(tau).
 
     Parameters
@@ -256,8 +256,8 @@ def slow_flow(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.
 
     # Chebyshev collocation on successive intervals [a, a + h]: on n = 32 Chebyshev points the Picard
     # iteration Y = y(a) + int_a^s rhs(Y) (exact integration of the interpolant, matrix Q) converges like
-    # (L h)^m/m!; an interval is accepted when its last three Chebyshev coefficients are below 1e-13 of
-    # the solution, else halved; the next one is tried twice as long.  Output by barycentric
+    # (L h)^m/m!; an interval is accepted when its last three Chebyshev coefficients are below
+    # 1e-13 max(1, |Y|) (relative, absolute below 1), else halved; the next one is tried twice as long.  Output by barycentric
     # interpolation on each interval (spectrally accurate at every tau).
     n = 32
     j = numpy.arange(n)

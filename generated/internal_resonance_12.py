@@ -279,7 +279,7 @@ def slow_flow(tau, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_
     q_1(0) = a1_0*sin(beta1_0),
     q_2(0) = a2_0*sin(beta2_0),
     numerically, by Chebyshev collocation (32 points per interval, Picard iteration, intervals accepted
-    when the last Chebyshev coefficients are below 1e-13 of the solution, barycentric output); returns
+    when the last Chebyshev coefficients are below 1e-13 max(1, |solution|), barycentric output); returns
     an array of shape (4,) + shape(tau).
 
     Parameters
@@ -319,8 +319,8 @@ def slow_flow(tau, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_
 
     # Chebyshev collocation on successive intervals [a, a + h]: on n = 32 Chebyshev points the Picard
     # iteration Y = y(a) + int_a^s rhs(Y) (exact integration of the interpolant, matrix Q) converges like
-    # (L h)^m/m!; an interval is accepted when its last three Chebyshev coefficients are below 1e-13 of
-    # the solution, else halved; the next one is tried twice as long.  Output by barycentric
+    # (L h)^m/m!; an interval is accepted when its last three Chebyshev coefficients are below
+    # 1e-13 max(1, |Y|) (relative, absolute below 1), else halved; the next one is tried twice as long.  Output by barycentric
     # interpolation on each interval (spectrally accurate at every tau).
     n = 32
     j = numpy.arange(n)

@@ -200,6 +200,8 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
         return int(modes)
 
     tau = _as_array("amplitudes", "tau", tau)
+    if not numpy.all(numpy.isfinite(tau)):
+        raise ValueError("amplitudes" + "(): tau must be finite")
     a = numpy.atleast_1d(numpy.asarray(a, dtype=float))
     b = numpy.atleast_1d(numpy.asarray(b, dtype=float))
     if a.ndim != 1 or b.ndim != 1:
@@ -410,8 +412,9 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
     phase_k(t) = pi*k*t
     tau = eps*t
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    modes=None: the whole infinite sum in closed form (every mode of the exact chain solution, at any
-    tau): with psi(t) = phase_k(t)/k, theta = pi x/l(t) and S_0(w) = sum_j A_j(0) w^j,
+    modes=None: the whole infinite sum in closed form (every mode of the exact chain solution; at every
+    tau where |C exp(gauge tau)| < |D| holds in floating point, lambda tau < ~18, else the modal sum):
+    with psi(t) = phase_k(t)/k, theta = pi x/l(t) and S_0(w) = sum_j A_j(0) w^j,
     u = Im exp(kappa tau) [S_0(w+) - S_0(w-)],  w+- = Phi_tau(exp(gauge tau) exp(i (psi +- theta))),
     Phi_tau(z) = (A z + B)/(C z + D), [[A, B], [C, D]] = exp(tau N) (see amplitudes());
     modes=K: the first K modes
@@ -452,8 +455,12 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
     if numpy.any(numpy.greater(eps*abs(beta), 3/10)):
         warnings.warn("u" + "(): " + 'eps*|beta| > 0.3: the length amplitude is not small', ValidityWarning, stacklevel=2)
     theta = x * (numpy.pi / ell)
-    if theta.size and (numpy.min(theta) < -1e-12 * numpy.pi or numpy.max(theta) > numpy.pi * (1 + 1e-12)):
-        raise ValueError("u" + "(): x must lie in the domain 0 <= x <= l(t)")
+    if theta.size:
+        lo, hi = numpy.min(theta), numpy.max(theta)
+        if not (numpy.isfinite(lo + hi) and numpy.all(numpy.isfinite(tc))):
+            raise ValueError("u" + "(): x and t must be finite")
+        if lo < -1e-12 * numpy.pi or hi > numpy.pi * (1 + 1e-12):
+            raise ValueError("u" + "(): x must lie in the domain 0 <= x <= l(t)")
     tensor = None
     if all(numpy.ndim(_p) == 0 for _p in (beta, mu, delta, gamma, )):
         if t.ndim == 2 and t.size >= 4096:
@@ -487,6 +494,8 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
         if a_k.ndim != 1 or b_k.ndim != 1:
             raise ValueError("u" + "(): a and b must be 1-D sequences of sine coefficients")
         J = max(a_k.size, b_k.size)
+        if J == 0:
+            return _full(numpy.zeros(t.shape), _shape)
         a_k = numpy.concatenate([a_k, numpy.zeros(J - a_k.size)])
         b_k = numpy.concatenate([b_k, numpy.zeros(J - b_k.size)])
         k = numpy.arange(1.0, J + 1)

@@ -175,6 +175,8 @@ def amplitudes(tau, *, eps, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, **othe
         return int(modes)
 
     tau = _as_array("amplitudes", "tau", tau)
+    if not numpy.all(numpy.isfinite(tau)):
+        raise ValueError("amplitudes" + "(): tau must be finite")
     a = numpy.atleast_1d(numpy.asarray(a, dtype=float))
     b = numpy.atleast_1d(numpy.asarray(b, dtype=float))
     if a.ndim != 1 or b.ndim != 1:
@@ -229,8 +231,12 @@ def u(x, t, *, eps, v=_REQUIRED, mu=_REQUIRED, l0=_REQUIRED, a, b, modes=None, *
     if numpy.any(numpy.less_equal(eps*t*v + l0, (1/10)*l0)):
         raise ValueError("u" + "(): " + 'the retracting cable has become shorter than l0/10 (l(t) = l0 + eps*v*t must stay positive and of order one); the approximation does not hold there')
     theta = x * (numpy.pi / ell)
-    if theta.size and (numpy.min(theta) < -1e-12 * numpy.pi or numpy.max(theta) > numpy.pi * (1 + 1e-12)):
-        raise ValueError("u" + "(): x must lie in the domain 0 <= x <= l(t)")
+    if theta.size:
+        lo, hi = numpy.min(theta), numpy.max(theta)
+        if not (numpy.isfinite(lo + hi) and numpy.all(numpy.isfinite(tc))):
+            raise ValueError("u" + "(): x and t must be finite")
+        if lo < -1e-12 * numpy.pi or hi > numpy.pi * (1 + 1e-12):
+            raise ValueError("u" + "(): x must lie in the domain 0 <= x <= l(t)")
     tensor = None
     if all(numpy.ndim(_p) == 0 for _p in (v, mu, l0, )):
         if t.ndim == 2 and t.size >= 4096:

@@ -173,3 +173,18 @@ def test_analysis_is_shared_and_derive_is_repeatable():
     first, second = problem.derive(), problem.derive()
     assert [s.title for s in first.derivation] == [s.title for s in second.derivation]
     assert len(problem.analyse().log) < len(first.derivation)
+
+
+@pytest.mark.parametrize("module, params, length", CASES, ids=["linear", "harmonic"])
+def test_non_finite_times_and_empty_data(module, params, length):
+    # a NaN time used to empty the mode selection silently (every other point then came out 0)
+    with pytest.raises(ValueError, match="x and t must be finite"):
+        module.u([0.3, 0.3], [np.nan, 10.0], eps=EPS, a=A32, b=B32, **params)
+    with pytest.raises(ValueError, match="x and t must be finite"):
+        module.u([np.inf, 0.3], [1.0, 10.0], eps=EPS, a=A32, b=B32, **params)
+    with pytest.raises(ValueError, match="tau must be finite"):
+        module.amplitudes([0.1, np.nan], eps=EPS, a=A32, b=B32, **params)
+    t = np.linspace(0, 1 / EPS, 7)
+    for modes in (None, 8):
+        u = module.u(0.5 * length(t), t, eps=EPS, a=[], b=[], modes=modes, **params)
+        assert u.shape == t.shape and np.all(u == 0)

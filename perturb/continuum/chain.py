@@ -270,6 +270,12 @@ class ChainSolution:
         q0, _ = _exp_rate(self.q, self.tau, k, "q")
         assert sp.simplify(sp.gammasimp(ptil - p0)) == 0
         assert sp.simplify(sp.gammasimp(qtil - q0)) == 0 or sp.simplify(q0.subs(k, 1)) == 0
+        if self.mode_sum:
+            # (v) the closed mode sum: d/dz S_0(Phi(z)) = S_0'(Phi) det/(Cz + D)^2 with det = 1 (checked above)
+            # equals F(Phi(z), 0) (Cz + D)^-nu exactly when nu = 2, and sum_k c_k B_k z^k = int F needs k c_k = 1
+            dphi = sp.diff((A * z + B) / (C * z + D), z) - det / (C * z + D) ** 2
+            assert sp.simplify(dphi) == 0 and sp.simplify(self.nu - 2) == 0
+            assert sp.simplify(sp.gammasimp(k * self.scale)) == 1
         return True
 
 
