@@ -321,7 +321,7 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
         def _turn(taus, K, sign):
             return numpy.exp(sign * 1j * (_p * numpy.arange(1, K + 1)[:, None] + _q) * taus[None, :])
 
-        table = None
+        table, K0 = None, K
         n = 17
         if vals.size > 4 * n and vals[-1] > vals[0]:
             lo, hi = vals[0], vals[-1]
@@ -358,8 +358,8 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
                     W /= numpy.sum(W, axis=1, keepdims=True)
                     table[:, block] = values @ W.T
                 table *= _turn(vals, K, 1)
-        if table is None:
-            table = _direct(vals, K)
+        if table is None:   # one FFT per tau (K None: the mode count from all of them)
+            table = _direct(vals, K0)
             K = table.shape[0]
         out = numpy.full((K, flat.size), numpy.nan, dtype=complex)
         out[:, good] = table[:, inv]
