@@ -305,7 +305,8 @@ def slow_flow(tau, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.
         W = w / numpy.where(hit, 1.0, d)
         rows = numpy.any(hit, axis=1)
         W[rows] = hit[rows]
-        out[:, done:stop] = Y @ (W / numpy.sum(W, axis=1, keepdims=True)).T
+        W /= numpy.sum(W, axis=1, keepdims=True)
+        out[:, done:stop] = Y @ W.T
         done, a, y, h = stop, a + h, Y[:, -1], 2 * h
     index = numpy.searchsorted(grid, tau.ravel())
     return out[:, index].reshape((len(y0),) + tau.shape)

@@ -245,10 +245,12 @@ def slow_flow(tau, *, eps, delta_1=1.0, delta_2=0.0, a0=1.0, beta0=0.3, **other)
     s = tau.ravel()
     lt = lam * s
     with numpy.errstate(invalid="ignore", divide="ignore"):
-        S = numpy.where(numpy.abs(lt) < 1e-8, s + 0j, numpy.sinh(lt) / (lam if lam != 0 else 1.0)).real
-    C = numpy.cosh(lt).real
-    N = M - h * numpy.eye(2)
-    out = numpy.exp(h * s) * (C * y0[:, None] + S * (N @ y0)[:, None])
+        S = numpy.where(numpy.abs(lt) < 1e-8, s + 0j, numpy.sinh(lt) / numpy.where(lam == 0, 1, lam))
+    ch = numpy.cosh(lt)
+    mA, mB = ch + S * (M[0, 0] - h), S * (M[0, 1]) + 0 * lt
+    mC, mD = S * (M[1, 0]) + 0 * lt, ch + S * (M[1, 1] - h)
+    grow = numpy.exp(h * s)
+    out = numpy.stack([grow * (mA * y0[0] + mB * y0[1]).real, grow * (mC * y0[0] + mD * y0[1]).real])
     return out.reshape((2,) + tau.shape)
 
 

@@ -238,10 +238,11 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
         good = numpy.isfinite(flat)
         sv = numpy.where(good, flat, 0.0)
         lt = _lam * sv
-        S = numpy.where(numpy.abs(lt) < 1e-8, sv + 0j, numpy.sinh(lt) / numpy.where(_lam == 0, 1, _lam))
+        with numpy.errstate(invalid="ignore", divide="ignore"):
+            S = numpy.where(numpy.abs(lt) < 1e-8, sv + 0j, numpy.sinh(lt) / numpy.where(_lam == 0, 1, _lam))
         ch = numpy.cosh(lt)
-        mA, mB = ch + S * _gen[0, 0], S * _gen[0, 1]
-        mC, mD = S * _gen[1, 0], ch + S * _gen[1, 1]
+        mA, mB = ch + S * (_gen[0, 0]), S * (_gen[0, 1]) + 0 * lt
+        mC, mD = S * (_gen[1, 0]) + 0 * lt, ch + S * (_gen[1, 1])
         with numpy.errstate(divide="ignore", invalid="ignore"):
             R = numpy.where(mC == 0, numpy.inf, numpy.abs(mD / numpy.where(mC == 0, 1, mC)))
             rho = numpy.where(R > 1.0 + 1e-12, 1.0, R / 1.1)
@@ -350,7 +351,7 @@ def amplitudes(tau, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, a, b,
                 s = 1 - 2 * (vals - lo) / (hi - lo)
                 table = numpy.empty((K, vals.size), dtype=complex)
                 for block in numpy.array_split(numpy.arange(vals.size), max(1, vals.size * n // (1 << 16))):
-                    d = s[block, None] - x[None, :]
+                    d = (s[block])[:, None] - x[None, :]
                     hit = d == 0
                     W = w / numpy.where(hit, 1.0, d)
                     rows = numpy.any(hit, axis=1)
@@ -506,8 +507,8 @@ def u(x, t, *, eps, beta=_REQUIRED, mu=_REQUIRED, delta=_REQUIRED, gamma=0.0, a,
         with numpy.errstate(invalid="ignore", divide="ignore"):
             S = numpy.where(numpy.abs(lt) < 1e-8, tau + 0j, numpy.sinh(lt) / numpy.where(lam == 0, 1, lam))
         ch = numpy.cosh(lt)
-        mA, mB = ch + S * ((1/2)*1j*(-delta - 1/4*numpy.pi*mu)), S * ((1/2)*numpy.pi*beta) + 0 * tau
-        mC, mD = S * ((1/2)*numpy.pi*beta) + 0 * tau, ch + S * (-1/2*1j*(-delta - 1/4*numpy.pi*mu))
+        mA, mB = ch + S * ((1/2)*1j*(-delta - 1/4*numpy.pi*mu)), S * ((1/2)*numpy.pi*beta) + 0 * lt
+        mC, mD = S * ((1/2)*numpy.pi*beta) + 0 * lt, ch + S * (-1/2*1j*(-delta - 1/4*numpy.pi*mu))
 
         def _rate(t):
             return numpy.pi*t + 0 * t
