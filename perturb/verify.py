@@ -13,6 +13,35 @@ and passes when
   reference error cannot be what the sweep measures.
 
 :func:`check` runs one derivation end to end (sweep, table, figures) for ``perturb check``.
+
+Stored verification records (``perturb check NAME --record``)
+-----------------------------------------------------------------
+
+A :class:`Record` is the result of one sweep, tagged with what it verified, stored as deterministic
+text next to the generated files, ``generated/NAME_verification.json`` (:func:`record_path`):
+
+* ``save_record(record, root) -> Path`` writes it (JSON, sorted keys, two-space indent, ``\n`` line
+  ends; floats rounded to 7 significant digits when the Record is made, so ``save(load(save(r)))`` is
+  byte-identical);
+* ``load_record(name, root) -> Record | None`` reads it back (None when there is no file; a file that
+  is not a record raises :class:`~perturb.errors.SpecError` naming it);
+* ``current_record(name, root, sha256, order) -> Record | None`` the record only when it is current:
+  its ``sha256`` equals the spec's (``perturb.registry.sha256(name, root)``, the hash in the generated
+  header) **and** its ``order`` equals the order the appendix states; otherwise None, and the
+  appendix must say plainly that no current verification record exists;
+* ``record_status(record, sha256, order) -> str``: ``"current"``, or why not (``"missing"``, ``"stale:
+  spec changed"``, ``"stale: order 1, derived order 2"``) — the words ``regen --check`` prints.
+
+Fields of :class:`Record` (all plain Python values; fields may be added later with defaults, never
+renamed): ``name``, ``sha256`` (of ``derivations/NAME.py``), ``order`` (checked order N),
+``expected`` (expected slope, = N), ``band`` (lo, hi), ``slope`` and ``intercept`` of the fit
+``log error = slope log ε + intercept``, ``ok`` (the verdict), ``tmax`` (t in [0, tmax/ε]; None when
+the spec did not say), ``ref_factor`` (reference converged when ``ref_change < ref_factor * error``),
+``version`` (perturb's), ``rows`` — one :class:`RecordRow` per ε in sweep order with ``eps``,
+``error`` (max |approximation − reference|), ``ratio`` (error/ε^expected), ``ref_change`` (the
+reference's own change under refinement), ``converged`` and ``resolution`` (text).  Convenience:
+``record.eps``, ``record.errors`` (tuples in row order), ``record.failures`` (why not ok).
+Wall times are not stored: re-running the same check rewrites the same bytes.
 """
 
 from __future__ import annotations
@@ -27,6 +56,7 @@ from typing import Any, TextIO
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import __version__
 from .errors import SpecError
 
 REF_FACTOR = 0.1
@@ -375,16 +405,200 @@ def check(
     return sweep
 
 
+
+# --- stored verification records ---------------------------------------------------------------------
+
+RECORD_SUFFIX = "_verification.json"
+RECORD_FORMAT = 1
+"""Format number written into each record file (bumped only on an incompatible change)."""
+
+
+def _q(x: float) -> float:
+    """``x`` rounded to 7 significant digits (so a record's text is stable under load/save)."""
+    x = float(x)
+    return float(f"{x:.6e}") if np.isfinite(x) else x
+
+
+@dataclass(frozen=True)
+class RecordRow:
+    """One ε of a stored sweep (see the module docstring)."""
+
+    eps: float
+    error: float
+    ratio: float
+    ref_change: float
+    converged: bool
+    resolution: str
+
+
+@dataclass(frozen=True)
+class Record:
+    """A stored ε-sweep tagged with the spec hash and order it verified (see the module docstring)."""
+
+    name: str
+    sha256: str
+    order: int
+    expected: float
+    band: tuple[float, float]
+    slope: float
+    intercept: float
+    ok: bool
+    tmax: float | None
+    rows: tuple[RecordRow, ...]
+    ref_factor: float = REF_FACTOR
+    version: str = __version__
+
+    @property
+    def eps(self) -> tuple[float, ...]:
+        return tuple(r.eps for r in self.rows)
+
+    @property
+    def errors(self) -> tuple[float, ...]:
+        return tuple(r.error for r in self.rows)
+
+    @property
+    def failures(self) -> list[str]:
+        """Why the recorded sweep failed (empty when ``ok``)."""
+        out = []
+        if not (self.band[0] <= self.slope <= self.band[1]):
+            out.append(f"fitted slope {self.slope:.3f} outside [{self.band[0]:g}, {self.band[1]:g}]")
+        out += [f"eps={r.eps:g}: reference not converged" for r in self.rows if not r.converged]
+        return out
+
+    def to_json(self) -> str:
+        """The record file's text (deterministic: sorted keys, fixed layout, trailing newline)."""
+        import json
+
+        data = {
+            "format": RECORD_FORMAT,
+            "name": self.name,
+            "sha256": self.sha256,
+            "order": self.order,
+            "expected": self.expected,
+            "band": list(self.band),
+            "slope": self.slope,
+            "intercept": self.intercept,
+            "ok": self.ok,
+            "tmax": self.tmax,
+            "ref_factor": self.ref_factor,
+            "version": self.version,
+            "rows": [
+                {"eps": r.eps, "error": r.error, "ratio": r.ratio, "ref_change": r.ref_change,
+                 "converged": r.converged, "resolution": r.resolution}
+                for r in self.rows
+            ],
+        }
+        return json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str, *, where: str = "record") -> Record:
+        """Parse :meth:`to_json` output; anything else raises SpecError naming ``where``."""
+        import json
+
+        try:
+            d = json.loads(text)
+            if d.get("format") != RECORD_FORMAT:
+                raise ValueError(f"format {d.get('format')!r}, expected {RECORD_FORMAT}")
+            rows = tuple(
+                RecordRow(float(r["eps"]), float(r["error"]), float(r["ratio"]),
+                          float(r["ref_change"]), bool(r["converged"]), str(r["resolution"]))
+                for r in d["rows"]
+            )
+            return cls(
+                name=str(d["name"]), sha256=str(d["sha256"]), order=int(d["order"]),
+                expected=float(d["expected"]), band=(float(d["band"][0]), float(d["band"][1])),
+                slope=float(d["slope"]), intercept=float(d["intercept"]), ok=bool(d["ok"]),
+                tmax=None if d["tmax"] is None else float(d["tmax"]), rows=rows,
+                ref_factor=float(d["ref_factor"]), version=str(d["version"]),
+            )
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            raise SpecError(f"not a perturb verification record: {exc}",
+                            hint="delete it and run `perturb check NAME --record`", where=where) from None
+
+
+def record_from_sweep(sweep: Sweep, *, name: str, sha256: str, order: int,
+                      tmax: float | None = None) -> Record:
+    """The :class:`Record` of ``sweep`` for derivation ``name`` (spec hash ``sha256``, checked ``order``)."""
+    p = sweep.expected
+    rows = tuple(
+        RecordRow(_q(s.eps), _q(s.error), _q(s.error / s.eps**p), _q(s.ref_change), s.converged,
+                  str(s.resolution))
+        for s in sweep.samples
+    )
+    return Record(name=name, sha256=sha256, order=int(order), expected=_q(p),
+                  band=(_q(sweep.band[0]), _q(sweep.band[1])), slope=_q(sweep.slope),
+                  intercept=_q(sweep.intercept), ok=bool(sweep.ok),
+                  tmax=None if tmax is None else _q(tmax), rows=rows)
+
+
+def record_path(name: str, root: str | Path) -> Path:
+    """``root/generated/NAME_verification.json``."""
+    return Path(root) / "generated" / f"{name}{RECORD_SUFFIX}"
+
+
+def save_record(record: Record, root: str | Path) -> Path:
+    """Write ``record`` to :func:`record_path` atomically (temporary file + ``os.replace``)."""
+    import os
+    import tempfile
+
+    path = record_path(record.name, root)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(record.to_json().encode("utf-8"))
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_record(name: str, root: str | Path) -> Record | None:
+    """The stored record of ``name``, or None when there is none."""
+    path = record_path(name, root)
+    if not path.is_file():
+        return None
+    return Record.from_json(path.read_text(encoding="utf-8"), where=f"generated/{path.name}")
+
+
+def record_status(record: Record | None, sha256: str, order: int) -> str:
+    """``"current"``, ``"missing"``, ``"stale: spec changed"`` or ``"stale: order M, derived order N"``."""
+    if record is None:
+        return "missing"
+    if record.sha256 != sha256:
+        return "stale: spec changed"
+    if record.order != int(order):
+        return f"stale: order {record.order}, derived order {int(order)}"
+    return "current"
+
+
+def current_record(name: str, root: str | Path, sha256: str, order: int) -> Record | None:
+    """The stored record of ``name`` when it verified this spec (``sha256``) at ``order``, else None."""
+    rec = load_record(name, root)
+    return rec if record_status(rec, sha256, order) == "current" else None
+
+
 __all__ = [
+    "RECORD_SUFFIX",
     "REF_FACTOR",
     "Progress",
+    "Record",
+    "RecordRow",
     "Sample",
     "Sweep",
     "check",
+    "current_record",
     "fit_slope",
     "format_table",
+    "load_record",
     "plot_modal_energy",
     "plot_sweep",
     "plot_traces",
+    "record_from_sweep",
+    "record_path",
+    "record_status",
     "run_sweep",
+    "save_record",
 ]

@@ -138,3 +138,53 @@ def test_ode_reference_refuses_loose_tolerance_and_reports_failure() -> None:
         solve_reference(lambda t, y: -y, [1.0], [0, 1], rtol=1e-6)
     with pytest.raises(ConvergenceError):
         solve_reference(lambda t, y: y**2, [1.0], [0.0, 2.0])  # blows up at t = 1
+
+
+# --- stored verification records -------------------------------------------------------------------
+
+def _record(tmp_path, sha="a" * 64, order=1):
+    from perturb.verify import record_from_sweep
+
+    sweep = run_sweep(_sample, [0.04, 0.02, 0.01], expected=1.0)
+    return record_from_sweep(sweep, name="demo", sha256=sha, order=order, tmax=1.0)
+
+
+def test_record_round_trip_is_byte_identical(tmp_path) -> None:
+    from perturb.verify import load_record, record_path, save_record
+
+    rec = _record(tmp_path)
+    path = save_record(rec, tmp_path)
+    assert path == record_path("demo", tmp_path) == tmp_path / "generated" / "demo_verification.json"
+    text = path.read_bytes()
+    back = load_record("demo", tmp_path)
+    assert back == rec
+    save_record(back, tmp_path)
+    assert path.read_bytes() == text                 # rewriting gives the same bytes
+    assert rec.eps == (0.04, 0.02, 0.01) and rec.ok and rec.order == 1
+    np.testing.assert_allclose(rec.errors, [0.012, 0.006, 0.003])
+    np.testing.assert_allclose([r.ratio for r in rec.rows], [0.3, 0.3, 0.3])
+    assert abs(rec.slope - 1.0) < 1e-6 and rec.band == (0.8, 1.2)
+    assert list(tmp_path.joinpath("generated").iterdir()) == [path]   # no temporary file left
+
+
+def test_record_status_names_missing_stale_and_order(tmp_path) -> None:
+    from perturb.verify import current_record, load_record, record_status, save_record
+
+    assert load_record("demo", tmp_path) is None
+    assert record_status(None, "a" * 64, 1) == "missing"
+    save_record(_record(tmp_path), tmp_path)
+    rec = load_record("demo", tmp_path)
+    assert record_status(rec, "a" * 64, 1) == "current"
+    assert record_status(rec, "b" * 64, 1) == "stale: spec changed"
+    assert record_status(rec, "a" * 64, 2) == "stale: order 1, derived order 2"
+    assert current_record("demo", tmp_path, "a" * 64, 1) == rec
+    assert current_record("demo", tmp_path, "b" * 64, 1) is None
+
+
+def test_a_broken_record_file_is_refused_by_name(tmp_path) -> None:
+    from perturb.verify import load_record
+
+    (tmp_path / "generated").mkdir()
+    (tmp_path / "generated" / "demo_verification.json").write_text("{not json")
+    with pytest.raises(SpecError, match="demo_verification.json"):
+        load_record("demo", tmp_path)
