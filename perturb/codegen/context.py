@@ -2,7 +2,7 @@
 :class:`ModuleContext` (the module), plus small helpers for literals and docstrings.
 
 A macro (``perturb/templates/*.j2`` or ``perturb/<engine>/templates/*.j2``) is called with one
-:class:`FunctionContext` ``f`` and may use: ``f.block`` (the IR block; ``f.block["key"]``), ``f.name``,
+:class:`FunctionContext` ``f`` and may use: ``f.block`` (the typed IR block, :mod:`perturb.ir.blocks`), ``f.name``,
 ``f.args`` (positional names), ``f.params`` (the :class:`~perturb.ir.Param` records the function takes),
 ``f.signature(leading=None, params=None)``, ``f.check_lines(scalar_params=False)``,
 ``f.broadcast_lines()``, ``f.time_lines()``, ``f.shape_line()``, ``f.bind(symbol, pyname)``,
@@ -154,7 +154,7 @@ class FunctionContext:
 
     def time_lines(self) -> list[str]:
         """Warn when the time argument leaves [0, validity_time]."""
-        tname = self.block.get("time", "t" if "t" in self.args else None)
+        tname = self.block.time_argument()
         if tname is None:
             return []
         return [f"_check_time({self.name!r}, {tname}, {self.print(self.module.ir.validity_time)})"]
@@ -203,26 +203,18 @@ class FunctionContext:
 
     def call_summary(self) -> str:
         """``name(t, *, eps, ...)`` for the module docstring."""
-        lead = ["tau"] if self.block.macro == "ode" or (not self.args and "tau" in dict(self.block.data)) \
-            else list(self.args)
-        return f"{self.name}({', '.join([*lead, '*', 'eps', '...'])})"
+        return f"{self.name}({', '.join([*self.block.call_arguments(), '*', 'eps', '...'])})"
 
     def summary_lines(self) -> list[str]:
-        """Formula lines of this function for the module docstring (core blocks; empty otherwise)."""
-        b = self.block
-        if b.macro == "ode":
-            return self.formula_lines(self.rate_names(), b["rhs"], indent="    ")
-        if b.macro in ("expr", "composite") and b.get("outputs") is not None:
-            outs = list(b["outputs"])
-            names = list(b.get("output_names", ())) or ["result"] * len(outs)
-            return self.formula_lines(names, outs, indent="    ")
-        return []
+        """Formula lines of this function for the module docstring (the block's :meth:`formulas`)."""
+        pairs = self.block.formulas()
+        return self.formula_lines([n for n, _ in pairs], [e for _, e in pairs], indent="    ")
 
     def states_line(self) -> str:
         """``_states = source(_full(tau_expr, _shape), eps=eps, p=p, ...)`` of a composite block."""
-        source = self.block["source"]
+        source = self.block.source
         kw = "".join(f", {p.name}={p.name}" for p in self.module_source_params(source))
-        return f"_states = {source}(_full({self.print(self.block['tau_expr'])}, _shape), eps=eps{kw})"
+        return f"_states = {source}(_full({self.print(self.block.tau_expr)}, _shape), eps=eps{kw})"
 
     def line(self, code: str, indent: str = "    ") -> str:
         """``code`` (an expression line, no string literals) wrapped to 100 columns at ``indent``."""
@@ -230,7 +222,7 @@ class FunctionContext:
 
     def rate_names(self) -> list[str]:
         """``["dr/dtau", ...]`` for an ode block's docstring."""
-        return [f"d{s}/d{self.block['tau']}" for s in self.block["states"]]
+        return list(self.block.rate_names())
 
     def shape_line(self) -> str:
         """``_shape = numpy.broadcast_shapes(...)`` of the args and params."""
@@ -266,6 +258,8 @@ class ModuleContext:
 
     def text(self, expr: Any, extra: dict | None = None) -> str:
         """Plain-text formula with symbols renamed to their Python keywords (``epsilon`` → ``eps``)."""
+        if isinstance(expr, sp.MatrixBase):
+            return str(sp.Matrix(expr))  # Matrix([[...]]), as wave 1 printed it
         if not isinstance(expr, sp.Basic):
             return str(expr)
         names = {**self.param_names(), **(extra or {})}

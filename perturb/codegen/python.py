@@ -18,12 +18,11 @@ from typing import Any
 import jinja2
 
 from .. import __version__
-from ..ir import Block, ModuleIR
+from ..ir import ExprBlock, ModuleIR
 from .context import (
     FunctionContext,
     ModuleContext,
     _check_identifier,
-    _flatten,
     _wrap,
     docstring_text,
     pyliteral,
@@ -65,36 +64,28 @@ def find_macro(name: str) -> Any:
 
 
 def make_contexts(mod: ModuleContext) -> list[FunctionContext]:
-    """One :class:`FunctionContext` per block, with the parameters each function takes."""
+    """One :class:`FunctionContext` per block, with the parameters each function takes.
+
+    Everything is asked of the block (:class:`~perturb.ir.Block`): its arguments, the expressions whose
+    symbols are parameters, the symbols it binds, the earlier blocks it calls, its time argument."""
     ir = mod.ir
     base = mod.param_names()
     contexts = mod.contexts
     for block in ir.blocks:
         _check_identifier(block.name, "function")
         names = dict(base)
-        args = [(_check_identifier(n, "argument"), s) for n, s in block.get("args", ())]
+        args = [(_check_identifier(n, "argument"), s) for n, s in block.arguments]
         for n, s in args:
             names[s] = n
-        argsyms = {s for _, s in args}
-        if block.macro == "ode":
-            exprs = list(block["rhs"]) + list(block["initial"])
-            exclude = set(block["states"]) | {block["tau"]}
-            params = mod.params_of(exprs, exclude)
-        elif block.macro == "composite":
-            source = contexts.get(block["source"])
-            if source is None:
-                raise CodegenError(f"composite block {block.name!r}: source {block['source']!r} must be an "
-                                   "earlier ode block")
-            exprs = _flatten(block["outputs"]) + [block["tau_expr"]]
-            own = mod.params_of(exprs, argsyms | set(block["states"]))
-            params = [p for p in ir.params if p in own or p in source.params]
-        else:
-            exprs = _flatten(block.get("outputs", ())) + list(block.get("extra_exprs", ()))
-            exclude = argsyms | set(block.get("locals", ()))
-            params = mod.params_of(exprs, exclude)
+        own = mod.params_of(list(block.parameter_exprs()), set(block.bound_symbols()) | {s for _, s in args})
+        inherited = set()
+        for src in block.sources():
+            if src not in contexts:
+                raise CodegenError(f"block {block.name!r}: source {src!r} must be an earlier block")
+            inherited |= set(contexts[src].params)
+        params = [p for p in ir.params if p in own or p in inherited]
         fc = FunctionContext(mod, block, [n for n, _ in args], params, names)
-        tname = block.get("time", "t" if "t" in fc.args else None)
-        if tname is not None:
+        if block.time_argument() is not None:
             vt = [p for p in mod.params_of([ir.validity_time], set()) if p not in fc.params]
             fc.params = [p for p in ir.params if p in fc.params or p in vt]
         contexts[block.name] = fc
@@ -114,9 +105,10 @@ def render_module(ir: ModuleIR, *, source: str, sha256: str) -> str:
         macro = find_macro(fc.block.macro)
         functions.append(macro(fc).strip("\n"))
     vt_params = mod.params_of([ir.validity_time], set())
-    vt_ctx = FunctionContext(mod, Block.make("expr", "validity_time", ""), [], vt_params, mod.param_names())
+    vt_ctx = FunctionContext(mod, ExprBlock("validity_time", "", outputs=(ir.validity_time,)), [], vt_params, mod.param_names())
     text = environment().get_template("module.py.j2").render(
         mod=mod, ir=ir, functions=functions, contexts=contexts, vt=vt_ctx,
+        stdlib=sorted({m for fc in contexts for m in fc.block.stdlib if m != "warnings"}),
         constants=[(n, pyliteral(v)) for n, v in ir.constants],
         wrap=_wrap, sstr=mod.text, doc=docstring_text, version=__version__,
     )
