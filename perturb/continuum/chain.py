@@ -374,7 +374,7 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
     log.add("Characteristics",
             r"Along $dw/d\tau = a(w)$ (a Riccati equation, linearised by $w = X/Y$) the solution is transported; "
             r"the flow is the Möbius map $\Phi_\tau(z) = (Az+B)/(Cz+D)$ with $[[A,B],[C,D]] = e^{\tau N}$:",
-            sp.Eq(sp.Derivative(w, tau), a.subs(z, w)), sp.Eq(sp.Symbol("N"), N),
+            sp.Eq(sp.Derivative(w, tau), a.subs(z, w)), sp.Eq(sp.Symbol("N"), N, evaluate=False),
             sp.Eq(sp.Symbol(r"\lambda^{2}"), lam2),
             sp.Eq(F(z, tau), sp.exp(kappa * tau) * (sp.Symbol("C") * z + sp.Symbol("D")) ** (-nu)
                   * F((sp.Symbol("A") * z + sp.Symbol("B")) / (sp.Symbol("C") * z + sp.Symbol("D")), 0)))

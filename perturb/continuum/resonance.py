@@ -65,7 +65,7 @@ class Resonances:
             text += "; low modes also by conjugate amplitudes: " + ", ".join(
                 f"mode {k} by the conjugate of mode {n}" for k, n in self.conjugate)
         if self.infinite_chain:
-            text += ". Every mode couples to its neighbours: the amplitude equations form an INFINITE chain"
+            text += ". Every mode couples to its neighbours: the amplitude equations form an infinite chain"
         return text
 
 

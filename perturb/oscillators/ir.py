@@ -279,7 +279,9 @@ def build_ir(res) -> ModuleIR:
     _modulation_blocks(c)
     _steady_blocks(c)
     summary = f"{spec.title or spec.name}: multiple scales to order {N}; " + (
-        "closed-form amplitudes" if cf is not None else "slow flow integrated numerically")
+        "closed-form amplitudes" if cf is not None else "slow flow solved in closed form, linear with constant "
+        "coefficients" if any(b.name == "slow_flow" and b.get("matrix") for b in c.blocks)
+        else "slow flow integrated numerically")
     validity = sp.Float(spec.tmax) / eps if spec.tmax != 1 else 1 / eps
     return ModuleIR(name=spec.name, title=spec.title or spec.name, kind="oscillator", eps=eps,
                     params=tuple(params), blocks=tuple(c.blocks), derivation=res.log, validity_time=validity,
