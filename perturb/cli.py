@@ -5,12 +5,27 @@ Commands (``perturb COMMAND --help`` for each):
 * ``perturb list`` — the derivations, their generated files and whether those match the spec's hash;
 * ``perturb derive NAME... [--order N] [--show] [--out DIR]`` — derive and summarise (write to DIR);
 * ``perturb regen [NAME...] [--check] [--jobs N]`` — derive and (re)write ``generated/`` atomically, or
-  with ``--check`` only compare (exit 1 naming each stale, missing or extra file);
+  with ``--check`` only compare (exit 1 naming each stale, missing, extra or stray temporary file);
+  every spec is loaded before any derivation starts, and each result is reported as it completes;
 * ``perturb latex NAME [--pdf]`` — write the appendix ``generated/NAME.tex`` (+ ``NAME_body.tex``) and
-  compile it with pdflatex into ``out/NAME/``;
-* ``perturb check NAME [--eps ...] [--tmax T] [--order N] [--out DIR]`` — ε-sweep against the numerical
-  solve of the full problem; table, figures, exit 1 when the fitted slope is outside its band;
+  compile it into ``out/NAME/`` (latexmk when installed, else pdflatex rerun until its .aux/.out/.toc
+  settle, at most 4 runs);
+* ``perturb check NAME [--eps ...] [--tmax T] [--order N] [--out DIR] [--record] [--rederive]`` —
+  ε-sweep against the numerical solve of the full problem; table, figures, exit 1 when the fitted slope
+  is outside its band.  It imports the committed ``generated/NAME.py`` when that file's header hash
+  matches the spec (and its ORDER the requested order), and re-derives only when it is stale (saying
+  so).  ``--record`` stores the result as ``generated/NAME_verification.json``
+  (:class:`perturb.verify.Record`, tagged with the spec hash and order);
 * ``perturb sweep NAME --grid P=LO:HI:N ... --eps E [--scheduler ADDR]`` — parameter map on dask.
+
+The project root is ``--root``, or else the nearest ancestor of the working directory that contains
+``derivations/``; outside a project every command refuses (exit 2) rather than operate on the clone
+perturb happens to be installed from.
+
+Verification records and ``regen --check``: a record whose spec hash or order no longer matches, or
+whose derivation is gone, is reported (``stale record: generated/NAME_verification.json (...)``) but
+does not change the exit code: regen cannot refresh a record (that takes the numerical solves of
+``perturb check NAME --record``), and the appendix states plainly that no current record exists.
 
 Exit codes: 0 success; 1 stale ``generated/``, failed check or missing tool; 2 bad spec or usage (one
 line, no traceback); 3 internal error (``--traceback`` shows it).
@@ -20,7 +35,11 @@ from __future__ import annotations
 
 import argparse
 import ast
+import hashlib
+import importlib
+import importlib.machinery
 import importlib.util
+import math
 import shutil
 import subprocess
 import sys
@@ -32,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__, registry
-from .errors import PerturbError
+from .errors import PerturbError, SpecError
 
 EXIT_OK, EXIT_FAIL, EXIT_SPEC, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -132,6 +151,8 @@ def cmd_regen(args: argparse.Namespace, root: Path) -> int:
         problems = compare(gen, files, full=full)
         for status, name in problems:
             print(f"{status}: generated/{name}")
+        for line in _record_notes(root, built, full):
+            print(line)
         if problems:
             print(f"generated/ is not current ({len(problems)} file(s)); run `perturb regen`", file=sys.stderr)
             return EXIT_FAIL
@@ -145,10 +166,32 @@ def cmd_regen(args: argparse.Namespace, root: Path) -> int:
     print(_table(rows, ["name", "order", "seconds", "files changed", "functions"]))
     for action, name in actions:
         if action == "removed":
-            print(f"removed stale generated/{name}")
+            what = "stray temporary file" if name.startswith(".") else "stale"
+            print(f"removed {what} generated/{name}")
+    for line in _record_notes(root, built, full):
+        print(line)
     print(f"regenerated {len(built)} derivation(s) in {time.perf_counter() - start:.1f} s; "
           f"{len(actions)} file(s) changed")
     return EXIT_OK
+
+
+def _record_notes(root: Path, built: list, full: bool) -> list[str]:
+    """One line per verification record that is not current (stale hash or order, or orphaned)."""
+    from .verify import RECORD_SUFFIX, load_record, record_path, record_status
+
+    lines = []
+    for b in built:
+        status = record_status(load_record(b.name, root), registry.sha256(b.name, root), b.order)
+        if status.startswith("stale"):
+            lines.append(f"stale record: generated/{record_path(b.name, root).name} ({status[7:]}); "
+                         f"run `perturb check {b.name} --record`")
+    if full:
+        known = set(registry.names(root))
+        for path in sorted((root / "generated").glob(f"*{RECORD_SUFFIX}")):
+            name = path.name[: -len(RECORD_SUFFIX)]
+            if name not in known:
+                lines.append(f"stale record: generated/{path.name} (no derivation {name!r}); delete it")
+    return lines
 
 
 def cmd_derive(args: argparse.Namespace, root: Path) -> int:
@@ -191,53 +234,177 @@ def cmd_latex(args: argparse.Namespace, root: Path) -> int:
     return compile_pdf(root, args.name)
 
 
+LATEX_MAX_RUNS = 4
+"""pdflatex is rerun while its auxiliary files (.aux, .out, .toc) change, at most this often."""
+
+
+def _aux_state(outdir: Path, name: str) -> dict[str, str]:
+    return {ext: hashlib.sha256((outdir / f"{name}{ext}").read_bytes()).hexdigest()
+            for ext in (".aux", ".out", ".toc") if (outdir / f"{name}{ext}").is_file()}
+
+
 def compile_pdf(root: Path, name: str) -> int:
-    """pdflatex generated/NAME.tex into out/NAME/ (run from the root, so figure paths resolve)."""
+    """Compile generated/NAME.tex into out/NAME/ (run from the root, so figure paths resolve).
+
+    With latexmk installed, ``latexmk -pdf`` decides how often to run pdflatex.  Otherwise pdflatex is
+    run, and rerun while the .aux/.out/.toc it writes change (cross references, the PDF outline), at
+    most :data:`LATEX_MAX_RUNS` times.
+    """
+    tex = str(Path("generated") / f"{name}.tex")
     exe = shutil.which("pdflatex")
     if exe is None:
         _err("pdflatex not found; install a LaTeX engine (Debian: apt-get install texlive-latex-base "
-             "texlive-latex-recommended lmodern) or compile generated/{name}.tex yourself")
+             f"texlive-latex-recommended lmodern) or compile generated/{name}.tex yourself")
         return EXIT_FAIL
     outdir = root / "out" / name
     outdir.mkdir(parents=True, exist_ok=True)
-    cmd = [exe, "-interaction=nonstopmode", "-halt-on-error", f"-output-directory={outdir}",
-           str(Path("generated") / f"{name}.tex")]
-    proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, errors="replace", check=False)
-    if proc.returncode != 0:
-        errors = [line for line in proc.stdout.splitlines() if line.startswith("!")]
-        _err(f"pdflatex failed on generated/{name}.tex: {errors[0] if errors else 'see ' + str(outdir / (name + '.log'))}")
-        return EXIT_FAIL
-    print(f"wrote {outdir.relative_to(root) / (name + '.pdf')}")
+    flags = ["-interaction=nonstopmode", "-halt-on-error", f"-output-directory={outdir}"]
+    latexmk = shutil.which("latexmk")
+    if latexmk is not None:
+        runs = [[latexmk, "-pdf", f"-pdflatex={exe}", "-silent", *flags, tex]]
+    else:
+        runs = [[exe, *flags, tex]] * LATEX_MAX_RUNS
+    count = 0
+    for cmd in runs:
+        before = _aux_state(outdir, name)
+        proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, errors="replace", check=False)
+        count += 1
+        if proc.returncode != 0:
+            errors = [line for line in proc.stdout.splitlines() if line.startswith("!")]
+            where = errors[0] if errors else "see " + str(outdir / (name + ".log"))
+            _err(f"{Path(cmd[0]).name} failed on generated/{name}.tex: {where}")
+            return EXIT_FAIL
+        if latexmk is None and _aux_state(outdir, name) == before:
+            break
+    else:
+        if latexmk is None:
+            print(f"warning: the .aux/.out files of {name} still changed after {count} pdflatex runs; "
+                  "cross references or the outline may be stale", file=sys.stderr)
+    how = "latexmk" if latexmk is not None else f"pdflatex, {count} run{'s' if count > 1 else ''}"
+    print(f"wrote {outdir.relative_to(root) / (name + '.pdf')} ({how})")
     return EXIT_OK
 
 
-def load_evaluator(root: Path, name: str, files: dict[str, bytes] | None = None):
-    """Import generated/NAME.py; when it is stale (differs from ``files``) import a fresh copy instead."""
+def import_generated(gen_dir: Path, name: str):
+    """Import ``gen_dir/NAME.py`` as a submodule of a package at ``gen_dir`` (so that a generated module
+    may import siblings such as ``generated/_runtime`` relatively); the package gets a private name
+    derived from the directory, so a fresh build never shadows the committed ``generated``."""
+    pkg = "_perturb_generated_" + hashlib.sha256(str(gen_dir.resolve()).encode()).hexdigest()[:12]
+    init = gen_dir / "__init__.py"
+    if pkg not in sys.modules:
+        if init.is_file():
+            spec = importlib.util.spec_from_file_location(pkg, init, submodule_search_locations=[str(gen_dir)])
+        else:
+            spec = importlib.machinery.ModuleSpec(pkg, None, is_package=True)
+            spec.submodule_search_locations = [str(gen_dir)]
+        package = importlib.util.module_from_spec(spec)
+        sys.modules[pkg] = package
+        if spec.loader is not None:
+            spec.loader.exec_module(package)
+    sys.modules.pop(f"{pkg}.{name}", None)  # the file may have changed since an earlier import
+    return importlib.import_module(f"{pkg}.{name}")
+
+
+def generated_status(root: Path, name: str, order: int | None = None) -> str:
+    """``"current"`` when generated/NAME.py carries the spec's hash (and ``order``, if given), else why not."""
     path = root / "generated" / f"{name}.py"
+    if not path.is_file():
+        return "missing"
+    if _header_hash(path) != registry.sha256(name, root):
+        return "stale (the spec changed)"
+    have = _module_facts(path).get("ORDER")
+    if order is not None and have != order:
+        return f"of order {have}, not {order}"
+    return "current"
+
+
+def load_evaluator(root: Path, name: str, files: dict[str, bytes] | None = None):
+    """Import generated/NAME.py; when it differs from a fresh build ``files``, import that build instead."""
+    gen = root / "generated"
     fresh = files.get(f"{name}.py") if files else None
-    if fresh is not None and (not path.is_file() or path.read_bytes() != fresh):
-        print(f"note: generated/{name}.py is missing or differs from this build (stale, or another --order); "
-              "using the fresh build", file=sys.stderr)
-        tmp = Path(tempfile.mkdtemp(prefix="perturb-")) / f"{name}.py"
-        tmp.write_bytes(fresh)
-        path = tmp
-    spec = importlib.util.spec_from_file_location(f"generated.{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    if fresh is not None and (not (gen / f"{name}.py").is_file() or (gen / f"{name}.py").read_bytes() != fresh):
+        gen = Path(tempfile.mkdtemp(prefix="perturb-")) / "generated"
+        gen.mkdir()
+        for fname, data in files.items():
+            (gen / fname).parent.mkdir(parents=True, exist_ok=True)
+            (gen / fname).write_bytes(data)
+    return import_generated(gen, name)
+
+
+def evaluator_for_check(args: argparse.Namespace, root: Path, name: str, order: int | None):
+    """The evaluator ``perturb check`` verifies: the committed generated/NAME.py when it is current
+    for this spec and order (no derivation), else a fresh build (saying why)."""
+    status = generated_status(root, name, order)
+    if status == "current" and not getattr(args, "rederive", False):
+        print(f"using generated/{name}.py (spec hash current; not re-derived)", file=sys.stderr)
+        return import_generated(root / "generated", name)
+    why = "--rederive" if status == "current" else f"generated/{name}.py is {status}"
+    print(f"re-deriving {name}: {why}", file=sys.stderr)
+    files, _ = _build(args, root, [name], order=order)
+    return load_evaluator(root, name, files)
+
+
+def _usage(msg: str, where: str, hint: str = "") -> SpecError:
+    return SpecError(msg, hint=hint or None, where=where)
+
+
+def check_eps_values(values: Sequence[float] | None, *, where: str = "--eps", sweep: bool = True) -> None:
+    """Every ε finite and > 0; a sweep needs at least two distinct values (a slope through duplicates is
+    meaningless).  Raises SpecError (exit 2) saying what is wrong."""
+    if values is None:
+        return
+    for e in values:
+        if not math.isfinite(e) or e <= 0:
+            raise _usage(f"eps must be finite and > 0, got {e:g}", where,
+                         "the small parameter, e.g. --eps " + ("0.04 0.02 0.01 0.005" if sweep else "0.01"))
+    if sweep and len(set(values)) < 2:
+        raise _usage(f"a slope needs at least two distinct eps values, got {' '.join(f'{e:g}' for e in values)}",
+                     where, "e.g. --eps 0.04 0.02 0.01 0.005")
+
+
+def warn_large_eps(module: Any, values: Sequence[float]) -> None:
+    """Print, once per value, the evaluator's own warning that ε is not small (its ``_check_eps``)."""
+    import warnings
+
+    probe = getattr(module, "_check_eps", None)
+    if not callable(probe):
+        return
+    for e in values:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                probe(e)
+            except (TypeError, ValueError):
+                continue
+        for w in caught[:1]:
+            print(f"warning: {w.message}", file=sys.stderr)
 
 
 def cmd_check(args: argparse.Namespace, root: Path) -> int:
     from . import verify
 
-    files, _ = _build(args, root, [args.name], order=args.order)
-    module = load_evaluator(root, args.name, files)
+    check_eps_values(args.eps)
+    if args.tmax is not None and not (math.isfinite(args.tmax) and args.tmax > 0):
+        raise _usage(f"tmax must be finite and > 0, got {args.tmax:g}", "--tmax",
+                     "the check covers t in [0, tmax/eps], e.g. --tmax 1")
+    if args.order is not None and args.order < 1:
+        raise _usage(f"order must be >= 1, got {args.order}", "--order")
     problem = registry.load(args.name, root)
+    module = evaluator_for_check(args, root, args.name, args.order)
+    eps = list(args.eps) if args.eps else list(getattr(problem, "check_eps", ()))
+    warn_large_eps(module, eps)
     opts = {} if args.tmax is None else {"tmax": args.tmax}
     outdir = Path(args.out) if args.out else root / "out" / args.name
     sweep = verify.check(problem, module, args.eps, order=args.order, outdir=outdir, progress=True,
                          name=args.name, **opts)
     print(f"figures in {outdir}")
+    if args.record:
+        order = args.order if args.order is not None else int(getattr(module, "ORDER", round(sweep.expected)))
+        rec = verify.record_from_sweep(sweep, name=args.name, sha256=registry.sha256(args.name, root),
+                                       order=order, tmax=_effective_tmax(problem, args.tmax, sweep))
+        path = verify.save_record(rec, root)
+        print(f"recorded {path.relative_to(root)} (order {order}, spec sha256 {rec.sha256[:12]}); "
+              f"`perturb regen {args.name}` puts it into the appendix")
     if not sweep.ok:
         failures = getattr(sweep, "failures", [])
         failures = failures() if callable(failures) else failures
@@ -246,6 +413,22 @@ def cmd_check(args: argparse.Namespace, root: Path) -> int:
         return EXIT_FAIL
     print(f"{args.name}: ok (slope {sweep.slope:.3f}, band {sweep.band[0]:g}-{sweep.band[1]:g})")
     return EXIT_OK
+
+
+def _effective_tmax(problem: Any, given: float | None, sweep: Any) -> float | None:
+    """tmax of the check: given, the spec's, or read off the traces (t ends at tmax/eps)."""
+    if given is not None:
+        return float(given)
+    tmax = dict(getattr(problem, "sample_defaults", {}) or {}).get("tmax", getattr(problem, "tmax", None))
+    if tmax is not None:
+        return float(tmax)
+    s = min(sweep.samples, key=lambda s: s.eps)
+    t = s.traces.get("t") if isinstance(s.traces, dict) else None
+    if t is not None and len(t):
+        import numpy as np
+
+        return float(np.max(t) * s.eps)
+    return None
 
 
 def map_point(root: str, name: str, eps: float, **params: float) -> dict[str, float]:
@@ -272,7 +455,19 @@ def cmd_sweep(args: argparse.Namespace, root: Path) -> int:
     from . import sweep as sweep_mod
 
     grid = sweep_mod.parse_grids(args.grid)
+    check_eps_values([args.eps], sweep=False)
     problem = registry.load(args.name, root)     # a bad spec fails here, before any cluster starts
+    status = generated_status(root, args.name)
+    if status != "current":                      # the workers import it: a stale one would be mapped
+        raise _usage(f"generated/{args.name}.py is {status}", "sweep",
+                     f"run `perturb regen {args.name}` first (the map evaluates the generated module)")
+    module = import_generated(root / "generated", args.name)
+    valid = sorted(set(getattr(module, "PARAMETERS", {})) | {a for a, _ in getattr(problem, "map_axes", ())})
+    unknown = [n for n in grid if n not in valid]
+    if unknown:
+        raise _usage(f"{args.name} has no parameter {', '.join(map(repr, unknown))}", "--grid",
+                     f"grid one of: {', '.join(valid) or '(none)'}")
+    warn_large_eps(module, [args.eps])
     outdir = Path(args.out) if args.out else root / "out" / args.name
     outdir.mkdir(parents=True, exist_ok=True)
     fn = functools.partial(map_point, str(root), args.name)
@@ -350,13 +545,22 @@ def parser() -> argparse.ArgumentParser:
                        description="Run an eps sweep: solve the full problem numerically for each eps, "
                                    "measure the approximation's maximum error on t in [0, T/eps], fit the "
                                    "log-log slope, print a table and write figures (NAME_sweep.png, NAME_modal_energy.png for mode chains, "
-                                   "NAME_traces.png, included by the appendix). Exit 1 when the slope is "
-                                   "outside the expected band or a reference did not converge.")
+                                   "NAME_traces.png). The committed generated/NAME.py is used when its "
+                                   "spec hash is current, else the spec is re-derived (it says which). "
+                                   "--record stores the table as generated/NAME_verification.json for the "
+                                   "appendix. Exit 1 when the slope is outside the expected band or a "
+                                   "reference did not converge; 2 for a bad argument (eps <= 0, NaN, fewer "
+                                   "than two distinct eps, tmax <= 0).")
     s.add_argument("name", metavar="NAME")
     s.add_argument("--eps", type=float, nargs="+", help="eps values (default: the spec's check_eps)")
     s.add_argument("--tmax", type=float, help="final time T of t in [0, T/eps] (passed to the spec's sample)")
     s.add_argument("--order", type=int, help="approximation order to check (default: the derived one)")
     s.add_argument("--out", metavar="DIR", help="directory for figures (default: out/NAME)")
+    s.add_argument("--record", action="store_true",
+                   help="store the result as generated/NAME_verification.json (spec hash and order tagged; "
+                        "the appendix shows it)")
+    s.add_argument("--rederive", action="store_true",
+                   help="derive the spec afresh even when generated/NAME.py is current")
     s.set_defaults(func=cmd_check, jobs=1)
 
     s = sub.add_parser("sweep", help="parameter map of NAME on dask.distributed",

@@ -1,7 +1,8 @@
 """Finding the project and its derivations.
 
 * :func:`find_root` — the project root: the nearest ancestor of the working directory that contains
-  ``derivations/`` (fallback: the directory above the installed ``perturb`` package).
+  ``derivations/``; outside a project a SpecError (never silently the clone perturb is installed from;
+  the hint names it and ``--root``).
 * :func:`names` — the derivations, ``derivations/NAME.py`` (files starting with ``_`` excluded), sorted.
 * :func:`load` — import ``derivations/NAME.py`` and return its module-level ``problem``.
 * :func:`derive` — ``load(NAME).derive(order)``, checked to be a :class:`~perturb.ir.ModuleIR` named NAME.
@@ -29,11 +30,11 @@ def find_root(start: Path | str | None = None) -> Path:
     for d in (here, *here.parents):
         if (d / "derivations").is_dir():
             return d
-    fallback = Path(__file__).resolve().parent.parent
-    if (fallback / "derivations").is_dir():
-        return fallback
-    raise SpecError(f"no derivations/ directory in {here} or any parent",
-                    hint="run perturb inside a perturb project (a directory with derivations/)")
+    hint = "run perturb inside a perturb project (a directory with derivations/), or pass --root DIR"
+    installed = Path(__file__).resolve().parent.parent
+    if (installed / "derivations").is_dir():
+        hint += f" (perturb is installed from the project {installed})"
+    raise SpecError(f"no derivations/ directory in {here} or any parent", hint=hint)
 
 
 def names(root: Path) -> list[str]:

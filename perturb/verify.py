@@ -539,11 +539,12 @@ def record_path(name: str, root: str | Path) -> Path:
 def save_record(record: Record, root: str | Path) -> Path:
     """Write ``record`` to :func:`record_path` atomically (temporary file + ``os.replace``)."""
     import os
-    import tempfile
+
+    from .codegen.writer import temp_file
 
     path = record_path(record.name, root)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = temp_file(path.parent, path.name)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(record.to_json().encode("utf-8"))

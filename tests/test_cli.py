@@ -62,13 +62,15 @@ def test_unknown_derivation(project, capsys):
 
 
 def test_no_project(tmp_path, monkeypatch, capsys):
+    """Outside a project the CLI refuses (it never silently uses the clone perturb is installed from)."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(cli.registry, "Path", cli.registry.Path)
-    from perturb import registry
-
-    monkeypatch.setattr(registry, "__file__", str(tmp_path / "site" / "perturb" / "registry.py"))
-    assert main(["list"]) == 2
-    assert "no derivations/ directory" in capsys.readouterr().err
+    for cmd in (["list"], ["regen", "--check"], ["check", "duffing"]):
+        assert main(cmd) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"no derivations/ directory in {tmp_path.resolve()} or any parent" in err[0]
+        assert "--root DIR" in err[0]
+    installed = Path(cli.__file__).resolve().parent.parent
+    assert f"(perturb is installed from the project {installed})" in err[0]
 
 
 def test_list_before_and_after_regen(project, capsys):
@@ -130,7 +132,52 @@ def test_latex_pdf_without_pdflatex(project, monkeypatch, capsys):
     assert run(project, "latex", "harmonic", "--pdf") == 1
     err = capsys.readouterr().err
     assert "pdflatex not found" in err and "texlive-latex-base" in err
+    assert "compile generated/harmonic.tex yourself" in err and "{name}" not in err
     assert (project / "generated" / "harmonic.tex").is_file()
+
+
+FAKE_ENGINE = """#!{python}
+import sys
+from pathlib import Path
+out = Path([a.split("=", 1)[1] for a in sys.argv if a.startswith("-output-directory=")][0])
+name = Path(sys.argv[-1]).stem
+runs = out / "runs.txt"
+n = int(runs.read_text()) + 1 if runs.exists() else 1
+runs.write_text(str(n))
+(out / (name + ".aux")).write_text("aux %d" % min(n, {settle}))   # changes until run {settle}
+(out / (name + ".pdf")).write_text("%PDF fake")
+"""
+
+
+def _fake_engine(tmp_path, settle):
+    exe = tmp_path / "bin" / "pdflatex"
+    exe.parent.mkdir(exist_ok=True)
+    exe.write_text(FAKE_ENGINE.format(python=sys.executable, settle=settle))
+    exe.chmod(0o755)
+    return exe
+
+
+@pytest.mark.parametrize(("settle", "runs"), [(1, 2), (2, 3), (9, 4)])
+def test_latex_reruns_pdflatex_until_the_aux_files_settle(project, tmp_path, monkeypatch, capsys, settle, runs):
+    exe = _fake_engine(tmp_path, settle)
+    monkeypatch.setattr(cli.shutil, "which", lambda name: str(exe) if name == "pdflatex" else None)
+    assert run(project, "latex", "harmonic", "--pdf") == 0
+    assert (project / "out" / "harmonic" / "runs.txt").read_text() == str(runs)
+    out, err = capsys.readouterr()
+    assert f"(pdflatex, {runs} runs)" in out
+    assert ("still changed after 4 pdflatex runs" in err) == (settle > 3)
+
+
+def test_latex_uses_latexmk_when_installed(project, tmp_path, monkeypatch, capsys):
+    exe = _fake_engine(tmp_path, 1)
+    latexmk = tmp_path / "bin" / "latexmk"
+    latexmk.write_text(f"#!{sys.executable}\nimport sys\nopen(sys.argv[-1] + '.args', 'w').write(' '.join(sys.argv[1:]))\n")
+    latexmk.chmod(0o755)
+    monkeypatch.setattr(cli.shutil, "which", lambda name: str({"pdflatex": exe, "latexmk": latexmk}[name]))
+    assert run(project, "latex", "harmonic", "--pdf") == 0
+    args = (project / "generated" / "harmonic.tex.args").read_text()
+    assert args.startswith(f"-pdf -pdflatex={exe} ") and "-halt-on-error" in args
+    assert "(latexmk)" in capsys.readouterr().out
 
 
 def test_check_passes_writes_figures_and_table(project, tmp_path, capsys):
@@ -155,10 +202,95 @@ def test_check_uses_a_fresh_build_when_generated_is_stale(project, tmp_path, cap
     (project / "generated" / "logistic.py").write_text("raise RuntimeError('stale file imported')\n")
     capsys.readouterr()
     assert run(project, "check", "logistic", "--out", str(tmp_path / "f")) == 0
-    assert "generated/logistic.py is missing or differs from this build" in capsys.readouterr().err
+    assert "re-deriving logistic: generated/logistic.py is stale (the spec changed)" in capsys.readouterr().err
+    (project / "generated" / "logistic.py").unlink()
+    assert run(project, "check", "logistic", "--out", str(tmp_path / "f")) == 0
+    assert "re-deriving logistic: generated/logistic.py is missing" in capsys.readouterr().err
+
+
+def test_check_reuses_the_current_generated_module_without_deriving(project, tmp_path, monkeypatch, capsys):
+    assert run(project, "regen", "--jobs", "1") == 0
+    capsys.readouterr()
+
+    builds, real_build = [], cli._build
+    monkeypatch.setattr(cli, "_build", lambda *a, **k: builds.append(a[2]) or real_build(*a, **k))
+    assert run(project, "check", "harmonic", "--out", str(tmp_path / "f")) == 0
+    assert "using generated/harmonic.py (spec hash current; not re-derived)" in capsys.readouterr().err
+    assert builds == []
+    run(project, "check", "harmonic", "--order", "2", "--out", str(tmp_path / "f"))  # not what is generated
+    assert "re-deriving harmonic: generated/harmonic.py is of order 1, not 2" in capsys.readouterr().err
+    assert run(project, "check", "harmonic", "--rederive", "--out", str(tmp_path / "f")) == 0
+    assert "re-deriving harmonic: --rederive" in capsys.readouterr().err
+    assert builds == [["harmonic"], ["harmonic"]]
+
+
+BAD_CHECK_ARGS = {
+    "negative eps": (["--eps", "-0.1", "0.1"], "--eps: eps must be finite and > 0, got -0.1"),
+    "zero eps": (["--eps", "0", "0.1"], "--eps: eps must be finite and > 0, got 0"),
+    "nan eps": (["--eps", "nan", "0.1"], "--eps: eps must be finite and > 0, got nan"),
+    "inf eps": (["--eps", "0.1", "inf"], "--eps: eps must be finite and > 0, got inf"),
+    "duplicate eps": (["--eps", "0.1", "0.1"], "--eps: a slope needs at least two distinct eps values, got 0.1 0.1"),
+    "one eps": (["--eps", "0.1"], "--eps: a slope needs at least two distinct eps values, got 0.1"),
+    "negative tmax": (["--tmax", "-1"], "--tmax: tmax must be finite and > 0, got -1"),
+    "nan tmax": (["--tmax", "nan"], "--tmax: tmax must be finite and > 0, got nan"),
+    "zero order": (["--order", "0"], "--order: order must be >= 1, got 0"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(BAD_CHECK_ARGS))
+def test_bad_check_arguments_exit_2_with_one_line(project, tmp_path, capsys, kind):
+    args, message = BAD_CHECK_ARGS[kind]
+    assert run(project, "check", "harmonic", *args, "--out", str(tmp_path / "f")) == 2
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [f"perturb: error: {message}" + err.split(message, 1)[1].rstrip()]
+    assert message in err and "internal error" not in err and not (tmp_path / "f").exists()
+
+
+def test_check_warns_when_eps_is_not_small(project, tmp_path, capsys):
+    assert run(project, "regen", "--jobs", "1") == 0
+    capsys.readouterr()
+    assert run(project, "check", "harmonic", "--eps", "0.5", "0.6", "--out", str(tmp_path / "f")) == 0
+    err = capsys.readouterr().err
+    assert "warning: eps = 0.5 is not small (> 0.3)" in err and "warning: eps = 0.6 is not small" in err
+    assert run(project, "check", "harmonic", "--eps", "0.2", "0.1", "--out", str(tmp_path / "f")) == 0
+    assert "not small" not in capsys.readouterr().err
+
+
+def test_check_record_is_stored_and_stale_records_are_reported(project, tmp_path, capsys):
+    from perturb import registry
+    from perturb.verify import load_record
+
+    assert run(project, "regen", "--jobs", "1") == 0
+    assert run(project, "check", "harmonic", "--record", "--out", str(tmp_path / "f")) == 0
+    out = capsys.readouterr().out
+    assert "recorded generated/harmonic_verification.json (order 1" in out
+    rec = load_record("harmonic", project)
+    assert rec.sha256 == registry.sha256("harmonic", project) and rec.order == 1 and rec.ok
+    assert rec.eps == (0.04, 0.02, 0.01, 0.005) and rec.errors == (0.08, 0.04, 0.02, 0.01)
+    assert rec.tmax == pytest.approx(1.0)          # read off the traces: t in [0, 1/eps]
+    text = (project / "generated" / "harmonic_verification.json").read_bytes()
+    assert run(project, "check", "harmonic", "--record", "--out", str(tmp_path / "f")) == 0
+    assert (project / "generated" / "harmonic_verification.json").read_bytes() == text   # rerun: same bytes
+    assert run(project, "regen", "--check") == 0
+    assert "stale record" not in capsys.readouterr().out
+    # the spec changes: the record is reported as stale, and the exit code stays that of the files
+    spec = project / "derivations" / "harmonic.py"
+    spec.write_text(spec.read_text() + "# edited\n")
+    assert run(project, "regen", "--jobs", "1") == 0
+    assert "stale record: generated/harmonic_verification.json (spec changed); run `perturb check harmonic --record`" \
+        in capsys.readouterr().out
+    assert run(project, "regen", "--check") == 0
+    out = capsys.readouterr().out
+    assert "stale record: generated/harmonic_verification.json (spec changed)" in out
+    assert "generated/ is current" in out
+    # a record of a derivation that no longer exists
+    (project / "generated" / "ghost_verification.json").write_bytes(text)
+    assert run(project, "regen", "--check") == 0
+    assert "stale record: generated/ghost_verification.json (no derivation 'ghost'); delete it" in capsys.readouterr().out
 
 
 def test_sweep_with_map_point(project, tmp_path, capsys):
+    assert run(project, "regen", "--jobs", "1") == 0
     out = tmp_path / "map"
     assert run(project, "sweep", "logistic", "--grid", "r0=0.1:0.5:3", "--grid", "omega=1:2:2", "--eps", "0.01",
                "--scheduler", "serial", "--out", str(out)) == 0
@@ -185,8 +317,30 @@ def test_sweep_bad_grid_exits_2(project, capsys):
     assert len(err) == 1 and "cannot read grid spec 'alpha=oops'" in err[0]
 
 
+@pytest.mark.parametrize(("args", "message"), [
+    (["--grid", "zz=0:1:3", "--eps", "0.01"], "--grid: harmonic has no parameter 'zz' -> grid one of: a, beta"),
+    (["--grid", "a=0:1:3", "--eps", "-0.01"],
+     "--eps: eps must be finite and > 0, got -0.01 -> the small parameter, e.g. --eps 0.01"),
+    (["--grid", "a=0:1:3", "--eps", "nan"], "--eps: eps must be finite and > 0, got nan -> the small parameter, e.g. --eps 0.01"),
+])
+def test_sweep_bad_arguments_exit_2_with_one_line(project, tmp_path, capsys, args, message):
+    assert run(project, "regen", "--jobs", "1") == 0
+    capsys.readouterr()
+    assert run(project, "sweep", "harmonic", *args, "--scheduler", "serial", "--out", str(tmp_path / "m")) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [f"perturb: error: {message}"]
+    assert not (tmp_path / "m").exists()
+
+
+def test_sweep_refuses_a_stale_generated_module(project, tmp_path, capsys):
+    assert run(project, "sweep", "harmonic", "--grid", "a=0:1:3", "--eps", "0.01", "--scheduler", "serial") == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        ("perturb: error: sweep: generated/harmonic.py is missing -> run `perturb regen harmonic` first "
+         "(the map evaluates the generated module)")]
+
+
 def test_sweep_on_a_local_dask_cluster(project, tmp_path, capsys):
     pytest.importorskip("distributed") if not os.environ.get("CI") else None
+    assert run(project, "regen", "--jobs", "1") == 0
     out = tmp_path / "map"
     assert run(project, "sweep", "logistic", "--grid", "r0=0.1:0.3:3", "--eps", "0.01", "--workers", "1",
                "--out", str(out)) == 0

@@ -180,3 +180,121 @@ def test_derivation_names_must_be_identifiers(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "derivations/my-problem.py: the derivation name 'my-problem' is not a Python identifier" in err
     assert not (root / "generated").exists()
+
+
+# --- faults: stray temporary files, killed runs, broken specs, progress ----------------------------
+
+def test_stray_temporary_files_are_reported_by_check_and_removed_by_the_next_regen(tmp_path, capsys):
+    root = make_project(tmp_path)
+    assert main(["--root", str(root), "regen", "--jobs", "1"]) == 0
+    gen = root / "generated"
+    old_style = gen / ".harmonic.py.k3j9x_2a.tmp"      # as an interrupted earlier version left it
+    dead = gen / ".logistic.tex.999999999-abcd.tmp"    # its writer (pid 999999999) is gone
+    live = gen / f".logistic.py.{os.getpid()}-abcd.tmp"  # being written by a running process: not a stray
+    for p in (old_style, dead, live):
+        p.write_text("partial")
+    capsys.readouterr()
+    assert main(["--root", str(root), "regen", "--check"]) == 1
+    out = capsys.readouterr().out
+    assert f"stray: generated/{old_style.name}" in out and f"stray: generated/{dead.name}" in out
+    assert live.name not in out
+    assert main(["--root", str(root), "regen", "harmonic", "--jobs", "1"]) == 0   # a partial regen too
+    out = capsys.readouterr().out
+    assert f"removed stray temporary file generated/{old_style.name}" in out
+    assert not old_style.exists() and not dead.exists() and live.exists()
+    live.unlink()
+    assert main(["--root", str(root), "regen", "--check"]) == 0
+
+
+SLOW_SPEC = '''import sys, time
+from pathlib import Path
+sys.path.insert(0, {tests!r})
+from codegen_fixtures import harmonic_ir
+
+
+class P:
+    def derive(self, order=None):
+        Path({marker!r}).write_text("derived")
+        time.sleep({seconds})
+        return harmonic_ir({name!r})
+
+
+problem = P()
+'''
+
+
+def _slow_project(root: Path, specs: dict[str, float]) -> Path:
+    (root / "derivations").mkdir(parents=True)
+    for name, seconds in specs.items():
+        (root / "derivations" / f"{name}.py").write_text(SLOW_SPEC.format(
+            tests=str(Path(__file__).parent), marker=str(root / f"{name}.derived"), seconds=seconds, name=name))
+    return root
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs /proc (Linux)")
+def test_kill_9_of_regen_leaves_no_worker_behind(tmp_path):
+    import signal
+    import time
+
+    root = _slow_project(tmp_path / "p", {"slow_a": 120, "slow_b": 120})
+    proc = subprocess.Popen([sys.executable, "-m", "perturb.cli", "regen", "--jobs", "2"], cwd=root,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while not ((root / "slow_a.derived").exists() and (root / "slow_b.derived").exists()):
+            assert time.monotonic() < deadline and proc.poll() is None, "the workers never started"
+            time.sleep(0.1)
+        workers = _children(proc.pid)
+        assert len(workers) >= 2
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    deadline = time.monotonic() + 5
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert left == [], "workers survived the kill of perturb regen"
+
+
+def test_a_broken_spec_is_reported_before_any_derivation_runs(tmp_path, capsys):
+    root = _slow_project(tmp_path / "p", {"a_slow": 30})
+    (root / "derivations" / "b_bad.py").write_text("problem = (\n")
+    (root / "derivations" / "c_bad.py").write_text("x = 1\n")
+    assert main(["--root", str(root), "regen", "--jobs", "2"]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("perturb:")]
+    assert len(err) == 2 and "derivations/b_bad.py: syntax error" in err[0]
+    assert "derivations/c_bad.py: defines no module-level `problem`" in err[1]
+    assert not (root / "a_slow.derived").exists()      # nothing was derived
+    assert not (root / "generated").exists()
+
+
+def test_regen_reports_each_derivation_as_it_completes(tmp_path, capsys):
+    root = _slow_project(tmp_path / "p", {"a_slow": 3, "b_fast": 0})
+    assert main(["--root", str(root), "regen", "--jobs", "2"]) == 0
+    out, err = capsys.readouterr()
+    lines = [line.strip() for line in err.splitlines() if line.strip().startswith("derived ")]
+    assert [line.split()[1] for line in lines] == ["b_fast", "a_slow"]     # completion order
+    table = [line.split()[0] for line in out.splitlines()[2:4]]
+    assert table == ["a_slow", "b_fast"]                                    # the table stays in name order

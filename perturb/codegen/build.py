@@ -1,17 +1,30 @@
 """Derive and render derivations into memory: the step before :func:`~perturb.codegen.writer.write`.
 
-:func:`build` derives each named derivation (in worker processes when ``jobs > 1``), renders its three
-files, and returns them together with ``generated/__init__.py``.  It fails as a whole: if any derivation
-raises, a :class:`BuildError` lists every failure and nothing is returned to be written.
+:func:`build` first loads every named spec (``registry.load``: imports it, so syntax errors, unknown
+symbols and a missing ``problem`` surface in a second or two, before any derivation starts; all broken
+specs are reported together), then derives each one (in worker processes when ``jobs > 1``), renders its
+three files, and returns them together with ``generated/__init__.py``.  It fails as a whole: if any
+derivation raises, a :class:`BuildError` lists every failure and nothing is returned to be written.
+``progress`` receives a line as each derivation finishes (completion order); the returned list is in
+name order, so the summary does not depend on scheduling.
+
+Worker processes die with their parent: each worker asks the kernel for SIGKILL when its parent exits
+(Linux ``prctl(PR_SET_PDEATHSIG)``) and, everywhere, runs a daemon thread that polls whether the parent
+process is still alive and ends the worker with ``os._exit`` when it is not (a ``kill -9`` of
+``perturb regen`` can leave no worker blocked on a result pipe).
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,6 +64,43 @@ def build_one(root: Path, name: str, order: int | None = None) -> Built:
     return Built(name, files, time.perf_counter() - start, ir.title, ir.order, tuple(b.name for b in ir.blocks))
 
 
+PARENT_POLL_SECONDS = 0.5
+"""How often a worker checks that the process that started the pool is still alive."""
+
+
+def _parent_alive(pid: int, ppid: int) -> bool:
+    """False once ``pid`` no longer exists or this process has been re-parented (its parent died)."""
+    if os.getppid() != ppid:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # the pid exists (signal not permitted): still alive
+        pass
+    return True
+
+
+def _die_with_parent(parent: int) -> None:
+    """Pool initializer: end this worker when ``parent`` (the process running :func:`build`) dies."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1: SIGKILL when the parent exits
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl: the watcher still works
+            pass
+    ppid = os.getppid()  # the parent itself (fork) or the forkserver
+    if not _parent_alive(parent, ppid):  # died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        while _parent_alive(parent, ppid):
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="perturb-parent-watch", daemon=True).start()
+
+
 def _worker(root: str, name: str, order: int | None) -> tuple[str, object]:
     try:
         return "ok", build_one(Path(root), name, order)
@@ -65,6 +115,9 @@ def build(root: Path, names: list[str], *, order: int | None = None, jobs: int =
     """All files of ``names`` plus ``__init__.py`` (listing every derivation), rendered in memory."""
     for n in names:
         registry.source(n, root)  # unknown names fail before any work
+    preload = validate(root, names)  # broken specs fail before any derivation starts
+    if preload:
+        raise BuildError(preload)
     results: dict[str, tuple[str, object]] = {}
     if progress is not None:
         workers = min(jobs, len(names)) if jobs > 1 and len(names) > 1 else 1
@@ -75,11 +128,15 @@ def build(root: Path, names: list[str], *, order: int | None = None, jobs: int =
         # biggest specs first (a proxy for the slowest derivations), so the workers stay busy to the end;
         # results are still collected in name order, so the output does not depend on scheduling
         by_size = sorted(names, key=lambda n: (-registry.source(n, root).stat().st_size, n))
-        with ProcessPoolExecutor(max_workers=min(jobs, len(names)), mp_context=ctx) as pool:
-            futures = {n: pool.submit(_worker, str(root), n, order) for n in by_size}
-            for n in names:
-                results[n] = futures[n].result()
-                _report(progress, n, results[n])
+        with ProcessPoolExecutor(max_workers=min(jobs, len(names)), mp_context=ctx,
+                                 initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
+            futures = {pool.submit(_worker, str(root), n, order): n for n in by_size}
+            pending = set(futures)
+            while pending:  # report each derivation as it finishes
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=lambda f: futures[f]):
+                    results[futures[fut]] = fut.result()
+                    _report(progress, futures[fut], results[futures[fut]])
     else:
         for n in names:
             results[n] = _worker(str(root), n, order)
@@ -94,6 +151,17 @@ def build(root: Path, names: list[str], *, order: int | None = None, jobs: int =
     return files, built
 
 
+def validate(root: Path, names: list[str]) -> list[tuple[str, str]]:
+    """``[(name, message)]`` for every spec of ``names`` that does not load (``registry.load``)."""
+    failures = []
+    for n in names:
+        try:
+            registry.load(n, root)
+        except PerturbError as exc:
+            failures.append((n, str(exc)))
+    return failures
+
+
 def _report(progress: Callable[[str], None] | None, name: str, result: tuple[str, object]) -> None:
     if progress is None:
         return
@@ -104,4 +172,4 @@ def _report(progress: Callable[[str], None] | None, name: str, result: tuple[str
         progress(f"FAILED {name}")
 
 
-__all__ = ["BuildError", "Built", "SpecError", "build", "build_one"]
+__all__ = ["BuildError", "Built", "SpecError", "build", "build_one", "validate"]

@@ -5,12 +5,17 @@
 * :func:`write` — write a set of rendered files atomically: every file first goes to a temporary file
   in ``generated/``, and only when all of them exist is each moved into place with ``os.replace``;
   with ``prune``, managed files (``*.py``, ``*.tex`` at top level) not in the set are removed.
-* :func:`compare` — the stale / missing / extra files of ``generated/`` against a rendered set.
+* :func:`compare` — the stale / missing / extra files of ``generated/`` against a rendered set, and
+  stray temporary files.
+* :func:`strays` — temporary files an interrupted write left behind.  Every temporary file is named
+  ``.FILE.PID-XXXX.tmp`` (PID of the writing process); a temporary file whose writer is no longer
+  running is a stray: ``regen --check`` reports it and the next :func:`write` removes it.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -45,8 +50,41 @@ def managed(gen_dir: Path) -> list[str]:
     return sorted(p.name for p in gen_dir.iterdir() if p.is_file() and p.suffix in MANAGED_SUFFIXES)
 
 
+_TEMP = re.compile(r"^\.(?P<file>.+)\.(?P<pid>\d+)-[^.]*\.tmp$")
+
+
+def temp_file(directory: Path, name: str) -> tuple[int, str]:
+    """``mkstemp`` for a future ``directory/name``: ``(fd, path)`` named ``.NAME.PID-XXXX.tmp``."""
+    return tempfile.mkstemp(prefix=f".{name}.{os.getpid()}-", suffix=".tmp", dir=directory)
+
+
+def _running(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def strays(gen_dir: Path) -> list[str]:
+    """Temporary files in ``gen_dir`` (``.*.tmp``) whose writing process is gone (or unknown), sorted."""
+    if not gen_dir.is_dir():
+        return []
+    out = []
+    for p in sorted(gen_dir.glob(".*.tmp")):
+        m = _TEMP.match(p.name)
+        if m is None or not _running(int(m.group("pid"))):
+            out.append(p.name)
+    return out
+
+
 def compare(gen_dir: Path, files: dict[str, bytes], *, full: bool) -> list[tuple[str, str]]:
-    """``[(status, filename)]`` with status ``stale``, ``missing`` or (when ``full``) ``extra``."""
+    """``[(status, filename)]`` with status ``stale``, ``missing``, ``stray`` (a temporary file left by
+    an interrupted write) or (when ``full``) ``extra``."""
     out = []
     for name in sorted(files):
         path = gen_dir / name
@@ -56,14 +94,16 @@ def compare(gen_dir: Path, files: dict[str, bytes], *, full: bool) -> list[tuple
             out.append(("stale", name))
     if full:
         out += [("extra", n) for n in managed(gen_dir) if n not in files]
+    out += [("stray", n) for n in strays(gen_dir)]
     return out
 
 
 def write(gen_dir: Path, files: dict[str, bytes], *, prune: bool) -> list[tuple[str, str]]:
     """Write ``files`` into ``gen_dir`` all-or-nothing; returns ``[(action, filename)]``.
 
-    Actions: ``written`` (new or changed), ``removed`` (pruned); unchanged files are left alone.
-    If any temporary file cannot be written, none is moved into place.
+    Actions: ``written`` (new or changed), ``removed`` (pruned, or a stray temporary file of an
+    interrupted earlier write); unchanged files are left alone.  If any temporary file cannot be
+    written, none is moved into place.
     """
     gen_dir.mkdir(parents=True, exist_ok=True)
     changes = [(s, n) for s, n in compare(gen_dir, files, full=prune)]
@@ -71,7 +111,7 @@ def write(gen_dir: Path, files: dict[str, bytes], *, prune: bool) -> list[tuple[
     temps: dict[str, str] = {}
     try:
         for name in todo:
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=gen_dir)
+            fd, tmp = temp_file(gen_dir, name)
             temps[name] = tmp
             with os.fdopen(fd, "wb") as fh:
                 fh.write(files[name])
@@ -84,10 +124,7 @@ def write(gen_dir: Path, files: dict[str, bytes], *, prune: bool) -> list[tuple[
         raise
     for name in todo:
         os.replace(temps[name], gen_dir / name)
-    removed = [n for s, n in changes if s == "extra"]
-    for name in removed:
+    removed = [n for s, n in changes if s in ("extra", "stray")]
+    for name in removed:  # pruned files, and temporary files left behind by an interrupted earlier run
         (gen_dir / name).unlink(missing_ok=True)
-    if prune:  # temporary files left behind by an interrupted earlier run
-        for leftover in sorted(gen_dir.glob(".*.tmp")):
-            leftover.unlink(missing_ok=True)
     return [("written", n) for n in todo] + [("removed", n) for n in removed]
