@@ -363,10 +363,15 @@ def check_eps_values(values: Sequence[float] | None, *, where: str = "--eps", sw
 
 
 def warn_large_eps(module: Any, values: Sequence[float]) -> None:
-    """Print, once per value, the evaluator's own warning that ε is not small (its ``_check_eps``)."""
+    """Print, once per value, the evaluator's own warning that ε is not small (its eps check:
+    ``_check_eps(eps)``, or ``_checks.eps_value(fname, eps)`` of the shipped runtime)."""
     import warnings
 
     probe = getattr(module, "_check_eps", None)
+    checks = getattr(module, "_checks", None)
+    if not callable(probe) and callable(getattr(checks, "eps_value", None)):
+        def probe(e: float) -> Any:
+            return checks.eps_value("eps", e)
     if not callable(probe):
         return
     for e in values:
@@ -377,7 +382,8 @@ def warn_large_eps(module: Any, values: Sequence[float]) -> None:
             except (TypeError, ValueError):
                 continue
         for w in caught[:1]:
-            print(f"warning: {w.message}", file=sys.stderr)
+            text = str(w.message)
+            print(f"warning: {text.removeprefix('eps(): ')}", file=sys.stderr)
 
 
 def cmd_check(args: argparse.Namespace, root: Path) -> int:

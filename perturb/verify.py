@@ -243,16 +243,60 @@ def _figure(nrows: int = 1, ncols: int = 1, size: tuple[float, float] = (6.4, 4.
     return fig, axes
 
 
-def plot_sweep(sweep: Sweep, path: str | Path, *, title: str = "") -> Path:
-    """Error vs ε on log-log axes with the fitted line (slope in the legend); writes a PNG."""
+_GREEK = frozenset((
+    "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa", "lambda",
+    "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi", "omega",
+    "Gamma", "Delta", "Theta", "Lambda", "Xi", "Pi", "Sigma", "Phi", "Psi", "Omega",
+))
+
+
+def math_name(name: str) -> str:
+    r"""A parameter name as mathtext (no dollars): ``mu`` → ``\mu``, ``l0`` → ``l_{0}``, ``beta0`` →
+    ``\beta_{0}``, ``a1_0`` → ``a_{1,0}``, ``eps`` → ``\varepsilon``."""
+    import re
+
+    if name in ("eps", "epsilon"):
+        return r"\varepsilon"
+    m = re.fullmatch(r"([A-Za-z]+?)_?(\d[\w]*|)", name) or re.fullmatch(r"([A-Za-z]+)_(\w+)", name)
+    if m is None:
+        return r"\mathrm{" + name.replace("_", r"\_") + "}"
+    base, sub = m.group(1), m.group(2)
+    if base not in _GREEK and len(base) > 1 and not sub:
+        return r"\mathrm{" + base + "}"
+    base = "\\" + base if base in _GREEK else base
+    return base + (("_{" + sub.replace("_", ",") + "}") if sub else "")
+
+
+def format_params(params: Mapping[str, Any] | None, eps: float | None = None) -> str:
+    r"""``$\varepsilon = 0.005$, $\mu = 1$, $l_{0} = 0.5$`` for a figure title (sorted by name;
+    sequences such as sine coefficients are shown as lists)."""
+    parts = [] if eps is None else [rf"$\varepsilon = {eps:g}$"]
+    for k in sorted(params or {}):
+        v = params[k]
+        if isinstance(v, (list, tuple, np.ndarray)):
+            text = "[" + ", ".join(f"{float(x):g}" for x in np.ravel(v)) + "]"
+        else:
+            try:
+                text = f"{float(v):g}"
+            except (TypeError, ValueError):
+                continue
+        parts.append(f"${math_name(k)} = {text}$")
+    return ", ".join(parts)
+
+
+def plot_sweep(sweep: Sweep, path: str | Path, *, title: str = "", quantity: str = "x") -> Path:
+    """Error against ε on log-log axes with the fitted line (its slope in the legend); writes a PNG.
+
+    ``quantity`` names the compared field in the y-label (``x`` for an oscillator, ``u`` for a string).
+    """
     fig, axes = _figure()
     ax = axes[0, 0]
     eps = np.array([s.eps for s in sweep.samples])
     err = np.array([s.error for s in sweep.samples])
-    ax.loglog(eps, err, "o", label="max error")
+    ax.loglog(eps, err, "o", label="maximum error")
     ref = np.array([s.ref_change for s in sweep.samples])
     if np.all(ref > 0):
-        ax.loglog(eps, ref, "x", color="gray", label="reference change (refinement)")
+        ax.loglog(eps, ref, "x", color="gray", label="reference: change under refinement")
     e = np.geomspace(eps.min(), eps.max(), 50)
     ax.loglog(
         e,
@@ -260,10 +304,11 @@ def plot_sweep(sweep: Sweep, path: str | Path, *, title: str = "") -> Path:
         "-",
         label=f"fit: slope {sweep.slope:.3f} (expected {sweep.expected:g})",
     )
-    ax.set_xlabel("ε")
-    ax.set_ylabel("max |approximation − reference|")
-    ax.set_title(title or ("verification: " + ("OK" if sweep.ok else "FAIL")))
-    ax.legend()
+    q = math_name(quantity)
+    ax.set_xlabel(r"$\varepsilon$")
+    ax.set_ylabel(rf"$\max_t\,|{q} - {q}_{{\mathrm{{ref}}}}|$")
+    ax.set_title(title or ("verification: " + ("OK" if sweep.ok else "FAIL")), fontsize="medium")
+    ax.legend(loc="upper left", fontsize="small")  # errors rise to the right: the upper left is empty
     ax.grid(True, which="both", alpha=0.3)
     path = Path(path)
     fig.savefig(path, dpi=110)
@@ -279,8 +324,42 @@ def _columns(a: np.ndarray, nt: int) -> np.ndarray:
     return a.reshape(nt, -1)
 
 
+TRACE_POINTS_PER_CROSSING = 8
+"""A trace is drawn as a line only when it has at least this many samples between zero crossings."""
+
+TRACE_WINDOW_CROSSINGS = 10
+"""Traces with more zero crossings than about 3x this are shown in two windows (start and end)."""
+
+
+def _crossings(y: np.ndarray) -> int:
+    y = y - np.mean(y)
+    return int(np.count_nonzero(np.diff(np.signbit(y[np.abs(y) > 1e-12 * np.max(np.abs(y), initial=0)]))))
+
+
+def _windows(t: np.ndarray, crossings: int) -> list[tuple[float, float]]:
+    """The whole interval, or an early and a late window of about TRACE_WINDOW_CROSSINGS crossings."""
+    t0, t1 = float(t[0]), float(t[-1])
+    if crossings <= 3 * TRACE_WINDOW_CROSSINGS:
+        return [(t0, t1)]
+    width = (t1 - t0) * TRACE_WINDOW_CROSSINGS / crossings
+    return [(t0, t0 + width), (t1 - width, t1)]
+
+
 def plot_traces(sample: Sample, path: str | Path, *, max_points: int = 3, title: str = "") -> Path:
-    """Approximation vs reference over time at up to ``max_points`` points; writes a PNG."""
+    r"""Approximation against reference over time at up to ``max_points`` points; writes a PNG.
+
+    ``sample.traces``: ``t``, ``approx``, ``reference`` (see :class:`Sample`), optionally ``x``
+    (positions, as fractions ξ = x/l(t) of the length for a moving string), ``labels`` (names of
+    components, e.g. ``["x"]``), ``quantity`` (the field's name, default ``u``), ``approx_fn`` (a
+    callable t → approximation at the same points, used to draw the approximation smoothly on a fine
+    grid) and ``params`` (name → value, for the title).
+
+    The y-label names the quantity in mathematical notation (``$x(t)$``, ``$u(0.5\,l(t),\,t)$``).
+    A long trace (many oscillations) is shown in an early and a late window; a trace with fewer than
+    :data:`TRACE_POINTS_PER_CROSSING` samples per zero crossing is drawn as markers at the sampled
+    times (a line through them would show aliasing, not the solution), the approximation then as a
+    line through ``approx_fn`` on a fine grid when available.  The legend sits below the panels.
+    """
     tr = sample.traces
     if not {"t", "approx", "reference"} <= set(tr):
         raise SpecError(
@@ -294,22 +373,53 @@ def plot_traces(sample: Sample, path: str | Path, *, max_points: int = 3, title:
     pick = np.unique(np.linspace(0, k - 1, min(k, max_points)).round().astype(int))
     names = tr.get("labels")
     xs = tr.get("x")
-    fig, axes = _figure(len(pick), 1, size=(8.0, 2.4 * len(pick) + 0.6))
-    for ax, j in zip(axes[:, 0], pick):
-        where = (
-            names[j]
-            if names is not None
-            else f"x = {np.ravel(xs)[j]:.3g}"
-            if xs is not None
-            else f"component {j}"
-        )
-        ax.plot(t, rf[:, j], "-", lw=1.0, label="reference (full problem)")
-        ax.plot(t, ap[:, j], "--", lw=1.0, label="approximation")
-        ax.set_ylabel(where)
-        ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(loc="upper right", fontsize="small")
-    axes[0, 0].set_title(title or f"ε = {sample.eps:g}: max error {sample.error:.2e}")
-    axes[-1, 0].set_xlabel("t")
+    quantity = math_name(str(tr.get("quantity", "u")))
+    fn = tr.get("approx_fn")
+    crossings = max(_crossings(rf[:, j]) for j in pick)
+    resolved = t.size >= TRACE_POINTS_PER_CROSSING * max(crossings, 1)
+    windows = _windows(t, crossings)
+    fig, axes = _figure(len(pick), len(windows), size=(4.2 * len(windows) + 1.6, 2.3 * len(pick) + 1.0))
+    fine = None
+    if fn is not None:
+        n_fine = max(4000, 24 * (crossings + 1) * len(windows))
+        fine = np.unique(np.concatenate([np.linspace(a, b, n_fine // len(windows)) for a, b in windows]))
+        fine_vals = _columns(np.asarray(fn(fine), dtype=float), fine.size)
+    for row, j in enumerate(pick):
+        if names is not None:
+            ylabel = f"${math_name(str(names[j]))}(t)$"
+        elif xs is not None:
+            ylabel = rf"${quantity}({np.ravel(xs)[j]:.3g}\,l(t),\,t)$"
+        else:
+            ylabel = f"component {j}"
+        for col, (a, b) in enumerate(windows):
+            ax = axes[row, col]
+            inside = (t >= a) & (t <= b)
+            if resolved:
+                ax.plot(t[inside], rf[inside, j], "-", lw=1.1, color="C0", label="reference (full problem)")
+            else:
+                ax.plot(t[inside], rf[inside, j], "o", ms=3.5, color="C0", label="reference (full problem)")
+            if fine is not None:
+                sel = (fine >= a) & (fine <= b)
+                ax.plot(fine[sel], fine_vals[sel, j], "--", lw=1.1, color="C1", label="approximation")
+            elif resolved:
+                ax.plot(t[inside], ap[inside, j], "--", lw=1.1, color="C1", label="approximation")
+            else:
+                ax.plot(t[inside], ap[inside, j], "x", ms=4, color="C1", label="approximation")
+            ax.set_xlim(a, b)
+            ax.grid(True, alpha=0.3)
+            if col == 0:
+                ax.set_ylabel(ylabel)
+            if len(windows) > 1 and row == 0:
+                ax.set_title(f"${a:.4g} \\leq t \\leq {b:.4g}$", fontsize="small")
+    for ax in axes[-1, :]:
+        ax.set_xlabel("$t$")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize="small", frameon=False)
+    head = title or (
+        (format_params(tr.get("params"), sample.eps) or rf"$\varepsilon = {sample.eps:g}$")
+        + f": maximum error {sample.error:.2e}"
+    )
+    fig.suptitle(head, fontsize="medium")
     path = Path(path)
     fig.savefig(path, dpi=110)
     return path
@@ -323,37 +433,66 @@ def plot_modal_energy(
     modes: int = 6,
     title: str = "modal energy over slow time",
 ) -> Path:
-    """Energy per mode over slow time, one panel per dataset (exact chain, N = 2, 5, …, full PDE).
+    r"""Energy per mode over slow time, one panel per dataset (exact chain, N = 2, 5, …, full PDE).
 
     ``energies[label]`` has shape (len(tau), n_modes) (or (len(tau_label), n_modes) with
     ``energies[label + ":tau"]`` giving its own slow times); the first ``modes`` modes and the
     total are drawn on a common y-scale so truncations can be compared with the exact chain at a
-    glance.
+    glance.  Each panel names its dataset in its corner; the y-axis is the mode energy
+    :math:`E_k(\tau)`; the legend sits below the panels, clear of the curves.
     """
     tau = np.asarray(tau, dtype=float)
     labels = [k for k in energies if not k.endswith(":tau")]
     if not labels:
         raise SpecError("plot_modal_energy needs at least one dataset", where="verify")
-    fig, axes = _figure(len(labels), 1, size=(8.0, 2.2 * len(labels) + 0.8))
+    fig, axes = _figure(len(labels), 1, size=(8.0, 2.0 * len(labels) + 1.2))
     top = 0.0
     for ax, lab in zip(axes[:, 0], labels):
         e = np.asarray(energies[lab], dtype=float)
         tt = np.asarray(energies.get(lab + ":tau", tau), dtype=float)
         e = _columns(e, tt.size)
         for k in range(min(modes, e.shape[1])):
-            ax.plot(tt, e[:, k], lw=1.0, label=f"mode {k + 1}")
-        ax.plot(tt, e.sum(axis=1), "k:", lw=1.0, label="total")
+            ax.plot(tt, e[:, k], lw=1.0, label=f"$E_{{{k + 1}}}$")
+        ax.plot(tt, e.sum(axis=1), "k:", lw=1.2, label="total")
         top = max(top, float(np.nanmax(e.sum(axis=1))))
-        ax.set_ylabel(lab)
+        ax.text(0.01, 0.93, lab, transform=ax.transAxes, va="top", ha="left", fontsize="small",
+                bbox={"boxstyle": "round", "fc": "white", "ec": "0.8", "alpha": 0.9})
+        ax.set_ylabel(r"$E_k(\tau)$")
         ax.grid(True, alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylim(0, 1.05 * top if top > 0 else 1)
-    axes[0, 0].legend(loc="upper right", fontsize="x-small", ncol=4)
-    axes[0, 0].set_title(title)
-    axes[-1, 0].set_xlabel("slow time τ = εt")
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncol=min(len(names), 7), fontsize="small",
+               frameon=False)
+    fig.suptitle(title.replace("eps =", r"$\varepsilon$ ="), fontsize="medium")
+    axes[-1, 0].set_xlabel(r"slow time $\tau = \varepsilon t$")
     path = Path(path)
     fig.savefig(path, dpi=110)
     return path
+
+
+def problem_params(problem: Any, opts: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The parameter values a check of ``problem`` uses, for figure titles: a continuum spec's
+    ``sample_defaults`` (``params``, data ``a``, ``b``), an oscillator spec's parameter defaults and
+    ``initial`` values, each overridden by ``opts`` (the options passed to ``sample``)."""
+    opts = dict(opts or {})
+    out: dict[str, Any] = {}
+    pars = getattr(problem, "parameters", None)
+    if isinstance(pars, Mapping):
+        for sym, value in pars.items():
+            default = value[1] if isinstance(value, tuple) and len(value) > 1 else None
+            if default is not None:
+                out[str(sym)] = default
+    init = getattr(problem, "initial", None)
+    if isinstance(init, Mapping):
+        out.update({str(k): v for k, v in init.items()})
+    sd = getattr(problem, "sample_defaults", None)
+    if isinstance(sd, Mapping):
+        out.update(dict(sd.get("params", {}) or {}))
+        out.update({k: sd[k] for k in ("a", "b") if k in sd})
+    out.update(dict(opts.pop("params", {}) or {}))
+    out.update({k: v for k, v in opts.items() if k in out})
+    return out
 
 
 def check(
@@ -395,9 +534,18 @@ def check(
     if outdir is not None:
         outdir = Path(outdir)
         outdir.mkdir(parents=True, exist_ok=True)
-        plot_sweep(sweep, outdir / f"{name}_sweep.png", title=f"{name}: error vs ε")
         smallest = min(sweep.samples, key=lambda s: s.eps)
-        if {"t", "approx", "reference"} <= set(smallest.traces):
+        tr = smallest.traces
+        labels = tr.get("labels")
+        quantity = str(labels[0]) if labels is not None and len(labels) == 1 else str(tr.get("quantity", "u"))
+        params = tr.get("params") or problem_params(problem, sample_opts)
+        order_text = f"order {order}" if order is not None else f"order {expected:g}"
+        head = f"{name} ({order_text})" + (f": {format_params(params)}" if params else "")
+        plot_sweep(sweep, outdir / f"{name}_sweep.png", title=head, quantity=quantity)
+        if {"t", "approx", "reference"} <= set(tr):
+            if "params" not in tr and params:
+                smallest = Sample(smallest.eps, smallest.error, smallest.ref_change, smallest.resolution,
+                                  smallest.seconds, traces={**tr, "params": params})
             plot_traces(smallest, outdir / f"{name}_traces.png")
         extra = getattr(problem, "check_figures", None)
         if callable(extra):  # problem-specific figures, e.g. modal energies of a mode chain
@@ -592,11 +740,14 @@ __all__ = [
     "check",
     "current_record",
     "fit_slope",
+    "format_params",
     "format_table",
     "load_record",
+    "math_name",
     "plot_modal_energy",
     "plot_sweep",
     "plot_traces",
+    "problem_params",
     "record_from_sweep",
     "record_path",
     "record_status",

@@ -188,3 +188,88 @@ def test_a_broken_record_file_is_refused_by_name(tmp_path) -> None:
     (tmp_path / "generated" / "demo_verification.json").write_text("{not json")
     with pytest.raises(SpecError, match="demo_verification.json"):
         load_record("demo", tmp_path)
+
+
+# --- figures that read on their own ------------------------------------------------------------------
+
+@pytest.fixture
+def saved(monkeypatch):
+    """The matplotlib Figures written by the plotting functions (savefig still writes the file)."""
+    from matplotlib.figure import Figure
+
+    figures, real = [], Figure.savefig
+
+    def keep(self, *args, **kwargs):
+        figures.append(self)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return figures
+
+
+def test_oscillator_traces_name_the_quantity_and_keep_the_legend_off_the_curves(tmp_path, saved) -> None:
+    s = _sample(0.05)
+    s = Sample(s.eps, s.error, s.ref_change, s.resolution, s.seconds,
+               traces={**s.traces, "labels": ["x"], "params": {"a0": 1.0, "beta0": 0.0}})
+    plot_traces(s, tmp_path / "t.png")
+    fig = saved[-1]
+    ax = fig.axes[0]
+    assert ax.get_ylabel() == "$x(t)$" and ax.get_xlabel() == "$t$"
+    assert ax.get_legend() is None and len(fig.legends) == 1            # one legend, outside the panels
+    title = fig.get_suptitle()
+    assert r"$\varepsilon = 0.05$" in title and r"$a_{0} = 1$" in title and r"$\beta_{0} = 0$" in title
+    assert "eps" not in title.replace(r"\varepsilon", "")
+    assert [line.get_linestyle() for line in ax.get_lines()] == ["-", "--"]   # resolved: lines
+
+
+def test_string_traces_are_smooth_windows_with_the_reference_at_its_samples(tmp_path, saved) -> None:
+    eps = 0.005
+    t = np.linspace(0, 1 / eps, 241)                  # ~1.2 samples per period of cos(2 pi t): aliased
+
+    def approx_fn(tt):
+        return np.cos(2 * np.pi * tt) * (1 + 0.01 * eps * tt)
+
+    s = Sample(eps, 0.01, 1e-7, "n=128", 0.0,
+               traces={"t": t, "approx": approx_fn(t), "reference": np.cos(2 * np.pi * t), "x": np.array([0.5]),
+                       "quantity": "u", "approx_fn": approx_fn, "params": {"mu": 1.0, "l0": 0.5}})
+    plot_traces(s, tmp_path / "s.png")
+    fig = saved[-1]
+    axes = [a for a in fig.axes if a.get_lines()]
+    assert len(axes) == 2                                       # an early and a late window
+    assert axes[0].get_ylabel() == r"$u(0.5\,l(t),\,t)$"
+    early, late = axes[0].get_xlim(), axes[1].get_xlim()
+    assert early[0] == 0 and late[1] == pytest.approx(1 / eps) and early[1] < late[0]
+    ref_line, approx_line = axes[1].get_lines()
+    assert ref_line.get_linestyle() == "None" and ref_line.get_marker() == "o"   # markers at the samples
+    x = approx_line.get_xdata()
+    periods = (x.max() - x.min())                               # period 1: >= 20 points per period
+    assert len(x) >= 20 * periods
+    assert r"$\mu = 1$" in fig.get_suptitle() and r"$l_{0} = 0.5$" in fig.get_suptitle()
+
+
+def test_sweep_figure_uses_epsilon_and_names_the_error(tmp_path, saved) -> None:
+    sweep = run_sweep(_sample, [0.04, 0.02, 0.01], expected=1.0)
+    plot_sweep(sweep, tmp_path / "w.png", title="demo", quantity="u")
+    ax = saved[-1].axes[0]
+    assert ax.get_xlabel() == r"$\varepsilon$"
+    assert ax.get_ylabel() == r"$\max_t\,|u - u_{\mathrm{ref}}|$"
+    assert ax.get_legend()._loc == 2                            # upper left: the errors rise to the right
+
+
+def test_check_titles_carry_the_parameter_values(tmp_path, saved) -> None:
+    class Field:
+        check_eps = (0.04, 0.02, 0.01)
+
+        def __init__(self):
+            self.sample_defaults = {"params": {"mu": 1.0, "l0": 0.5}, "a": [1.0, 0.4]}
+
+        def expected_slope(self, order):
+            return 1.0
+
+        def sample(self, module, eps, order=None, **opts):
+            return _sample(eps)
+
+    check(Field(), None, outdir=tmp_path, name="demo", progress=False, out=io.StringIO())
+    titles = [f.get_suptitle() or f.axes[0].get_title() for f in saved]
+    assert all(r"$\mu = 1$" in t and r"$l_{0} = 0.5$" in t and "$a = [1, 0.4]$" in t for t in titles), titles
+    assert (tmp_path / "demo_sweep.png").is_file() and (tmp_path / "demo_traces.png").is_file()

@@ -83,7 +83,9 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     return Sample(eps=eps, error=err, ref_change=float(ref.change), resolution=f"n={ref.n}",
                   seconds=time.perf_counter() - start,
                   traces={"t": t, "approx": approx[:, mid], "reference": ref.u[:, mid],
-                          "x": np.array([xi[mid]])})
+                          "x": np.array([xi[mid]]), "quantity": "u", "params": {**params, "a": a, "b": b},
+                          "approx_fn": lambda tt: module.u(xi[mid] * length(tt), tt, eps=eps, a=a, b=b,
+                                                           modes=modes, **params)})
 
 
 def _solve_for(fn, target: str, value: float, params: dict[str, float]) -> float:
@@ -176,6 +178,8 @@ def modal_energy_figure(spec, module, eps: float, path, *, params: dict[str, flo
     from ..verify import plot_modal_energy
     from .chain_numeric import truncated_amplitudes
 
+    if not hasattr(module, "CHAIN_P"):  # the generated module of a chain names its coefficients:
+        return None                     # not a chain, and no derivation (analyse) just to find that out
     kind, sol = spec.analyse().solution[:2]
     if kind != "chain":
         return None
