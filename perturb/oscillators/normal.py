@@ -5,7 +5,9 @@ Steps (each checked, each a SpecError with a hint when it fails):
 1. x_j(t), x_j'(t), x_j''(t) are replaced by symbols X_j, V_j, W_j; the ordering is substituted.
 2. Explicit time enters only through exponentials of linear functions of t (sin/cos are rewritten):
    exp(i c(eps) t) with c = c_0 + eps c_1 + eps^2 c_2 + ... becomes  Z_{c_0} exp(i c_1 T1) exp(i c_2 T2)...,
-   Z_{c_0} = e^{i c_0 T0} a fast exponential.  A detuned frequency (``detuning``) stays a symbol in c_0.
+   Z_{c_0} = e^{i c_0 T0} a fast exponential.  A detuned forcing frequency (``detuning``, Omega = Omega_0 +
+   eps sigma) is substituted first, so c_0 = Omega_0 and its coefficients are expanded about Omega_0; a
+   detuned natural frequency (omega_2 = 2 omega_1 + eps sigma, in the O(1) operator) stays a symbol in c_0.
    Explicit t is therefore never treated as a constant, and never expanded into secular t sin t terms.
 3. The equation is divided by the coefficient of x_j'' and expanded in eps to O(eps^N); non-polynomial
    functions of the unknowns are Taylor-expanded by this series (the log says so); what remains must be
@@ -100,6 +102,29 @@ def _eps_series(expr: sp.Expr, eps: sp.Symbol, n: int) -> list[sp.Expr]:
     return [sp.expand(poly.coeff_monomial(eps**p)) for p in range(n + 1)]
 
 
+def _forcing_detunings(spec: Oscillators, detuned: dict) -> dict:
+    """{Omega: Omega_0 + eps s_1 + ...} for the detuned frequencies that enter the equations only through
+    explicit time (forcing or parametric frequencies).
+
+    They are substituted before the eps-series: Omega t = Omega_0 T0 + s_1 T1 + ..., and every coefficient
+    (a particular amplitude K/(omega^2 - Omega^2), a factor Omega^2 of a base excitation) is expanded about
+    Omega_0, so the modulation equations are polynomial in the detunings and the steady states give the
+    detuning as a function of the amplitude.  A detuned *natural* frequency (omega_2 = 2 omega_1 + eps
+    sigma, in the O(1) operator) stays a symbol: the O(1) operator needs it.
+    """
+    t, eps = spec.time, spec.eps
+    if not detuned:
+        return {}
+    natural: set = set()
+    for E in spec.equations:
+        stripped = E.xreplace(spec.ordering).replace(
+            lambda e: isinstance(e, sp.Function) and not isinstance(e, sp.core.function.AppliedUndef)
+            and e.has(t), lambda e: sp.Integer(1))
+        natural |= {d for d in detuned if stripped.has(d)}
+    return {d: d0 + sum((eps ** (m + 1) * s for m, s in enumerate(ss)), sp.Integer(0))
+            for d, (d0, ss) in detuned.items() if d not in natural}
+
+
 def normalize(spec: Oscillators, order: int) -> Normal:
     """Bring the spec to normal form (module docstring); raises SpecError on a bad spec."""
     t, eps = spec.time, spec.eps
@@ -138,6 +163,7 @@ def normalize(spec: Oscillators, order: int) -> Normal:
                             hint="declare them in parameters= (symbol: (meaning, default)) or fix the spelling",
                             where="ordering")
     allowed = declared | set(spec.detuning) | set(spec.ordering)
+    forcing_dep = _forcing_detunings(spec, detuned)
     subs_u = {}
     for i, u in enumerate(spec.unknowns):
         subs_u[u.diff(t, 2)] = W[i]
@@ -165,6 +191,8 @@ def normalize(spec: Oscillators, order: int) -> Normal:
         Es = E.subs(subs_u).xreplace(dict(zip(spec.unknowns, X)))
         Es = Es.xreplace(spec.ordering)
         substituted.append(Es)
+        if forcing_dep:
+            Es = Es.xreplace(forcing_dep)
 
         # explicit time -> fast exponentials Z and slow phases
         Es = Es.replace(lambda e: isinstance(e, (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh)) and e.has(t),
@@ -227,8 +255,8 @@ def normalize(spec: Oscillators, order: int) -> Normal:
         if extra != 0 or w2.has(*X, *V, *W, *zkeys):
             shown = _display(extra if extra != 0 else sp.expand(w2 * X[j]), spec, X, V, W, zkeys)
             deg = sp.Poly(extra, *X, *V, *W).total_degree() if extra.has(*X, *V, *W) else 0
-            what, hint = (("nonlinearity", "scale the amplitude (e.g. x = sqrt(eps)*u for a cubic term) or order "
-                           "its coefficient with eps") if deg > 1 else
+            what, hint = (("nonlinearity", ("scale the amplitude (e.g. x = sqrt(eps)*u for a cubic term) or order "
+                           "its coefficient with eps")) if deg > 1 else
                           ("damping", "order the damping with eps (ordering={mu: eps*mu_hat})")
                           if extra.has(V[j]) else
                           ("coupling", "use modal coordinates (uncoupled at O(1)) or order the coupling with eps")

@@ -8,6 +8,10 @@
   sin gamma and cos gamma; sin^2 + cos^2 = 1 is the frequency-response relation between a and the
   detuning.  When it is quadratic in the detuning sigma, its two branches sigma_+-(a) are explicit and
   the backbone is the curve midway between them, Omega = Omega_0 + eps (sigma_+ + sigma_-)/2.
+  At higher orders (and for hard forcing) the relation R(sigma, a, eps) = R_0 + eps R_1 + ... has a
+  degree above 2 in sigma; its branches are then the consistent series sigma = s_0(a) + eps s_1(a) + ...
+  (s_0 a root of R_0, quadratic; each s_k from R_0'(s_0) s_k + [eps^k] R(s_0 + eps s_1 + ...) = 0,
+  R_0'(s_0) = +-sqrt(discriminant)), truncated at the order of the modulation equations.
   Stability: the Jacobian d(f, g)/d(a, gamma) at the steady state (trace < 0 and det > 0).
 * Linear parametric problems (modulation equations linear and homogeneous in A, conj A, autonomous):
   the Cartesian system (p, q)' = M (p, q); a periodic solution of the full problem (transition between
@@ -18,17 +22,22 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import sympy as sp
 
 from .normal import Normal
 from .polar import Modulation
 
+MAX_OPS = 4000
+"""Size (``count_ops``) above which an expression is not simplified, factored or solved symbolically: the
+step keeps it as it is and says so in ``notes`` (no step may hang; the bound is by size, not time, so that
+the output stays deterministic)."""
 
-@dataclass
+
+@dataclass(frozen=True)
 class SteadyStates:
-    """What the steady-state analysis found (fields empty when not applicable)."""
+    """What the steady-state analysis found (fields empty when not applicable); a frozen record."""
 
     backbone: tuple = ()              # omega_j(a) for free problems
     amplitudes: tuple = ()            # steady amplitudes (limit cycles) of free problems
@@ -38,71 +47,202 @@ class SteadyStates:
     response: sp.Expr | None = None   # frequency-response relation, == 0
     sin_cos: tuple = ()               # (sin gamma, cos gamma) at the steady state
     branches: tuple = ()              # detuning as functions of a
+    branch_series: tuple = ()         # per branch, the eps-coefficients (s_0, s_1, ...) when a series
     trace: sp.Expr | None = None
     det: sp.Expr | None = None
     transition_param: sp.Symbol | None = None
     transition: tuple = ()            # parameter as a function of eps along each transition curve
     transition_terms: tuple = ()      # per curve, the coefficients (delta_1, delta_2, ...)
-    notes: list = field(default_factory=list)
+    notes: tuple = ()
+
+
+def _small(expr: sp.Expr, limit: int = MAX_OPS) -> bool:
+    return sp.count_ops(expr) <= limit
 
 
 def analyse(nm: Normal, mod: Modulation) -> SteadyStates:
     """Run every applicable steady-state analysis (see the module docstring)."""
-    st = SteadyStates()
+    out: dict = {"notes": []}
     eps = nm.spec.eps
     if mod.free:
-        st.backbone = tuple(sp.expand(nm.omegas[j] + eps * mod.dbeta[j]) for j in range(nm.n))
+        out["backbone"] = tuple(sp.expand(nm.omegas[j] + eps * mod.dbeta[j]) for j in range(nm.n))
         if nm.n == 1 and mod.da[0] != 0:
             a = mod.a[0]
             num = sp.numer(sp.together(mod.da[0]))
             roots = sorted((r for r in sp.roots(sp.Poly(num, a))
                             if r.is_positive or (r.is_positive is None and r.is_real is not False
                                                  and not r.could_extract_minus_sign())), key=sp.default_sort_key)
-            st.amplitudes = tuple(roots)
             fp = sp.diff(mod.da[0], a)
-            st.amplitude_stability = tuple(sp.expand(fp.subs(a, r)) for r in roots)
-            st.frequency_at_steady = tuple(sp.expand(st.backbone[0].subs(a, r)) for r in roots)
+            out["amplitudes"] = tuple(roots)
+            out["amplitude_stability"] = tuple(sp.expand(fp.subs(a, r)) for r in roots)
+            out["frequency_at_steady"] = tuple(sp.expand(out["backbone"][0].subs(a, r)) for r in roots)
     elif mod.autonomous and nm.n == 1 and len(mod.gammas) == 1 and not mod.linear:
-        _forced(nm, mod, st)
+        out.update(_forced(nm, mod, out["notes"]))
     if mod.linear and not any(f.has(mod.tau) for f in mod.F):
-        _transition(nm, mod, st)
-    return st
+        out.update(_transition(nm, mod))
+    out["notes"] = tuple(out["notes"])
+    return SteadyStates(**out)
 
 
-def _forced(nm: Normal, mod: Modulation, st: SteadyStates) -> None:
+def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
+    """Frequency response, branches sigma(a), backbone and stability of one forced oscillator."""
     g = mod.gammas[0]
     s, c = sp.Symbol("S"), sp.Symbol("C")
     eqs = []
     for e in mod.auto_rhs:
         num = sp.expand(sp.numer(sp.together(e)).xreplace({sp.sin(g): s, sp.cos(g): c}))
         if num.has(g) or sp.degree(num, s) > 1 or sp.degree(num, c) > 1 or num.coeff(s).has(c):
-            st.notes.append("steady state not linear in sin(gamma), cos(gamma): no frequency-response relation")
-            return
+            notes.append("steady state not linear in sin(gamma), cos(gamma): no frequency-response relation")
+            return {}
         eqs.append(num)
     M = sp.Matrix([[e.coeff(s), e.coeff(c)] for e in eqs])
     rhs = sp.Matrix([-sp.expand(e - e.coeff(s) * s - e.coeff(c) * c) for e in eqs])
     det = sp.expand(M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0])
     if det == 0:
-        return
-    S = sp.expand(rhs[0] * M[1, 1] - rhs[1] * M[0, 1]) / det      # Cramer's rule
-    C = sp.expand(M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
-    S, C = (sp.expand(v) if not det.has(*mod.a) else sp.cancel(v) for v in (S, C))
-    st.sin_cos = (S, C)
-    st.response = sp.expand(sp.numer(sp.together(S**2 + C**2 - 1)))
+        return {}
+    Snum = sp.expand(rhs[0] * M[1, 1] - rhs[1] * M[0, 1])      # Cramer's rule: S = Snum/det, C = Cnum/det
+    Cnum = sp.expand(M[0, 0] * rhs[1] - M[1, 0] * rhs[0])
+    out: dict = {}
+    if not det.has(*mod.a, *mod.gammas) and len(sp.Add.make_args(det)) == 1:
+        S, C = sp.expand(Snum / det), sp.expand(Cnum / det)
+        response = sp.expand(sp.numer(sp.together(S**2 + C**2 - 1)))
+    else:   # no cancel(): the numerators and det^2 are polynomials, S^2 + C^2 = 1 is their relation
+        S, C = Snum / det, Cnum / det
+        response = _primitive(sp.expand(Snum**2 + Cnum**2 - det**2), mod.a)
+    out["sin_cos"] = (S, C)
+    out["response"] = response
     dets = sorted({s_ for d, (d0, ss) in nm.detuned.items() for s_ in ss[:1] if isinstance(s_, sp.Symbol)},
                   key=sp.default_sort_key)
     if dets:
         sig = dets[0]
-        st.detuning = sig
-        st.branches = _quadratic_roots(st.response, sig)
-        if len(st.branches) == 2:      # backbone: the detuning midway between the two branches
+        out["detuning"] = sig
+        eps = nm.spec.eps
+        if _small(response) and response.is_polynomial(sig) and sp.degree(response, sig) <= 2:
+            branches = _quadratic_roots(response, sig)
+            series: tuple = ()
+        else:
+            series = _series_roots(response, sig, eps, nm.order - 1, notes)
+            branches = tuple(sp.Add(*[eps**k * sk for k, sk in enumerate(ser)]) for ser in series)
+        out["branches"], out["branch_series"] = branches, series
+        if len(branches) == 2:      # backbone: the detuning midway between the two branches
             d0 = next(v[0] for v in nm.detuned.values() if v[1][:1] == (sig,))
-            center = sp.expand(sp.cancel((st.branches[0] + st.branches[1]) / 2))
-            st.backbone = (sp.expand(d0 + nm.spec.eps * center),)
+            if series:
+                center = sp.Add(*[eps**k * _even_part(p, q) for k, (p, q) in enumerate(zip(*series))])
+            else:
+                center = (branches[0] + branches[1]) / 2
+                center = sp.expand(sp.cancel(center) if _small(center, 400) else center)
+            out["backbone"] = (d0 + eps * center if series else sp.expand(d0 + eps * center),)
     J = sp.Matrix(mod.auto_rhs).jacobian(sp.Matrix(mod.auto_states))
     J = J.xreplace({sp.sin(g): S, sp.cos(g): C})
-    st.trace = _compact(J[0, 0] + J[1, 1])
-    st.det = _compact(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
+    out["trace"] = _compact(J[0, 0] + J[1, 1])
+    out["det"] = _compact(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
+    return out
+
+
+def _primitive(poly_expr: sp.Expr, amps: tuple) -> sp.Expr:
+    """``poly_expr`` divided by its numeric content and by the largest power of each amplitude that divides
+    it (factors that do not change the relation == 0 for a > 0)."""
+    if poly_expr == 0:
+        return poly_expr
+    terms = sp.Add.make_args(poly_expr)
+    div = sp.Integer(1)
+    for a in amps:
+        low = min(sp.degree(t, a) for t in terms)
+        if low:
+            div *= a**low
+    out = sp.expand(poly_expr / div) if div != 1 else poly_expr
+    return _common_cancel(out)[0] if _small(out) else out
+
+
+def _series_roots(R: sp.Expr, sig: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -> tuple:
+    """The branches of R(sigma, eps) = 0 as eps-series (s_0, s_1, ..., s_kmax), s_0 a root of R at eps = 0
+    (degree 1 or 2 in sigma; module docstring); () with a note when R is too large or R_0 of higher degree."""
+    if not _small(R) or not R.is_polynomial(sig, eps):
+        notes.append(f"frequency response too large or not polynomial in {sig}: branches not solved")
+        return ()
+    P = sp.Poly(R, eps)
+    Rk = [sp.expand(P.coeff_monomial(eps**k)) for k in range(kmax + 1)]
+    R0 = Rk[0]
+    deg = sp.degree(R0, sig) if R0.has(sig) else 0
+    if deg not in (1, 2):
+        notes.append(f"frequency response at eps = 0 has degree {deg} in {sig}: branches not solved")
+        return ()
+    c = sp.Poly(R0, sig).all_coeffs()
+    r = sp.Dummy("r", positive=True)                    # r = sqrt(discriminant)
+    if deg == 2:
+        disc = sp.expand(c[1] ** 2 - 4 * c[0] * c[2])
+        s0 = (-c[1] + r) / (2 * c[0])
+    else:
+        disc, s0 = None, -c[1] / c[0]
+    d0 = sp.diff(R0, sig)
+    ss = [sp.Symbol(f"_s{k}") for k in range(1, kmax + 1)]
+    delta = sum((eps ** (k + 1) * sk for k, sk in enumerate(ss)), sp.Integer(0))
+    shifted = sp.expand(R.xreplace({sig: sig + delta})) if kmax else R
+    Q = sp.Poly(shifted, eps) if kmax else None
+    found: dict = {}
+    coefs = [s0]
+    for k in range(1, kmax + 1):
+        ck = sp.expand(Q.coeff_monomial(eps**k)).xreplace(found)
+        lin = ck.coeff(ss[k - 1])
+        rest = sp.expand(ck - lin * ss[k - 1]).xreplace({sig: s0})
+        sk = _reduce_sqrt(-rest / d0.xreplace({sig: s0}), r, disc)
+        found[ss[k - 1]] = sk
+        coefs.append(sk)
+    coefs[0] = _reduce_sqrt(s0, r, disc)
+    if disc is None:
+        return (tuple(coefs),)
+    root = sp.sqrt(sp.factor(disc) if _small(disc, 200) else disc)
+    return tuple(tuple(cf.xreplace({r: sgn * root}) for cf in coefs) for sgn in (-1, 1))
+
+
+def _even_part(p: sp.Expr, q: sp.Expr) -> sp.Expr:
+    """(p + q)/2 for the two branches (u -+ v sqrt(d))/w of one series coefficient: u/w, free of the root."""
+    if isinstance(p, sp.Mul) and isinstance(q, sp.Mul) and len(p.args) == 2 and p.args[1] == q.args[1]:
+        return sp.Mul(sp.expand((p.args[0] + q.args[0]) / 2), p.args[1], evaluate=False)
+    return sp.expand((p + q) / 2)
+
+
+def _reduce_sqrt(expr: sp.Expr, r: sp.Symbol, disc: sp.Expr | None) -> sp.Expr:
+    """A rational function of r = sqrt(disc) as (u + v r)/w with u, v, w free of r."""
+    num, den = sp.fraction(sp.together(expr))
+    if disc is None:
+        return sp.expand(num) / sp.expand(den)
+    red = {}
+    for name, e in (("n", num), ("d", den)):
+        p = sp.Poly(sp.expand(e), r)
+        u = sp.Integer(0)
+        v = sp.Integer(0)
+        for (m,), cm in p.terms():
+            (u, v) = (u + cm * disc ** (m // 2), v) if m % 2 == 0 else (u, v + cm * disc ** (m // 2))
+        red[name] = (sp.expand(u), sp.expand(v))
+    (nu, nv), (du, dv) = red["n"], red["d"]
+    w = sp.expand(du**2 - dv**2 * disc)                     # multiply by the conjugate du - dv r
+    u = sp.expand(nu * du - nv * dv * disc)
+    v = sp.expand(nv * du - nu * dv)
+    if _small(w, 2000) and _small(u, 2000) and _small(v, 2000):
+        u, v, w = _common_cancel(u, v, w)
+    return sp.Mul(u + v * r, sp.Pow(w, -1), evaluate=False) if w != 1 else u + v * r
+
+
+def _common_cancel(*exprs: sp.Expr) -> tuple:
+    """Polynomials divided by their common polynomial gcd (two or more), then scaled to integer
+    coefficients of content 1 together (signs kept)."""
+    gens = sorted(set().union(*(e.free_symbols for e in exprs)), key=sp.default_sort_key)
+    if not gens:
+        return exprs
+    polys = [sp.Poly(e, *gens, domain="QQ") for e in exprs]
+    g = None
+    for p in polys:
+        if not p.is_zero:
+            g = p if g is None else g.gcd(p)
+    if g is None:
+        return exprs
+    if len(polys) > 1:
+        polys = [p.quo(g) if not p.is_zero else p for p in polys]
+    den = sp.ilcm(1, 1, *[sp.Rational(c).q for p in polys for c in p.coeffs()])
+    polys = [p * den for p in polys]
+    num = sp.igcd(0, 0, *[int(sp.Rational(c).p) for p in polys for c in p.coeffs() if c != 0]) or 1
+    return tuple(sp.expand(p.as_expr() / num) for p in polys)
 
 
 def _compact(expr: sp.Expr) -> sp.Expr:
@@ -125,15 +265,18 @@ def _quadratic_roots(expr: sp.Expr, x: sp.Symbol) -> tuple:
     if poly.degree() != 2:
         return ()
     a2, a1, a0 = poly.all_coeffs()
-    disc = sp.factor(sp.expand(a1**2 - 4 * a2 * a0))
-    return tuple(sp.expand(sp.cancel(-a1 / (2 * a2))) + sgn * sp.sqrt(disc) / (2 * a2) for sgn in (-1, 1))
+    disc = sp.expand(a1**2 - 4 * a2 * a0)
+    disc = sp.factor(disc) if _small(disc, 200) else disc
+    mid = -a1 / (2 * a2)
+    mid = sp.expand(sp.cancel(mid)) if _small(mid, 400) else mid
+    return tuple(mid + sgn * sp.sqrt(disc) / (2 * a2) for sgn in (-1, 1))
 
 
-def _transition(nm: Normal, mod: Modulation, st: SteadyStates) -> None:
+def _transition(nm: Normal, mod: Modulation) -> dict:
     eps = nm.spec.eps
     M = sp.Matrix(mod.dp + mod.dq).jacobian(sp.Matrix(mod.p + mod.q))
     if M.has(*mod.p, *mod.q):
-        return
+        return {}
     for par, val in sorted(nm.spec.ordering.items(), key=lambda kv: sp.default_sort_key(kv[0])):
         val = sp.expand(val)
         if not val.is_polynomial(eps):
@@ -147,21 +290,28 @@ def _transition(nm: Normal, mod: Modulation, st: SteadyStates) -> None:
         if dser is None:
             continue
         dk = [sp.expand(dser.coeff_monomial(eps**m)) for m in range(nm.order)]
-        curves = [dict()]
+        curves = [{}]
         for m, h in enumerate(hats):
             new = []
             for cur in curves:
                 eq = sp.expand(dk[m].xreplace(cur)) if m < len(dk) else sp.Integer(0)
                 if eq == 0 or not eq.has(h):
                     continue
-                for r in sorted(sp.solve(eq, h), key=sp.default_sort_key):
+                for r in sorted(_linear_or_quadratic(eq, h), key=sp.default_sort_key):
                     new.append(cur | {h: r})
             curves = new
         if not curves:
             continue
         d0 = poly.coeff_monomial(1)
-        st.transition_param = par
-        st.transition = tuple(sp.expand(d0 + sum(eps ** (m + 1) * cur[h] for m, h in enumerate(hats)))
-                              for cur in curves)
-        st.transition_terms = tuple(tuple(cur[h] for h in hats) for cur in curves)
-        return
+        return {"transition_param": par,
+                "transition": tuple(sp.expand(d0 + sum(eps ** (m + 1) * cur[h] for m, h in enumerate(hats)))
+                                    for cur in curves),
+                "transition_terms": tuple(tuple(cur[h] for h in hats) for cur in curves)}
+    return {}
+
+
+def _linear_or_quadratic(eq: sp.Expr, h: sp.Symbol) -> list:
+    """Roots of eq in h by formula when eq has degree 1 or 2 in h, otherwise by sympy.solve."""
+    if eq.is_polynomial(h) and sp.degree(eq, h) <= 2:
+        return list(_quadratic_roots(eq, h))
+    return list(sp.solve(eq, h))
