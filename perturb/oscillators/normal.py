@@ -102,6 +102,40 @@ def _eps_series(expr: sp.Expr, eps: sp.Symbol, n: int) -> list[sp.Expr]:
     return [sp.expand(poly.coeff_monomial(eps**p)) for p in range(n + 1)]
 
 
+def _divide_inertia(Es, cw, j, names, X, V, W, eps, order, spec, zkeys) -> sp.Expr:
+    """Es / cw expanded in eps, for a coefficient cw = c_0 + eps c_1(x, x', x'') + ... of x_j'' whose state
+    dependence is O(eps) (nonlinear inertia: x'' (1 + eps x^2), eps x_i x_k x_k'' couplings):
+    1/cw = (1/c_0) sum_m (-q)^m with q = (cw - c_0)/c_0, truncated at O(eps^order)."""
+    if sp.diff(Es, W[j], 2) != 0:
+        raise UnsupportedError(f"equation {j + 1} is not linear in {names[j]}'' (it contains a power or a "
+                               f"function of {names[j]}'')", hint="write the inertia term as "
+                               "(coefficient) * x''", where="equations")
+    ser = _eps_series(cw, eps, order)
+    c0 = ser[0]
+    if c0.has(*X, *V, *W):
+        shown = _display(c0, spec, X, V, W, zkeys)
+        raise UnsupportedError(f"the coefficient of {names[j]}'' in equation {j + 1}, {shown}, depends on the "
+                               "state at O(1): the leading problem is not a harmonic oscillator",
+                               hint="order the state-dependent inertia with eps (e.g. eps*x**2*x'')",
+                               where="equations")
+    if c0 == 0:
+        raise SpecError(f"the coefficient of {names[j]}'' in equation {j + 1} vanishes at eps = 0",
+                        hint="the leading problem must contain x_j''", where="equations")
+    q = sp.expand(sum((eps**p * c for p, c in enumerate(ser) if p), sp.Integer(0)) / c0)
+    inv, power = sp.Integer(1), sp.Integer(1)
+    for _ in range(order):
+        power = _truncate(sp.expand(-power * q), eps, order)
+        inv += power
+    return _truncate(sp.expand(Es * inv / c0), eps, order)
+
+
+def _truncate(expr: sp.Expr, eps: sp.Symbol, order: int) -> sp.Expr:
+    """expr (a polynomial in eps) without its terms of degree above ``order`` (unchanged otherwise)."""
+    if not expr.is_polynomial(eps):
+        return expr
+    return sp.Add(*[t for t in sp.Add.make_args(expr) if sp.degree(t, eps) <= order])
+
+
 def _forcing_detunings(spec: Oscillators, detuned: dict) -> dict:
     """{Omega: Omega_0 + eps s_1 + ...} for the detuned frequencies that enter the equations only through
     explicit time (forcing or parametric frequencies).
@@ -219,12 +253,16 @@ def normalize(spec: Oscillators, order: int) -> Normal:
             raise UnsupportedError(f"explicit time {t} in equation {j + 1} outside sin/cos/exp of (frequency)*t",
                                    hint="time may only enter through periodic functions", where="equations")
         cw = sp.diff(Es, W[j])
-        if cw.has(*X, *V, *W):
-            raise UnsupportedError(f"equation {j + 1} is not linear in {names[j]}''", where="equations")
         if cw == 0:
             raise SpecError(f"equation {j + 1} does not contain {names[j]}''",
                             hint="order the equations like the unknowns: x_j'' + ... = 0", where="equations")
-        Es = sp.expand(Es / cw)
+        if cw.has(*X, *V, *W):
+            Es = _divide_inertia(Es, cw, j, names, X, V, W, eps, order, spec, zkeys)
+            notes.append(f"Equation {j + 1}: the state-dependent coefficient of ${names[j]}''$ is "
+                         f"$O(\\varepsilon)$; the equation was divided by it and expanded in $\\varepsilon$ to "
+                         f"$O(\\varepsilon^{{{order}}})$.")
+        else:
+            Es = sp.expand(Es / cw)
         had_fun = any(f.has(*X, *V, *W) for f in Es.atoms(sp.Function))
         coeffs = _eps_series(Es, eps, order)
         if had_fun:

@@ -35,25 +35,39 @@ def full_rhs(spec, values: dict) -> Callable:
         subs_u[u.diff(t, 2)] = W[i]
         subs_u[u.diff(t)] = V[i]
     dep = dict(spec.detuning)
-    accels = []
+    rows, rests = [], []
     for j, E in enumerate(spec.equations):
         Es = E.subs(subs_u).xreplace(dict(zip(spec.unknowns, X))).xreplace(spec.ordering)
         for _ in range(3):
             Es = Es.xreplace(dep)
-        cw = sp.diff(Es, W[j])
-        accels.append(sp.expand(-(Es - cw * W[j]) / cw))
-    num = {k: float(v) for k, v in values.items()}
-    accels = [a.xreplace({k: sp.Float(v, 17) for k, v in num.items()}) for a in accels]
-    left = set().union(*(a.free_symbols for a in accels)) - {t, *X, *V}
+        row = [sp.diff(Es, w) for w in W]          # the equations are linear in x'' (checked by normalize)
+        rows.append(row)
+        rests.append(sp.expand(-(Es - sum((c * w for c, w in zip(row, W)), sp.Integer(0)))))
+    num = {k: sp.Float(float(v), 17) for k, v in values.items()}
+    rows = [[c.xreplace(num) for c in row] for row in rows]
+    rests = [r.xreplace(num) for r in rests]
+    left = set().union(*(e.free_symbols for e in rests + [c for row in rows for c in row])) - {t, *X, *V}
     if left:
         raise SpecError(f"no numeric value for {sorted(map(str, left))}", hint="pass them as keyword arguments",
                         where="sample")
-    f = sp.lambdify([t, X, V], accels, modules="numpy")
+    if all(rows[j][k] == 0 for j in range(n) for k in range(n) if j != k):   # x_j'' in equation j only
+        accels = [sp.expand(rests[j] / rows[j][j]) for j in range(n)]
+        f = sp.lambdify([t, X, V], accels, modules="numpy")
 
-    def fun(tt, y):
-        return np.concatenate([y[n:], np.asarray(f(tt, y[:n], y[n:]), dtype=float).ravel()])
+        def fun(tt, y):
+            return np.concatenate([y[n:], np.asarray(f(tt, y[:n], y[n:]), dtype=float).ravel()])
 
-    return fun
+        return fun
+    # coupling through second derivatives (e.g. eps x_i x_k x_k''): solve the mass matrix at each step
+    fm = sp.lambdify([t, X, V], rows, modules="numpy")
+    fb = sp.lambdify([t, X, V], rests, modules="numpy")
+
+    def fun_coupled(tt, y):
+        M = np.asarray(fm(tt, y[:n], y[n:]), dtype=float).reshape(n, n)
+        b = np.asarray(fb(tt, y[:n], y[n:]), dtype=float).ravel()
+        return np.concatenate([y[n:], np.linalg.solve(M, b)])
+
+    return fun_coupled
 
 
 def _call(fn: Callable, *args: Any, **kw: Any) -> Any:
@@ -114,11 +128,12 @@ def load(problem: Any, order: int | None = None, ir: Any = None) -> types.Module
     The source is exactly what ``perturb regen`` would write, so tests of other orders (or of a
     ``generated/`` not yet regenerated) exercise the same generated code.
     """
+    # the module imports ._runtime: load it into a package that has the runtime
+    from ..codegen.runtime import load_source
+
     ir = problem.derive(order) if ir is None else ir
     src = _render(ir)
-    mod = types.ModuleType(f"perturb_generated_{ir.name}_{ir.order}")
-    exec(compile(src, f"<generated {ir.name} order {ir.order}>", "exec"), mod.__dict__)
-    return mod
+    return load_source(src, f"{ir.name}_order{ir.order}", f"<generated {ir.name} order {ir.order}>")
 
 
 def evaluator(problem: Any, order: int | None = None) -> types.ModuleType:
