@@ -261,7 +261,7 @@ def compile_pdf(root: Path, name: str) -> int:
     flags = ["-interaction=nonstopmode", "-halt-on-error", f"-output-directory={outdir}"]
     latexmk = shutil.which("latexmk")
     if latexmk is not None:
-        runs = [[latexmk, "-pdf", f"-pdflatex={exe}", "-silent", *flags, tex]]
+        runs = [[latexmk, "-pdf", "-silent", *flags, tex]]
     else:
         runs = [[exe, *flags, tex]] * LATEX_MAX_RUNS
     count = 0

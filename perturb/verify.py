@@ -308,7 +308,8 @@ def plot_sweep(sweep: Sweep, path: str | Path, *, title: str = "", quantity: str
     ax.set_xlabel(r"$\varepsilon$")
     ax.set_ylabel(rf"$\max_t\,|{q} - {q}_{{\mathrm{{ref}}}}|$")
     ax.set_title(title or ("verification: " + ("OK" if sweep.ok else "FAIL")), fontsize="medium")
-    ax.legend(loc="upper left", fontsize="small")  # errors rise to the right: the upper left is empty
+    handles, labels = ax.get_legend_handles_labels()  # below the axes: never on the data
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize="small", frameon=False)
     ax.grid(True, which="both", alpha=0.3)
     path = Path(path)
     fig.savefig(path, dpi=110)

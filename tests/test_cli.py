@@ -176,7 +176,7 @@ def test_latex_uses_latexmk_when_installed(project, tmp_path, monkeypatch, capsy
     monkeypatch.setattr(cli.shutil, "which", lambda name: str({"pdflatex": exe, "latexmk": latexmk}[name]))
     assert run(project, "latex", "harmonic", "--pdf") == 0
     args = (project / "generated" / "harmonic.tex.args").read_text()
-    assert args.startswith(f"-pdf -pdflatex={exe} ") and "-halt-on-error" in args
+    assert args.startswith("-pdf -silent -interaction=nonstopmode -halt-on-error -output-directory=")
     assert "(latexmk)" in capsys.readouterr().out
 
 

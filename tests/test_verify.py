@@ -250,10 +250,12 @@ def test_string_traces_are_smooth_windows_with_the_reference_at_its_samples(tmp_
 def test_sweep_figure_uses_epsilon_and_names_the_error(tmp_path, saved) -> None:
     sweep = run_sweep(_sample, [0.04, 0.02, 0.01], expected=1.0)
     plot_sweep(sweep, tmp_path / "w.png", title="demo", quantity="u")
-    ax = saved[-1].axes[0]
+    fig = saved[-1]
+    ax = fig.axes[0]
     assert ax.get_xlabel() == r"$\varepsilon$"
     assert ax.get_ylabel() == r"$\max_t\,|u - u_{\mathrm{ref}}|$"
-    assert ax.get_legend()._loc == 2                            # upper left: the errors rise to the right
+    assert ax.get_legend() is None and len(fig.legends) == 1    # the legend is outside the axes
+    assert "slope 1.000 (expected 1)" in [t.get_text() for t in fig.legends[0].get_texts()][-1]
 
 
 def test_check_titles_carry_the_parameter_values(tmp_path, saved) -> None:
