@@ -112,7 +112,8 @@ def test_appendix_renders_every_step_of_the_log():
     assert "\\usepackage{breqn}" not in tex and "\\documentclass" in tex
     body = render(ir, source="derivations/long.py", sha256="0" * 64)["long_body.tex"].decode()
     assert "\\documentclass" not in body and "\\begin{document}" not in body
-    assert "\\IfFileExists{out/long/long_sweep.png}" in body
+    assert "IfFileExists" not in body and "out/" not in body        # nothing depends on out/
+    assert "No current verification record exists" in body          # no record for a fixture
 
 
 def test_tags():

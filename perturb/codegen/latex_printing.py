@@ -121,8 +121,11 @@ class AppendixLatexPrinter(LatexPrinter):
             return (1 << 30,)
         power = 0
         if self.eps is not None and term.has(self.eps):
-            _, power = term.as_coeff_exponent(self.eps)
-            power = power if power.is_number else 0
+            for f in sp.Mul.make_args(term):
+                if f == self.eps:
+                    power += 1
+                elif isinstance(f, sp.Pow) and f.base == self.eps and f.exp.is_number:
+                    power += f.exp
         return (power, -_derivative_order(term), bool(term.could_extract_minus_sign()),
                 sp.count_ops(term), sp.default_sort_key(term))
 

@@ -1,0 +1,446 @@
+"""The LaTeX presentation pass: the derivation log as a journal appendix prints it.
+
+:func:`present` maps the engine's :class:`~perturb.log.Step` records to display steps.  The mathematics
+is unchanged (every rewrite is an identity, checked numerically at fixed rational points before it is
+accepted); only its shape is chosen for a reader:
+
+* **Closed forms** (:func:`closed_form`) in textbook shape: the exponentials of one slow time written as
+  powers of ``E = e^{-s}``; every root or logarithm of a rational function of ``E`` brought to
+  *content x primitive polynomial collected in E* (the van der Pol amplitude
+  ``a0/sqrt(-a0^2(-1 + e^{-tau})/4 + e^{-tau})`` becomes ``2 a0/sqrt(a0^2 + (4 - a0^2) e^{-tau})``);
+  ``log(c/q)`` with a constant ``c`` as ``-log(q/c)``; the constant terms of a sum merged with the
+  rational terms' values at ``s = 0`` (``f = f(0) + (f - f(0))``), so the initial value stands alone.
+* **Linear differential equations** too wide for two lines (:func:`collect_derivatives`): terms
+  collected by derivative, each coefficient expanded in the small parameter only to the order of the
+  derivation (``= O(eps^{N+1})``) with every eps-dependent harmonic phase kept whole and named
+  (``sin(t(pi + eps delta))`` -> ``sin(Omega t)``, ``Omega = pi + eps delta``), and coefficients wider than
+  :data:`NAME_WIDTH` named ``c_{ij}`` (the coefficient of the i-th derivative in the first variable and
+  the j-th in the second) and defined below the equation.
+* A **Piecewise inside an expression** (never legible in an exponent) is named and defined below.
+* A **SymPy boolean** among the equations (``Eq(N, Matrix)`` evaluates to ``False``) is an engine bug
+  and raises :class:`~perturb.codegen.printing.CodegenError` naming the step.
+* A step with equations but no prose whose title starts with *Solvability* gets its sentence.
+
+Every rewrite is bounded: expressions with more than :data:`MAX_OPS` operations are shown as derived,
+and only polynomial-time operations (expand, together, cancel, collect, factor of small polynomials)
+are used -- the bound is on size, not wall time, so the output is the same on every machine.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import sympy as sp
+from sympy.core.function import AppliedUndef
+from sympy.logic.boolalg import BooleanAtom
+
+from ..errors import PerturbError
+from ..log import Step
+
+#: expressions with more operations than this are displayed as derived (no rewriting attempted)
+MAX_OPS = 400
+#: polynomials with more terms than this are not factored
+MAX_FACTOR_TERMS = 24
+#: a coefficient printed wider than this (units of :func:`~.latex_printing.visual_len`) is named
+NAME_WIDTH = 16.0
+#: fixed rational points at which every rewrite is checked (deterministic)
+_PROBES = (sp.Rational(3, 7), sp.Rational(5, 11), sp.Rational(2, 13), sp.Rational(7, 5), sp.Rational(4, 9),
+           sp.Rational(6, 17), sp.Rational(9, 19), sp.Rational(8, 23), sp.Rational(10, 29), sp.Rational(12, 31))
+
+
+class PresentationError(PerturbError):
+    """A log step cannot be typeset (an engine bug, e.g. a SymPy boolean among its equations)."""
+
+
+def _ops(expr: sp.Basic) -> int:
+    return int(sp.count_ops(expr))
+
+
+def _same(a: sp.Expr, b: sp.Expr) -> bool:
+    """``a == b`` at two sets of fixed rational points (complex-valued expressions allowed)."""
+    syms = sorted(a.free_symbols | b.free_symbols, key=sp.default_sort_key)
+    for shift in (0, 3):
+        point = {s: _PROBES[(i + shift) % len(_PROBES)] for i, s in enumerate(syms)}
+        try:
+            va, vb = complex(a.xreplace(point).evalf(30)), complex(b.xreplace(point).evalf(30))
+        except (TypeError, ValueError, ZeroDivisionError):
+            return False
+        if not (math.isfinite(abs(va)) and math.isfinite(abs(vb))):
+            return False
+        if abs(va - vb) > 1e-12 * max(1.0, abs(va)):
+            return False
+    return True
+
+
+def _accept(old: sp.Expr, new: sp.Expr) -> sp.Expr:
+    return new if new != old and _same(old, new) else old
+
+
+# --- closed forms -------------------------------------------------------------------------------
+
+def _even_factor(poly: sp.Expr) -> sp.Expr:
+    """``factor`` that does not split squares: a symbol occurring only in even powers is factored as
+    one variable (``4 - a^2 - 4E + a^2 E = (a^2 - 4)(E - 1)``, not ``(a - 2)(a + 2)(E - 1)``)."""
+    if len(sp.Add.make_args(poly)) > MAX_FACTOR_TERMS or _ops(poly) > MAX_OPS:
+        return poly
+    back = {}
+    work = poly
+    for s in sorted(poly.free_symbols, key=sp.default_sort_key):
+        z = sp.Dummy(s.name)
+        trial = work.subs(s**2, z)
+        if not trial.has(s) and trial.has(z):
+            work, back[z] = trial, s**2
+    try:
+        return sp.factor(work).xreplace(back)
+    except (sp.PolynomialError, NotImplementedError):
+        return poly
+
+
+def _shape(p: sp.Expr, E: sp.Symbol | None) -> tuple[sp.Expr, sp.Expr]:
+    """``(content, primitive)`` of the polynomial ``p``: the primitive collected in ``E``, its sign
+    chosen so that its E-free part reads positive."""
+    p = sp.expand(p)
+    c, prim = p.as_content_primitive()
+    if prim.is_number:
+        return c * prim, sp.Integer(1)
+    if E is not None and prim.has(E):
+        lead = prim.subs(E, 0)
+        if lead != 0 and _negative(lead):
+            c, prim = -c, sp.expand(-prim)
+        prim = sp.collect(prim, E, func=_factor_if_product)
+    return c, prim
+
+
+def _negative(e: sp.Expr) -> bool:
+    """Whether ``e`` reads with a leading minus (its numeric term, else the whole, extracts one)."""
+    numbers = [a for a in sp.Add.make_args(e) if a.is_number]
+    return bool((numbers[0] if numbers else e).could_extract_minus_sign())
+
+
+def _factor_if_product(e: sp.Expr) -> sp.Expr:
+    """``_even_factor(e)`` when it is a genuine product (not only a sign or a number pulled out)."""
+    f = _even_factor(e)
+    if f.is_Mul and sum(1 for a in f.args if not a.is_number) >= 2:
+        return f
+    return e
+
+
+def _quotient(num_c: sp.Expr, num: sp.Expr, den_c: sp.Expr, den: sp.Expr, back: dict | None = None) -> sp.Expr:
+    """``(num_c num)/(den_c den)`` kept in that shape (SymPy would distribute the rational content);
+    ``back`` (``{E: exp(-s)}``) is substituted first, since any later substitution re-evaluates."""
+    num, den = sp.sympify(num), sp.sympify(den)
+    if back:
+        num, den = num.xreplace(back), den.xreplace(back)
+    c = sp.Rational(1) * num_c / den_c
+    parts = [x for x in (num,) if x != 1]
+    if den != 1:
+        parts.append(sp.Pow(den, -1, evaluate=False))
+    body = sp.Mul(*parts, evaluate=False) if len(parts) > 1 else (parts[0] if parts else sp.Integer(1))
+    if c == 1:
+        return body
+    if c == -1:
+        return sp.Mul(-1, body, evaluate=False)
+    return sp.Mul(c, body, evaluate=False)
+
+
+def _polynomial_form(expr: sp.Expr, E: sp.Symbol | None) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+    """A rational function as ``(num content, num primitive, den content, den primitive)``."""
+    num, den = sp.fraction(sp.together(expr))
+    return (*_shape(num, E), *_shape(den, E))
+
+
+def _positive_factors(expr: sp.Expr, E: sp.Symbol) -> sp.Expr:
+    """A product with every sum factor written with its numeric term positive (``(1 - E)(4 - a^2)``);
+    the signs taken out are collected in front."""
+    sign, out = 1, []
+    for f in sp.Mul.make_args(expr):
+        base, exp = (f.base, f.exp) if isinstance(f, sp.Pow) else (f, sp.Integer(1))
+        if base.is_Add and exp.is_Integer and _negative(base):
+            base = sp.expand(-base)
+            sign *= (-1) ** int(exp)
+        out.append(sp.Pow(base, exp, evaluate=False) if exp != 1 else base)
+    return sp.Mul(sign, *out, evaluate=False) if sign == -1 else sp.Mul(*out, evaluate=False)
+
+
+def _exp_variable(expr: sp.Expr) -> tuple[sp.Expr, sp.Symbol] | None:
+    """``(s, E)`` when every exponential in ``expr`` is ``exp(n s)`` for integers n and one ``s``."""
+    args = sorted({e.args[0] for e in expr.atoms(sp.exp)}, key=sp.default_sort_key)
+    if not args:
+        return None
+    s = -args[0] if args[0].could_extract_minus_sign() else args[0]
+    for a in args:
+        r = sp.cancel(a / s)
+        if not r.is_Integer:
+            return None
+    return s, sp.Dummy("E")
+
+
+def _merge_constants(expr: sp.Expr, E: sp.Symbol) -> sp.Expr:
+    """``sum`` = its constant part plus the rational-in-E terms minus their value at E = 1 (s = 0)."""
+    if not expr.is_Add:
+        return expr
+    rational, constant, other = [], [], []
+    transcendental = (sp.log, sp.exp, sp.sin, sp.cos, sp.sinh, sp.cosh, AppliedUndef)
+    for term in expr.args:
+        if term.has(*transcendental) or any(not p.exp.is_Integer for p in term.atoms(sp.Pow)):
+            other.append(term)
+        elif term.has(E):
+            rational.append(term)
+        else:
+            constant.append(term)
+    if not rational or not constant:
+        return expr
+    r = sp.Add(*rational)
+    r0 = sp.cancel(r.subs(E, 1))
+    if r0 == 0 or r0.has(sp.zoo, sp.nan):
+        return expr
+    base = sp.Add(*constant)
+    merged = sp.expand(base + r0)
+    if len(sp.Add.make_args(merged)) >= len(sp.Add.make_args(base)):
+        return expr                              # merging would not shorten the constant part
+    num, den = sp.fraction(sp.together(r - r0))
+    nc, nprim = sp.expand(num).as_content_primitive()
+    dc, dprim = _shape(den, E)
+    rest = _quotient(nc, _positive_factors(_even_factor(nprim), E), dc, dprim)
+    return sp.Add(merged, rest, *other, evaluate=False)
+
+
+def closed_form(expr: sp.Expr) -> sp.Expr:
+    """``expr`` in textbook shape (see the module docstring); ``expr`` itself when nothing applies."""
+    if not isinstance(expr, sp.Expr) or _ops(expr) > MAX_OPS or expr.has(sp.Piecewise):
+        return expr
+    found = _exp_variable(expr)
+    if found is None:
+        return expr
+    s, E = found
+    to_E = {e: E ** (-sp.cancel(e.args[0] / s)) for e in expr.atoms(sp.exp)}
+    work = expr.xreplace(to_E)
+
+    def visit(e: sp.Basic) -> sp.Basic:
+        if e.is_Atom or not e.has(E):
+            return e
+        e = e.func(*[visit(a) for a in e.args])
+        if isinstance(e, sp.Pow) and not e.exp.is_Integer and e.base.has(E):
+            nc, num, dc, den = _polynomial_form(e.base, E)
+            c = sp.Rational(1) * nc / dc
+            return c ** e.exp * (num / den) ** e.exp
+        if isinstance(e, sp.log):
+            nc, num, dc, den = _polynomial_form(sp.cancel(e.args[0]), E)
+            if num == 1 and den != 1 and (sp.Rational(1) * nc / dc).is_positive:
+                return sp.Mul(-1, sp.log(_quotient(dc, den, nc, 1, back)), evaluate=False)
+            return sp.log(_quotient(nc, num, dc, den, back))
+        return e
+
+    back = {E: sp.exp(-s)}
+    out = _merge_constants(visit(work), E).xreplace(back)
+    return _accept(expr, out)
+
+
+# --- linear differential equations ---------------------------------------------------------------
+
+def _derivative_key(d: sp.Basic) -> tuple:
+    order = sum(n for _, n in d.variable_count) if isinstance(d, sp.Derivative) else 0
+    return (-int(order), sp.default_sort_key(d))
+
+
+def _taylor(expr: sp.Expr, eps: sp.Symbol, order: int) -> sp.Expr:
+    """The Taylor polynomial of ``expr`` in ``eps`` to ``eps**order`` (by differentiation)."""
+    out, d = sp.Integer(0), expr
+    for n in range(order + 1):
+        out += sp.cancel(d.subs(eps, 0)) * eps**n / sp.factorial(n)
+        d = sp.diff(d, eps)
+    return out
+
+
+@dataclass
+class _Names:
+    """Names handed out in one appendix (so that a name is never defined twice)."""
+
+    used: set[str] = field(default_factory=set)
+    frequencies: dict[sp.Expr, sp.Symbol] = field(default_factory=dict)
+    letters: dict[sp.Basic, str] = field(default_factory=dict)
+
+    def fresh(self, candidates: Iterable[str]) -> sp.Symbol:
+        for c in candidates:
+            if c not in self.used:
+                self.used.add(c)
+                return sp.Symbol(c)
+        raise PresentationError("no free display name left")  # pragma: no cover
+
+
+def _phases(expr: sp.Expr, eps: sp.Symbol, names: _Names, where: list) -> sp.Expr:
+    """Harmonic arguments ``t (c + eps d)`` -> ``Omega t``: the phase is never expanded in eps."""
+    rep = {}
+    for f in sorted(expr.atoms(sp.sin, sp.cos), key=sp.default_sort_key):
+        arg = f.args[0]
+        if not arg.has(eps) or not arg.is_Mul:
+            continue
+        indep, dep = arg.as_independent(eps)
+        if not dep.is_Add or indep == 1:
+            continue
+        if dep not in names.frequencies:
+            sym = names.fresh(["Omega", "Omega_1", "Omega_2", "Omega_3"])
+            names.frequencies[dep] = sym
+            where.append(sp.Eq(sym, dep, evaluate=False))
+        rep[f] = f.func(names.frequencies[dep] * indep)
+    return expr.xreplace(rep)
+
+
+def collect_derivatives(expr: sp.Expr, eps: sp.Symbol | None, order: int, names: _Names,
+                        where: list, *, name_coefficients: bool) -> sp.Expr | None:
+    """``expr`` (linear in the derivatives of unknown functions) as sum c_D D, coefficients expanded to
+    ``eps**order`` (the caller writes ``= O(eps^{order+1})``) and named when wide; None when ``expr``
+    is not linear in them or too large."""
+    from .latex_printing import AppendixLatexPrinter, visual_len
+
+    if _ops(expr) > 4 * MAX_OPS:
+        return None
+    derivs = sorted(expr.atoms(sp.Derivative), key=_derivative_key)
+    funcs = sorted((f for f in expr.atoms(AppliedUndef)), key=sp.default_sort_key)
+    if not derivs:
+        return None
+    dummies = {d: sp.Dummy(f"d{i}") for i, d in enumerate(derivs + funcs)}
+    work = expr.xreplace({d: dummies[d] for d in derivs}).xreplace({f: dummies[f] for f in funcs})
+    if work.has(*derivs) or work.has(*funcs):
+        return None
+    coeffs = {}
+    for key, d in dummies.items():
+        c = sp.diff(work, d)
+        if c.has(*dummies.values()):
+            return None                         # not linear in the unknowns
+        if c != 0:
+            coeffs[key] = c
+    rest = sp.expand(work.subs({d: 0 for d in dummies.values()}))
+    printer = AppendixLatexPrinter(eps=eps)
+    terms = []
+    single = len({k.expr if isinstance(k, sp.Derivative) else k for k in coeffs}) == 1
+    for key in sorted(coeffs, key=_derivative_key):
+        c = coeffs[key]
+        if eps is not None and c.has(eps):
+            c = _phases(c, eps, names, where)
+            c = _taylor(c, eps, order)
+        c = sp.collect(sp.expand(c), eps, func=sp.factor_terms) if eps is not None else sp.factor_terms(c)
+        if name_coefficients and single and visual_len(printer.doprint(c)) > NAME_WIDTH:
+            sym = _coefficient_name(key, names)
+            where.append(sp.Eq(sym, c, evaluate=False))
+            c = sym
+        terms.append(sp.Mul(c, key, evaluate=False) if c != 1 else key)
+    if rest != 0:
+        terms.append(rest)
+    return sp.Add(*terms, evaluate=False)
+
+
+def _coefficient_name(key: sp.Basic, names: _Names) -> sp.Symbol:
+    f = key.expr if isinstance(key, sp.Derivative) else key
+    head = f.func
+    if head not in names.letters:
+        names.letters[head] = [r"c", r"\tilde{c}", r"\hat{c}", r"\bar{c}"][min(len(names.letters), 3)]
+    counts = [0] * len(f.args)
+    if isinstance(key, sp.Derivative):
+        for v, n in key.variable_count:
+            if v in f.args:
+                counts[list(f.args).index(v)] += int(n)
+    letter = names.letters[head]
+    sym = sp.Symbol(f"{letter}_{{{''.join(map(str, counts))}}}")
+    names.used.add(sym.name)
+    return sym
+
+
+# --- the pass ----------------------------------------------------------------------------------
+
+def _nested_piecewise(expr: sp.Expr, names: _Names, where: list, defined: dict) -> sp.Expr:
+    rep = {}
+    for p in sorted(expr.atoms(sp.Piecewise), key=sp.default_sort_key):
+        if p == expr:
+            continue
+        if p not in defined:
+            defined[p] = names.fresh([r"theta", r"vartheta", r"psi"])
+            where.append(sp.Eq(defined[p], p, evaluate=False))
+        rep[p] = defined[p]
+    return expr.xreplace(rep) if rep else expr
+
+
+def _wide(expr: sp.Basic, eps: sp.Symbol | None, width: float) -> bool:
+    from .latex_printing import AppendixLatexPrinter, visual_len
+
+    return visual_len(AppendixLatexPrinter(eps=eps).doprint(expr)) > width
+
+
+def present(steps: Iterable[Step], *, eps: sp.Symbol | None, order: int, line_width: float) -> list[Step]:
+    """The display version of ``steps`` (see the module docstring)."""
+    names = _Names()
+    for step in steps:
+        for eq in step.equations:
+            if isinstance(eq, sp.Basic):
+                names.used |= {s.name for s in eq.free_symbols}
+    steps = list(steps)
+    defined: dict = {}
+    out = []
+    for step in steps:
+        eqs, labels = [], []
+        step_labels = list(step.labels) + [""] * (len(step.equations) - len(step.labels))
+        for eq, label in zip(step.equations, step_labels):
+            if isinstance(eq, BooleanAtom) or eq is True or eq is False:
+                raise PresentationError(
+                    f"step {step.title!r} logs the SymPy boolean {eq} where an equation was meant (an "
+                    "Eq that SymPy evaluated: log it with evaluate=False)")
+            where: list = []
+            shown = _equation(eq, eps, order, names, where, defined, line_width)
+            eqs.append(shown)
+            labels.append(label)
+            if where:
+                eqs.append(r"\intertext{where}")
+                labels.append("")
+                eqs.extend(where)
+                labels.extend([""] * len(where))
+        prose = step.prose
+        if not prose.strip() and step.equations and step.title.startswith("Solvability"):
+            prose = "The secular terms above vanish when"
+        out.append(Step(step.title, prose, tuple(eqs), tuple(labels)))
+    return out
+
+
+def _equation(eq, eps, order, names, where, defined, line_width):
+    if isinstance(eq, str) or not isinstance(eq, sp.Basic):
+        return eq
+    if isinstance(eq, sp.Eq):
+        lhs, rhs = eq.lhs, eq.rhs
+        if isinstance(rhs, sp.MatrixBase) or isinstance(lhs, sp.MatrixBase):
+            return eq
+        rhs = _nested_piecewise(rhs, names, where, defined) if rhs.has(sp.Piecewise) else rhs
+        if rhs == 0 and lhs.has(sp.Derivative) and _wide(lhs, eps, 1.6 * line_width):
+            shown = _differential(lhs, eps, order, names, where)
+            return sp.Eq(lhs, rhs, evaluate=False) if shown is None else shown
+        rhs = closed_form(rhs)
+        return sp.Eq(lhs, rhs, evaluate=False)
+    if isinstance(eq, sp.Expr) and eq.has(sp.Derivative) and _wide(eq, eps, 1.6 * line_width):
+        shown = _differential(eq, eps, order, names, where)
+        return eq if shown is None else shown
+    return eq
+
+
+def _differential(expr, eps, order, names, where):
+    truncate = eps is not None and expr.has(eps) and _eps_degree(expr, eps) > order
+    local: list = []
+    shown = collect_derivatives(expr, eps if truncate else None, order, names, local,
+                                name_coefficients=True)
+    if shown is None:
+        return None
+    where.extend(local)
+    rhs = sp.Order(eps ** (order + 1)) if truncate else sp.Integer(0)
+    return sp.Eq(shown, rhs, evaluate=False)
+
+
+def _eps_degree(expr: sp.Expr, eps: sp.Symbol) -> float:
+    """Highest power of eps in ``expr`` as written (eps in a denominator: an infinite series)."""
+    best: float = 0
+    for p in sp.preorder_traversal(expr):
+        if p == eps:
+            best = max(best, 1)
+        elif isinstance(p, sp.Pow) and p.base == eps and p.exp.is_Integer:
+            best = max(best, int(p.exp))
+        elif isinstance(p, sp.Pow) and p.exp.is_negative and p.base.has(eps):
+            return math.inf
+    return best
