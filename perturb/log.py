@@ -1,7 +1,9 @@
-"""The derivation log: an append-only record of what the engine did, step by step.
+"""The derivation log: the record of what the engine did, step by step.
 
-Every pipeline stage appends the equations it produced.  The LaTeX appendix is a rendering of this log,
-so the appendix says exactly what the engine did.
+Stages return frozen :class:`~perturb.core.steps.Step` records; the driver
+(:func:`perturb.compiler.compile`) assembles them once into a :class:`Derivation`
+(:meth:`Derivation.of`).  The LaTeX appendix is a rendering of this log, so the appendix says exactly
+what the engine did.  ``Derivation.add`` remains for logs written by hand (test fixtures).
 """
 
 from __future__ import annotations
@@ -10,43 +12,22 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from .core.steps import Step
 
-@dataclass(frozen=True)
-class Step:
-    """One step of a derivation.
-
-    Attributes
-    ----------
-    title:
-        Short heading (plain text; it becomes a LaTeX ``\\subsection*``).
-    prose:
-        Explanatory text, LaTeX-ready (may contain inline math ``$...$``).
-    equations:
-        SymPy objects (``Eq``, relations or expressions) displayed one per line, in order.
-    labels:
-        Optional plain-text tags, one per equation (``""`` for none).
-    """
-
-    title: str
-    prose: str = ""
-    equations: tuple[sp.Basic, ...] = ()
-    labels: tuple[str, ...] = ()
-
-    def latex_lines(self) -> list[str]:
-        """The step as lines of an ``aligned`` environment: its title, then one equation per line."""
-        title = self.title.replace("\\", "").replace("{", "").replace("}", "")
-        return [rf"&\textbf{{{title}}}"] + [rf"&{sp.latex(eq)}" for eq in self.equations]
-
-    def _repr_latex_(self) -> str:
-        return "$$\\begin{aligned}" + r" \\ ".join(self.latex_lines()) + "\\end{aligned}$$"
+__all__ = ["Derivation", "Step"]
 
 
 @dataclass
 class Derivation:
-    """Append-only log of :class:`Step` records."""
+    """Log of :class:`Step` records, in the order the stages produced them."""
 
     title: str
     steps: list[Step] = field(default_factory=list)
+
+    @classmethod
+    def of(cls, title: str, steps) -> Derivation:
+        """A new log holding ``steps`` (its own list: appending to it changes no stage record)."""
+        return cls(title, list(steps))
 
     def add(self, title: str, prose: str = "", *equations: sp.Basic, labels: tuple[str, ...] = ()) -> Step:
         """Append a step and return it."""

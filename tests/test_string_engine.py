@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from perturb.amplitude import Chain, ClosedForm, SubChain
 from perturb.continuum.modes import A, Abar
 from perturb.continuum.projection import SpecialIndex, integrate_poly_trig, project
 from perturb.continuum.resonance import find_resonances, split_harmonics
@@ -103,8 +104,8 @@ def test_harmonic_chain_coefficients(harmonic):
     assert sp.simplify(g.coefficient("A", 1) - sp.pi * beta * (K + 1) / 2 * sp.exp(-sp.I * delta * d.orders.scales.tau)) == 0
     assert sp.simplify(g.coefficient("A", -1) + sp.pi * beta * (K - 1) / 2 * sp.exp(sp.I * delta * d.orders.scales.tau)) == 0
     assert sp.simplify(g.coefficient("A", 0) + sp.I * sp.pi * mu * K / 4) == 0
-    kind, chain = d.solution
-    assert kind == "chain"
+    assert isinstance(d.solution, Chain)
+    chain = d.solution.chain
     # alpha combines detuning and the string-mass frequency shift: |alpha| <= 2 <=> |delta + pi mu/4| <= pi |beta|
     assert sp.simplify(chain.alpha - (4 * delta + sp.pi * mu) / (2 * sp.pi * sp.Abs(beta))) == 0
     assert sp.simplify(chain.weights - K) == 0       # conserved: sum_k k |A_k|^2
@@ -126,8 +127,8 @@ def test_linear_string_stretched_time_and_amplitudes(linear):
     assert sp.simplify(ts.fast_time - sp.log((l0 + v * ts.tau) / l0) / v) == 0
     assert linear.resonances.offsets == ((0, 1),) and not linear.resonances.infinite_chain
     assert sp.simplify(linear.generic.coefficient("A", 0) - sp.I * sp.pi * linear.k * mu / 4) == 0
-    kind, growth = linear.solution
-    assert kind == "diagonal"
+    assert isinstance(linear.solution, ClosedForm)
+    growth = linear.solution.growth
     assert sp.simplify(growth - sp.I * sp.pi * linear.k * mu * ts.tau / 4) == 0
     assert sp.simplify(linear.initial - (linear.ak / 2 - sp.I * l0 * linear.bk / (2 * sp.pi * linear.k))) == 0
 
@@ -182,8 +183,8 @@ def test_other_resonances(harmonic, p):
         assert sp.simplify(conj + sp.pi * (2 * beta - gamma) / 4 * sp.exp(sp.I * delta * t)) == 0
     # the multiples k = p j form a closed chain: p times the p = 1 chain in p*tau with delta -> delta/p,
     # so alpha_p = (4 delta/p + pi mu)/(2 pi |beta|)
-    kind, pp, chain = d.solution
-    assert kind == "subchain" and pp == p
+    assert isinstance(d.solution, SubChain) and d.solution.step == p
+    chain = d.solution.chain
     assert sp.simplify(chain.alpha - (4 * delta + p * sp.pi * mu) / (2 * p * sp.pi * sp.Abs(beta))) == 0
 
 
@@ -222,7 +223,7 @@ def test_generated_harmonic_amplitudes_match_the_mpmath_kernel_up_to_tau_6(harmo
     function kernel_mp evaluates), A_k = sum_j K_kj A_j(0), with 8 initial modes up to k = 2000."""
     import generated.vertical_string_harmonic as m
     from perturb.continuum.chain_numeric import kernel_function
-    _, sol = harmonic.solution
+    sol = harmonic.solution.chain
     syms = {s.name: s for s in sol.params}
     exact = {"beta": sp.Rational(1, 2), "mu": sp.Rational(2, 5), "delta": sp.Rational(3, 10)}
     vals = {syms[n]: v for n, v in exact.items()}
@@ -272,7 +273,7 @@ def test_generated_linear_u_matches_engine_formula_in_mpmath(linear):
             ak = a[kk - 1] if kk <= len(a) else 0.0
             bk = b[kk - 1] if kk <= len(b) else 0.0
             A0 = sp.N(linear.initial.subs({linear.ak: ak, linear.bk: bk, linear.k: kk, **vals}), 30)
-            G = sp.N(linear.solution[1].subs({linear.k: kk, ts.tau: tauv, **vals}), 30)
+            G = sp.N(linear.solution.growth.subs({linear.k: kk, ts.tau: tauv, **vals}), 30)
             T0 = sp.N(ts.fast_time.subs({ts.tau: tauv, **vals}) / eps, 30)
             ell = l0v + eps * v * tt
             total += 2 * mpmath.re(complex(A0) * mpmath.exp(complex(G)) * mpmath.exp(1j * kk * mpmath.pi * float(T0))) \

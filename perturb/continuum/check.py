@@ -17,21 +17,15 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from ..amplitude import Chain
 from ..errors import SpecError
-from .scaling import nondimensionalise
 
 __all__ = ["modal_energy_figure", "reference_problem", "sample"]
-
-_SCALED: dict = {}
 
 
 def reference_problem(spec, values: dict[str, float], eps: float):
     """``(length, length_rate, tension)`` numeric callables of the full scaled problem."""
-    key = id(spec)
-    if key not in _SCALED:
-        _SCALED[key] = (spec, nondimensionalise(spec.equation, spec.unknown, spec.x, spec.t, spec.length,
-                                                spec.units, spec.ordering, spec.eps))
-    sc = _SCALED[key][1]
+    sc = spec.scaled()   # computed once, kept on the (immutable) spec
     X, t = sc.X, sc.s
     c = dict(sc.coeffs)
     ell = sc.length
@@ -166,7 +160,7 @@ def modal_energy_figure(spec, module, eps: float, path, *, params: dict[str, flo
                         modes: int = 64, **_ignored):
     """Modal energy over slow time: the exact infinite chain, its Galerkin truncations and the full PDE.
 
-    For a derivation whose amplitude equations are an infinite chain (``solution[0] == "chain"``),
+    For a derivation whose amplitude equations are an infinite chain (a :class:`~perturb.amplitude.Chain`),
     draws ``E_k(tau)/E(0)`` with the physical mode energy ``E_k`` proportional to ``k^2 |A_k|^2``
     (``omega_k = k pi``): the exact chain from the generated ``module.amplitudes``, the truncations to
     modes ``1..N`` (:func:`perturb.continuum.chain_numeric.truncated_amplitudes`) and the sine
@@ -180,9 +174,10 @@ def modal_energy_figure(spec, module, eps: float, path, *, params: dict[str, flo
 
     if not hasattr(module, "CHAIN_P"):  # the generated module of a chain names its coefficients:
         return None                     # not a chain, and no derivation (analyse) just to find that out
-    kind, sol = spec.analyse().solution[:2]
-    if kind != "chain":
+    solution = spec.analyse().solution
+    if not isinstance(solution, Chain):
         return None
+    sol = solution.chain
     tau = np.linspace(0.0, tmax, ntau)
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)

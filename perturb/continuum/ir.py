@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ..amplitude import Chain, ClosedForm
 from ..ir import Block, ModuleIR, Param
 from ..log import Derivation
 from .chain import chain_data, chain_exprs
@@ -32,7 +33,10 @@ def build_ir(spec, d) -> ModuleIR:
     tau, k = ts.tau, d.k
     X, t = d.scaled.X, d.scaled.s
     params = tuple(Param(p.symbol.name, p.symbol, p.meaning, p.default) for p in spec.parameters)
-    kind, sol = d.solution
+    if not isinstance(d.solution, (ClosedForm, Chain)):   # e.g. a SubChain: refused by name
+        raise d.solution.refuse("an evaluator of u")
+    kind = d.solution.kind
+    sol = d.solution.growth if isinstance(d.solution, ClosedForm) else d.solution.chain
     common = {"tau": tau, "k": k, "ak": d.ak, "bk": d.bk, "initial": d.initial, "locals": (k, tau, d.ak, d.bk)}
     constants = [("AMPLITUDE_EQUATION", str(d.generic.equation(tau))),
                  ("RESONANCES", d.resonances.describe())]

@@ -1,36 +1,67 @@
-"""The string pipeline: one driver running every stage in order, each logging to the Derivation.
+"""The string's stages: each a pure function (records) -> (new records, steps).
 
-spec (dimensional PDE) -> :func:`.scaling.nondimensionalise` (units, groups, eps-ordering)
--> :func:`.domain.to_fixed_domain` (xi = x/l(t)) -> :func:`.timescales.introduce_timescales`
-(T0, tau = eps t; stretched T0 when the leading frequencies drift) -> order equations
--> :func:`.modes.dirichlet_modes` -> forcing of a generic mode n -> :func:`.resonance.split_harmonics`
-and :func:`.resonance.find_resonances` (integer equations) -> :func:`.secular.amplitude_equations`
-(projections in closed form for symbolic k) -> solution: a diagonal equation is integrated in closed
-form, an infinite three-term chain is handed to :func:`.chain.solve_chain` (exact, not truncated).
+The passes, in order (the driver :func:`perturb.compiler.compile` runs them; the list is
+:data:`perturb.methods.multiple_scales.MULTIPLE_SCALES`):
+
+spec (dimensional PDE) -> :func:`scale_pass` (:func:`.scaling.nondimensionalise`: units, groups,
+eps-ordering) -> :func:`fix_domain_pass` (:func:`.domain.to_fixed_domain`, xi = x/l(t)) ->
+:func:`timescales_pass` (:func:`.timescales.introduce_timescales`: T0, tau = eps t; stretched T0 when the
+leading frequencies drift; order equations) -> :func:`basis_pass` (the modal basis of the leading
+operator and the boundary conditions) -> :func:`resonance_pass` (forcing of a generic mode n,
+:func:`.resonance.split_harmonics`, :func:`.resonance.find_resonances`: integer equations) ->
+:func:`secular_pass` (:func:`.secular.amplitude_equations`: projections in closed form for symbolic k)
+-> :func:`initial_pass` -> :func:`solve_pass` (a :mod:`perturb.amplitude` solution: a diagonal equation in
+closed form, an infinite three-term chain exactly by :func:`.chain.solve_chain`, never truncated; else
+refused by name) -> :func:`variants_pass` -> :func:`analysis_pass` (the :class:`StringDerivation`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-from typing import Any
 
 import sympy as sp
 
-from ..errors import NoClosedFormError, UnsupportedError
+from ..amplitude import Chain, ClosedForm, Solution, SubChain, UnsolvedAmplitudes
+from ..core.steps import Steps, StepWriter
+from ..errors import NoClosedFormError
 from ..log import Derivation
+from ..methods.base import Records
 from .domain import FixedDomain, to_fixed_domain
 from .modes import A, Modes, dirichlet_modes
 from .resonance import Harmonic, Resonances, find_resonances, split_harmonics
-from .scaling import Scaled, nondimensionalise
+from .scaling import Scaled
 from .secular import AmplitudeEquation, amplitude_equations, projections
 from .timescales import OrderEquations, introduce_timescales
 
-__all__ = ["StringDerivation", "run"]
+__all__ = ["AmplitudeSystem", "InitialData", "StringDerivation", "run"]
+
+
+@dataclass(frozen=True)
+class AmplitudeSystem:
+    """The amplitude equations: ``generic`` for symbolic ``k >= k_min``, ``special`` for the low modes."""
+
+    k: sp.Symbol
+    generic: AmplitudeEquation
+    special: tuple[AmplitudeEquation, ...]
+
+
+@dataclass(frozen=True)
+class InitialData:
+    """``A_k(0)`` (``amplitude``) in terms of the sine coefficients ``a_k`` (displacement), ``b_k`` (velocity)."""
+
+    amplitude: sp.Expr
+    ak: sp.Symbol
+    bk: sp.Symbol
 
 
 @dataclass(frozen=True)
 class StringDerivation:
-    """Every intermediate record of a string derivation (all SymPy, inspectable in a notebook)."""
+    """Every intermediate record of a string derivation (all SymPy, inspectable in a notebook).
+
+    ``solution`` is ``None`` only for a variant whose amplitude system no class solves (``unsolved``
+    then says why); ``steps`` are the derivation steps of the analysis (``log`` assembles them).
+    """
 
     scaled: Scaled
     fixed: FixedDomain
@@ -41,47 +72,66 @@ class StringDerivation:
     resonances: Resonances
     generic: AmplitudeEquation
     special: tuple[AmplitudeEquation, ...]
-    solution: Any            # ("diagonal", growth expr) or ("chain", ChainSolution) or ("none", reason)
+    solution: Solution | None
     initial: sp.Expr         # A_k(0) in terms of a_k, b_k
     ak: sp.Symbol
     bk: sp.Symbol
-    log: Derivation
+    title: str = ""
+    steps: Steps = ()
     variants: tuple = ()
+    unsolved: str = ""
+
+    @property
+    def log(self) -> Derivation:
+        """The steps of the analysis as a new :class:`~perturb.log.Derivation` (its own list)."""
+        return Derivation.of(self.title, self.steps)
 
 
 def _eq(lhs, rhs):
     return sp.Eq(lhs, rhs, evaluate=False)
 
 
-def run(spec, order: int, log: Derivation) -> StringDerivation:
-    """Run the pipeline for a :class:`~perturb.continuum.spec.StringProblem`."""
-    if order != 1:
-        raise UnsupportedError(f"order {order} requested; the string engine derives first order only",
-                               hint="use order=1", where="order")
-    eps = spec.eps
-    u = spec.unknown
-    x, t = spec.x, spec.t
-    log.add("The problem as specified",
-            r"The dimensional equation on the moving domain $0 < x < l(t)$, with $u = 0$ at both ends:",
-            _eq(spec.equation, 0), _eq(sp.Symbol("l(t)"), spec.length))
-    sc = nondimensionalise(spec.equation, u, x, t, spec.length, spec.units, spec.ordering, eps)
+# ---------------------------------------------------------------------------------------- the passes
+def problem_pass(r: Records) -> tuple[dict, Steps]:
+    """The problem as specified (a step only)."""
+    spec, w = r["problem"], StepWriter()
+    w.add("The problem as specified",
+          r"The dimensional equation on the moving domain $0 < x < l(t)$, with $u = 0$ at both ends:",
+          _eq(spec.equation, 0), _eq(sp.Symbol("l(t)"), spec.length))
+    return {}, w.steps
+
+
+def scale_pass(r: Records) -> tuple[dict, Steps]:
+    """problem -> ``scaled``: units, dimensionless groups and their ordering."""
+    spec, w = r["problem"], StepWriter()
+    sc = spec.scaled()
     U = sp.Function("u")
-    log.add("Scaling and ordering",
-            rf"Lengths are scaled by ${sp.latex(spec.units['length'])}$ and time by "
-            rf"${sp.latex(spec.units['time'])}$; the dimensionless groups are ordered as declared, and the "
-            r"equation is divided by the coefficient of $u_{tt}$:",
-            *[_eq(d, v) for _, d, v in sc.groups], _eq(sc.equation(U), 0), _eq(sp.Symbol("l"), sc.length))
-    fd = to_fixed_domain(sc)
+    w.add("Scaling and ordering",
+          rf"Lengths are scaled by ${sp.latex(spec.units['length'])}$ and time by "
+          rf"${sp.latex(spec.units['time'])}$; the dimensionless groups are ordered as declared, and the "
+          r"equation is divided by the coefficient of $u_{tt}$:",
+          *[_eq(d, v) for _, d, v in sc.groups], _eq(sc.equation(U), 0), _eq(sp.Symbol("l"), sc.length))
+    return {"scaled": sc}, w.steps
+
+
+def fix_domain_pass(r: Records) -> tuple[dict, Steps]:
+    """scaled -> ``fixed``: the equation on 0 < xi < 1, xi = x/l(t)."""
+    fd, w = to_fixed_domain(r["scaled"]), StepWriter()
     W = sp.Function("w")
-    log.add("Fixed domain",
-            r"With $\xi = x/l(t)$, $u(x,t) = w(\xi,t)$: $\partial_x = l^{-1}\partial_\xi$, "
-            r"$\partial_t|_x = \partial_t|_\xi - \xi (l'/l)\partial_\xi$; the boundary conditions become "
-            r"$w(0,t) = w(1,t) = 0$.  With $c_{ij}$ the coefficient of $\partial_x^i\partial_t^j u$ above "
-            r"(evaluated at $x = \xi l$), first in general and then for the given $l(t)$:",
-            _eq(FixedDomain(fd.xi, fd.t, fd.generic, fd.length).equation(W), 0), _eq(fd.equation(W), 0))
-    oe = introduce_timescales(fd, eps, order)
+    w.add("Fixed domain",
+          r"With $\xi = x/l(t)$, $u(x,t) = w(\xi,t)$: $\partial_x = l^{-1}\partial_\xi$, "
+          r"$\partial_t|_x = \partial_t|_\xi - \xi (l'/l)\partial_\xi$; the boundary conditions become "
+          r"$w(0,t) = w(1,t) = 0$.  With $c_{ij}$ the coefficient of $\partial_x^i\partial_t^j u$ above "
+          r"(evaluated at $x = \xi l$), first in general and then for the given $l(t)$:",
+          _eq(FixedDomain(fd.xi, fd.t, fd.generic, fd.length).equation(W), 0), _eq(fd.equation(W), 0))
+    return {"fixed": fd}, w.steps
+
+
+def timescales_pass(r: Records) -> tuple[dict, Steps]:
+    """fixed -> ``orders``: fast time T0 (dT0/dt = r(tau)), tau = eps t, the order equations."""
+    spec, order, w = r["problem"], r["order"], StepWriter()
+    oe = introduce_timescales(r["fixed"], spec.eps, order)
     ts = oe.scales
-    xi, T0, tau = oe.xi, ts.T0, ts.tau
     if ts.stretched:
         prose = (r"The leading wave speed drifts on the slow scale, so the fast time is stretched: "
                  rf"$dT_0/dt = {sp.latex(ts.rate)}$, i.e. $T_0 = \varepsilon^{{-1}}{sp.latex(ts.fast_time)}$, "
@@ -89,46 +139,144 @@ def run(spec, order: int, log: Derivation) -> StringDerivation:
     else:
         prose = (r"Time scales $T_0 = t$, $\tau = \varepsilon t$; harmonic coefficients keep their phase "
                  r"$\Omega t = p T_0 + \delta\tau$ (never expanded in $\varepsilon$).")
-    log.add("Time scales and order equations", prose,
-            *[_eq(e, 0) for e in oe.orders], labels=tuple(f"O(eps^{j})" for j in range(order + 1)))
-    md = dirichlet_modes(xi, T0, tau)
-    log.add("Modes of the leading problem",
-            r"The leading problem is the wave equation on $0<\xi<1$ with fixed ends:",
-            _eq(oe.w[0], sp.Sum(md.term, (md.n, 1, sp.oo))), _eq(sp.Symbol(r"\omega_n"), md.omega))
+    w.add("Time scales and order equations", prose,
+          *[_eq(e, 0) for e in oe.orders], labels=tuple(f"O(eps^{j})" for j in range(order + 1)))
+    return {"orders": oe}, w.steps
+
+
+def basis_pass(r: Records) -> tuple[dict, Steps]:
+    """orders -> ``basis``: the modes of the leading operator with the boundary conditions."""
+    oe, w = r["orders"], StepWriter()
+    md = dirichlet_modes(oe.xi, oe.scales.T0, oe.scales.tau)
+    w.add("Modes of the leading problem",
+          r"The leading problem is the wave equation on $0<\xi<1$ with fixed ends:",
+          _eq(oe.w[0], sp.Sum(md.term, (md.n, 1, sp.oo))), _eq(sp.Symbol(r"\omega_n"), md.omega))
+    return {"basis": md}, w.steps
+
+
+def resonance_pass(r: Records) -> tuple[dict, Steps]:
+    """orders, basis -> ``harmonics``, ``resonances``: the forcing of mode n and its integer resonances."""
+    oe, md, w = r["orders"], r["basis"], StepWriter()
+    ts = oe.scales
     R = oe.orders[1].subs(oe.w[1], 0).doit()
     R = sp.expand(R.subs(oe.w[0], md.term).doit() / ts.rate ** 2)
-    harmonics = split_harmonics(R, md.n, T0)
+    harmonics = split_harmonics(R, md.n, ts.T0)
     res = find_resonances(harmonics)
     qs = sorted({h.q for h in harmonics}, key=sp.default_sort_key)
-    log.add("Resonance analysis",
-            r"The forcing of mode $n$ carries $e^{i(\pm n + q)\pi T_0}$ with coefficient harmonics "
-            rf"$q \in \{{{', '.join(sp.latex(q) for q in qs)}\}}$.  Mode $k$ is forced secularly when "
-            r"$\pm n + q = k$ has a positive integer solution: " + res.describe() + ".")
+    w.add("Resonance analysis",
+          r"The forcing of mode $n$ carries $e^{i(\pm n + q)\pi T_0}$ with coefficient harmonics "
+          rf"$q \in \{{{', '.join(sp.latex(q) for q in qs)}\}}$.  Mode $k$ is forced secularly when "
+          r"$\pm n + q = k$ has a positive integer solution: " + res.describe() + ".")
+    return {"harmonics": harmonics, "resonances": res}, w.steps
+
+
+def secular_pass(r: Records) -> tuple[dict, Steps]:
+    """harmonics, resonances -> ``amplitude``: secular conditions projected for a symbolic mode index k."""
+    oe, md, harmonics, res, w = r["orders"], r["basis"], r["harmonics"], r["resonances"], StepWriter()
+    xi, tau = oe.xi, oe.scales.tau
     k = sp.Symbol("k", integer=True, positive=True)
     generic, special = amplitude_equations(harmonics, res, md.n, k, xi, tau)
     parts = projections(harmonics, md.n, k, xi, generic.k_min)
-    log.add("Projections onto the modes",
-            r"The part of the forcing that oscillates like $e^{ik\pi T_0}$ comes from mode $n = k - q$ times the "
-            r"coefficient harmonic $q$.  Each is projected on $\sin(k\pi\xi)$ by the closed-form integrals "
-            r"$\int_0^1 \xi^j \{\sin,\cos\}(M\pi\xi)\,d\xi$ for integer $M$ linear in the symbolic $k$ "
-            r"(the Kronecker case $M = 0$ separately):",
-            *_projection_lines(parts, xi, k),
-            labels=tuple(lab for q, _, _ in parts for lab in (f"q = {q}", "")))
-    log.add("Secular conditions and amplitude equations",
-            r"Projecting the resonant forcing on $\sin(k\pi\xi)\,e^{ik\pi T_0}$ (closed-form integrals for "
-            rf"symbolic $k$) and setting it to zero gives, for $k \ge {generic.k_min}$:",
-            generic.equation(tau), *[s.equation(tau) for s in special])
-    # initial data: w0(xi, 0) = sum a_k sin, d/dt w0 = rate * d/dT0 w0 -> sum b_k sin (leading order)
+    w.add("Projections onto the modes",
+          r"The part of the forcing that oscillates like $e^{ik\pi T_0}$ comes from mode $n = k - q$ times the "
+          r"coefficient harmonic $q$.  Each is projected on $\sin(k\pi\xi)$ by the closed-form integrals "
+          r"$\int_0^1 \xi^j \{\sin,\cos\}(M\pi\xi)\,d\xi$ for integer $M$ linear in the symbolic $k$ "
+          r"(the Kronecker case $M = 0$ separately):",
+          *_projection_lines(parts, xi, k),
+          labels=tuple(lab for q, _, _ in parts for lab in (f"q = {q}", "")))
+    w.add("Secular conditions and amplitude equations",
+          r"Projecting the resonant forcing on $\sin(k\pi\xi)\,e^{ik\pi T_0}$ (closed-form integrals for "
+          rf"symbolic $k$) and setting it to zero gives, for $k \ge {generic.k_min}$:",
+          generic.equation(tau), *[s.equation(tau) for s in special])
+    return {"amplitude": AmplitudeSystem(k, generic, special)}, w.steps
+
+
+def initial_pass(r: Records) -> tuple[dict, Steps]:
+    """-> ``initial``: A_k(0) from w0(xi, 0) = sum a_k sin, d/dt w0 = rate * d/dT0 w0 -> sum b_k sin."""
+    ts, k, w = r["orders"].scales, r["amplitude"].k, StepWriter()
     ak, bk = sp.Symbol("a_k", real=True), sp.Symbol("b_k", real=True)
     Ak0, Abk0 = sp.symbols("A0 Abar0")
-    r0 = ts.rate.subs(tau, 0)
+    r0 = ts.rate.subs(ts.tau, 0)
     sol0 = sp.solve([Ak0 + Abk0 - ak, r0 * sp.I * k * sp.pi * (Ak0 - Abk0) - bk], [Ak0, Abk0], dict=True)[0]
     initial = sp.simplify(sol0[Ak0])
-    log.add("Initial conditions", r"At leading order $w_0(\xi,0) = \sum a_k \sin k\pi\xi$ and "
-            r"$\partial_t w_0(\xi, 0) = \sum b_k \sin k\pi\xi$ give", _eq(A(k, 0), initial))
-    solution = _solve(generic, special, res, k, tau, log)
-    return StringDerivation(sc, fd, oe, md, k, harmonics, res, generic, special, solution, initial, ak, bk,
-                            log)
+    w.add("Initial conditions", r"At leading order $w_0(\xi,0) = \sum a_k \sin k\pi\xi$ and "
+          r"$\partial_t w_0(\xi, 0) = \sum b_k \sin k\pi\xi$ give", _eq(A(k, 0), initial))
+    return {"initial": InitialData(initial, ak, bk)}, w.steps
+
+
+def solve_pass(r: Records) -> tuple[dict, Steps]:
+    """amplitude -> ``solution`` (a :mod:`perturb.amplitude` class); UnsolvedAmplitudes names what is not."""
+    amp, w = r["amplitude"], StepWriter()
+    solution = _solve(amp.generic, amp.special, r["resonances"], amp.k, r["orders"].scales.tau, w)
+    return {"solution": solution}, w.steps
+
+
+def variants_pass(r: Records) -> tuple[dict, Steps]:
+    """-> ``variants``: the same passes under each of the spec's other orderings, one step each."""
+    from ..compiler import compile
+
+    spec, order, w = r["problem"], r["order"], StepWriter()
+    found = []
+    for label, ordering in spec.variants:
+        other_spec = spec.with_ordering(ordering=ordering, variants=())
+        art = compile(other_spec, order, stop_after="initial")
+        unsolved = ""
+        try:
+            art = compile(other_spec, order, stop_after="solve", resume=art)
+            sol = art["solution"]
+        except UnsolvedAmplitudes as exc:
+            sol, unsolved = None, exc.reason
+        other = _collect(art.records, sol, label, art.steps, unsolved=unsolved)
+        found.append((label, other))
+        tau = other.orders.scales.tau
+        eqs = [other.generic.equation(tau), *[s.equation(tau) for s in other.special]]
+        prose = (f"The same engine with the ordering changed to {label}: "
+                 + other.resonances.describe() + ". ")
+        if isinstance(sol, SubChain):
+            p, ch = sol.step, sol.chain
+            eqs.append(sp.Eq(sp.Symbol(rf"\alpha_{{{p}}}"), ch.alpha))
+            prose += (f"The modes $k = {p}j$ form a closed infinite chain, solved exactly like the main one; "
+                      rf"its deciding parameter is $\alpha_{{{p}}}$ (last line).")
+        else:
+            prose += (sol.describe() if sol is not None else unsolved) + "."
+        w.add(f"Other resonance: {label}", prose, *eqs)
+    return {"variants": tuple(found)}, w.steps
+
+
+def analysis_pass(r: Records) -> tuple[dict, Steps]:
+    """every record -> ``analysis`` (the :class:`StringDerivation`, without its steps: the driver has them)."""
+    return {"analysis": _collect(r, r["solution"], r["problem"].title, (), variants=r.get("variants", ()))}, ()
+
+
+def _collect(r: Records, solution, title: str, steps: Steps, *, variants: tuple = (),
+             unsolved: str = "") -> StringDerivation:
+    amp, ini = r["amplitude"], r["initial"]
+    return StringDerivation(r["scaled"], r["fixed"], r["orders"], r["basis"], amp.k, r["harmonics"],
+                            r["resonances"], amp.generic, amp.special, solution, ini.amplitude, ini.ak,
+                            ini.bk, title=title, steps=tuple(steps), variants=variants, unsolved=unsolved)
+
+
+def lower_pass(r: Records) -> tuple[dict, Steps]:
+    """analysis -> ``ir``: the ModuleIR (:func:`.ir.build_ir`); its own steps are returned, not appended."""
+    from .ir import build_ir
+
+    d = dataclasses.replace(r["analysis"], steps=())
+    ir = build_ir(r["problem"], d)
+    return {"ir": ir}, tuple(ir.derivation.steps)
+
+
+def run(spec, order: int, log: Derivation | None = None) -> StringDerivation:
+    """The analysis of ``spec`` at ``order`` (every pass up to ``analysis``), with its steps.
+
+    ``log``, if given, receives the steps (wave-1 signature; new code uses :func:`perturb.compiler.compile`).
+    """
+    from ..compiler import compile
+
+    art = compile(spec, order, stop_after="analysis")
+    d = dataclasses.replace(art["analysis"], steps=art.steps)
+    if log is not None:
+        log.steps.extend(d.steps)
+    return d
 
 
 def _by_amplitude(expr: sp.Expr) -> sp.Expr:
@@ -156,7 +304,8 @@ def _projection_lines(parts, xi, k) -> list[sp.Eq]:
     return lines
 
 
-def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: Derivation):
+def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: Derivation) -> Solution:
+    """The amplitude system's solution (a :mod:`perturb.amplitude` class), or UnsolvedAmplitudes by name."""
     offsets = sorted(d for (kind, d), _ in generic.terms if kind == "A")
     conj = any(kind == "Abar" for s in special for (kind, _), _ in s.terms)
     if offsets == [0] and not conj:
@@ -165,7 +314,7 @@ def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: De
         log.add("Solution of the amplitude equations",
                 r"The equations decouple; each integrates in closed form:",
                 sp.Eq(A(k, tau), A(k, 0) * sp.exp(G)))
-        return ("diagonal", G)
+        return ClosedForm(G, k, tau)
     if offsets == [-1, 0, 1] and not conj:
         for s in special:  # the low modes must be the generic equation with A_0 = 0
             gen = generic.rhs(tau).subs(k, s.k).subs(A(0, tau), 0)
@@ -174,16 +323,17 @@ def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: De
         from .chain import solve_chain
         chain = solve_chain(generic.coefficient("A", 1), generic.coefficient("A", -1),
                             generic.coefficient("A", 0), k, tau, derivation=log)
-        return ("chain", chain)
+        return Chain(chain)
     if len(offsets) == 3 and offsets[0] == -offsets[2] and offsets[1] == 0 and offsets[2] > 1:
-        return _subchain(generic, special, offsets[2], k, tau, log)
+        return _subchain(generic, special, res, offsets[2], k, tau, log)
     reason = (f"amplitude equations with offsets {offsets}" + (" and conjugate couplings" if conj else "")
               + " are derived but not solved in closed form")
-    log.add("Solution of the amplitude equations", reason + ".")
-    return ("none", reason)
+    raise UnsolvedAmplitudes(reason + " (" + res.describe() + ")",
+                             hint="the engine solves a diagonal system, the three-term chain k-1, k, k+1 and "
+                                  "the closed sub-chain of offsets +-p; change the ordering (resonance)")
 
 
-def _subchain(generic: AmplitudeEquation, special, p: int, k, tau, log: Derivation):
+def _subchain(generic: AmplitudeEquation, special, res: Resonances, p: int, k, tau, log: Derivation) -> SubChain:
     """Offsets +-p: the modes k = p j form a closed chain in j (no conjugate coupling reaches them)."""
     from .chain import solve_chain
     j = sp.Symbol("j", integer=True, positive=True)
@@ -192,7 +342,8 @@ def _subchain(generic: AmplitudeEquation, special, p: int, k, tau, log: Derivati
         if int(s.k) % p == 0:
             gen = generic.rhs(tau).subs(k, s.k).subs(A(0, tau), 0)
             if sp.simplify(sp.expand(gen - s.rhs(tau))) != 0:
-                return ("none", f"mode {s.k} does not follow the generic stencil")
+                raise UnsolvedAmplitudes(f"offsets {[-p, 0, p]}: mode {s.k} does not follow the generic stencil "
+                                         f"of the sub-chain k = {p}j ({res.describe()})")
     log.add(f"The closed sub-chain of the modes k = {p}j",
             rf"With offsets $\pm {p}$ the modes split into {p} residue classes modulo {p}; the conjugate "
             rf"couplings reach only modes $k < {p}$, so the multiples $k = {p}j$ form a closed infinite chain "
@@ -200,4 +351,7 @@ def _subchain(generic: AmplitudeEquation, special, p: int, k, tau, log: Derivati
             sp.Eq(sp.Derivative(A(p * j, tau), tau),
                   coeff[p] * A(p * (j + 1), tau) + coeff[-p] * A(p * (j - 1), tau) + coeff[0] * A(p * j, tau)))
     chain = solve_chain(coeff[p], coeff[-p], coeff[0], j, tau, derivation=log)
-    return ("subchain", p, chain)
+    couplings = ", ".join(f"mode {kk} by the conjugate of mode {nn}" for kk, nn in res.conjugate)
+    unsolved = (f"the residue classes k not divisible by {p} stay coupled to conjugate amplitudes"
+                + (f" ({couplings})" if couplings else "") + " and are not solved")
+    return SubChain(p, chain, unsolved)

@@ -10,20 +10,17 @@ order.  Nothing in it is a projection, a secular term or an answer; :meth:`Strin
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import sympy as sp
 
-from ..errors import SpecError
-from ..log import Derivation
+from ..amplitude import Chain
+from ..errors import SpecError, UnsupportedError
 
 __all__ = ["Parameter", "StringProblem"]
-
-_ANALYSED: dict = {}   # (id(spec), order) -> (spec, StringDerivation)
 
 
 @dataclass(frozen=True)
@@ -59,9 +56,70 @@ class StringProblem:
     findings: tuple[tuple[str, str], ...] = ()
     map_axes: tuple[tuple[str, str], ...] = ()      # (derived function of the module, parameter it sets)
     map_compare: tuple = ()                         # map values drawn together (full problem vs theory)
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
+    """Results computed from this spec (it is immutable): owned by the spec, freed with it."""
+
+    kind = "field"
 
     def __post_init__(self) -> None:
         self.validate()
+
+    # -- the Problem protocol (perturb.problems.base) ------------------------------------------------
+    def check_form(self) -> None:
+        """Refuse an unsupported form before any derivation: the checks of :meth:`validate`, and the
+        equation must be linear in ``u`` and of second order (a string; u_tt and u_xx present)."""
+        self.validate()
+        u, x, t = self.unknown, self.x, self.t
+        eq = sp.sympify(self.equation)
+        lam = sp.Dummy("lam")
+        ders = sorted((d for d in eq.atoms(sp.Derivative) if d.expr == u), key=sp.default_sort_key)
+        scaled = eq.xreplace({d: lam * d for d in ders} | {u: lam * u})
+        if sp.expand(scaled - lam * eq) != 0:
+            raise SpecError(f"the equation is not linear in {u}", where="equation",
+                            hint="the string class accepts linear PDEs for u(x, t); nonlinear terms are "
+                                 "not supported")
+        high = [d for d in ders if d.derivative_count > 2]
+        if high:
+            raise SpecError(f"the equation contains {high[0]}, a derivative of order {high[0].derivative_count}",
+                            where="equation", hint="the string class accepts second-order (wave) operators; "
+                            "a beam needs a beam basis (pinned or clamped ends), not available yet")
+        for var in (t, x):
+            if not any(d.variable_count == ((var, 2),) for d in ders):
+                raise SpecError(f"the equation has no second derivative of u in {var}", where="equation",
+                                hint="the leading operator must be the wave operator u_tt - c^2 u_xx")
+
+    def resolve_order(self, order: int | None) -> int:
+        """The order to derive (the spec's by default); the string engine derives first order only."""
+        order = self.order if order is None else order
+        if order != 1:
+            raise UnsupportedError(f"order {order} requested; the string engine derives first order only",
+                                   hint="use order=1", where="order")
+        return order
+
+    def default_method(self):
+        from ..methods.multiple_scales import MULTIPLE_SCALES
+        return MULTIPLE_SCALES
+
+    def _memoised(self, key, make):
+        if key not in self._memo:
+            self._memo[key] = make()
+        return self._memo[key]
+
+    def scaled(self):
+        """The nondimensionalised problem (:class:`~perturb.continuum.scaling.Scaled`), computed once."""
+        from .scaling import nondimensionalise
+        return self._memoised("scaled", lambda: nondimensionalise(
+            self.equation, self.unknown, self.x, self.t, self.length, self.units, self.ordering, self.eps))
+
+    def artefacts(self, order: int | None = None, *, lowered: bool = True):
+        """:func:`perturb.compiler.compile` of this spec (memoised on the spec): every pass, or up to the
+        analysis (``lowered=False``; an ordering whose solution has no evaluator still analyses)."""
+        from ..compiler import compile
+        order = self.resolve_order(order)
+        analysed = self._memoised(("analysis", order), lambda: compile(self, order, stop_after="analysis"))
+        if not lowered:
+            return analysed
+        return self._memoised(("ir", order), lambda: compile(self, order, resume=analysed))
 
     def validate(self) -> None:
         """Check the spec's shape (boundary conditions, unknown, ordering) with clear messages."""
@@ -89,45 +147,18 @@ class StringProblem:
         return dataclasses.replace(self, **changes)
 
     def analyse(self, order: int | None = None):
-        """Run the pipeline and return the :class:`~perturb.continuum.pipeline.StringDerivation`.
+        """The :class:`~perturb.continuum.pipeline.StringDerivation` (every pass up to the analysis).
 
-        The result is kept per spec object and order (the spec is immutable), so ``derive``,
-        ``map_overlay`` and the check figures share one derivation.
+        Computed once per spec and order (the spec is immutable, the result is kept on it), so
+        ``derive``, ``map_overlay`` and the check figures share one derivation.
         """
-        order = self.order if order is None else order
-        key = (id(self), order)
-        if key not in _ANALYSED:
-            _ANALYSED[key] = (self, self._analyse(order))   # the spec is kept alive: its id stays unique
-        return _ANALYSED[key][1]
-
-    def _analyse(self, order: int):
-        import dataclasses as dc
-
-        from .pipeline import run
-        log = Derivation(self.title)
-        main = run(self, order, log)
-        found = []
-        for label, ordering in self.variants:
-            other = run(self.with_ordering(ordering=ordering, variants=()), order, Derivation(label))
-            found.append((label, other))
-            tau = other.orders.scales.tau
-            eqs = [other.generic.equation(tau), *[s.equation(tau) for s in other.special]]
-            prose = (f"The same engine with the ordering changed to {label}: "
-                     + other.resonances.describe() + ". ")
-            if other.solution[0] == "subchain":
-                _, p, ch = other.solution
-                eqs.append(sp.Eq(sp.Symbol(rf"\alpha_{{{p}}}"), ch.alpha))
-                prose += (f"The modes $k = {p}j$ form a closed infinite chain, solved exactly like the main one; "
-                          rf"its deciding parameter is $\alpha_{{{p}}}$ (last line).")
-            else:
-                prose += other.solution[1] + "."
-            log.add(f"Other resonance: {label}", prose, *eqs)
-        return dc.replace(main, variants=tuple(found))
+        art = self.artefacts(order, lowered=False)
+        return self._memoised(("analysed", art.order), lambda: dataclasses.replace(
+            art["analysis"], steps=art.steps))
 
     def derive(self, order: int | None = None):
-        """The :class:`~perturb.ir.ModuleIR` of the first-order approximation."""
-        from .ir import build_ir
-        return build_ir(self, self.analyse(order))
+        """The :class:`~perturb.ir.ModuleIR` of the first-order approximation (with its own log)."""
+        return self.artefacts(order).module_ir()
 
     def expected_slope(self, order: int | None = None) -> float:
         return float(self.order if order is None else order)
@@ -166,8 +197,8 @@ class StringProblem:
     def map_overlay(self, ax) -> None:
         """Draw the band the derivation predicts on a map over ``alpha``: the interval where the exact
         chain's flow is hyperbolic (:meth:`perturb.continuum.chain.ChainSolution.alpha_band`)."""
-        kind, sol = self.analyse().solution[:2]
-        band = sol.alpha_band() if kind == "chain" else None
+        sol = self.analyse().solution
+        band = sol.chain.alpha_band() if isinstance(sol, Chain) else None
         if band is None:
             return
         name, (low, high) = "alpha", (float(band[0]), float(band[1]))

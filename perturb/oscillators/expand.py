@@ -10,12 +10,17 @@ coefficient by the chain rule  D_m f = sum_j (df/dA_j D_m A_j + df/dconj(A_j) D_
 with D_m A_j known from the solvability conditions of the orders below; at order n, D_n A_j is an unknown
 that enters linearly through 2 D0 D_n x_j0.  Products of the series of x_j, x_j', x_j'' are memoised
 coefficient by coefficient, so each product of Laurent polynomials is expanded once.
+
+The expansion is the working state of the order loop (:func:`.secular.solve_orders` fills it order by
+order); the loop then calls :meth:`Expansion.freeze`, after which it is a frozen record: ``x``, ``DA``,
+``DAb`` and ``inv`` are read-only and any further change raises.
 """
 
 from __future__ import annotations
 
 import sympy as sp
 
+from ..core.frozen import freeze
 from . import laurent as L
 from .normal import Normal
 
@@ -42,6 +47,23 @@ class Expansion:
                 L.add_into(x0, k, -f * self.inverse(w**2 - k**2))
             self.x.append([x0])
         self._cache: dict = {}
+
+    _frozen = False
+
+    def __setattr__(self, name: str, value) -> None:
+        if self._frozen:
+            raise TypeError(f"the expansion is frozen: cannot set {name}")
+        super().__setattr__(name, value)
+
+    def freeze(self) -> Expansion:
+        """Make this expansion a read-only record (after the last order) and return it."""
+        self.x = freeze(self.x)
+        self.DA, self.DAb = freeze(self.DA), freeze(self.DAb)
+        self.inv, self._inv_of = freeze(self.inv), freeze(self._inv_of)
+        self.swap = freeze(self.swap)
+        self._cache = freeze({})
+        self._frozen = True
+        return self
 
     def inverse(self, den: sp.Expr) -> sp.Expr:
         """1/den; a symbolic sum den is replaced by a symbol (restored by :meth:`restore`), so that the

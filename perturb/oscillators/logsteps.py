@@ -49,8 +49,8 @@ def log_problem(nm, log: Derivation) -> None:
             "$x_{j0} = A_j(T_1, T_2, \\dots) e^{i\\omega_j T_0} + cc$.", *eqs)
 
 
-def log_results(res) -> None:
-    m, st, log = res.modulation, res.steady, res.log
+def log_results(res, log=None) -> None:
+    m, st, log = res.modulation, res.steady, res.log if log is None else log
     log.add("Amplitude equations (complex form)", "Reconstituted in the slow time $\\tau = \\varepsilon t$: "
             "$dA/d\\tau = D_1A + \\varepsilon D_2A + \\dots$.", *res.amplitude_equations.items)
     log.add("Amplitude equations (polar form)", "With $A_j = \\tfrac12 a_j e^{i\\beta_j}$.", *res.polar.items)

@@ -1,17 +1,24 @@
-"""The driver: spec -> normal form -> orders -> modulation equations -> steady states -> solution -> IR.
+"""The oscillators' stages: each a pure function (records) -> (new records, steps).
 
-Each stage appends to one :class:`perturb.log.Derivation`; :class:`Result` exposes every stage as SymPy
-objects for interactive use (``res.amplitude_equations``, ``res.polar``, ``res.frequency``, ...).
+normal form (:func:`normal_pass`) -> expansion and orders (:func:`expansion_pass`) -> modulation
+equations (:func:`modulation_pass`) -> steady states (:func:`steady_pass`) -> :class:`Result`
+(:func:`result_pass`) -> ModuleIR (:func:`lower_pass`).  The driver is :func:`perturb.compiler.compile`
+(the list of passes: :data:`perturb.methods.multiple_scales.MULTIPLE_SCALES`).  :class:`Result` exposes
+every stage as SymPy objects for interactive use (``res.amplitude_equations``, ``res.polar``,
+``res.frequency``, ...).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
 
+from ..core.steps import Steps, StepWriter
 from ..log import Derivation
+from ..methods.base import Records
 from .expand import Expansion
 from .normal import Normal, normalize
 from .polar import Modulation, modulation
@@ -46,16 +53,17 @@ class _Latex:
         return "$\\displaystyle " + " \\\\ ".join(sp.latex(e) for e in self.items) + "$"
 
 
-@dataclass
+@dataclass(frozen=True)
 class Result:
-    """Every stage of one derivation."""
+    """Every stage of one derivation.  ``log``: the steps of the derivation (complete on the Result that
+    :meth:`Oscillators.run` returns; empty inside the driver, where the steps are kept apart)."""
 
     normal: Normal
     expansion: Expansion
-    orders: list[OrderResult]
+    orders: tuple[OrderResult, ...]
     modulation: Modulation
     steady: SteadyStates
-    log: Derivation
+    log: Derivation = field(default_factory=lambda: Derivation(""))
     ir: Any = None
 
     @property
@@ -92,19 +100,55 @@ class Result:
         return _Latex(parts)._repr_latex_()
 
 
-def run(spec, order: int) -> Result:
-    """Derive everything for ``spec`` at ``order`` (see the module docstring)."""
-    from .ir import build_ir
-    from .logsteps import log_problem, log_results
+def normal_pass(r: Records) -> tuple[dict, Steps]:
+    """problem -> ``normal``: ordering, fast exponentials, O(1) checks; the problem's steps."""
+    from .logsteps import log_problem
 
-    log = Derivation(spec.title or spec.name)
-    nm = normalize(spec, order)
-    log_problem(nm, log)
-    ex = Expansion(nm)
-    orders = solve_orders(ex, log)
-    mod = modulation(ex)
-    st = analyse(nm, mod)
-    res = Result(nm, ex, orders, mod, st, log)
-    log_results(res)
-    res.ir = build_ir(res)
-    return res
+    nm, w = normalize(r["problem"], r["order"]), StepWriter()
+    log_problem(nm, w)
+    return {"normal": nm}, w.steps
+
+
+def expansion_pass(r: Records) -> tuple[dict, Steps]:
+    """normal -> ``expansion`` (frozen after the last order), ``orders``: forcing, secular terms,
+    solvability and particular solution at each order."""
+    ex, w = Expansion(r["normal"]), StepWriter()
+    orders = solve_orders(ex, w)
+    return {"expansion": ex, "orders": orders}, w.steps
+
+
+def modulation_pass(r: Records) -> tuple[dict, Steps]:
+    """expansion -> ``modulation``: complex, polar, autonomous and Cartesian amplitude equations."""
+    return {"modulation": modulation(r["expansion"])}, ()
+
+
+def steady_pass(r: Records) -> tuple[dict, Steps]:
+    """normal, modulation -> ``steady``: backbone, steady states, stability, transition curves."""
+    return {"steady": analyse(r["normal"], r["modulation"])}, ()
+
+
+def result_pass(r: Records) -> tuple[dict, Steps]:
+    """every record -> ``result`` (:class:`Result`); the steps of the amplitude equations and after."""
+    from .logsteps import log_results
+
+    res = Result(r["normal"], r["expansion"], r["orders"], r["modulation"], r["steady"])
+    w = StepWriter()
+    log_results(res, w)
+    return {"result": res}, w.steps
+
+
+def lower_pass(r: Records) -> tuple[dict, Steps]:
+    """result -> ``ir`` (:func:`.ir.build_ir`); the steps it writes are returned, not appended."""
+    from .ir import build_ir
+
+    scratch = Derivation(r["problem"].title or r["problem"].name)
+    ir = build_ir(dataclasses.replace(r["result"], log=scratch))
+    return {"ir": ir}, tuple(ir.derivation.steps)
+
+
+def run(spec, order: int) -> Result:
+    """Derive everything for ``spec`` at ``order``; the Result carries the whole log and the IR."""
+    from ..compiler import compile
+
+    art = compile(spec, order)
+    return dataclasses.replace(art["result"], log=art.log, ir=art.module_ir())

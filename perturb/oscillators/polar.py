@@ -21,9 +21,9 @@ from . import laurent as L
 from .expand import Expansion
 
 
-@dataclass
+@dataclass(frozen=True)
 class Modulation:
-    """The modulation equations in their forms (see the module docstring)."""
+    """The modulation equations in their forms (see the module docstring); a frozen record."""
 
     tau: sp.Symbol
     A: tuple
@@ -96,33 +96,29 @@ def modulation(ex: Expansion) -> Modulation:
         dq.append(sp.expand(2 * im))
     r = ex.restore
     F, da, dbeta, dp, dq = (tuple(sp.expand(r(e)) for e in group) for group in (F, da, dbeta, dp, dq))
-    mod = Modulation(tau, ex.A, ex.Ab, F, a, beta, da, dbeta, p, q, dp, dq)
-    _autonomous(mod, nm)
-    return mod
+    return Modulation(tau, ex.A, ex.Ab, F, a, beta, da, dbeta, p, q, dp, dq,
+                      **_autonomous(tau, a, beta, da, dbeta, nm))
 
 
-def _autonomous(mod: Modulation, nm) -> None:
-    """Find the phase combinations gamma_r that make the polar system autonomous (in place)."""
-    tau, beta = mod.tau, mod.beta
+def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
+    """The phase combinations gamma_r that make the polar system autonomous: the Modulation fields
+    ``phases, gammas, gamma_defs, auto_states, auto_rhs, quadratures, autonomous``."""
     thetas = set()
-    for e in mod.da + mod.dbeta:
+    for e in da_ + dbeta:
         thetas.update(L.trig_phases(e, beta + (tau,)))
     thetas = sorted(thetas, key=sp.default_sort_key)
-    mod.phases = tuple(thetas)
+    phases = tuple(thetas)
     if not thetas:
-        mod.auto_states = mod.a
-        mod.auto_rhs = mod.da
-        mod.quadratures = tuple(zip(beta, mod.dbeta))
-        return
+        return {"phases": phases, "auto_states": a, "auto_rhs": da_, "quadratures": tuple(zip(beta, dbeta))}
+    not_autonomous = {"phases": phases, "autonomous": False}
     vecs = []
     for th in thetas:
         nvec = [th.coeff(b) for b in beta]
         w = sp.expand((th - sum(c * b for c, b in zip(nvec, beta))) / tau)
         if w.has(tau) or any(not c.is_integer for c in nvec) or all(c == 0 for c in nvec):
-            mod.autonomous = False
-            return
+            return not_autonomous
         sign = 1
-        lead = sorted(sp.Add.make_args(w), key=sp.default_sort_key)[0].as_coeff_Mul()[0] if w != 0 else None
+        lead = min(sp.Add.make_args(w), key=sp.default_sort_key).as_coeff_Mul()[0] if w != 0 else None
         if lead is not None:
             sign = 1 if lead > 0 else -1
         else:
@@ -138,8 +134,7 @@ def _autonomous(mod: Modulation, nm) -> None:
     for v in vecs:
         sol = B.solve_least_squares(sp.Matrix(v[1])) if B.shape[0] != B.shape[1] else B.solve(sp.Matrix(v[1]))
         if any(not c.is_integer for c in sol) or sp.expand(v[0] - sum(c * b[0] for c, b in zip(sol, basis))) != 0:
-            mod.autonomous = False
-            return
+            return not_autonomous
     r = len(basis)
     gammas = tuple(nm.fresh("gamma" if r == 1 else f"gamma_{i + 1}", real=True) for i in range(r))
     pivots: list[int] = []
@@ -148,15 +143,12 @@ def _autonomous(mod: Modulation, nm) -> None:
         cands.sort(key=lambda j: (abs(nvec[j]) != 1, -j))
         pivots.append(cands[0])
     sol = sp.solve([sp.Eq(g, b[0]) for g, b in zip(gammas, basis)], [beta[j] for j in pivots], dict=True)[0]
-    da = tuple(sp.expand(e.xreplace(sol)) for e in mod.da)
-    db = tuple(sp.expand(e.xreplace(sol)) for e in mod.dbeta)
+    da = tuple(sp.expand(e.xreplace(sol)) for e in da_)
+    db = tuple(sp.expand(e.xreplace(sol)) for e in dbeta)
     if any(e.has(*beta, tau) for e in da + db):
-        mod.autonomous = False
-        return
+        return not_autonomous
     dg = tuple(sp.expand(sum((c * db[j] for j, c in enumerate(nvec)), sp.Integer(0)) + w) for _, nvec, w in basis)
-    mod.gammas = gammas
-    mod.gamma_defs = tuple(b[0] for b in basis)
-    mod.auto_states = mod.a + gammas
-    mod.auto_rhs = da + dg
-    mod.quadratures = tuple((beta[j], db[j]) for j in range(len(beta)) if j not in pivots)
+    return {"phases": phases, "gammas": gammas, "gamma_defs": tuple(b[0] for b in basis),
+            "auto_states": a + gammas, "auto_rhs": da + dg,
+            "quadratures": tuple((beta[j], db[j]) for j in range(len(beta)) if j not in pivots)}
 

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.frozen import freeze
+from ..core.steps import StepWriter
 from ..errors import UnsupportedError
 from ..log import Derivation
 from . import laurent as L
@@ -26,15 +28,15 @@ def _Eq(lhs, rhs):
     return sp.Eq(lhs, rhs, evaluate=False)
 
 
-@dataclass
+@dataclass(frozen=True)
 class OrderResult:
-    """What one order produced."""
+    """What one order produced (a frozen record)."""
 
     n: int
-    rhs: list[dict]                 # R_jn with D_n A substituted
-    secular: list[sp.Expr]          # coefficient of e^{i omega_j T0} (with D_n A unknown)
-    DA: list[sp.Expr]               # D_n A_j
-    x: list[dict] | None            # x_jn (None at the last order)
+    rhs: tuple[dict, ...]           # R_jn with D_n A substituted
+    secular: tuple[sp.Expr, ...]    # coefficient of e^{i omega_j T0} (with D_n A unknown)
+    DA: tuple[sp.Expr, ...]         # D_n A_j
+    x: tuple[dict, ...] | None      # x_jn (None at the last order)
 
 
 def laurent_expr(term: dict, T0: sp.Symbol, cc: bool = True) -> sp.Expr:
@@ -56,8 +58,11 @@ def laurent_expr(term: dict, T0: sp.Symbol, cc: bool = True) -> sp.Expr:
     return out
 
 
-def solve_orders(ex: Expansion, log: Derivation) -> list[OrderResult]:
-    """Run orders 1..N: secular terms, solvability, particular solutions; logged."""
+def solve_orders(ex: Expansion, log: StepWriter | Derivation) -> tuple[OrderResult, ...]:
+    """Run orders 1..N: secular terms, solvability, particular solutions; the steps go to ``log``.
+
+    ``ex`` is filled order by order and frozen at the end (:meth:`.expand.Expansion.freeze`).
+    """
     nm = ex.nm
     N = nm.order
     T0 = nm.T[0]
@@ -104,7 +109,7 @@ def solve_orders(ex: Expansion, log: Derivation) -> list[OrderResult]:
                     L.add_into(part, k, c * ex.inverse(w**2 - k**2))
                 xn.append(part)
                 ex.x[j].append(part)
-        results.append(OrderResult(n, R, secular, DA, xn))
+        results.append(OrderResult(n, freeze(R), tuple(secular), tuple(DA), freeze(xn)))
         # the log
         eqs = []
         for j in range(nm.n):
@@ -127,4 +132,5 @@ def solve_orders(ex: Expansion, log: Derivation) -> list[OrderResult]:
                     "added (the amplitude $A$ is that of the first harmonic).",
                     *[_Eq(sp.Function(f"x_{{{j + 1}{n}}}" if nm.n > 1 else f"x_{n}")(*nm.T[: n + 1]),
                             ex.restore(laurent_expr(xn[j], T0))) for j in range(nm.n)])
-    return results
+    ex.freeze()
+    return tuple(results)

@@ -113,28 +113,61 @@ class Oscillators:
             self.ordering = {k: v for k, v in self.ordering.items() if k not in self.scalings}
         self.detuning = {sp.sympify(k): sp.sympify(v) for k, v in dict(self.detuning).items()}
 
+    # -- the Problem protocol (perturb.problems.base) ----------------------------------------------
+    kind = "oscillators"
+
+    def check_form(self) -> None:
+        """Refuse, before deriving, an equation that is not ``x_j'' + omega_j^2 x_j + eps f_j = 0``.
+
+        Each equation must contain the second derivative of its own unknown and no higher derivative of
+        any unknown.  (The shape of the fields is checked in ``__post_init__``; the O(1) problem — harmonic
+        oscillators, polynomial after the eps-series — by the normal-form pass.)
+        """
+        for j, (e, u) in enumerate(zip(self.equations, self.unknowns)):
+            for d in sorted(e.atoms(sp.Derivative), key=sp.default_sort_key):
+                if d.expr in self.unknowns and d.derivative_count > 2:
+                    raise SpecError(f"equation {j + 1} contains {d}, a derivative of order "
+                                    f"{d.derivative_count}", where="equations",
+                                    hint="the oscillator class accepts second-order equations "
+                                         "x_j'' + omega_j^2 x_j + eps f_j(x, x', t) = 0")
+            if not e.has(sp.Derivative(u, self.time, 2)):
+                raise SpecError(f"equation {j + 1} has no second derivative of its unknown {u}",
+                                where="equations",
+                                hint=f"write equation {j + 1} as {u.func}'' + omega^2 {u.func} + eps*f = 0 "
+                                     "(one equation per unknown, in the order of unknowns)")
+
+    def resolve_order(self, order: int | None) -> int:
+        return self._order(order)
+
+    def default_method(self):
+        from ..methods.multiple_scales import MULTIPLE_SCALES
+        return MULTIPLE_SCALES
+
+    def artefacts(self, order: int | None = None):
+        """:func:`perturb.compiler.compile` of this problem at ``order`` (kept on the problem: the spec is
+        immutable in use, so each order is derived once)."""
+        from ..compiler import compile
+
+        order = self._order(order)
+        if order not in self._runs:
+            self._runs[order] = compile(self, order)
+        return self._runs[order]
+
     # -- the pipeline -------------------------------------------------------------------------------
     def run(self, order: int | None = None) -> Any:
         """Run the whole derivation; returns a :class:`~perturb.oscillators.pipeline.Result`."""
-        from .pipeline import run
+        import dataclasses
 
-        order = self._order(order)
-        if order not in self._runs:           # the spec is immutable in use: derive each order once
-            self._runs[order] = run(self, order)
-        return self._runs[order]
+        art = self.artefacts(order)
+        return dataclasses.replace(art["result"], log=art.log, ir=art.module_ir())
 
     def derive(self, order: int | None = None) -> Any:
         """Derive and return the :class:`perturb.ir.ModuleIR` of this problem (contract 1).
 
-        Each call returns its own record (with its own copy of the log), so a caller that appends to the
-        log (e.g. a figure step) cannot alter later derivations.
+        Each call returns its own record with its own log, assembled from the frozen steps, so a caller
+        that appends to the log (e.g. a figure step) cannot alter later derivations.
         """
-        import dataclasses
-
-        from ..log import Derivation
-
-        ir = self.run(order).ir
-        return dataclasses.replace(ir, derivation=Derivation(ir.derivation.title, list(ir.derivation.steps)))
+        return self.artefacts(order).module_ir()
 
     def sample(self, module: Any, eps: float, *, order: int | None = None, **opts: Any) -> Any:
         """One verification sample against the full ODE (see :func:`.reference.sample`)."""

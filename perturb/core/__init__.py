@@ -1,0 +1,2 @@
+"""Records and passes shared by every problem class: derivation steps (:mod:`.steps`), read-only
+containers (:mod:`.frozen`)."""

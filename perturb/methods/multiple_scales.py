@@ -1,0 +1,46 @@
+"""The method of multiple scales as a named list of passes, per problem class.
+
+Oscillators: ``normal`` -> ``expansion`` -> ``modulation`` -> ``steady`` -> ``result`` -> ``lower``.
+Fields (the string): ``problem`` -> ``scale`` -> ``fix_domain`` -> ``timescales`` -> ``basis`` ->
+``resonance`` -> ``secular`` -> ``initial`` -> ``solve`` -> ``variants`` -> ``analysis`` -> ``lower``.
+
+What each pass reads and makes is listed in :mod:`perturb.compiler`.  A method that differs in a few
+stages (Lindstedt--Poincaré: the ``expansion`` and ``secular`` passes) is
+``MULTIPLE_SCALES.replace("lindstedt", kind, expansion=..., ...)``.
+"""
+
+from __future__ import annotations
+
+from ..continuum import pipeline as field
+from ..oscillators import pipeline as osc
+from .base import Method, Pass
+
+__all__ = ["FIELD_PASSES", "MULTIPLE_SCALES", "OSCILLATOR_PASSES"]
+
+OSCILLATOR_PASSES = (
+    Pass("normal", osc.normal_pass, ("problem", "order"), ("normal",)),
+    Pass("expansion", osc.expansion_pass, ("normal",), ("expansion", "orders")),
+    Pass("modulation", osc.modulation_pass, ("expansion",), ("modulation",)),
+    Pass("steady", osc.steady_pass, ("normal", "modulation"), ("steady",)),
+    Pass("result", osc.result_pass, ("normal", "expansion", "orders", "modulation", "steady"), ("result",)),
+    Pass("lower", osc.lower_pass, ("problem", "result"), ("ir",)),
+)
+
+FIELD_PASSES = (
+    Pass("problem", field.problem_pass, ("problem",), ()),
+    Pass("scale", field.scale_pass, ("problem",), ("scaled",)),
+    Pass("fix_domain", field.fix_domain_pass, ("scaled",), ("fixed",)),
+    Pass("timescales", field.timescales_pass, ("problem", "order", "fixed"), ("orders",)),
+    Pass("basis", field.basis_pass, ("orders",), ("basis",)),
+    Pass("resonance", field.resonance_pass, ("orders", "basis"), ("harmonics", "resonances")),
+    Pass("secular", field.secular_pass, ("orders", "basis", "harmonics", "resonances"), ("amplitude",)),
+    Pass("initial", field.initial_pass, ("orders", "amplitude"), ("initial",)),
+    Pass("solve", field.solve_pass, ("amplitude", "resonances", "orders"), ("solution",)),
+    Pass("variants", field.variants_pass, ("problem", "order"), ("variants",)),
+    Pass("analysis", field.analysis_pass, ("scaled", "fixed", "orders", "basis", "harmonics", "resonances",
+                                           "amplitude", "initial", "solution", "variants"), ("analysis",)),
+    Pass("lower", field.lower_pass, ("problem", "analysis"), ("ir",)),
+)
+
+MULTIPLE_SCALES = Method("multiple scales", (("oscillators", OSCILLATOR_PASSES), ("field", FIELD_PASSES)))
+"""The method of multiple timescales (the default of every problem class)."""

@@ -1,0 +1,5 @@
+"""Problem classes: the :class:`~.base.Problem` protocol, :mod:`.oscillators` and :mod:`.field`."""
+
+from .base import Problem
+
+__all__ = ["Problem"]

@@ -1,0 +1,167 @@
+"""The driver (perturb.compiler.compile): stages are pure, the log is assembled from their steps, no
+id()-keyed caches, and the string ordered at Omega = 2 pi + eps delta is refused by name."""
+
+import dataclasses
+import gc
+import re
+import weakref
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from perturb.amplitude import Chain, ClosedForm, SubChain
+from perturb.compiler import compile
+from perturb.errors import UnsupportedError
+from perturb.methods.multiple_scales import MULTIPLE_SCALES
+from perturb.oscillators import Oscillators
+
+ROOT = Path(__file__).resolve().parents[1]
+t, eps = sp.symbols("t epsilon", positive=True)
+x = sp.Function("x")
+
+
+def duffing(order: int = 2) -> Oscillators:
+    return Oscillators(equations=[x(t).diff(t, 2) + x(t) + eps * x(t) ** 3], unknowns=[x(t)], time=t, eps=eps,
+                       order=order, name="duffing", title="Free Duffing oscillator")
+
+
+def _load(name: str):
+    from perturb import registry
+    return registry.load(name, ROOT)
+
+
+def _steps_equal(a, b) -> bool:
+    return [(s.title, s.prose, s.equations, s.labels) for s in a] == [(s.title, s.prose, s.equations, s.labels)
+                                                                      for s in b]
+
+
+@pytest.mark.parametrize("name", ["duffing", "mathieu", "duffing_forced"])
+def test_no_pass_mutates_its_input_and_two_runs_agree(name):
+    problem = _load(name)
+    first = compile(problem, check_pure=True)     # AssertionError if a pass changes a record it received
+    second = compile(problem)
+    assert first is not second
+    assert [n for n, _ in first.pass_steps] == [p.name for p in MULTIPLE_SCALES.for_kind("oscillators")]
+    assert _steps_equal(first.steps, second.steps)
+    assert first.ir.blocks == second.ir.blocks
+    assert first["modulation"] == second["modulation"]
+
+
+def test_the_log_is_assembled_once_from_the_steps_of_every_pass():
+    art = compile(duffing())
+    log = art.log
+    assert [s.title for s in log] == [s.title for _, steps in art.pass_steps for s in steps]
+    assert log is not art.log                      # a new log on every access
+    ir1, ir2 = art.module_ir(), art.module_ir()
+    ir1.derivation.add("A figure", "appended by a caller")
+    assert len(ir2.derivation) == len(art.steps) == len(ir1.derivation) - 1
+
+
+def test_frozen_records_refuse_changes():
+    art = compile(duffing())
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        art["modulation"].F = ()
+    with pytest.raises(TypeError):
+        art["expansion"].x[0][0][sp.Integer(5)] = 1
+    with pytest.raises(TypeError):
+        art["expansion"].DA[1] = ()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        art["orders"][0].n = 3
+    with pytest.raises(TypeError):
+        art["expansion"].DA = {}
+
+
+def test_a_pass_cannot_replace_a_record():
+    from perturb.methods.base import Pass
+    bad = MULTIPLE_SCALES.replace("bad", "oscillators",
+                                  steady=Pass("steady", lambda r: ({"normal": None, "steady": None}, ())))
+    with pytest.raises(RuntimeError, match="re-made the record"):
+        compile(duffing(), method=bad)
+
+
+def test_the_purity_check_catches_a_pass_that_mutates_its_input():
+    from perturb.methods.base import Pass
+
+    def sloppy(r):
+        r["normal"].notes.append("changed in place")
+        return {"steady": None}, ()
+
+    with pytest.raises(AssertionError, match="mutated the record 'normal'"):
+        compile(duffing(1), method=MULTIPLE_SCALES.replace("sloppy", "oscillators", steady=Pass("steady", sloppy)),
+                check_pure=True)
+
+
+def test_stop_and_resume_give_the_full_run():
+    problem = duffing(1)
+    part = compile(problem, stop_after="modulation")
+    assert part.ir is None and "steady" not in part.records
+    full = compile(problem, resume=part)
+    assert full.ir is not None and _steps_equal(full.steps, compile(problem).steps)
+
+
+def test_no_module_level_cache_keyed_by_id():
+    """No ``id(...)`` anywhere in the engine: caches live on the records that own them."""
+    offenders = []
+    for path in sorted((ROOT / "perturb").rglob("*.py")):
+        for i, line in enumerate(path.read_text().splitlines(), 1):
+            if re.search(r"(?<![\w.])id\(", line.split("#")[0]):
+                offenders.append(f"{path.relative_to(ROOT)}:{i}: {line.strip()}")
+    assert not offenders, offenders
+
+
+def test_a_derived_problem_can_be_garbage_collected():
+    problem = duffing(1)
+    problem.derive()
+    ref = weakref.ref(problem)
+    del problem
+    gc.collect()
+    assert ref() is None
+
+
+def _variant_spec() -> str:
+    """derivations/vertical_string_harmonic.py with its variant Omega = 2 pi + eps delta as the ordering."""
+    text = (ROOT / "derivations" / "vertical_string_harmonic.py").read_text()
+    text = text.replace('name="vertical_string_harmonic"', 'name="string_2pi"')
+    assert "ordering=resonance(1)," in text
+    text = text.replace("ordering=resonance(1),", "ordering=resonance(2),")
+    head, _, _ = text.partition("    variants=(")
+    return head + "    variants=(),\n)\n"
+
+
+@pytest.fixture(scope="module")
+def root_2pi(tmp_path_factory):
+    root = tmp_path_factory.mktemp("spec2pi")
+    (root / "derivations").mkdir()
+    (root / "derivations" / "string_2pi.py").write_text(_variant_spec())
+    return root
+
+
+def test_string_at_2pi_is_refused_by_name_through_the_registry(root_2pi):
+    """What `perturb regen` runs: a SpecError naming the file, the sub-chain and the conjugate couplings
+    (wave 1: ValueError 'too many values to unpack', reported as an internal error)."""
+    from perturb import registry
+    from perturb.errors import SpecError
+
+    with pytest.raises(SpecError) as info:
+        registry.derive("string_2pi", root_2pi)
+    message = str(info.value)
+    assert "derivations/string_2pi.py" in message and "k = 2j" in message and "conjugate" in message
+    problem = registry.load("string_2pi", root_2pi)
+    sol = problem.analyse().solution                   # the analysis itself succeeds
+    assert isinstance(sol, SubChain) and sol.step == 2 and not isinstance(sol, (Chain, ClosedForm))
+    assert "mode 1 by the conjugate of mode 1" in sol.unsolved
+    with pytest.raises(UnsupportedError, match="k = 2j"):
+        problem.derive()
+
+
+def test_string_passes_are_pure(root_2pi):
+    from perturb import registry
+
+    problem = registry.load("string_2pi", root_2pi)
+    art = compile(problem, stop_after="analysis", check_pure=True)
+    assert [n for n, _ in art.pass_steps][-1] == "analysis"
+    assert _steps_equal(art.steps, problem.analyse().steps)
+    assert art["solution"].chain.alpha == problem.analyse().solution.chain.alpha
+    with pytest.raises(UnsupportedError):
+        compile(problem, resume=art)
