@@ -11,7 +11,8 @@ import sympy as sp
 from perturb.continuum.spec import Parameter, StringProblem
 
 x, t = sp.symbols("x t", real=True)
-m, rho, g, l0_d, L, vbar = sp.symbols("m rho g lbar_0 L vbar", positive=True)
+m, rho, g, l0_d, L = sp.symbols("m rho g lbar_0 L", positive=True)
+vbar = sp.Symbol("vbar", real=True)  # either sign: vbar < 0 retracts the cable
 eps = sp.Symbol("epsilon", positive=True)
 v, mu = sp.symbols("v mu", real=True)
 l0 = sp.Symbol("l0", positive=True)

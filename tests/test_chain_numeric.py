@@ -9,6 +9,7 @@ elliptic (the solution is periodic with period 2 pi/|lambda|).
 from __future__ import annotations
 
 import types
+from pathlib import Path
 
 import mpmath
 import numpy as np
@@ -34,10 +35,21 @@ def values(alpha: float) -> dict:
     return {"beta": 2 / np.pi, "mu": 0.0, "delta": alpha}
 
 
-@pytest.fixture(scope="module")
-def sol():
+def string_chain():
+    """The string's chain (alpha = (4 delta + pi mu)/(2 pi |beta|))."""
     return solve_chain(c * (k + 1) * sp.exp(-sp.I * delta * tau), -c * (k - 1) * sp.exp(sp.I * delta * tau),
                        -sp.I * sp.pi * mu * k / 4, k, tau)
+
+
+@pytest.fixture(scope="module")
+def sol():
+    return string_chain()
+
+
+# the cached 3000-mode Galerkin reference (benchmarks/chain_fixtures.py writes it)
+SINGULARITY = {"values": {"beta": 1.0, "mu": 1.0, "delta": 0.0},              # alpha = 1/2
+               "a": 0.5 / np.arange(1, 33) ** 2 + 0j, "tau": np.array([0.3, 0.86, 1.0]), "N": 3000, "K": 64}
+REFERENCE = Path(__file__).resolve().parent / "data" / "chain_singularity_reference.npz"
 
 
 @pytest.mark.parametrize("alpha", [1.0, 3.0])
@@ -53,15 +65,27 @@ def test_fft_size_accounts_for_the_order_of_the_singularity(sol, generated):
     # Data in 32 modes make F = (Cz+D)^-2 F0(Phi(z)) singular of order 33 at z = -D/C: its coefficients
     # grow like n^32 before they decay, and an FFT sized by the geometric rate alone aliased them back
     # (A_1 wrong by 3e-4 at tau = 0.86 before the fix).  Reference: Galerkin truncation to 3000 modes,
-    # which holds the solution there (it occupies about 500 modes).
-    vals = {"beta": 1.0, "mu": 1.0, "delta": 0.0}                   # alpha = 1/2
-    a32 = 0.5 / np.arange(1, 33) ** 2 + 0j
-    taus = np.array([0.3, 0.86, 1.0])
-    trunc = truncated_amplitudes(sol, vals, a32, 3000, taus)[:64]
-    for got in (ChainEvaluator(sol, vals).amplitudes(taus, a32, 64),
-                generated.amplitudes(taus, a32, 64, eps=0.01, **vals)):
+    # which holds the solution there (it occupies about 500 modes), cached in tests/data (two minutes to
+    # compute: python benchmarks/chain_fixtures.py).
+    case = SINGULARITY
+    ref = np.load(REFERENCE)
+    assert np.array_equal(ref["tau"], case["tau"]) and np.array_equal(ref["a"], case["a"])
+    assert int(ref["N"]) == case["N"]
+    assert np.array_equal(ref["values"], [case["values"][n] for n in sorted(case["values"])])
+    trunc = ref["amplitudes"]
+    assert trunc.shape == (case["K"], case["tau"].size)
+    for got in (ChainEvaluator(sol, case["values"]).amplitudes(case["tau"], case["a"], case["K"]),
+                generated.amplitudes(case["tau"], case["a"], case["K"], eps=0.01, **case["values"])):
         assert np.max(np.abs(got - trunc)) < 1e-11
     assert np.max(np.abs(trunc[40:, 1])) > 1e-4                     # energy well beyond the data
+
+
+def test_cached_reference_is_the_truncation_it_claims(sol):
+    # the cached file against a cheap recomputation: at tau = 0.3 a 400-mode truncation already holds the
+    # solution to round-off, so it must agree with the cached 3000-mode one there
+    case = SINGULARITY
+    trunc = truncated_amplitudes(sol, case["values"], case["a"], 400, case["tau"][:1])[: case["K"]]
+    assert np.max(np.abs(trunc[:, 0] - np.load(REFERENCE)["amplitudes"][:, 0])) < 1e-12
 
 
 def test_fft_matches_closed_form_kernel(sol):
@@ -149,7 +173,10 @@ def generated(sol):
                   derivation=sol.derivation, validity_time=1 / eps, order=1)
     src = render_module(ir, source="derivations/chain_test.py", sha256="0" * 64)
     assert "sympy" not in src and "scipy" not in src
-    mod = types.ModuleType("chain_test")
+    import generated   # the generated package: its _runtime holds the evaluators' shared code
+
+    mod = types.ModuleType("generated.chain_test")
+    mod.__package__ = generated.__name__
     exec(compile(src, "chain_test", "exec"), mod.__dict__)  # noqa: S102 (the generated module)
     return mod
 

@@ -59,6 +59,7 @@ import sympy as sp
 
 from ..errors import NoClosedFormError, UnsupportedError
 from ..ir import Block
+from ..ir.field import ChainBlock, ChainNumbers
 from ..log import Derivation
 
 __all__ = ["ChainSolution", "chain_block", "chain_data", "chain_exprs", "solve_chain", "solve_stepped_chain"]
@@ -451,11 +452,9 @@ def chain_exprs(data: dict) -> tuple:
 
 
 def chain_block(sol: ChainSolution, name: str, doc: str, *, max_fft: int = 2**22) -> Block:
-    """The IR block (macro ``"chain"``, ``perturb/templates/chain.j2``) of the generated function
+    """The IR block (:class:`perturb.ir.field.ChainBlock`, ``perturb/templates/chain.j2``) of the generated function
     ``name(tau, a, modes=None, *, eps, <params>)`` returning the exact ``A_k(tau)``."""
-    data = chain_data(sol, max_fft=max_fft)
-    return Block.make("chain", name, doc, tau=sol.tau, **data, extra_exprs=chain_exprs(data),
-                      locals=(sol.tau, sol.k))
+    return ChainBlock(name, doc, chain=ChainNumbers.of(sol, max_fft), tau=sol.tau, k=sol.k)
 
 
 def solve_stepped_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol, step: int, *,

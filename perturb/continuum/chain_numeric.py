@@ -11,7 +11,9 @@ unit disc); the aliasing error is ``O((\rho/R)^{n_{fft}})`` and ``n_{fft}`` is c
 round-off.  As the energy spreads (``|\alpha| < 2``), ``R \to 1`` and ``n_{fft}`` grows like
 ``e^{2\lambda\tau}`` — exactly the number of modes the solution occupies.
 
-:class:`ChainEvaluator` does this with numpy; :func:`truncated_amplitudes` solves the ``N``-mode Galerkin
+:class:`ChainEvaluator` does this with the evaluators' own runtime (:class:`perturb.runtime.chain.Chain`,
+the code every generated chain evaluator runs) for parameter values given as SymPy numbers;
+:func:`truncated_amplitudes` solves the ``N``-mode Galerkin
 truncation by eigen-decomposition; :func:`truncation_study` compares the two (modal energies
 ``E_k = w_k |A_k|^2``, the conserved total, energy beyond mode ``N``, the deviation).
 """
@@ -19,7 +21,6 @@ truncation by eigen-decomposition; :func:`truncation_study` compares the two (mo
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -27,31 +28,12 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from ..runtime.chain import Chain, exp_flow
 from .chain import ChainSolution
 
 __all__ = ["ChainEvaluator", "kernel_function", "kernel_mp", "truncated_amplitudes", "truncation_study"]
 
 MAX_FFT = 2**22
-
-
-def fft_size(R: float, rho: float, order: float, J: int, want: int) -> int:
-    """FFT size for the Taylor coefficients of ``F(z) = e^{kappa tau}(Cz+D)^{-nu} F0(Phi(z))`` on ``|z| = rho``.
-
-    ``F`` has a singularity of order ``p = Re nu + deg F0`` at ``z = -D/C`` (``|z| = R``), so its
-    coefficients behave like ``n^(p-1)/Gamma(p) (rho/R)^n``.  The size is the first power of two
-    ``M >= max(64, 2 (J + want))`` past that hump (``n log(R/rho) >= 2 (p - 1)``, ``n = M - J - want``) with
-    ``n log(R/rho) >= 1.25 * 40`` (geometric decay by ``e^-40``) and, when ``rho < 1`` (no a-posteriori
-    check is possible there), ``M^(p-1)/Gamma(p) (rho/R)^M < 1e-17``.  ``MAX_FFT * 2`` when none fits.
-    """
-    gap = np.inf if not np.isfinite(R) else float(np.log(R / rho))
-    size = 64
-    while size <= MAX_FFT:
-        n = float(size - J - want)
-        if size >= max(64, 2 * (J + want)) and n > 0 and n * gap >= max(2 * (order - 1), 50.0):
-            if rho == 1.0 or (order - 1) * np.log(n) - math.lgamma(order) - n * gap <= -39.2:
-                return size
-        size *= 2
-    return 2 * MAX_FFT
 
 
 def _values(sol: ChainSolution, values: dict[Any, float]) -> dict[sp.Symbol, Any]:
@@ -92,14 +74,13 @@ class ChainEvaluator:
             w = sol.weights.xreplace(vals)
             ratio = sp.simplify(sp.expand_func(sp.gammasimp(w.subs(k, k + 1) / w)))
             self._weights = (complex(sp.N(w.subs(k, 1))).real, sp.lambdify(k, ratio, "numpy"))
+        self.runtime = Chain(gen=tuple(self.N.ravel()), lam2=self.lam**2, kappa=self.kappa, nu=self.nu,
+                             nu_integer=self.integer_nu, gauge=self.phi, shift=self.shift, max_fft=MAX_FFT,
+                             name="ChainEvaluator")
 
     def scale(self, n: int) -> np.ndarray:
         """``c_k``, k = 1..n (``c_1 = 1``, ``c_{k+1} = c_k k/(k+s)``)."""
-        c = np.ones(n, dtype=complex)
-        if self.shift is not None:
-            kk = np.arange(1, n)
-            c[1:] = np.cumprod(kk / (kk + self.shift))
-        return c
+        return self.runtime.scale(n)
 
     def weights(self, n: int) -> np.ndarray:
         """``w_k``, k = 1..n (the conserved quantity is ``sum w_k |A_k|^2``)."""
@@ -111,75 +92,25 @@ class ChainEvaluator:
 
     def mobius(self, tau: float) -> np.ndarray:
         """``[[A, B], [C, D]] = exp(tau N)``."""
-        lt = self.lam * tau
-        S = tau if abs(lt) < 1e-8 else np.sinh(lt) / self.lam
-        return np.cosh(lt) * np.eye(2) + S * self.N
+        mA, mB, mC, mD = exp_flow(self.lam, tuple(self.N.ravel()), tau)
+        return np.array([[mA, mB], [mC, mD]])
 
-    def _log_d(self, taus: np.ndarray) -> np.ndarray:
-        """Continuous ``log D(tau)`` (for non-integer ``nu``), by unwrapping along a fine grid from 0."""
-        tmax = float(np.max(taus)) if taus.size else 0.0
-        rate = abs(self.lam) + abs(self.N[0, 0]) + abs(self.N[0, 1]) + abs(self.N[1, 0]) + 1.0
-        grid = np.union1d(np.linspace(0.0, tmax, int(np.ceil(8 * rate * tmax)) + 2), taus)
-        d = np.array([self.mobius(t)[1, 1] for t in grid])
-        logd = np.log(np.abs(d)) + 1j * np.unwrap(np.angle(d))
-        return logd[np.searchsorted(grid, taus)]
-
-    def coefficients(self, tau: float, a0: np.ndarray, logd: complex | None = None,
-                     min_size: int = 0) -> np.ndarray:
+    def coefficients(self, tau: float, a0: np.ndarray, min_size: int = 0) -> np.ndarray:
         """All amplitudes ``A_k(tau)``, k = 1..n_fft, that the FFT resolves (tail below round-off)."""
-        a0 = np.asarray(a0, dtype=complex)
-        J = a0.size
-        c0 = self.scale(J)
-        b0 = a0 / c0
-        (A, B), (C, D) = self.mobius(tau)
-        R = np.inf if C == 0 else abs(D / C)
-        rho = 1.0 if R > 1.0 + 1e-12 else R / 1.1
-        nz = np.nonzero(b0)[0]
-        order = max(1.0, float(np.real(self.nu)) + (nz[-1] if nz.size else 0))
-        n = fft_size(R, rho, order, J, min_size)
-        while True:
-            if n > MAX_FFT:
-                raise ValueError(f"tau = {tau:g}: the exact solution occupies more than {MAX_FFT} modes "
-                                 f"(|C/D| = {1 / R:.12f}); evaluate at smaller tau")
-            zs = rho * np.exp(2j * np.pi * np.arange(n) / n)
-            den = C * zs + D
-            w = (A * zs + B) / den
-            f0 = np.polyval(b0[::-1], w)
-            if self.integer_nu:
-                factor = den ** (-round(self.nu.real))
-            else:
-                ld = np.log(D) if logd is None else logd
-                factor = np.exp(-self.nu * ld) * (1 + (C / D) * zs) ** (-self.nu)
-            F = np.exp(self.kappa * tau) * factor * f0
-            coef = np.fft.fft(F) / n
-            # a posteriori (on |z| = 1 only, where round-off is not amplified): the upper half of the
-            # coefficients must be at round-off, else the size is doubled
-            if rho < 1.0 or np.max(np.abs(coef[n // 2:])) <= 1e-14 * np.max(np.abs(F)):
-                break
-            n *= 2
-        coef = coef / rho ** np.arange(n)
-        k = np.arange(1, n + 1)
-        return np.exp(self.phi * k * tau) * self.scale(n) * coef
+        return self.runtime.columns(np.array([float(tau)]), np.asarray(a0, dtype=complex), min_size)[0]
 
     def amplitudes(self, tau: Any, a0: Any, K: int) -> np.ndarray:
-        """``A_k(tau)`` for k = 1..K: complex array of shape ``(K,) + shape(tau)``."""
+        """``A_k(tau)`` for k = 1..K: complex array of shape ``(K,) + shape(tau)`` (one FFT per tau)."""
         tau = np.asarray(tau, dtype=float)
-        flat = tau.ravel()
-        logd = None if self.integer_nu else self._log_d(flat)
-        out = np.empty((K, flat.size), dtype=complex)
-        for i, t in enumerate(flat):
-            c = self.coefficients(t, a0, None if logd is None else logd[i], min_size=K)
-            out[:, i] = c[:K]
+        out = self.runtime.direct(tau.ravel(), np.asarray(a0, dtype=complex), K)
         return out.reshape((K,) + tau.shape)
 
     def moments(self, tau: Any, a0: Any) -> dict[str, np.ndarray]:
         """Over all resolved modes: ``conserved`` = sum w_k|A_k|^2, ``mean_mode`` = sum k w_k|A_k|^2 /
         sum w_k|A_k|^2, ``modes`` = number of modes holding all but 1e-12 of it."""
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
-        logd = None if self.integer_nu else self._log_d(tau)
         cons, mean, modes = (np.empty(tau.size) for _ in range(3))
-        for i, t in enumerate(tau):
-            c = self.coefficients(t, a0, None if logd is None else logd[i])
+        for i, c in enumerate(self.runtime.columns(tau, np.asarray(a0, dtype=complex), 0)):
             e = self.weights(c.size) * np.abs(c) ** 2
             cons[i] = e.sum()
             mean[i] = (np.arange(1, c.size + 1) * e).sum() / cons[i]

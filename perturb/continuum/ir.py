@@ -1,15 +1,20 @@
-"""StringDerivation -> ModuleIR for the generated evaluators (macros in ``continuum/templates/string.j2``).
+"""StringDerivation -> ModuleIR for the generated evaluators (typed blocks of :mod:`perturb.ir.field`,
+macros in ``continuum/templates/string.j2``, numerics in ``perturb/runtime/field.py`` and ``chain.py``).
 
 Blocks:
 
-* ``amplitudes`` (macro ``string_amplitudes``): the slow amplitudes ``A_k(tau)`` — closed form for a
-  diagonal system, otherwise the exact solution of the infinite chain, evaluated by the shared FFT code of
-  ``perturb/templates/chain.j2`` (keys of :func:`.chain.chain_data`);
-* ``u`` (macro ``string_field``): ``u(x, t) = sum_k 2 Re(A_k(eps t) e^{i k pi T0(t)}) sin(k pi x / l(t))``
-  with the engine's fast time ``T0(t)`` (stretched when the frequencies drift), domain and regime checks;
-  for a chain with a closed mode sum (``ChainSolution.mode_sum``) also the keys ``closed_sum, phase_rate,
-  initial, ak, bk, tau, N, lam2, kappa, gauge`` of the closed-form summation of every mode;
-* ``alpha`` (macro ``string_scalar``, chains only): the parameter deciding spreading vs bounded energy.
+* ``amplitudes`` (:class:`~perturb.ir.field.ModalAmplitudesBlock`): the slow amplitudes ``A_k(tau)`` —
+  closed form for a diagonal system, otherwise the exact solution of the infinite chain
+  (:class:`~perturb.ir.field.ChainNumbers`);
+* ``u`` (:class:`~perturb.ir.field.ModalFieldBlock`): ``u(x, t) = sum_k 2 Re(A_k(eps t) e^{i k pi T0(t)})
+  sin(k pi x / l(t))`` with the engine's fast time ``T0(t)`` (stretched when the frequencies drift), the
+  parameter domain and the spec's regime checks; ``rate`` = ``psi(t)`` when the chain's mode sum is
+  closed (``ChainSolution.mode_sum``);
+* ``alpha`` (:class:`~perturb.ir.field.ScalarBlock`, chains only): the parameter deciding spreading vs
+  bounded energy, refused where it is undefined.
+
+The parameter domain (:func:`parameter_domain`) is derived from the spec: the symbol assumptions of each
+parameter and the signs of the ordered groups.
 """
 
 from __future__ import annotations
@@ -17,12 +22,65 @@ from __future__ import annotations
 import sympy as sp
 
 from ..amplitude import Chain, ClosedForm
-from ..ir import Block, ModuleIR, Param
+from ..ir import ModuleIR, Param
+from ..ir.field import ChainNumbers, ModalAmplitudesBlock, ModalFieldBlock, ScalarBlock
 from ..log import Derivation
-from .chain import chain_data, chain_exprs
 from .modes import A
 
-__all__ = ["build_ir"]
+__all__ = ["build_ir", "parameter_domain", "undefined_where"]
+
+
+def parameter_domain(spec) -> tuple[tuple[sp.Basic, str], ...]:
+    """``(condition, message)`` pairs refusing parameter values outside the domain the derivation assumed.
+
+    * the parameter's own assumptions: ``positive`` -> refuse ``p <= 0``, ``nonnegative`` -> ``p < 0``
+      (and the negative counterparts);
+    * the ordering: a group ``G`` of known sign ordered as ``c eps^n p`` (``c`` a number) fixes the sign
+      of ``p``: ``G > 0``, ``c > 0`` -> refuse ``p < 0`` (``p = 0`` is the limit of a vanishing group).
+    """
+    out = []
+    syms = {p.symbol: p for p in spec.parameters}
+    for s, par in syms.items():
+        # evaluate=False: SymPy would decide l0 <= 0 to be False for a positive symbol
+        if s.is_positive:
+            out.append((sp.Le(s, 0, evaluate=False),
+                        f"{s} must be > 0 (the derivation assumes {s} positive: {par.meaning})"))
+        elif s.is_nonnegative:
+            out.append((sp.Lt(s, 0, evaluate=False), f"{s} must be >= 0 (the derivation assumes it: {par.meaning})"))
+        elif s.is_negative:
+            out.append((sp.Ge(s, 0, evaluate=False),
+                        f"{s} must be < 0 (the derivation assumes {s} negative: {par.meaning})"))
+        elif s.is_nonpositive:
+            out.append((sp.Gt(s, 0, evaluate=False), f"{s} must be <= 0 (the derivation assumes it: {par.meaning})"))
+    for group, value in sorted(spec.ordering.items(), key=lambda kv: sp.default_sort_key(kv[0])):
+        free = sp.sympify(value).free_symbols & set(syms)
+        if len(free) != 1:
+            continue
+        (s,) = free
+        if s.is_positive or s.is_nonnegative or s.is_negative or s.is_nonpositive:
+            continue
+        c = sp.simplify(value / s)
+        sign = sp.sign(c.subs(spec.eps, 1)) if c.free_symbols <= {spec.eps} else 0
+        gsign = 1 if sp.sympify(group).is_positive else (-1 if sp.sympify(group).is_negative else 0)
+        if sign == 0 or gsign == 0:
+            continue
+        if sign * gsign > 0:
+            out.append((s < 0, f"{s} must be >= 0: the spec orders {group} = {value}, a positive group"))
+        else:
+            out.append((s > 0, f"{s} must be <= 0: the spec orders {group} = {value}, a negative group"))
+    return tuple(out)
+
+
+def undefined_where(expr: sp.Expr) -> tuple[tuple[sp.Basic, str], ...]:
+    """Conditions under which ``expr`` is undefined: a denominator factor that vanishes."""
+    out = []
+    den = sp.denom(sp.together(expr))
+    for f in sorted(sp.Mul.make_args(sp.factor(den)), key=sp.default_sort_key):
+        base = f.base if isinstance(f, sp.Pow) else f
+        if base.is_number or not base.free_symbols:
+            continue
+        out.append((sp.Eq(base, 0), f"undefined where {base} = 0 (division by zero in {expr})"))
+    return tuple(out)
 
 
 def build_ir(spec, d) -> ModuleIR:
@@ -37,22 +95,28 @@ def build_ir(spec, d) -> ModuleIR:
         raise d.solution.refuse("an evaluator of u")
     kind = d.solution.kind
     sol = d.solution.growth if isinstance(d.solution, ClosedForm) else d.solution.chain
-    common = {"tau": tau, "k": k, "ak": d.ak, "bk": d.bk, "initial": d.initial, "locals": (k, tau, d.ak, d.bk)}
+    common = {"tau": tau, "k": k, "ak": d.ak, "bk": d.bk, "initial": d.initial}
+    domain = parameter_domain(spec)
+    if kind == "chain":
+        resonances = d.resonances.describe()
+    else:   # the resonance test may find couplings whose coefficients vanish: say what was derived
+        resonances = f"the amplitude equations are diagonal: {d.solution.describe()}"
     constants = [("AMPLITUDE_EQUATION", str(d.generic.equation(tau))),
-                 ("RESONANCES", d.resonances.describe())]
+                 ("RESONANCES", resonances)]
+    own = (d.initial, sol) if kind == "diagonal" else (d.initial, *ChainNumbers.of(sol).exprs(), sol.weights)
+    own = set().union(*(sp.sympify(e).free_symbols for e in own))
+    amp_domain = tuple((c, m) for c, m in domain if c.free_symbols <= own)   # amplitudes' own parameters
     if kind == "diagonal":
-        amp = Block.make("string_amplitudes", "amplitudes",
-                         "Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).",
-                         kind="diagonal", growth=sol, extra_exprs=(d.initial, sol), **common)
-        amp_exprs = (d.initial, sol)
+        amp = ModalAmplitudesBlock("amplitudes",
+                                   "Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).",
+                                   growth=sol, refuse=amp_domain, **common)
         Ak = A(k, 0) * sp.exp(sol)
     elif kind == "chain":
-        data = chain_data(sol)
-        amp_exprs = (d.initial, *chain_exprs(data), sol.scale, sol.weights)
-        amp = Block.make("string_amplitudes", "amplitudes",
-                         "Slow mode amplitudes A_k(tau): exact solution of the infinite chain (no truncation).",
-                         kind="chain", **data, scale=sol.scale, weights=sol.weights, extra_exprs=amp_exprs,
-                         **common)
+        amp = ModalAmplitudesBlock("amplitudes",
+                                   "Slow mode amplitudes A_k(tau): exact solution of the infinite chain "
+                                   "(no truncation).",
+                                   chain=ChainNumbers.of(sol), scale=sol.scale, weights=sol.weights,
+                                   refuse=amp_domain, **common)
         Ak = A(k, tau)
         constants += [("CHAIN_P", str(sol.p)), ("CHAIN_Q", str(sol.q)), ("CHAIN_R", str(sol.r)),
                       ("ALPHA", str(sol.alpha)), ("CONSERVED_WEIGHT", str(sol.weights))]
@@ -87,24 +151,21 @@ def build_ir(spec, d) -> ModuleIR:
     # the exact chain's mode sum in closed form (ChainSolution.mode_sum_formula): u = Im e^{kappa tau}
     # [S_0(w+) - S_0(w-)], w+- = Phi_tau(e^{phi tau} e^{i(psi +- theta)}), when phase_k = k psi(t)
     rate = sp.simplify(phase / k)
-    closed = {}
-    if kind == "chain" and sol.mode_sum and k not in rate.free_symbols:
-        closed = {"closed_sum": 1, "phase_rate": rate, "initial": d.initial, "ak": d.ak, "bk": d.bk,
-                  "tau": tau, **{key: data[key] for key in ("N", "lam2", "kappa", "gauge")}}
-    field = Block.make("string_field", "u",
-                       "First-order approximation of u at positions x (0 <= x <= l(t)) and times t.",
-                       args=(("x", X), ("t", t)), tau_expr=eps * t, length=length, phase=phase, k=k,
-                       regime=warns, errors=errors, source="amplitudes", **({"closed_sum": 0} | closed),
-                       extra_exprs=(length, phase, *amp_exprs, *[c for c, _ in regime]), locals=(k, tau, d.ak, d.bk))
+    closed = kind == "chain" and sol.mode_sum and k not in rate.free_symbols
+    field = ModalFieldBlock("u", "First-order approximation of u at positions x (0 <= x <= l(t)) and times t.",
+                            args=(("x", X), ("t", t)), k=k, tau_expr=eps * t, length=length, phase=phase,
+                            rate=rate if closed else None, source="amplitudes", refuse=domain + errors,
+                            warn=warns)
     blocks = [amp, field]
     if kind == "chain":
         syms = sorted(sol.alpha.free_symbols, key=lambda s: [p.symbol for p in spec.parameters].index(s))
-        blocks.append(Block.make("string_scalar", "alpha",
-                                 "The parameter deciding the chain's behaviour: |alpha| < 2 energy spreads "
-                                 "over all modes, |alpha| > 2 it stays bounded.",
-                                 args=tuple((s.name, s) for s in syms), outputs=(sol.alpha,)))
+        blocks.append(ScalarBlock("alpha",
+                                  "The parameter deciding the chain's behaviour: |alpha| < 2 energy spreads "
+                                  "over all modes, |alpha| > 2 it stays bounded.",
+                                  args=tuple((s.name, s) for s in syms), outputs=(sol.alpha,),
+                                  undefined=undefined_where(sol.alpha)))
     summary = (f"{spec.title}: first-order multiple-timescales approximation; "
-               f"{d.resonances.describe()}.")
+               f"{resonances}.")
     return ModuleIR(name=spec.name, title=spec.title, kind="continuum", eps=eps, params=params,
                     blocks=tuple(blocks), derivation=log, validity_time=1 / eps, order=spec.order,
                     summary=summary, constants=tuple(constants))

@@ -1,0 +1,254 @@
+"""Typed IR blocks of modal fields and infinite chains (macros in ``perturb/templates/chain.j2`` and
+``perturb/continuum/templates/string.j2``; numerics in ``perturb/runtime/{chain,field}.py``).
+
+:class:`ChainNumbers`
+    the SymPy numbers of an exact chain solution that the runtime's ``chain.Chain`` takes: generator
+    ``N``, ``lambda^2``, ``kappa``, ``nu``, gauge ``phi``, rescaling shift ``s`` (``None``: ``c_k = 1``).
+:class:`ChainBlock` (``"chain"``)
+    ``name(tau, a, modes=None, *, eps, <params>)``: the exact ``A_k(tau)`` of a chain.
+:class:`ModalAmplitudesBlock` (``"string_amplitudes"``)
+    ``name(tau, *, eps, <params>, a, b, modes=None)``: slow mode amplitudes from the sine coefficients
+    ``a, b`` of the initial data, diagonal (``growth``) or an exact chain (``chain``).
+:class:`ModalFieldBlock` (``"string_field"``)
+    ``name(x, t, *, eps, <params>, a, b, modes=None)``: ``u = sum_k 2 Re(A_k e^{i phase_k}) sin(k pi x/l)``
+    with the amplitudes of the block named ``source``.
+:class:`ScalarBlock` (``"string_scalar"``)
+    ``name(<args>)``: a plain function of its arguments (no eps), refused where ``undefined`` holds.
+
+Conditions are ``(SymPy condition, message)`` pairs: ``refuse`` raises ``ValueError`` where the condition
+holds anywhere, ``warn`` a ``ValidityWarning``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import sympy as sp
+
+from .blocks import Arg, Block, IRError
+
+__all__ = ["ChainBlock", "ChainNumbers", "ModalAmplitudesBlock", "ModalFieldBlock", "ScalarBlock"]
+
+Condition = tuple[Any, str]
+_TAU, _K, _AK, _BK = sp.symbols("tau k a_k b_k")
+
+
+def _fail(block: str, msg: str) -> None:
+    raise IRError(f"IR block {block!r}: {msg}")
+
+
+def _check_conditions(block: str, conds: tuple, what: str) -> None:
+    for item in conds:
+        if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[1], str)
+                and isinstance(item[0], sp.Basic)):
+            _fail(block, f"{what} must be (SymPy condition, message) pairs (got {item!r})")
+
+
+def _exprs(block: str, what: str, *values: Any) -> None:
+    for v in values:
+        if not isinstance(v, sp.Basic):
+            _fail(block, f"{what} must be SymPy expressions (got {type(v).__name__})")
+
+
+@dataclass(frozen=True)
+class ChainNumbers:
+    """The chain solution's numbers, as SymPy expressions in the parameters (see the module docstring)."""
+
+    N: tuple
+    lam2: Any
+    kappa: Any
+    nu: Any
+    gauge: Any
+    shift: Any = None
+    max_fft: int = 2**22
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "N", tuple(sp.sympify(e) for e in self.N))
+        for name in ("lam2", "kappa", "nu", "gauge"):
+            object.__setattr__(self, name, sp.sympify(getattr(self, name)))
+        if self.shift is not None:
+            object.__setattr__(self, "shift", sp.sympify(self.shift))
+        if len(self.N) != 4:
+            raise IRError(f"chain generator N needs four entries (got {len(self.N)})")
+        if not (isinstance(self.max_fft, int) and self.max_fft >= 64 and self.max_fft & (self.max_fft - 1) == 0):
+            raise IRError(f"max_fft must be a power of two >= 64 (got {self.max_fft!r})")
+
+    @classmethod
+    def of(cls, sol: Any, max_fft: int = 2**22) -> ChainNumbers:
+        """From a :class:`perturb.continuum.chain.ChainSolution`."""
+        return cls(tuple(sol.N), sol.lam2, sol.kappa, sol.nu, sol.gauge, sol.shift, max_fft)
+
+    @property
+    def nu_integer(self) -> bool:
+        return bool(self.nu.is_integer)
+
+    def exprs(self) -> tuple:
+        """Every expression (for the parameter detection of code generation)."""
+        return self.N + (self.lam2, self.kappa, self.nu, self.gauge) + (() if self.shift is None else (self.shift,))
+
+
+@dataclass(frozen=True)
+class ChainBlock(Block):
+    """``name(tau, a, modes=None, *, eps, <params>)`` -> the exact ``A_k(tau)``, ``(K,) + shape(tau)``."""
+
+    chain: ChainNumbers = None  # type: ignore[assignment]
+    tau: sp.Symbol = _TAU
+    k: sp.Symbol = _K
+
+    macro: ClassVar[str] = "chain"
+    runtime: ClassVar[tuple[str, ...]] = ("chain",)
+
+    def validate(self) -> None:
+        if not isinstance(self.chain, ChainNumbers):
+            _fail(self.name, "chain must be ChainNumbers")
+        if not isinstance(self.tau, sp.Symbol) or not isinstance(self.k, sp.Symbol):
+            _fail(self.name, "tau and k must be Symbols")
+
+    def parameter_exprs(self) -> tuple:
+        return self.chain.exprs()
+
+    def bound_symbols(self) -> frozenset:
+        return frozenset({self.tau, self.k})
+
+    def time_argument(self) -> str | None:
+        return None
+
+    def call_arguments(self) -> tuple[str, ...]:
+        return ("tau", "a")
+
+
+@dataclass(frozen=True)
+class ModalAmplitudesBlock(Block):
+    """Slow mode amplitudes from sine coefficients: ``A_k(0) = initial(k, a_k, b_k)``, then either
+    ``A_k(tau) = A_k(0) exp(growth)`` (``growth`` given) or the exact chain (``chain`` given, with the
+    rescaling ``scale`` = ``c_k`` and the conserved ``weights`` = ``w_k``).  ``refuse``: parameter domain."""
+
+    tau: sp.Symbol = _TAU
+    k: sp.Symbol = _K
+    ak: sp.Symbol = _AK
+    bk: sp.Symbol = _BK
+    initial: Any = None
+    growth: Any = None
+    chain: ChainNumbers | None = None
+    scale: Any = None
+    weights: Any = None
+    refuse: tuple[Condition, ...] = ()
+
+    macro: ClassVar[str] = "string_amplitudes"
+    runtime: ClassVar[tuple[str, ...]] = ("chain", "field")
+
+    def validate(self) -> None:
+        _exprs(self.name, "initial", self.initial)
+        if (self.growth is None) == (self.chain is None):
+            _fail(self.name, "exactly one of growth (diagonal) and chain must be given")
+        if self.growth is not None:
+            _exprs(self.name, "growth", self.growth)
+        else:
+            if not isinstance(self.chain, ChainNumbers):
+                _fail(self.name, "chain must be ChainNumbers")
+            _exprs(self.name, "scale and weights", self.scale, self.weights)
+        _check_conditions(self.name, self.refuse, "refuse")
+
+    @property
+    def kind(self) -> str:
+        return "diagonal" if self.chain is None else "chain"
+
+    def parameter_exprs(self) -> tuple:
+        own = (self.initial,) + ((self.growth,) if self.chain is None else
+                                 self.chain.exprs() + (self.scale, self.weights))
+        return own + tuple(c for c, _ in self.refuse)
+
+    def bound_symbols(self) -> frozenset:
+        return frozenset({self.tau, self.k, self.ak, self.bk})
+
+    def time_argument(self) -> str | None:
+        return None
+
+    def call_arguments(self) -> tuple[str, ...]:
+        return ("tau",)
+
+
+@dataclass(frozen=True)
+class ModalFieldBlock(Block):
+    """``u(x, t) = sum_k 2 Re(A_k(tau) e^{i phase}) sin(k pi x/l(t))``, ``A_k`` from the block ``source``.
+
+    ``args``: ``(("x", X), ("t", t))``; ``tau_expr``: ``eps t``; ``length``: ``l(t)``; ``phase``:
+    ``phase_k(t)`` (in ``k``); ``rate``: ``psi(t) = phase_k/k`` when the source chain has a closed mode
+    sum (else ``None``); ``refuse`` / ``warn``: conditions in ``t`` and the parameters.
+    """
+
+    args: tuple[Arg, ...] = ()
+    k: sp.Symbol = _K
+    tau_expr: Any = None
+    length: Any = None
+    phase: Any = None
+    rate: Any = None
+    source: str = ""
+    refuse: tuple[Condition, ...] = ()
+    warn: tuple[Condition, ...] = ()
+
+    macro: ClassVar[str] = "string_field"
+    runtime: ClassVar[tuple[str, ...]] = ("field",)
+
+    def validate(self) -> None:
+        if [n for n, _ in self.args] != ["x", "t"]:
+            _fail(self.name, "a field takes the arguments (x, t)")
+        _exprs(self.name, "tau_expr, length and phase", self.tau_expr, self.length, self.phase)
+        if self.rate is not None:
+            _exprs(self.name, "rate", self.rate)
+            if self.k in self.rate.free_symbols:
+                _fail(self.name, "the closed-sum rate psi(t) must not depend on k")
+        if not self.source.isidentifier():
+            _fail(self.name, f"source {self.source!r} is not a function name")
+        _check_conditions(self.name, self.refuse, "refuse")
+        _check_conditions(self.name, self.warn, "warn")
+
+    @property
+    def arguments(self) -> tuple[Arg, ...]:
+        return self.args
+
+    def parameter_exprs(self) -> tuple:
+        return (self.length, self.phase, self.tau_expr) + (() if self.rate is None else (self.rate,)) + \
+            tuple(c for c, _ in self.refuse + self.warn)
+
+    def bound_symbols(self) -> frozenset:
+        return super().bound_symbols() | {self.k}
+
+    def sources(self) -> tuple[str, ...]:
+        return (self.source,)
+
+
+@dataclass(frozen=True)
+class ScalarBlock(Block):
+    """``name(<args>)`` returning ``outputs[0]``; refuses the points where a condition of ``undefined``
+    holds (e.g. a zero denominator), with its message."""
+
+    args: tuple[Arg, ...] = ()
+    outputs: tuple = ()
+    undefined: tuple[Condition, ...] = ()
+
+    macro: ClassVar[str] = "string_scalar"
+    runtime: ClassVar[tuple[str, ...]] = ("field",)
+
+    def validate(self) -> None:
+        if len(self.outputs) != 1:
+            _fail(self.name, "a scalar block has one output")
+        _exprs(self.name, "outputs", *self.outputs)
+        _check_conditions(self.name, self.undefined, "undefined")
+        free = set().union(*(o.free_symbols for o in self.outputs))
+        if not free <= {s for _, s in self.args}:
+            _fail(self.name, f"output uses symbols that are not arguments: {sorted(map(str, free))}")
+
+    @property
+    def arguments(self) -> tuple[Arg, ...]:
+        return self.args
+
+    def parameter_exprs(self) -> tuple:
+        return ()
+
+    def time_argument(self) -> str | None:
+        return None
+
+    def formulas(self) -> tuple[tuple[str, Any], ...]:
+        return ((self.name, self.outputs[0]),)
