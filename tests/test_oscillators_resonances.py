@@ -89,4 +89,5 @@ def test_hard_forcing_order_two_sweep_against_full_ode():
     sweep = run_sweep(lambda e: p.sample(mod, e, order=2), (0.1, 0.05, 0.025), expected=2.0)
     assert all(s.converged for s in sweep.samples), sweep.failures()
     assert 1.8 <= sweep.slope <= 2.2, sweep.slope
-    assert np.isfinite(mod.detuning_branches(0.8, eps=0.05, mu=0.1, alpha=1.0, K=0.5)).all()
+    assert np.isfinite(mod.detuning_branches(0.8, eps=0.05, mu=0.01, alpha=1.0, K=0.5)).all()   # 3Ka > 64mu
+    assert np.isnan(mod.detuning_branches(0.8, eps=0.05, mu=0.1, alpha=1.0, K=0.5)).all()      # none there
