@@ -25,7 +25,7 @@ import sympy as sp
 
 from ..errors import SpecError
 
-MAX_ORDER = 4
+MAX_ORDER = 6
 """Highest expansion order the engine carries (cost grows quickly beyond it)."""
 
 
