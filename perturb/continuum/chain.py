@@ -299,7 +299,8 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
 
     log.add("The infinite chain",
             r"The solvability conditions couple every mode to its neighbours; the amplitude equations form "
-            r"an infinite chain, solved here exactly (not truncated), with $A_0 \equiv 0$.",
+            r"an infinite chain $dA_k/d\tau = p(k) A_{k+1} + q(k) A_{k-1} + r(k) A_k$, solved here exactly (not "
+            r"truncated), with $A_0 \equiv 0$.",
             sp.Eq(sp.Derivative(Ak(k), tau), p * Ak(k + 1) + q * Ak(k - 1) + r * Ak(k)))
     p0, lp = _exp_rate(p, tau, k, "p")
     q0, lq = _exp_rate(q, tau, k, "q")
@@ -315,7 +316,8 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
     if phi != 0:
         log.add("Gauge transformation",
                 r"The substitution $A_k = e^{\phi k \tau} B_k$ removes the slow phases of the couplings and "
-                r"moves them into the diagonal term, which becomes linear in $k$.",
+                r"moves them into the diagonal term, which becomes linear in $k$; $p$, $q$, $r$ denote the "
+                r"coefficients of $B_{k+1}$, $B_{k-1}$, $B_k$ from here on, $p(k) = p_1 k + p_c$, $r(k) = r_1 k + r_c$.",
                 sp.Eq(Ak(k), sp.exp(phi * k * tau) * _B(k, tau)),
                 sp.Eq(sp.Derivative(_B(k, tau), tau), p0 * _B(k + 1, tau) + q0 * _B(k - 1, tau) + rt * _B(k, tau)))
     p1, pc = _linear(p0, k, "p")
@@ -353,7 +355,9 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
     F = sp.Function("F")
     log.add("Generating function",
             r"With $F(z,\tau) = \sum_{k \ge 1} B_k(\tau) z^{k-1}$ the chain becomes one first-order linear PDE "
-            r"(multiply the $k$-th equation by $z^{k-1}$ and sum; $\hat p(0) = 0$ closes it at $k = 1$):",
+            r"(multiply the $k$-th equation by $z^{k-1}$ and sum; $\hat p(0) = 0$ closes it at $k = 1$), "
+            r"$\partial_\tau F = a(z)\,\partial_z F + b(z) F$ with $a(z) = p_1 + r_1 z + \hat q_1 z^2$ "
+            r"($p_1$, $r_1$, $\hat q_1$ the coefficients of $k$ in $\hat p$, $r$, $\hat q$):",
             sp.Eq(sp.Derivative(F(z, tau), tau), a * sp.Derivative(F(z, tau), z) + b * F(z, tau)))
     N = sp.Matrix([[r1 / 2, ph1], [-qh1, -r1 / 2]])
     lam2 = sp.simplify(r1**2 / 4 - ph1 * qh1)
@@ -374,7 +378,9 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
     w = sp.Symbol("w")
     log.add("Characteristics",
             r"Along $dw/d\tau = a(w)$ (a Riccati equation, linearised by $w = X/Y$) the solution is transported; "
-            r"the flow is the Möbius map $\Phi_\tau(z) = (Az+B)/(Cz+D)$ with $[[A,B],[C,D]] = e^{\tau N}$:",
+            r"the flow is the Möbius map $\Phi_\tau(z) = (Az+B)/(Cz+D)$ with $\begin{pmatrix} A & B \\ C & D \end{pmatrix} "
+            r"= e^{\tau N}$, and $F(z,\tau) = e^{\kappa\tau}(Cz + D)^{-\nu} F(\Phi_\tau(z), 0)$ with constants "
+            r"$\kappa$, $\nu$ fixed by $b(z)$:",
             sp.Eq(sp.Derivative(w, tau), a.subs(z, w)), sp.Eq(sp.Symbol("N"), N, evaluate=False),
             sp.Eq(sp.Symbol(r"\lambda^{2}"), lam2),
             sp.Eq(F(z, tau), sp.exp(kappa * tau) * (sp.Symbol("C") * z + sp.Symbol("D")) ** (-nu)
@@ -385,8 +391,8 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
     else:
         alpha, alpha2 = sp.zoo, sp.zoo
     log.add("The parameter that decides",
-            r"The discriminant of $a$ is $\Delta = r_1^2 - 4 p_1 q_1 = 4\lambda^2 = -4p_1q_1(1 - \alpha^2/4)$ with "
-            r"$\alpha = i r_1/\sqrt{-p_1 q_1}$.  For $|\alpha| < 2$ the flow is hyperbolic (fixed points on the unit "
+            r"The discriminant of $a(z)$ is $\Delta = r_1^2 - 4 p_1 \hat q_1 = 4\lambda^2 = -4p_1\hat q_1(1 - \alpha^2/4)$ "
+            r"with $\alpha = i r_1/\sqrt{-p_1 \hat q_1}$.  For $|\alpha| < 2$ the flow is hyperbolic (fixed points on the unit "
             r"circle, energy spreads to modes $k \sim e^{2\lambda\tau}$); for $|\alpha| > 2$ it is elliptic "
             r"(periodic, bounded energy); $|\alpha| = 2$ is parabolic.",
             sp.Eq(sp.Symbol(r"\Delta"), disc), sp.Eq(sp.Symbol(r"\alpha"), alpha))
