@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import atexit
 import hashlib
 import importlib
 import importlib.machinery
@@ -323,7 +324,9 @@ def load_evaluator(root: Path, name: str, files: dict[str, bytes] | None = None)
     gen = root / "generated"
     fresh = files.get(f"{name}.py") if files else None
     if fresh is not None and (not (gen / f"{name}.py").is_file() or (gen / f"{name}.py").read_bytes() != fresh):
-        gen = Path(tempfile.mkdtemp(prefix="perturb-")) / "generated"
+        tmp = tempfile.mkdtemp(prefix="perturb-")
+        atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+        gen = Path(tmp) / "generated"
         gen.mkdir()
         for fname, data in files.items():
             (gen / fname).parent.mkdir(parents=True, exist_ok=True)
@@ -396,6 +399,7 @@ def cmd_check(args: argparse.Namespace, root: Path) -> int:
     if args.order is not None and args.order < 1:
         raise _usage(f"order must be >= 1, got {args.order}", "--order")
     problem = registry.load(args.name, root)
+    spec_sha = registry.sha256(args.name, root)  # the spec the evaluator below was made from
     module = evaluator_for_check(args, root, args.name, args.order)
     eps = list(args.eps) if args.eps else list(getattr(problem, "check_eps", ()))
     warn_large_eps(module, eps)
@@ -404,10 +408,13 @@ def cmd_check(args: argparse.Namespace, root: Path) -> int:
     sweep = verify.check(problem, module, args.eps, order=args.order, outdir=outdir, progress=True,
                          name=args.name, **opts)
     print(f"figures in {outdir}")
+    if args.record and registry.sha256(args.name, root) != spec_sha:
+        _err(f"derivations/{args.name}.py changed while it was being checked: no record stored")
+        return EXIT_FAIL
     if args.record:
         order = args.order if args.order is not None else int(getattr(module, "ORDER", round(sweep.expected)))
-        rec = verify.record_from_sweep(sweep, name=args.name, sha256=registry.sha256(args.name, root),
-                                       order=order, tmax=_effective_tmax(problem, args.tmax, sweep))
+        rec = verify.record_from_sweep(sweep, name=args.name, sha256=spec_sha, order=order,
+                                       tmax=_effective_tmax(problem, args.tmax, sweep))
         path = verify.save_record(rec, root)
         print(f"recorded {path.relative_to(root)} (order {order}, spec sha256 {rec.sha256[:12]}); "
               f"`perturb regen {args.name}` puts it into the appendix")

@@ -358,3 +358,18 @@ def test_readme_quick_start_matches_ci_and_the_example_is_the_real_spec():
     assert ci[-1] == commands[1]
     example = readme.split("```python\n", 1)[1].split("```", 1)[0]
     assert example.strip() in (root / "derivations" / "duffing.py").read_text()
+
+
+def test_check_record_refuses_when_the_spec_changes_during_the_check(project, tmp_path, monkeypatch, capsys):
+    from perturb import verify
+
+    real_check, spec = verify.check, project / "derivations" / "harmonic.py"
+
+    def edit_then_check(*args, **kwargs):
+        spec.write_text(spec.read_text() + "# edited meanwhile\n")
+        return real_check(*args, **kwargs)
+
+    monkeypatch.setattr(verify, "check", edit_then_check)
+    assert run(project, "check", "harmonic", "--record", "--out", str(tmp_path / "f")) == 1
+    assert "derivations/harmonic.py changed while it was being checked: no record stored" in capsys.readouterr().err
+    assert verify.load_record("harmonic", project) is None
