@@ -246,12 +246,67 @@ def _steady_blocks(c: _Ctx) -> None:
         c.add("expr", "stability", "Trace and determinant of the Jacobian at the steady state of amplitude a "
               "(stable: trace < 0 and det > 0).", args=a, outputs=(fix(st.trace), fix(st.det)),
               output_names=("trace", "det"))
+    _mode_blocks(c)
     if st.transition:
         c.constants.append(("TRANSITION_CURVES", tuple(st.transition)))
         c.add("expr", "transition_curves", f"Transition curves {st.transition_param}(eps) between bounded and "
               "growing solutions (zero eigenvalue of the amplitude system).", args=(),
               outputs=tuple(st.transition),
               output_names=tuple(f"{st.transition_param}_{i + 1}" for i in range(len(st.transition))))
+
+
+def _mode_blocks(c: _Ctx) -> None:
+    """Steady states of several oscillators (:mod:`.steady`): each oscillator alone (others at zero) and the
+    phase-locked coupled modes; one block per result and one appendix step each."""
+    st, fix, log = c.res.steady, c.fix, c.res.log
+    for sm in st.single_modes:
+        J, s1, a = sm.dof + 1, sm.steady, sm.a
+        args = ((str(a), a),)
+        if s1.response is None:
+            c.add("expr", f"backbone_{J}", f"Backbone of oscillator {J} alone (the others at zero): omega_{J}({a}).",
+                  args=args, outputs=tuple(fix(e) for e in s1.backbone), output_names=(f"omega{J}",))
+            log.add(f"Backbone of oscillator {J} alone", "The other amplitudes are zero (an invariant subspace).",
+                    *[_Eq(sp.Symbol(f"omega_{J}"), e) for e in s1.backbone])
+            continue
+        c.add("expr", f"frequency_response_{J}", f"Frequency-response relation of oscillator {J} alone "
+              "(the others at zero; == 0 on steady states).", args=args, outputs=(fix(s1.response),),
+              output_names=("residual",))
+        if s1.branches:
+            c.add("expr", f"detuning_branches_{J}", f"The detuning {s1.detuning} on the steady states of "
+                  f"oscillator {J} alone, amplitude {a} (nan where none).", args=args,
+                  outputs=tuple(fix(b) for b in s1.branches),
+                  output_names=tuple(f"{s1.detuning}_{i + 1}" for i in range(len(s1.branches))))
+        if s1.backbone:
+            c.add("expr", f"backbone_{J}", f"Backbone of oscillator {J} alone: the forcing frequency midway "
+                  "between its two branches.", args=args, outputs=tuple(fix(e) for e in s1.backbone),
+                  output_names=(f"omega{J}",))
+        c.add("expr", f"stability_{J}", f"Trace and determinant of the Jacobian in ({a}, {sm.gamma}) of "
+              f"oscillator {J} alone (stable within its subspace: trace < 0 and det > 0).", args=args,
+              outputs=(fix(s1.trace), fix(s1.det)), output_names=("trace", "det"))
+        log.add(f"Oscillator {J} alone", f"The other amplitudes are zero (an invariant subspace); "
+                f"${sp.latex(sm.gamma)} = {sp.latex(sm.gamma_def)}$.", _Eq(s1.response, 0),
+                *[_Eq(s1.detuning, b) for b in s1.branches],
+                _Eq(sp.Symbol(r"\operatorname{tr} J"), s1.trace), _Eq(sp.Symbol(r"\det J"), s1.det))
+    for cm in st.coupled_modes:
+        tag = "in_phase" if cm.gamma0 == 0 else "anti_phase"
+        args = tuple((str(a), a) for a in cm.amplitudes)
+        c.add("expr", f"mode_{tag}", f"Phase-locked mode {cm.gamma} = {cm.gamma0} ({tag.replace('_', '-')}): the "
+              f"internal detuning {cm.detuning} at which it has amplitudes {cm.amplitudes}, and its frequency.",
+              args=args, outputs=(fix(cm.detuning_of_a), fix(cm.frequency)),
+              output_names=(str(cm.detuning), "omega"))
+        steps = [_Eq(cm.detuning, cm.detuning_of_a), _Eq(sp.Symbol("omega"), cm.frequency)]
+        if cm.branches:
+            a1 = cm.amplitudes[0]
+            c.add("expr", f"backbone_{tag}", f"At exact tuning {cm.detuning} = 0: the {tag.replace('_', '-')} "
+                  f"mode branches {cm.amplitudes[1]}({a1}) and their frequencies.", args=((str(a1), a1),),
+                  outputs=tuple(fix(b) for b in cm.branches) + tuple(fix(w) for w in cm.branch_frequencies),
+                  output_names=tuple(f"a2_{i + 1}" for i in range(len(cm.branches)))
+                  + tuple(f"omega_{i + 1}" for i in range(len(cm.branches))))
+            steps += [_Eq(cm.amplitudes[1], b) for b in cm.branches]
+            steps += [_Eq(sp.Symbol("omega"), w) for w in cm.branch_frequencies]
+        log.add(f"Coupled mode ${sp.latex(cm.gamma)} = {sp.latex(cm.gamma0)}$", "Phase-locked steady state "
+                f"($\\sin {sp.latex(cm.gamma)} = 0$, every $a_j' = 0$); ${sp.latex(cm.gamma)}' = 0$ gives the "
+                "detuning on the mode, and the branches at exact tuning.", *steps)
 
 
 def build_ir(res) -> ModuleIR:

@@ -13,6 +13,18 @@
   (s_0 a root of R_0, quadratic; each s_k from R_0'(s_0) s_k + [eps^k] R(s_0 + eps s_1 + ...) = 0,
   R_0'(s_0) = +-sqrt(discriminant)), truncated at the order of the modulation equations.
   Stability: the Jacobian d(f, g)/d(a, gamma) at the steady state (trace < 0 and det > 0).
+* Several oscillators (n >= 2).  *Single modes*: for each oscillator j whose subspace A_k = 0 (k != j)
+  is invariant (every a_k', and the Cartesian p_k', q_k', vanish there), the one-oscillator analysis of
+  F_j restricted to it: the backbone omega_j(a_j) of a free system, or the frequency response, branches,
+  backbone and stability of a forced one (the others at zero).  *Coupled modes* of a free conservative
+  pair with one phase gamma (1:1, 1:3 internal resonance): phase-locked states sin gamma = 0 (gamma_0 = 0:
+  in-phase, pi: anti-phase) where every a_j' = 0; on each, gamma' = 0 is linear in the internal detuning
+  sigma, so sigma(a_1, a_2) and the mode frequency omega(a_1, a_2) = omega_1 + eps beta_1' are explicit;
+  at exact tuning sigma = 0, factors of gamma' = 0 of degree 1 in a_2 (or in a_2^2) give the mode
+  branches a_2(a_1) with their backbones omega(a_1) (the in-phase and anti-phase modes of two identical
+  oscillators).  Coefficients
+  holding a detuned natural frequency (omega_2 = omega_1 + eps sigma) are expanded in eps to the order
+  of the modulation equations, so the relations are polynomial in sigma.
 * Linear parametric problems (modulation equations linear and homogeneous in A, conj A, autonomous):
   the Cartesian system (p, q)' = M (p, q); a periodic solution of the full problem (transition between
   bounded and growing solutions) needs a zero eigenvalue, det M = 0.  With a parameter ordered as
@@ -26,6 +38,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from . import laurent as L
 from .normal import Normal
 from .polar import Modulation
 
@@ -53,7 +66,36 @@ class SteadyStates:
     transition_param: sp.Symbol | None = None
     transition: tuple = ()            # parameter as a function of eps along each transition curve
     transition_terms: tuple = ()      # per curve, the coefficients (delta_1, delta_2, ...)
+    single_modes: tuple = ()          # n >= 2: SingleMode per oscillator with the others at zero
+    coupled_modes: tuple = ()         # n >= 2: CoupledMode per phase lock gamma_0
     notes: tuple = ()
+
+
+@dataclass(frozen=True)
+class SingleMode:
+    """Oscillator ``dof`` (0-based) responding alone, the others at zero: a one-oscillator SteadyStates
+    (``steady``) in its amplitude ``a`` (free: backbone; forced: response, branches, stability)."""
+
+    dof: int
+    a: sp.Symbol
+    gamma: sp.Symbol | None
+    gamma_def: sp.Expr | None
+    steady: SteadyStates
+
+
+@dataclass(frozen=True)
+class CoupledMode:
+    """A phase-locked free mode gamma = gamma_0 of two coupled oscillators (module docstring)."""
+
+    gamma: sp.Symbol
+    gamma_def: sp.Expr
+    gamma0: sp.Expr                   # 0 (in phase) or pi (anti-phase)
+    amplitudes: tuple                 # (a_1, a_2)
+    detuning: sp.Symbol
+    detuning_of_a: sp.Expr            # sigma(a_1, a_2) on the mode
+    frequency: sp.Expr                # omega(a_1, a_2) = omega_1 + eps beta_1'
+    branches: tuple = ()              # a_2(a_1) at sigma = 0 (exact tuning) where gamma' = 0 factors so
+    branch_frequencies: tuple = ()    # omega(a_1) along them (sigma = 0)
 
 
 def _small(expr: sp.Expr, limit: int = MAX_OPS) -> bool:
@@ -78,6 +120,9 @@ def analyse(nm: Normal, mod: Modulation) -> SteadyStates:
             out["frequency_at_steady"] = tuple(sp.expand(out["backbone"][0].subs(a, r)) for r in roots)
     elif mod.autonomous and nm.n == 1 and len(mod.gammas) == 1 and not mod.linear:
         out.update(_forced(nm, mod, out["notes"]))
+    if nm.n >= 2 and mod.autonomous and not mod.linear:
+        out["single_modes"] = _single_modes(nm, mod, out["notes"])
+        out["coupled_modes"] = _coupled_modes(nm, mod, out["notes"])
     if mod.linear and not any(f.has(mod.tau) for f in mod.F):
         out.update(_transition(nm, mod))
     out["notes"] = tuple(out["notes"])
@@ -111,8 +156,9 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
         response = _primitive(sp.expand(Snum**2 + Cnum**2 - det**2), mod.a)
     out["sin_cos"] = (S, C)
     out["response"] = response
-    dets = sorted({s_ for d, (d0, ss) in nm.detuned.items() for s_ in ss[:1] if isinstance(s_, sp.Symbol)},
-                  key=sp.default_sort_key)
+    forcing = _forcing_sigmas(nm)
+    dets = sorted({s_ for d, (d0, ss) in nm.detuned.items() for s_ in ss[:1] if isinstance(s_, sp.Symbol)
+                   and response.has(s_)}, key=lambda s_: (d_of(nm, s_) not in forcing, sp.default_sort_key(s_)))
     if dets:
         sig = dets[0]
         out["detuning"] = sig
@@ -125,7 +171,7 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
             branches = tuple(sp.Add(*[eps**k * sk for k, sk in enumerate(ser)]) for ser in series)
         out["branches"], out["branch_series"] = branches, series
         if len(branches) == 2:      # backbone: the detuning midway between the two branches
-            d0 = next(v[0] for v in nm.detuned.values() if v[1][:1] == (sig,))
+            d0 = nm.detuned[d_of(nm, sig)][0]
             if series:
                 center = sp.Add(*[eps**k * _even_part(p, q) for k, (p, q) in enumerate(zip(*series))])
             else:
@@ -137,6 +183,134 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     out["trace"] = _compact(J[0, 0] + J[1, 1])
     out["det"] = _compact(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
     return out
+
+
+def _eps_truncate(expr: sp.Expr, eps: sp.Symbol, kmax: int) -> sp.Expr:
+    """sum_{k <= kmax} eps^k [eps^k] expr (Taylor coefficients; the detuned natural frequencies inside
+    the coefficients already written as omega_0 + eps sigma)."""
+    if not expr.has(eps):
+        return expr
+    out, d = sp.Integer(0), expr
+    for k in range(kmax + 1):
+        out += eps**k * sp.expand(d.subs(eps, 0)) / sp.factorial(k)
+        if k < kmax:
+            d = sp.diff(d, eps)
+    return sp.expand(out)
+
+
+def _natural_dep(nm: Normal) -> dict:
+    """{omega_2: omega_2,0 + eps s_1 + ...} for the detuned frequencies still symbolic in the coefficients."""
+    eps = nm.spec.eps
+    return {d: d0 + sum((eps ** (m + 1) * s for m, s in enumerate(ss)), sp.Integer(0))
+            for d, (d0, ss) in nm.detuned.items()}
+
+
+def _single_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
+    """Each oscillator alone, the others at zero, where that subspace is invariant (module docstring)."""
+    from .polar import Modulation as Mod
+    from .polar import _autonomous
+
+    out = []
+    eps, N = nm.spec.eps, nm.order
+    dep = _natural_dep(nm)
+    for j in range(nm.n):
+        zero = {}
+        for k in range(nm.n):
+            if k != j:
+                zero[mod.A[k]] = 0
+                zero[mod.Ab[k]] = 0
+        if any(sp.expand(mod.F[k].xreplace(zero)) != 0 for k in range(nm.n) if k != j):
+            continue                                   # the others are driven: not invariant
+        F = _eps_truncate(sp.expand(mod.F[j].xreplace(zero).xreplace(dep)), eps, N - 1)
+        a, b = mod.a[j], mod.beta[j]
+        polar = {mod.A[j]: a / 2 * sp.exp(sp.I * b), mod.Ab[j]: a / 2 * sp.exp(-sp.I * b)}
+        G = sp.expand(2 * sp.exp(-sp.I * b) * F.xreplace(polar))
+        re, im = L.real_imag(G)
+        da, db = sp.expand(re), sp.expand(im / a)
+        auto = _autonomous(mod.tau, (a,), (b,), (da,), (db,), nm)
+        red = Mod(mod.tau, (mod.A[j],), (mod.Ab[j],), (F,), (a,), (b,), (da,), (db,), (mod.p[j],), (mod.q[j],),
+                  (sp.Integer(0),), (sp.Integer(0),), **auto)
+        sub: dict = {"notes": []}
+        if red.free:
+            sub["backbone"] = (sp.expand(nm.omegas[j].xreplace(dep) + eps * db),)
+        elif red.autonomous and len(red.gammas) == 1 and not red.linear:
+            sub.update(_forced(nm, red, sub["notes"]))
+        else:
+            continue
+        notes.extend(sub["notes"])
+        sub["notes"] = tuple(sub["notes"])
+        g = red.gammas[0] if red.gammas else None
+        gd = red.gamma_defs[0] if red.gamma_defs else None
+        out.append(SingleMode(j, a, g, gd, SteadyStates(**sub)))
+    return tuple(out)
+
+
+def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
+    """Phase-locked free modes of two oscillators with one phase gamma (module docstring)."""
+    if nm.n != 2 or len(mod.gammas) != 1 or nm.forcing and any(nm.forcing):
+        return ()
+    if _forcing_sigmas(nm):
+        return ()
+    eps, N = nm.spec.eps, nm.order
+    dep = _natural_dep(nm)
+    g = mod.gammas[0]
+    rhs = [_eps_truncate(sp.expand(e.xreplace(dep)), eps, N - 1) for e in mod.auto_rhs]
+    sig = sorted({s_ for d, (d0, ss) in nm.detuned.items() for s_ in ss[:1] if isinstance(s_, sp.Symbol)},
+                 key=sp.default_sort_key)
+    if not sig:
+        return ()
+    sig = sig[0]
+    a1, a2 = mod.a
+    beta1_rate = dict(mod.quadratures).get(mod.beta[0])
+    if beta1_rate is None:
+        beta1_rate = next((q for b_, q in mod.quadratures), None)
+    if beta1_rate is None:
+        return ()
+    beta1_rate = _eps_truncate(sp.expand(beta1_rate.xreplace(dep)), eps, N - 1)
+    w1 = nm.omegas[0].xreplace(dep)
+    out = []
+    for g0, cs in ((sp.Integer(0), 1), (sp.pi, -1)):
+        lock = {sp.sin(g): 0, sp.cos(g): cs}
+        if any(sp.expand(e.xreplace(lock)) != 0 for e in rhs[:2]) or rhs[2].xreplace(lock).has(g):
+            continue
+        rel = sp.expand(sp.numer(sp.together(rhs[2].xreplace(lock))))
+        if not rel.is_polynomial(sig) or sp.degree(rel, sig) != 1:
+            continue
+        s_of_a = sp.expand(-rel.coeff(sig, 0) / rel.coeff(sig, 1))
+        omega = sp.expand(w1 + eps * beta1_rate.xreplace(lock))
+        branches, freqs = [], []
+        tuned = sp.expand(rel.xreplace({sig: 0}))
+        if _small(tuned, 300) and tuned != 0:
+            for fac, _m in sorted(sp.factor_list(tuned)[1], key=lambda fm: sp.default_sort_key(fm[0])):
+                if not fac.has(a2) or not fac.is_polynomial(a2):
+                    continue
+                if sp.degree(fac, a2) == 1:
+                    cand = [sp.expand(-fac.coeff(a2, 0) / fac.coeff(a2, 1))]
+                elif sp.degree(fac, a2) == 2 and fac.coeff(a2, 1) == 0:
+                    cand = [sp.sqrt(sp.expand(-fac.coeff(a2, 0) / fac.coeff(a2, 2)))]
+                else:
+                    continue
+                for c in cand:
+                    if c.could_extract_minus_sign() or c == 0:
+                        continue
+                    branches.append(c)
+                    freqs.append(sp.expand(omega.xreplace({a2: c, sig: 0})))
+        out.append(CoupledMode(g, mod.gamma_defs[0], g0, (a1, a2), sig, s_of_a, omega, tuple(branches),
+                               tuple(freqs)))
+    return tuple(out)
+
+
+def _forcing_sigmas(nm: Normal) -> set:
+    """The detuned forcing frequencies (those substituted in the normal form), e.g. {Omega}."""
+    from .normal import _forcing_detunings
+
+    return set(_forcing_detunings(nm.spec, nm.detuned))
+
+
+def d_of(nm: Normal, sig: sp.Symbol) -> sp.Symbol | None:
+    """The detuned frequency whose first correction is ``sig`` (Omega for Omega = Omega_0 + eps sigma)."""
+    return next((d for d, (d0, ss) in sorted(nm.detuned.items(), key=lambda kv: sp.default_sort_key(kv[0]))
+                 if ss[:1] == (sig,)), None)
 
 
 def _primitive(poly_expr: sp.Expr, amps: tuple) -> sp.Expr:
