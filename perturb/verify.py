@@ -433,14 +433,17 @@ def plot_modal_energy(
     *,
     modes: int = 6,
     title: str = "modal energy over slow time",
+    ylabel: str = r"$E_k(\tau)/E(0)$",
 ) -> Path:
     r"""Energy per mode over slow time, one panel per dataset (exact chain, N = 2, 5, …, full PDE).
 
     ``energies[label]`` has shape (len(tau), n_modes) (or (len(tau_label), n_modes) with
     ``energies[label + ":tau"]`` giving its own slow times); the first ``modes`` modes and the
     total are drawn on a common y-scale so truncations can be compared with the exact chain at a
-    glance.  Each panel names its dataset in its corner; the y-axis is the mode energy
-    :math:`E_k(\tau)`; the legend sits below the panels, clear of the curves.
+    glance.  Each panel names its dataset in its corner; the y-axis (``ylabel``) is the mode energy
+    over the initial total energy, :math:`E_k(\tau)/E(0)`, as :mod:`perturb.continuum.check` passes
+    it; "total" is the sum over every mode of the dataset, not only the ``modes`` drawn; the legend
+    sits below the panels, clear of the curves, and only the lowest panel labels the τ axis.
     """
     tau = np.asarray(tau, dtype=float)
     labels = [k for k in energies if not k.endswith(":tau")]
@@ -454,14 +457,17 @@ def plot_modal_energy(
         e = _columns(e, tt.size)
         for k in range(min(modes, e.shape[1])):
             ax.plot(tt, e[:, k], lw=1.0, label=f"$E_{{{k + 1}}}$")
-        ax.plot(tt, e.sum(axis=1), "k:", lw=1.2, label="total")
+        ax.plot(tt, e.sum(axis=1), "k:", lw=1.2, label="total (all modes)")
         top = max(top, float(np.nanmax(e.sum(axis=1))))
         ax.text(0.01, 0.93, lab, transform=ax.transAxes, va="top", ha="left", fontsize="small",
                 bbox={"boxstyle": "round", "fc": "white", "ec": "0.8", "alpha": 0.9})
-        ax.set_ylabel(r"$E_k(\tau)$")
+        ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylim(0, 1.05 * top if top > 0 else 1)
+        ax.set_xlim(float(tau.min()), float(tau.max()))
+    for ax in axes[:-1, 0]:
+        ax.tick_params(labelbottom=False)
     handles, names = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, names, loc="outside lower center", ncol=min(len(names), 7), fontsize="small",
                frameon=False)

@@ -275,3 +275,18 @@ def test_check_titles_carry_the_parameter_values(tmp_path, saved) -> None:
     titles = [f.get_suptitle() or f.axes[0].get_title() for f in saved]
     assert all(r"$\mu = 1$" in t and r"$l_{0} = 0.5$" in t and "$a = [1, 0.4]$" in t for t in titles), titles
     assert (tmp_path / "demo_sweep.png").is_file() and (tmp_path / "demo_traces.png").is_file()
+
+
+def test_modal_energy_figure_names_the_energy_and_keeps_the_legend_off(tmp_path, saved) -> None:
+    tau = np.linspace(0, 1, 11)
+    e = np.outer(1 + tau, [0.5, 0.3, 0.2])
+    plot_modal_energy(tau, {"exact chain": e, "N = 2": e[:, :2]}, tmp_path / "m.png",
+                      title="modal energy (eps = 0.02)")
+    fig = saved[-1]
+    axes = [a for a in fig.axes if a.get_lines()]
+    assert [a.get_ylabel() for a in axes] == [r"$E_k(\tau)/E(0)$"] * 2
+    assert axes[-1].get_xlabel() == r"slow time $\tau = \varepsilon t$" and axes[0].get_xlabel() == ""
+    assert all(a.get_legend() is None for a in axes) and len(fig.legends) == 1
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["$E_{1}$", "$E_{2}$", "$E_{3}$", "total (all modes)"]
+    assert fig.get_suptitle() == r"modal energy ($\varepsilon$ = 0.02)"
+    assert [t.get_text() for t in axes[1].texts] == ["N = 2"]          # each panel names its dataset
