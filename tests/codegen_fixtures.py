@@ -62,7 +62,6 @@ def logistic_ir(name: str = "logistic") -> ModuleIR:
 # --- independent referee: the IR's expressions evaluated by mpmath ---------------------------------
 
 import functools
-import importlib.util
 from pathlib import Path
 
 import mpmath
@@ -70,18 +69,22 @@ import numpy as np
 
 
 def import_path(path: Path, name: str | None = None):
-    """Import a generated module from a file path."""
-    spec = importlib.util.spec_from_file_location(name or f"_gen_{path.stem}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """Import a generated module from a file path (its ``from ._runtime`` imports resolved to
+    ``perturb.runtime``, which ``regen --check`` keeps byte-identical to ``generated/_runtime``)."""
+    from perturb.codegen.runtime import load_source
+
+    return load_source(path.read_text(), name or f"_gen_{path.stem}", str(path))
 
 
 def generate(ir: ModuleIR, directory: Path):
-    """Render ``ir`` into ``directory`` and import the module."""
+    """Render ``ir`` into ``directory`` (made a package with the shipped runtime, ``directory/_runtime``)
+    and import the module."""
     from perturb.codegen import render
+    from perturb.codegen.runtime import runtime_files
 
-    for fname, data in render(ir, source=f"derivations/{ir.name}.py", sha256="0" * 64).items():
+    (directory / "__init__.py").write_text("")
+    for fname, data in {**runtime_files(), **render(ir, source=f"derivations/{ir.name}.py", sha256="0" * 64)}.items():
+        (directory / fname).parent.mkdir(parents=True, exist_ok=True)
         (directory / fname).write_bytes(data)
     return import_path(directory / f"{ir.name}.py", f"_gen_{ir.name}_{id(directory)}")
 

@@ -107,7 +107,7 @@ def test_input_checks(harmonic):
         harmonic.x(tt, eps=[0.1, 0.2], a=1.0)
     with pytest.raises(ValueError, match=r"shapes do not broadcast together: t \(3,\), a \(4,\)"):
         harmonic.x(np.ones(3), eps=0.1, a=np.ones(4))
-    with pytest.raises(TypeError, match="t must be numeric"):
+    with pytest.raises(TypeError, match="t must be a real number or array"):
         harmonic.x("soon", eps=0.1, a=1.0)
     with pytest.warns(harmonic.ValidityWarning, match="not small"):
         harmonic.x(tt / 5, eps=0.5, a=1.0)
@@ -117,6 +117,50 @@ def test_input_checks(harmonic):
         warnings.simplefilter("error")
         harmonic.x(np.array([0.0, 10.0]), eps=0.1, a=1.0)  # exactly up to 1/eps: no warning
     assert issubclass(harmonic.ValidityWarning, UserWarning)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"a": np.nan}, r"x\(\): a must be finite \(got nan\)"),
+    ({"a": [1.0, np.inf]}, r"x\(\): a must be finite \(got inf at index \(1,\)\)"),
+    ({"a": 1.0, "beta": -np.inf}, r"x\(\): beta must be finite"),
+    ({"a": 1.0, "eps": np.inf}, r"x\(\): eps must be finite"),
+    ({"a": 1.0, "eps": np.nan}, r"x\(\): eps must be finite"),
+    ({"a": 1.0, "t": np.array([0.0, np.nan])}, r"x\(\): t must be finite"),
+])
+def test_non_finite_inputs_refused_by_name(harmonic, kwargs, match):
+    # issue 13: NaN data gave NaN or zeros, eps=inf was blamed on x and t
+    kw = {"eps": 0.1, "t": np.linspace(0, 1, 3), **kwargs}
+    with pytest.raises(ValueError, match=match):
+        harmonic.x(kw.pop("t"), **kw)
+
+
+def test_strings_and_complex_inputs_refused_alike(harmonic):
+    # issue 13: eps="0.1" was accepted while t="abc" was refused; a complex t gave complex values
+    with pytest.raises(TypeError, match=r"eps must be a real number or array \(got str '0.1'\)"):
+        harmonic.x(1.0, eps="0.1", a=1.0)
+    with pytest.raises(TypeError, match="a must be a real number or array"):
+        harmonic.x(1.0, eps=0.1, a="1")
+    with pytest.raises(TypeError, match=r"t must be real \(got complex values\)"):
+        harmonic.x(np.array([1.0 + 0.5j]), eps=0.1, a=1.0)
+    with pytest.raises(TypeError, match="eps must be real"):
+        harmonic.x(1.0, eps=0.1 + 0j, a=1.0)
+
+
+def test_float32_eps_reads_as_typed(harmonic):
+    # issue 13: eps=float32(0.1) warned "t in [0, 10] leaves ... 1/eps = 10"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = harmonic.x(np.array([0.0, 10.0]), eps=np.float32(0.1), a=1.0)
+    np.testing.assert_array_equal(got, harmonic.x(np.array([0.0, 10.0]), eps=0.1, a=1.0))
+    with pytest.warns(harmonic.ValidityWarning, match=r"t in \[0, 10.5\] leaves .* 1/eps = 10$"):
+        harmonic.x(np.array([0.0, 10.5]), eps=np.float32(0.1), a=1.0)
+
+
+def test_one_validity_warning_class_for_every_module(harmonic, logistic):
+    assert harmonic.ValidityWarning is logistic.ValidityWarning
+    import generated.duffing as d
+    import generated.mathieu as m
+    assert d.ValidityWarning is m.ValidityWarning
 
 
 def test_ode_rhs_matches_mpmath(logistic):
@@ -162,12 +206,12 @@ def test_runtime_needs_only_numpy(tmp_path):
 import sys
 sys.modules['sympy'] = None; sys.modules['mpmath'] = None; sys.modules['jinja2'] = None
 sys.modules['perturb'] = None
-sys.path.insert(0, {str(tmp_path)!r})
-import harmonic
+sys.path.insert(0, {str(tmp_path.parent)!r})
+import {tmp_path.name}.harmonic as harmonic
 assert 'scipy' not in sys.modules, 'expr-only module imported scipy'
 harmonic.x(1.0, eps=0.1, a=1.0)
 sys.modules['scipy'] = None                # the ode block integrates with numpy alone
-import logistic
+import {tmp_path.name}.logistic as logistic
 logistic.x([0.0, 1.0], eps=0.1, r0=0.5)
 print('ok')
 """

@@ -127,5 +127,9 @@ def test_slow_flow_closed_form_against_integration(order):
     code = ("import sys, types; sys.modules['scipy'] = None; sys.modules['sympy'] = None\n"
             "m = types.ModuleType('m'); exec(compile(sys.stdin.read(), 'm', 'exec'), m.__dict__)\n"
             "import numpy; print(numpy.shape(m.x([0.0, 5.0], eps=0.1)))")
-    out = subprocess.run([sys.executable, "-c", code], input=src, capture_output=True, text=True, check=False)
+    # one self-contained file (perturb export), numpy only
+    from perturb.codegen.runtime import export
+
+    out = subprocess.run([sys.executable, "-c", code], input=export(src), capture_output=True, text=True,
+                         check=False)
     assert out.returncode == 0 and out.stdout.strip() == "(2,)", out.stderr

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import generated.duffing_forced as duffing_forced
-import generated.internal_resonance_12 as internal_resonance_12
+from generated import duffing_forced, internal_resonance_12
 
 MODULES = [duffing_forced, internal_resonance_12]
 
@@ -47,6 +47,35 @@ def test_no_scipy_at_run_time(mod):
 
 
 def test_singular_flow_is_refused_with_a_clear_error():
-    # negative damping mu = -50: the amplitude blows up in finite slow time
-    with pytest.raises(RuntimeError, match="integration of the slow flow failed near tau"):
+    # negative damping mu = -50: the amplitude grows like e^{50 tau} and its phase turns ever faster
+    # (rate 3 a^2/8): refused early by the work bound, naming where
+    start = time.perf_counter()
+    with pytest.raises(RuntimeError, match=r"slow_flow\(\): the slow flow would take about .* near tau = 0\.[12]"):
         duffing_forced.slow_flow(np.array([1.0, 2.0]), eps=0.05, mu=-50.0)
+    assert time.perf_counter() - start < 5.0   # a bound against hanging, not a timing assertion
+
+
+def test_long_times_cost_follows_the_slow_time_and_fail_early():
+    # issue 13: x(np.array([0, T])) took 12.6 s at T = 1e5 and never finished at T = 1e7
+    for T in (1e5, 1e7):
+        start = time.perf_counter()
+        with (pytest.warns(duffing_forced.ValidityWarning, match="leaves the validity interval"),
+              pytest.raises(RuntimeError, match="ask for smaller times")):
+            duffing_forced.x(np.array([0.0, T]), eps=0.1)
+        assert time.perf_counter() - start < 5.0   # a bound against hanging, not a timing assertion
+
+
+def test_stiff_settling_flow_takes_long_intervals():
+    # strong damping: the flow settles, Newton's method takes intervals far longer than 1/L
+    from perturb.runtime import collocation
+
+    calls = []
+
+    def f(s, y):
+        calls.append(1)
+        return -50.0 * (y - 1.0) + 0 * s
+
+    tau = np.array([0.0, 0.5, 1e3])
+    got = collocation.solve(f, [0.0], tau)
+    assert np.max(np.abs(got[0] - (1 - np.exp(-50 * tau)))) < 1e-12
+    assert len(calls) < 3000

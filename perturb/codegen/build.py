@@ -30,6 +30,7 @@ from pathlib import Path
 
 from .. import registry
 from ..errors import PerturbError, SpecError
+from .runtime import runtime_files
 from .writer import render, render_init
 
 
@@ -145,7 +146,7 @@ def build(root: Path, names: list[str], *, order: int | None = None, jobs: int =
     if failures:
         raise BuildError(failures, internal=any(results[n][0] == "internal" for n, _ in failures))
     built = [results[n][1] for n in names]
-    files: dict[str, bytes] = {"__init__.py": render_init(registry.names(root))}
+    files: dict[str, bytes] = {"__init__.py": render_init(registry.names(root)), **runtime_files()}
     for b in built:
         files.update(b.files)
     return files, built

@@ -131,33 +131,56 @@ class FunctionContext:
         return self.module.contexts[name].params
 
     def given(self, params: list[Param] | None = None) -> str:
-        """``{'a': a, ...}`` source for ``_check_keywords``."""
+        """``{'a': a, ...}`` source (the parameters as the runtime checks take them)."""
+        return self._given(params)
+
+    def _given(self, params: list[Param] | None = None) -> str:
         return "{" + ", ".join(f"{p.name!r}: {p.name}" for p in (self.params if params is None else params)) + "}"
 
+    def input_lines(self, scalar_params: bool = False, args: list[str] | None = None,
+                    params: list[Param] | None = None, slow: bool = False, fname: str | None = None) -> list[str]:
+        """One call of the runtime's :meth:`Module.inputs` (``perturb/runtime/checks.py``): keywords, eps,
+        parameters (and their domain), positional arguments broadcast together, the time argument
+        against the validity time; binds ``eps``, the parameters, the arguments and ``_shape``.
+        ``slow``: the (only) argument is a slow time, checked against ``eps * validity_time``; ``fname``:
+        the function name in messages (default: the block's)."""
+        params = self.params if params is None else params
+        args = self.args if args is None else args
+        names = ", ".join(p.name for p in params) + ("," if len(params) == 1 else "")
+        targets = ", ".join(args) + ("," if len(args) == 1 else "")
+        call = f"_M.inputs({fname or self.name!r}, eps, {self._given(params)}, other"
+        if args:
+            call += ", {" + ", ".join(f"{a!r}: {a}" for a in args) + "}"
+        tname = self.block.time_argument()
+        if slow and args:
+            call += f", slow={args[0]!r}"
+        elif tname is not None and tname in args:
+            call += f", time={tname!r}"
+        if scalar_params:
+            call += ", scalar=True"
+        return [f"eps, ({names}), ({targets}), _shape = {call})"]
+
+    # the four steps of :meth:`input_lines` one by one (for block macros that need them apart)
     def check_lines(self, scalar_params: bool = False) -> list[str]:
-        """Keyword, required-parameter and eps checks."""
-        given = ", ".join(f"{p.name!r}: {p.name}" for p in self.params)
-        lines = [f"_check_keywords({self.name!r}, {{{given}}}, other)", "eps = _check_eps(eps)"]
-        conv = "_scalar" if scalar_params else "_as_array"
-        lines += [f"{p.name} = {conv}({self.name!r}, {p.name!r}, {p.name})" for p in self.params]
-        return lines
+        """Keyword, required-parameter, eps and parameter (value and domain) checks."""
+        names = ", ".join(p.name for p in self.params) + ("," if len(self.params) == 1 else "")
+        flag = ", scalar=True" if scalar_params else ""
+        return [f"eps, ({names}), _, _ = _M.inputs({self.name!r}, eps, {self._given()}, other{flag})"]
 
     def broadcast_lines(self) -> list[str]:
         """Broadcast the positional args together (and check the parameters' shapes against them)."""
         if not self.args:
             return []
         targets = ", ".join(self.args) + ("," if len(self.args) == 1 else "")
-        names = ", ".join(repr(a) for a in self.args) + ("," if len(self.args) == 1 else "")
-        values = ", ".join(self.args) + ("," if len(self.args) == 1 else "")
-        params = ", ".join(f"{p.name!r}: {p.name}" for p in self.params)
-        return [f"{targets} = _broadcast({self.name!r}, ({names}), ({values}), {{{params}}})"]
+        args = "{" + ", ".join(f"{a!r}: {a}" for a in self.args) + "}"
+        return [f"({targets}) = _M.broadcast({self.name!r}, {args}, {self._given()})"]
 
     def time_lines(self) -> list[str]:
         """Warn when the time argument leaves [0, validity_time]."""
         tname = self.block.time_argument()
         if tname is None:
             return []
-        return [f"_check_time({self.name!r}, {tname}, {self.print(self.module.ir.validity_time)})"]
+        return [f"_M.check_time({self.name!r}, {tname}, eps, {self._given()})"]
 
     def bind(self, symbol: sp.Symbol, pyname: str) -> str:
         """Make ``symbol`` print as ``pyname`` in this function; returns ``""`` (for templates)."""
@@ -211,10 +234,13 @@ class FunctionContext:
         return self.formula_lines([n for n, _ in pairs], [e for _, e in pairs], indent="    ")
 
     def states_line(self) -> str:
-        """``_states = source(_full(tau_expr, _shape), eps=eps, p=p, ...)`` of a composite block."""
+        """``_s0, _s1 = _source(_full(tau_expr, _shape), eps, p, ...)`` of a composite block (the
+        source's unchecked solver: the inputs were checked here)."""
         source = self.block.source
-        kw = "".join(f", {p.name}={p.name}" for p in self.module_source_params(source))
-        return f"_states = {source}(_full({self.print(self.block.tau_expr)}, _shape), eps=eps{kw})"
+        params = "".join(f", {p.name}" for p in self.module_source_params(source))
+        states = ", ".join(f"_s{i}" for i in range(len(self.block.states)))
+        states += "," if len(self.block.states) == 1 else ""
+        return f"{states} = _{source}(_full({self.print(self.block.tau_expr)}, _shape), eps{params})"
 
     def line(self, code: str, indent: str = "    ") -> str:
         """``code`` (an expression line, no string literals) wrapped to 100 columns at ``indent``."""
@@ -225,9 +251,9 @@ class FunctionContext:
         return list(self.block.rate_names())
 
     def shape_line(self) -> str:
-        """``_shape = numpy.broadcast_shapes(...)`` of the args and params."""
+        """``_shape = _checks.shape(...)``: the broadcast shape of the args and params."""
         names = list(self.args) + [p.name for p in self.params]
-        return "_shape = numpy.broadcast_shapes(" + ", ".join(f"numpy.shape({n})" for n in names) + ")"
+        return "_shape = _checks.shape(" + ", ".join(names) + ")"
 
     def formula_lines(self, lhs: list[str], exprs: Any, indent: str = "    ") -> list[str]:
         """Docstring lines ``lhs = formula`` (plain text, wrapped)."""
@@ -266,6 +292,23 @@ class ModuleContext:
         rename = {s: sp.Symbol(n) for s, n in names.items() if isinstance(s, sp.Symbol) and s.name != n
                   and n.isidentifier()}
         return sp.sstr(expr.xreplace(rename))
+
+    def condition_lines(self) -> list[str]:
+        """``_checks.Condition(names, test, message, refuse, measure)`` source, one per condition of the IR."""
+        order = [self.ir.eps] + [p.symbol for p in self.ir.params]
+        names = self.param_names()
+        out = []
+        for c in self.ir.conditions:
+            exprs = [c.test] + ([c.measure] if c.measure is not None else [])
+            self.params_of(exprs, set())  # undeclared symbols refused
+            free = set().union(*(e.free_symbols for e in exprs))
+            syms = [s for s in order if s in free]
+            args = ", ".join(names[s] for s in syms)
+            tup = "(" + ", ".join(repr(names[s]) for s in syms) + ("," if len(syms) == 1 else "") + ")"
+            test = f"lambda {args}: {print_numpy(c.test, names)}"
+            measure = "None" if c.measure is None else f"lambda {args}: {print_numpy(c.measure, names)}"
+            out.append(f"_checks.Condition({tup}, {test}, {c.message!r}, {c.refuse!r}, {measure})")
+        return out
 
     def param_names(self) -> dict[sp.Symbol, str]:
         names = {self.ir.eps: "eps"}

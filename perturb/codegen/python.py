@@ -109,6 +109,8 @@ def render_module(ir: ModuleIR, *, source: str, sha256: str) -> str:
     text = environment().get_template("module.py.j2").render(
         mod=mod, ir=ir, functions=functions, contexts=contexts, vt=vt_ctx,
         stdlib=sorted({m for fc in contexts for m in fc.block.stdlib if m != "warnings"}),
+        runtime=sorted({m for fc in contexts for m in fc.block.runtime if m != "checks"}),
+        condition_lines=mod.condition_lines(),
         constants=[(n, pyliteral(v)) for n, v in ir.constants],
         wrap=_wrap, sstr=mod.text, doc=docstring_text, version=__version__,
     )

@@ -47,7 +47,8 @@ def managed(gen_dir: Path) -> list[str]:
     """Names of the files perturb manages in ``gen_dir`` (top-level ``*.py`` and ``*.tex``)."""
     if not gen_dir.is_dir():
         return []
-    return sorted(p.name for p in gen_dir.iterdir() if p.is_file() and p.suffix in MANAGED_SUFFIXES)
+    return sorted([p.name for p in gen_dir.iterdir() if p.is_file() and p.suffix in MANAGED_SUFFIXES]
+                  + [f"_runtime/{p.name}" for p in sorted(gen_dir.glob("_runtime/*.py"))])  # shipped runtime
 
 
 _TEMP = re.compile(r"^\.(?P<file>.+)\.(?P<pid>\d+)-[^.]*\.tmp$")
@@ -55,7 +56,7 @@ _TEMP = re.compile(r"^\.(?P<file>.+)\.(?P<pid>\d+)-[^.]*\.tmp$")
 
 def temp_file(directory: Path, name: str) -> tuple[int, str]:
     """``mkstemp`` for a future ``directory/name``: ``(fd, path)`` named ``.NAME.PID-XXXX.tmp``."""
-    return tempfile.mkstemp(prefix=f".{name}.{os.getpid()}-", suffix=".tmp", dir=directory)
+    return tempfile.mkstemp(prefix=f".{name.replace('/', '+')}.{os.getpid()}-", suffix=".tmp", dir=directory)
 
 
 def _running(pid: int) -> bool:
@@ -123,6 +124,7 @@ def write(gen_dir: Path, files: dict[str, bytes], *, prune: bool) -> list[tuple[
             Path(tmp).unlink(missing_ok=True)
         raise
     for name in todo:
+        (gen_dir / name).parent.mkdir(exist_ok=True)  # generated/_runtime/
         os.replace(temps[name], gen_dir / name)
     removed = [n for s, n in changes if s in ("extra", "stray")]
     for name in removed:  # pruned files, and temporary files left behind by an interrupted earlier run

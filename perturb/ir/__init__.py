@@ -29,7 +29,7 @@ from .blocks import (
     make_block,
 )
 
-__all__ = ["BagBlock", "Block", "CompositeBlock", "ExprBlock", "IRError", "ModuleIR", "OdeBlock", "Param",
+__all__ = ["BagBlock", "Block", "CompositeBlock", "Condition", "ExprBlock", "IRError", "ModuleIR", "OdeBlock", "Param",
            "freeze", "make_block"]
 
 
@@ -46,6 +46,26 @@ class Param:
     symbol: sp.Symbol
     meaning: str
     default: float | None = None
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A parameter domain the derivation assumes, checked by every evaluator that takes its symbols.
+
+    ``test``: a SymPy relational or boolean in ``eps`` and module parameters, *true outside* the domain
+    (e.g. ``omega_1 <= 0``, ``eps*a_0**2 > 3/10``); ``message``: why, and what to change (``{value}`` is
+    replaced by the largest ``measure`` where the test holds); ``refuse``: ``ValueError`` instead of a
+    ``ValidityWarning``.
+    """
+
+    test: sp.Basic
+    message: str
+    refuse: bool = False
+    measure: sp.Expr | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.test, sp.Basic) or not isinstance(self.message, str):
+            raise IRError(f"condition {self.test!r}: test must be a SymPy boolean and message a str")
 
 
 @dataclass(frozen=True)
@@ -77,6 +97,8 @@ class ModuleIR:
         A few lines (plain text) on what was derived, for ``perturb list`` and the module docstring.
     constants:
         Named numeric or symbolic constants to export (e.g. ``("FREQUENCY_CORRECTION", expr)``).
+    conditions:
+        :class:`Condition` records: the parameter domain of the derivation (refused or warned).
     """
 
     name: str
@@ -90,6 +112,7 @@ class ModuleIR:
     order: int
     summary: str = ""
     constants: tuple[tuple[str, Any], ...] = field(default_factory=tuple)
+    conditions: tuple[Condition, ...] = ()
 
     def __post_init__(self) -> None:
         names = [b.name for b in self.blocks]
@@ -102,6 +125,7 @@ class ModuleIR:
         object.__setattr__(self, "blocks", tuple(self.blocks))
         object.__setattr__(self, "params", tuple(self.params))
         object.__setattr__(self, "constants", freeze(tuple(self.constants)))
+        object.__setattr__(self, "conditions", tuple(self.conditions))
 
     def block(self, name: str) -> Block:
         for b in self.blocks:

@@ -90,6 +90,8 @@ class Block:
     macro: ClassVar[str] = ""
     #: standard-library modules the printed function needs (``import math`` ...)
     stdlib: ClassVar[tuple[str, ...]] = ()
+    #: modules of ``perturb/runtime`` the printed function calls (imported as ``_NAME``)
+    runtime: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         _identifier(self.name, self.name, "function name")
@@ -238,6 +240,7 @@ class OdeBlock(Block):
     matrix: tuple | None = None
 
     macro: ClassVar[str] = "ode"
+    runtime: ClassVar[tuple[str, ...]] = ("collocation",)
 
     def validate(self) -> None:
         if not self.states or not all(isinstance(s, sp.Symbol) for s in self.states):
