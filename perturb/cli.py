@@ -2,7 +2,8 @@
 
 Commands (``perturb COMMAND --help`` for each):
 
-* ``perturb list`` — the derivations, their generated files and whether those match the spec's hash;
+* ``perturb list`` — the derivations, their generated files and whether those match the spec's hash,
+  and their verification records (slope and verdict when current, else why not);
 * ``perturb derive NAME... [--order N] [--show] [--out DIR]`` — derive and summarise (write to DIR);
 * ``perturb regen [NAME...] [--check] [--jobs N]`` — derive and (re)write ``generated/`` atomically, or
   with ``--check`` only compare (exit 1 naming each stale, missing, extra or stray temporary file);
@@ -108,6 +109,19 @@ def _module_facts(path: Path) -> dict[str, Any]:
 
 # --- commands ----------------------------------------------------------------------------------------
 
+def _record_column(root: Path, name: str, order: Any) -> str:
+    from .verify import load_record, record_status
+
+    try:
+        rec = load_record(name, root)
+    except PerturbError:
+        return "unreadable"
+    if rec is None:
+        return "-"
+    status = record_status(rec, registry.sha256(name, root), order if isinstance(order, int) else -1)
+    return f"slope {rec.slope:.3f} {'ok' if rec.ok else 'FAIL'}" if status == "current" else status
+
+
 def cmd_list(args: argparse.Namespace, root: Path) -> int:
     names = registry.names(root)
     rows = []
@@ -121,11 +135,12 @@ def cmd_list(args: argparse.Namespace, root: Path) -> int:
         else:
             status = "spec changed: run perturb regen"
         fns = _short(", ".join(f for f in facts.get("functions", []) if f != "validity_time") or "-")
-        rows.append([n, facts.get("ORDER", "-"), status, facts.get("TITLE", ""), fns])
+        rows.append([n, facts.get("ORDER", "-"), status, _record_column(root, n, facts.get("ORDER")),
+                     facts.get("TITLE", ""), fns])
     if not rows:
         print(f"no derivations in {root / 'derivations'}")
         return EXIT_OK
-    print(_table(rows, ["name", "order", "generated/", "title", "functions"]))
+    print(_table(rows, ["name", "order", "generated/", "verification record", "title", "functions"]))
     return EXIT_OK
 
 

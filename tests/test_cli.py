@@ -273,6 +273,9 @@ def test_check_record_is_stored_and_stale_records_are_reported(project, tmp_path
     assert (project / "generated" / "harmonic_verification.json").read_bytes() == text   # rerun: same bytes
     assert run(project, "regen", "--check") == 0
     assert "stale record" not in capsys.readouterr().out
+    assert run(project, "list") == 0
+    listing = capsys.readouterr().out
+    assert "verification record" in listing and "slope 1.000 ok" in listing
     # the spec changes: the record is reported as stale, and the exit code stays that of the files
     spec = project / "derivations" / "harmonic.py"
     spec.write_text(spec.read_text() + "# edited\n")
@@ -283,6 +286,8 @@ def test_check_record_is_stored_and_stale_records_are_reported(project, tmp_path
     out = capsys.readouterr().out
     assert "stale record: generated/harmonic_verification.json (spec changed)" in out
     assert "generated/ is current" in out
+    assert run(project, "list") == 0
+    assert "stale: spec changed" in capsys.readouterr().out
     # a record of a derivation that no longer exists
     (project / "generated" / "ghost_verification.json").write_bytes(text)
     assert run(project, "regen", "--check") == 0
