@@ -298,3 +298,21 @@ def test_regen_reports_each_derivation_as_it_completes(tmp_path, capsys):
     assert [line.split()[1] for line in lines] == ["b_fast", "a_slow"]     # completion order
     table = [line.split()[0] for line in out.splitlines()[2:4]]
     assert table == ["a_slow", "b_fast"]                                    # the table stays in name order
+
+
+def test_the_slowest_derivation_starts_first_and_quick_ones_follow(tmp_path):
+    import json
+
+    from perturb.codegen.build import expected_seconds, submission_order
+
+    root = _slow_project(tmp_path / "p", {"big": 0, "mid": 0, "s1": 0, "s2": 0, "new": 0})
+    assert expected_seconds(root, ["big"]) == {"big": (root / "derivations" / "big.py").stat().st_size / 100}
+    timings = root / "out" / ".perturb" / "derive_seconds.json"
+    timings.parent.mkdir(parents=True)
+    timings.write_text(json.dumps({"big": 60.0, "mid": 50.0, "s1": 1.0, "s2": 2.0}))
+    # 'new' has no measured time: its spec size stands in (a few seconds)
+    assert submission_order(root, ["big", "mid", "new", "s1", "s2"], 2) == ["big", "s1", "s2", "new", "mid"]
+    assert submission_order(root, ["big", "mid", "new", "s1", "s2"], 3) == ["big", "mid", "s1", "s2", "new"]
+    assert main(["--root", str(root), "regen", "--jobs", "1"]) == 0      # a regen measures the times anew
+    measured = json.loads(timings.read_text())
+    assert sorted(measured) == ["big", "mid", "new", "s1", "s2"] and measured["big"] < 60

@@ -6,7 +6,9 @@ specs are reported together), then derives each one (in worker processes when ``
 three files, and returns them together with ``generated/__init__.py``.  It fails as a whole: if any
 derivation raises, a :class:`BuildError` lists every failure and nothing is returned to be written.
 ``progress`` receives a line as each derivation finishes (completion order); the returned list is in
-name order, so the summary does not depend on scheduling.
+name order, so the summary does not depend on scheduling.  The slowest derivations start first and the
+quick ones follow on the remaining worker (:func:`submission_order`, from the times of the last run kept
+in ``out/.perturb/derive_seconds.json``).
 
 Worker processes die with their parent: each worker asks the kernel for SIGKILL when its parent exits
 (Linux ``prctl(PR_SET_PDEATHSIG)``) and, everywhere, runs a daemon thread that polls whether the parent
@@ -126,10 +128,10 @@ def build(root: Path, names: list[str], *, order: int | None = None, jobs: int =
     if jobs > 1 and len(names) > 1:
         # fork is cheapest, but unsafe once threads exist (e.g. after a dask client in the same process)
         ctx = multiprocessing.get_context("fork" if threading.active_count() == 1 else "forkserver")
-        # biggest specs first (a proxy for the slowest derivations), so the workers stay busy to the end;
-        # results are still collected in name order, so the output does not depend on scheduling
-        by_size = sorted(names, key=lambda n: (-registry.source(n, root).stat().st_size, n))
-        with ProcessPoolExecutor(max_workers=min(jobs, len(names)), mp_context=ctx,
+        # results are collected in name order, so the output does not depend on scheduling
+        nworkers = min(jobs, len(names))
+        by_size = submission_order(root, names, nworkers)
+        with ProcessPoolExecutor(max_workers=nworkers, mp_context=ctx,
                                  initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(_worker, str(root), n, order): n for n in by_size}
             pending = set(futures)
@@ -146,10 +148,60 @@ def build(root: Path, names: list[str], *, order: int | None = None, jobs: int =
     if failures:
         raise BuildError(failures, internal=any(results[n][0] == "internal" for n, _ in failures))
     built = [results[n][1] for n in names]
+    if order is None:
+        _remember_seconds(root, {b.name: b.seconds for b in built})
     files: dict[str, bytes] = {"__init__.py": render_init(registry.names(root)), **runtime_files()}
     for b in built:
         files.update(b.files)
     return files, built
+
+
+TIMINGS = Path("out") / ".perturb" / "derive_seconds.json"
+"""Where the last derivation times are kept (under the ignored ``out/``; used only for scheduling)."""
+
+
+def expected_seconds(root: Path, names: list[str]) -> dict[str, float]:
+    """Expected derivation time per name: the last measured one, else the spec's size / 100 bytes."""
+    import json
+
+    try:
+        known = json.loads((root / TIMINGS).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        known = {}
+    out = {}
+    for n in names:
+        value = known.get(n) if isinstance(known, dict) else None
+        out[n] = float(value) if isinstance(value, (int, float)) else registry.source(n, root).stat().st_size / 100
+    return out
+
+
+def submission_order(root: Path, names: list[str], workers: int) -> list[str]:
+    """The order derivations are handed to ``workers`` processes: the slowest ``workers - 1`` (as the
+    last run measured them, :func:`expected_seconds`) first, so they start at once, then the rest
+    quickest first, so that quick results are reported within seconds while the long ones run (with
+    the slowest on its own worker the total time stays that of the slowest, when it dominates)."""
+    cost = expected_seconds(root, names)
+    slow_first = sorted(names, key=lambda n: (-cost[n], n))
+    return slow_first[: workers - 1] + slow_first[workers - 1:][::-1]
+
+
+def _remember_seconds(root: Path, seconds: dict[str, float]) -> None:
+    import json
+
+    path = root / TIMINGS
+    try:
+        known = json.loads(path.read_text(encoding="utf-8"))
+        known = known if isinstance(known, dict) else {}
+    except (OSError, ValueError):
+        known = {}
+    known.update({k: round(v, 2) for k, v in seconds.items()})
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(known, sort_keys=True, indent=1) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:  # a read-only tree: scheduling falls back to spec sizes
+        pass
 
 
 def validate(root: Path, names: list[str]) -> list[tuple[str, str]]:
@@ -173,4 +225,5 @@ def _report(progress: Callable[[str], None] | None, name: str, result: tuple[str
         progress(f"FAILED {name}")
 
 
-__all__ = ["BuildError", "Built", "SpecError", "build", "build_one", "validate"]
+__all__ = ["BuildError", "Built", "SpecError", "build", "build_one", "expected_seconds", "submission_order",
+           "validate"]
