@@ -523,8 +523,17 @@ def cmd_sweep(args: argparse.Namespace, root: Path) -> int:
 
 # --- parser ------------------------------------------------------------------------------------------
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (exit 2), like every other refusal."""
+
+    def error(self, message: str):  # type: ignore[override]
+        cmd = self.prog.removeprefix("perturb").strip()
+        where = f"{cmd}: " if cmd else ""
+        self.exit(EXIT_SPEC, f"perturb: error: {where}{message} (see `{self.prog} --help`)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="perturb",
         description="Derive multiple-timescales approximations from derivations/NAME.py specs, generate "
                     "numpy evaluators (generated/NAME.py) and LaTeX appendices (generated/NAME.tex), and "

@@ -55,6 +55,21 @@ def test_usage_errors_exit_2(capsys):
     assert exc.value.code == 2
 
 
+@pytest.mark.parametrize(("argv", "message"), [
+    (["check", "duffing", "--eps", "abc"],
+     "perturb: error: check: argument --eps: invalid float value: 'abc' (see `perturb check --help`)"),
+    (["sweep", "duffing", "--grid", "a0=0:1:3"],
+     "perturb: error: sweep: the following arguments are required: --eps (see `perturb sweep --help`)"),
+    (["check", "duffing", "--tmax"],
+     "perturb: error: check: argument --tmax: expected one argument (see `perturb check --help`)"),
+])
+def test_argument_errors_are_one_line(capsys, argv, message):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.splitlines() == [message]
+
+
 def test_unknown_derivation(project, capsys):
     assert run(project, "derive", "nope") == 2
     err = capsys.readouterr().err.strip().splitlines()
