@@ -57,3 +57,14 @@ def test_generated_steady_states():
     mod = evaluator(problem, 2)
     a, omega, growth = mod.steady_states(eps=0.1)
     assert a == 2 and abs(omega - (1 - 0.1**2 / 16)) < 1e-15 and growth < 0
+
+
+def test_fourth_order_limit_cycle_frequency_is_the_textbook_series():
+    """The limit cycle as an eps-series (no radicals of the full amplitude polynomial): frequency
+    1 - eps^2/16 + 17 eps^4/3072 (the known series of the van der Pol frequency)."""
+    res = problem.run(order=4)
+    eps = problem.eps
+    (w,) = res.steady.frequency_at_steady
+    assert sp.expand(w - (1 - eps**2 / 16 + 17 * eps**4 / 3072)) == 0
+    (amp,) = res.steady.amplitudes
+    assert amp.subs(eps, 0) == 2 and res.steady.amplitude_stability[0].subs(eps, 0) == -1

@@ -89,14 +89,14 @@ class Expansion:
         out: dict = {}
         T = self.nm.T[m]
         for k, c in term.items():
-            d = sp.diff(c, T)
+            parts = [L.expanded(sp.diff(c, T))]
             for j in range(self.nm.n):
                 ca, cb = sp.diff(c, self.A[j]), sp.diff(c, self.Ab[j])
                 if ca != 0:
-                    d += ca * self.DA[m][j]
+                    parts.append(L.distribute(L.expanded(ca), L.expanded(self.DA[m][j])))
                 if cb != 0:
-                    d += cb * self.DAb[m][j]
-            L.add_into(out, k, sp.expand(d))
+                    parts.append(L.distribute(L.expanded(cb), L.expanded(self.DAb[m][j])))
+            L.add_into(out, k, sp.Add(*parts))
         return out
 
     # -- series of x, x', x'' -----------------------------------------------------------------------

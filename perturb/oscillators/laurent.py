@@ -18,7 +18,34 @@ Laurent = dict  # {fast frequency (sympy Expr): coefficient (sympy Expr)}
 
 def canon(key: sp.Expr) -> sp.Expr:
     """Canonical form of a fast frequency (an expanded linear form)."""
-    return sp.expand(key)
+    key = sp.sympify(key)
+    return key if key.is_Number else sp.expand(key)
+
+
+def _is_monomial(term: sp.Expr) -> bool:
+    """A product of numbers, symbols, powers of symbols and exponentials (no sum inside)."""
+    if term.is_Atom:
+        return True
+    if term.is_Pow:
+        return term.base.is_Atom and term.exp.is_Integer
+    if term.is_Mul:
+        return all(f.is_Atom or (f.is_Pow and f.base.is_Atom and f.exp.is_Integer) or isinstance(f, sp.exp)
+                   for f in term.args)
+    return isinstance(term, sp.exp)
+
+
+def expanded(expr: sp.Expr) -> sp.Expr:
+    """``expr`` as a sum of monomials: returned as it is when it already is one (a structural check, much
+    cheaper than ``sp.expand`` of an expanded sum), otherwise ``sp.expand(expr)``."""
+    if all(_is_monomial(t) for t in sp.Add.make_args(expr)):
+        return expr
+    return sp.expand(expr)
+
+
+def distribute(left: sp.Expr, right: sp.Expr) -> sp.Expr:
+    """The product of two sums of monomials, expanded term by term (Add collects like terms)."""
+    left, right = sp.sympify(left), sp.sympify(right)
+    return sp.Add(*[t1 * t2 for t1 in sp.Add.make_args(left) for t2 in sp.Add.make_args(right)])
 
 
 def add_into(target: Laurent, key: sp.Expr, coeff: sp.Expr) -> None:
@@ -26,7 +53,9 @@ def add_into(target: Laurent, key: sp.Expr, coeff: sp.Expr) -> None:
     if coeff == 0:
         return
     key = canon(key)
-    new = sp.expand(target.get(key, 0) + coeff)
+    coeff = expanded(sp.sympify(coeff))
+    old = target.get(key)
+    new = coeff if old is None else old + coeff      # sums of monomials: Add collects like terms
     if new == 0:
         target.pop(key, None)
     else:
@@ -45,8 +74,9 @@ def add(*terms: Laurent) -> Laurent:
 def scale(term: Laurent, factor: sp.Expr) -> Laurent:
     """factor * term (factor free of the fast time)."""
     out: Laurent = {}
+    factor = expanded(sp.sympify(factor))
     for k, c in term.items():
-        add_into(out, k, factor * c)
+        add_into(out, k, distribute(factor, c))
     return out
 
 
@@ -55,13 +85,13 @@ def mul(left: Laurent, right: Laurent) -> Laurent:
     out: Laurent = {}
     for k1, c1 in left.items():
         for k2, c2 in right.items():
-            add_into(out, k1 + k2, sp.expand(c1 * c2))
+            add_into(out, k1 + k2, distribute(c1, c2))
     return out
 
 
 def d0(term: Laurent) -> Laurent:
     """The fast derivative D0 = d/dT0: multiplies the coefficient of e^{ikT0} by i k."""
-    return {k: sp.expand(sp.I * k * c) for k, c in term.items() if k != 0}
+    return {k: distribute(expanded(sp.I * k), c) for k, c in term.items() if k != 0}
 
 
 def conj_map(pairs: Iterable[tuple[sp.Symbol, sp.Symbol]]) -> dict:

@@ -109,15 +109,7 @@ def analyse(nm: Normal, mod: Modulation) -> SteadyStates:
     if mod.free:
         out["backbone"] = tuple(sp.expand(nm.omegas[j] + eps * mod.dbeta[j]) for j in range(nm.n))
         if nm.n == 1 and mod.da[0] != 0:
-            a = mod.a[0]
-            num = sp.numer(sp.together(mod.da[0]))
-            roots = sorted((r for r in sp.roots(sp.Poly(num, a))
-                            if r.is_positive or (r.is_positive is None and r.is_real is not False
-                                                 and not r.could_extract_minus_sign())), key=sp.default_sort_key)
-            fp = sp.diff(mod.da[0], a)
-            out["amplitudes"] = tuple(roots)
-            out["amplitude_stability"] = tuple(sp.expand(fp.subs(a, r)) for r in roots)
-            out["frequency_at_steady"] = tuple(sp.expand(out["backbone"][0].subs(a, r)) for r in roots)
+            out.update(_limit_cycles(nm, mod, out["backbone"][0]))
     elif mod.autonomous and nm.n == 1 and len(mod.gammas) == 1 and not mod.linear:
         out.update(_forced(nm, mod, out["notes"]))
     if nm.n >= 2 and mod.autonomous and not mod.linear:
@@ -183,6 +175,45 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     out["trace"] = _compact(J[0, 0] + J[1, 1])
     out["det"] = _compact(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
     return out
+
+
+def _limit_cycles(nm: Normal, mod: Modulation, backbone: sp.Expr) -> dict:
+    """Steady amplitudes of a' = f(a) = f_0(a) + eps f_1(a) + ...: the positive simple roots a_0 of f_0
+    (whose degree stays low), each carried as the eps-series a = a_0 + eps a_1 + ... to the order of the
+    modulation equations (a_k from f_0'(a_0) a_k + [eps^k] f(a_0 + eps a_1 + ...) = 0; no radicals of
+    the full polynomial, which sympy cannot sign in bounded time); the growth rate f'(a) and the
+    frequency there, truncated consistently."""
+    eps, kmax = nm.spec.eps, nm.order - 1
+    a = mod.a[0]
+    num = sp.expand(sp.numer(sp.together(mod.da[0])))
+    if not num.is_polynomial(a, eps):
+        return {}
+    f0 = sp.expand(num.subs(eps, 0))
+    if not f0.has(a):
+        return {}
+    roots0 = sorted((r for r in sp.roots(sp.Poly(f0, a))
+                     if r.is_positive or (r.is_positive is None and r.is_real is not False
+                                          and not r.could_extract_minus_sign())), key=sp.default_sort_key)
+    d0 = sp.diff(f0, a)
+    amps, growth, freq = [], [], []
+    fp = sp.diff(mod.da[0], a)
+    for r0 in roots0:
+        slope0 = sp.expand(d0.subs(a, r0))
+        if slope0 == 0:
+            continue                                 # not simple: no series
+        ss = [sp.Symbol(f"_a{k}") for k in range(1, kmax + 1)]
+        delta = sum((eps ** (k + 1) * sk for k, sk in enumerate(ss)), sp.Integer(0))
+        shifted = sp.expand(num.xreplace({a: r0 + delta})) if kmax else None
+        found: dict = {}
+        for k in range(1, kmax + 1):
+            ck = sp.expand(shifted.coeff(eps, k).xreplace(found))
+            rest = sp.expand(ck - ck.coeff(ss[k - 1]) * ss[k - 1])
+            found[ss[k - 1]] = sp.expand(-rest / slope0)
+        root = sp.expand(r0 + sum((eps ** (k + 1) * found[sk] for k, sk in enumerate(ss)), sp.Integer(0)))
+        amps.append(root)
+        growth.append(_eps_truncate(sp.expand(fp.xreplace({a: root})), eps, kmax))
+        freq.append(_eps_truncate(sp.expand(backbone.xreplace({a: root})), eps, kmax + 1))
+    return {"amplitudes": tuple(amps), "amplitude_stability": tuple(growth), "frequency_at_steady": tuple(freq)}
 
 
 def _eps_truncate(expr: sp.Expr, eps: sp.Symbol, kmax: int) -> sp.Expr:
