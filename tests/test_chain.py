@@ -135,8 +135,8 @@ def test_errors():
 
 def test_block(string_chain):
     blk = chain_block(string_chain, "amplitudes", "Slow amplitudes.")
-    assert blk.macro == "chain" and blk["nu_integer"] == 1 and blk["rescaled"] == 1
-    assert blk["shift"] == 1 and len(blk["N"]) == 4
+    assert blk.macro == "chain" and blk.chain.nu_integer and blk.chain.shift == 1
+    assert len(blk.chain.N) == 4 and blk.tau == string_chain.tau and blk.k == string_chain.k
 
 
 def test_stepped_chain_splits_into_residue_classes():

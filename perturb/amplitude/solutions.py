@@ -109,6 +109,20 @@ class LinearConstant(Solution):
             raise ValueError("the matrix of a LinearConstant solution depends on the states or on tau")
         object.__setattr__(self, "matrix", M)
 
+    @classmethod
+    def find(cls, rhs, states, tau) -> LinearConstant | None:
+        """The solution of ``states' = rhs`` when ``rhs = M states`` with constant ``M`` (else ``None``)."""
+        from ..core.linear import constant_matrix
+
+        M = constant_matrix(rhs, states, tau)
+        return None if M is None else cls(M, tuple(states), tau)
+
+    def flow(self):
+        """``e^{tau M}`` in closed form (:func:`perturb.core.linear.exp_flow`, two states)."""
+        from ..core.linear import exp_flow
+
+        return exp_flow(self.matrix, self.tau)
+
     def legacy(self) -> tuple:
         return ("linear", self.matrix)
 

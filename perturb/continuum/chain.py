@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..core.linear import exp_flow
 from ..errors import NoClosedFormError, UnsupportedError
 from ..ir import Block
 from ..ir.field import ChainBlock, ChainNumbers
@@ -362,14 +363,9 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
     N = sp.Matrix([[r1 / 2, ph1], [-qh1, -r1 / 2]])
     lam2 = sp.simplify(r1**2 / 4 - ph1 * qh1)
     disc = sp.simplify(sp.discriminant(a, z)) if qh1 != 0 else sp.simplify(r1**2)
-    # lambda = sqrt of lambda^2 over a common denominator (its square factors leave the root); each entry
-    # of the flow over one denominator: exact and cheap (simplify of the entries cost ~1 s per chain)
-    lam = sp.sqrt(sp.together(lam2))
-    if sp.simplify(lam2) == 0:
-        M = sp.eye(2) + tau * N
-    else:
-        M = sp.cosh(lam * tau) * sp.eye(2) + sp.sinh(lam * tau) / lam * N
-    M = M.applyfunc(sp.together)
+    # e^{tau N} by Cayley-Hamilton (N has trace 0, N^2 = lambda^2 I): the shared perturb.core.linear;
+    # each entry of the flow over one denominator: exact and cheap (simplify cost ~1 s per chain)
+    M = exp_flow(N, tau, lam2=lam2).matrix.applyfunc(sp.together)
     if qh1 != 0:
         nu = sp.simplify((2 * qh1 + qh0) / qh1)
         kappa = sp.simplify(rc - qh0 * r1 / (2 * qh1))

@@ -23,12 +23,13 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..amplitude import Chain, ClosedForm, Solution, SubChain, UnsolvedAmplitudes
+from ..bases.dirichlet import DirichletBasis, dirichlet_basis
 from ..core.steps import Steps, StepWriter
 from ..errors import NoClosedFormError
 from ..log import Derivation
 from ..methods.base import Records
 from .domain import FixedDomain, to_fixed_domain
-from .modes import A, Modes, dirichlet_modes
+from .modes import A
 from .resonance import Harmonic, Resonances, find_resonances, split_harmonics
 from .scaling import Scaled
 from .secular import AmplitudeEquation, amplitude_equations, projections
@@ -66,7 +67,7 @@ class StringDerivation:
     scaled: Scaled
     fixed: FixedDomain
     orders: OrderEquations
-    modes: Modes
+    modes: DirichletBasis
     k: sp.Symbol
     harmonics: tuple[Harmonic, ...]
     resonances: Resonances
@@ -147,7 +148,7 @@ def timescales_pass(r: Records) -> tuple[dict, Steps]:
 def basis_pass(r: Records) -> tuple[dict, Steps]:
     """orders -> ``basis``: the modes of the leading operator with the boundary conditions."""
     oe, w = r["orders"], StepWriter()
-    md = dirichlet_modes(oe.xi, oe.scales.T0, oe.scales.tau)
+    md = dirichlet_basis(oe.xi, oe.scales.T0, oe.scales.tau)
     w.add("Modes of the leading problem",
           r"The leading problem is the wave equation on $0<\xi<1$ with fixed ends:",
           _eq(oe.w[0], sp.Sum(md.term, (md.n, 1, sp.oo))), _eq(sp.Symbol(r"\omega_n"), md.omega))
@@ -160,7 +161,7 @@ def resonance_pass(r: Records) -> tuple[dict, Steps]:
     ts = oe.scales
     R = oe.orders[1].subs(oe.w[1], 0).doit()
     R = sp.expand(R.subs(oe.w[0], md.term).doit() / ts.rate ** 2)
-    harmonics = split_harmonics(R, md.n, ts.T0)
+    harmonics = split_harmonics(R, md.n, ts.T0, unit=md.frequency_unit())
     res = find_resonances(harmonics)
     qs = sorted({h.q for h in harmonics}, key=sp.default_sort_key)
     w.add("Resonance analysis",
@@ -173,16 +174,16 @@ def resonance_pass(r: Records) -> tuple[dict, Steps]:
 def secular_pass(r: Records) -> tuple[dict, Steps]:
     """harmonics, resonances -> ``amplitude``: secular conditions projected for a symbolic mode index k."""
     oe, md, harmonics, res, w = r["orders"], r["basis"], r["harmonics"], r["resonances"], StepWriter()
-    xi, tau = oe.xi, oe.scales.tau
+    tau = oe.scales.tau
     k = sp.Symbol("k", integer=True, positive=True)
-    generic, special = amplitude_equations(harmonics, res, md.n, k, xi, tau)
-    parts = projections(harmonics, md.n, k, xi, generic.k_min)
+    generic, special = amplitude_equations(harmonics, res, md, k, tau)
+    parts = projections(harmonics, md, k, generic.k_min)
     w.add("Projections onto the modes",
           r"The part of the forcing that oscillates like $e^{ik\pi T_0}$ comes from mode $n = k - q$ times the "
           r"coefficient harmonic $q$.  Each is projected on $\sin(k\pi\xi)$ by the closed-form integrals "
           r"$\int_0^1 \xi^j \{\sin,\cos\}(M\pi\xi)\,d\xi$ for integer $M$ linear in the symbolic $k$ "
           r"(the Kronecker case $M = 0$ separately):",
-          *_projection_lines(parts, xi, k),
+          *_projection_lines(parts, md, k),
           labels=tuple(lab for q, _, _ in parts for lab in (f"q = {q}", "")))
     w.add("Secular conditions and amplitude equations",
           r"Projecting the resonant forcing on $\sin(k\pi\xi)\,e^{ik\pi T_0}$ (closed-form integrals for "
@@ -193,11 +194,12 @@ def secular_pass(r: Records) -> tuple[dict, Steps]:
 
 def initial_pass(r: Records) -> tuple[dict, Steps]:
     """-> ``initial``: A_k(0) from w0(xi, 0) = sum a_k sin, d/dt w0 = rate * d/dT0 w0 -> sum b_k sin."""
-    ts, k, w = r["orders"].scales, r["amplitude"].k, StepWriter()
+    ts, k, md, w = r["orders"].scales, r["amplitude"].k, r["basis"], StepWriter()
     ak, bk = sp.Symbol("a_k", real=True), sp.Symbol("b_k", real=True)
     Ak0, Abk0 = sp.symbols("A0 Abar0")
     r0 = ts.rate.subs(ts.tau, 0)
-    sol0 = sp.solve([Ak0 + Abk0 - ak, r0 * sp.I * k * sp.pi * (Ak0 - Abk0) - bk], [Ak0, Abk0], dict=True)[0]
+    sol0 = sp.solve([Ak0 + Abk0 - ak, r0 * sp.I * md.frequency(k) * (Ak0 - Abk0) - bk], [Ak0, Abk0],
+                    dict=True)[0]
     initial = sp.simplify(sol0[Ak0])
     w.add("Initial conditions", r"At leading order $w_0(\xi,0) = \sum a_k \sin k\pi\xi$ and "
           r"$\partial_t w_0(\xi, 0) = \sum b_k \sin k\pi\xi$ give", _eq(A(k, 0), initial))
@@ -293,14 +295,14 @@ def _by_amplitude(expr: sp.Expr) -> sp.Expr:
     return sp.Add(*[sp.factor(c) * a for a, c in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
 
 
-def _projection_lines(parts, xi, k) -> list[sp.Eq]:
-    """``F_q(xi) = ...`` (the forcing from mode k - q, divided by sin(k pi xi)) and its projection."""
+def _projection_lines(parts, basis, k) -> list[sp.Eq]:
+    """``F_q(xi) = ...`` (the forcing from mode k - q, divided by norm * phi_k) and its projection."""
+    xi, phi, norm = basis.xi, basis.shape(k), basis.norm
     lines = []
     for q, integrand, value in parts:
         F = sp.Function(f"F_{{{q}}}")(xi)
-        lines.append(sp.Eq(F, _by_amplitude(sp.expand(integrand / (2 * sp.sin(k * sp.pi * xi)))),
-                           evaluate=False))
-        lines.append(sp.Eq(2 * sp.Integral(F * sp.sin(k * sp.pi * xi), (xi, 0, 1)), value, evaluate=False))
+        lines.append(sp.Eq(F, _by_amplitude(sp.expand(integrand / (norm * phi))), evaluate=False))
+        lines.append(sp.Eq(norm * sp.Integral(F * phi, (xi, 0, 1)), value, evaluate=False))
     return lines
 
 

@@ -69,18 +69,22 @@ class Resonances:
         return text
 
 
-def split_harmonics(R: sp.Expr, n: sp.Symbol, T0: sp.Symbol) -> tuple[Harmonic, ...]:
-    """Split the forcing of mode ``n`` by (amplitude sign, coefficient harmonic)."""
+def split_harmonics(R: sp.Expr, n: sp.Symbol, T0: sp.Symbol, unit: sp.Expr = sp.pi) -> tuple[Harmonic, ...]:
+    """Split the forcing of mode ``n`` by (amplitude sign, coefficient harmonic).
+
+    ``unit``: the basis frequency per mode index (``omega_n = unit * n``; ``pi`` for the string), so
+    that a term ``e^{i unit f T0}`` has the fast frequency ``f = s n + q`` in units of it.
+    """
     R = R.replace(lambda e: isinstance(e, (sp.sin, sp.cos)) and e.has(T0), lambda e: e.rewrite(sp.exp))
     R = sp.expand(sp.powsimp(sp.expand(R)))
     groups: dict[tuple[int, sp.Expr], sp.Expr] = {}
     for term in sp.Add.make_args(R):
         # T0 enters only through exponentials (wherever they sit, numerator or denominator), so the
         # logarithmic derivative is the constant i*pi*f
-        f = sp.cancel(sp.diff(term, T0) / (sp.I * sp.pi * term)) if term.has(T0) else sp.Integer(0)
+        f = sp.cancel(sp.diff(term, T0) / (sp.I * unit * term)) if term.has(T0) else sp.Integer(0)
         if f.has(T0):
             raise ValueError(f"forcing term {term} is not harmonic in {T0}")
-        rest = sp.cancel(sp.powsimp(term * sp.exp(-sp.I * sp.pi * f * T0)))
+        rest = sp.cancel(sp.powsimp(term * sp.exp(-sp.I * unit * f * T0)))
         rest = sp.powsimp(sp.expand(rest))
         if rest.has(T0):  # pragma: no cover - guarded by the check above
             raise ValueError(f"could not separate the fast phase of {term}")

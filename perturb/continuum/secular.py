@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.solvability import linear_part
 from ..errors import NoClosedFormError
 from .modes import A, Abar
 from .projection import SpecialIndex, integrate_poly_trig
@@ -54,9 +55,11 @@ class AmplitudeEquation:
         return dict(self.terms).get((kind, d), sp.Integer(0))
 
 
-def secular_equation(harmonics: tuple[Harmonic, ...], res: Resonances, n: sp.Symbol, k: sp.Expr,
-                     xi: sp.Symbol, k_min: int) -> sp.Expr:
-    """The secular expression (``= 0``) for mode ``k``: resonant forcing projected on mode ``k``."""
+def secular_equation(harmonics: tuple[Harmonic, ...], res: Resonances, basis, k: sp.Expr,
+                     k_min: int) -> sp.Expr:
+    """The secular expression (``= 0``) for mode ``k``: resonant forcing projected on mode ``k``
+    (``basis.project``: the closed-form projection of the modal basis)."""
+    n = basis.n
     total = sp.Integer(0)
     kval = int(k) if k.is_Integer else None
     for h in harmonics:
@@ -73,23 +76,23 @@ def secular_equation(harmonics: tuple[Harmonic, ...], res: Resonances, n: sp.Sym
             nstar = sp.Integer(q - kval)
         e = h.expr.subs(n, nstar)
         try:
-            total += integrate_poly_trig(2 * e * sp.sin(k * sp.pi * xi), xi,
-                                         index=k if kval is None else None, k_min=k_min)
+            total += basis.project(e, k, k_min=k_min)
         except SpecialIndex as exc:
             raise NoClosedFormError(f"coupling frequency vanishes at k = {exc.value}",
                                     hint="raise k_min past it") from exc
     return sp.expand(total)
 
 
-def projections(harmonics: tuple[Harmonic, ...], n: sp.Symbol, k: sp.Symbol, xi: sp.Symbol,
+def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
                 k_min: int) -> list[tuple[int, sp.Expr, sp.Expr]]:
     """``(q, integrand, closed form)`` of each resonant projection for the generic mode ``k`` (for the log)."""
+    n, xi = basis.n, basis.xi
     out = []
     for h in harmonics:
         if h.s != 1 or not h.q.is_Integer:
             continue
         e = h.expr.subs(n, k - int(h.q))
-        integrand = 2 * e * sp.sin(k * sp.pi * xi)
+        integrand = basis.norm * e * basis.shape(k)
         value = integrate_poly_trig(integrand, xi, index=k, k_min=k_min)
         amps = sorted({f for f in value.atoms(sp.Function, sp.Derivative)
                        if getattr(f, "func", None) in (A,) or isinstance(f, sp.Derivative)},
@@ -101,10 +104,8 @@ def projections(harmonics: tuple[Harmonic, ...], n: sp.Symbol, k: sp.Symbol, xi:
 
 def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) -> AmplitudeEquation:
     dA = sp.Derivative(A(k, tau), tau)
-    a = S.coeff(dA)
-    if a == 0:
-        raise NoClosedFormError(f"the secular condition of mode {k} does not contain dA/dtau")
-    rest = sp.expand(S - a * dA)
+    a, rest = linear_part(S, dA, error=NoClosedFormError, what=f"the secular condition of mode {k}",
+                          label="dA/dtau")
     terms: dict[tuple[str, int], sp.Expr] = {}
     for term in sp.Add.make_args(rest):
         amps = [f for f in term.atoms(sp.Function) if f.func in (A, Abar)]
@@ -118,14 +119,13 @@ def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) ->
     return AmplitudeEquation(k, tuple((key, c) for key, c in out if c != 0), k_min)
 
 
-def amplitude_equations(harmonics: tuple[Harmonic, ...], res: Resonances, n: sp.Symbol, k: sp.Symbol,
-                        xi: sp.Symbol, tau: sp.Symbol
-                        ) -> tuple[AmplitudeEquation, tuple[AmplitudeEquation, ...]]:
+def amplitude_equations(harmonics: tuple[Harmonic, ...], res: Resonances, basis, k: sp.Symbol,
+                        tau: sp.Symbol) -> tuple[AmplitudeEquation, tuple[AmplitudeEquation, ...]]:
     """Generic (symbolic ``k >= k_min``) amplitude equation and the special low-``k`` ones."""
     k_min = max([km for _, km in res.offsets] + [1 + max((c[0] for c in res.conjugate), default=0)])
-    generic = _solve_for_derivative(secular_equation(harmonics, res, n, k, xi, k_min), k, tau, k_min)
+    generic = _solve_for_derivative(secular_equation(harmonics, res, basis, k, k_min), k, tau, k_min)
     special = tuple(
-        _solve_for_derivative(secular_equation(harmonics, res, n, sp.Integer(kk), xi, kk),
+        _solve_for_derivative(secular_equation(harmonics, res, basis, sp.Integer(kk), kk),
                               sp.Integer(kk), tau, kk)
         for kk in range(1, k_min))
     return generic, special

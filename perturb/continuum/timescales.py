@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.timescales import detuned_frequency, fast_time
 from ..errors import SpecError, UnsupportedError
 from .domain import FixedDomain
 
@@ -61,9 +62,7 @@ def _split_phases(expr: sp.Expr, t: sp.Symbol, eps: sp.Symbol, T0: sp.Symbol, ta
         om, phi = sp.Poly(arg, t).all_coeffs() if sp.Poly(arg, t).degree() == 1 else (None, None)
         if om is None:
             raise UnsupportedError(f"harmonic {f} is not of the form sin(Omega t + phi)", where="equation")
-        p, d = om.subs(eps, 0), sp.diff(om, eps).subs(eps, 0)
-        if sp.simplify(om - p - eps * d) != 0:
-            raise UnsupportedError(f"frequency {om} is not of the form p + eps*delta", where="ordering")
+        p, d = detuned_frequency(om, eps)
         return type(f)(p * T0 + d * tau + phi)
     return expr.replace(lambda e: isinstance(e, (sp.sin, sp.cos)) and e.args[0].has(t), rule)
 
@@ -108,9 +107,7 @@ def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEq
                                hint="a non-oscillatory or inhomogeneous leading problem is not supported")
     # the leading length and wave speed are positive in the regime of validity
     rate = sp.simplify(sp.powdenest(sp.sqrt(sp.factor(kappa)), force=True))
-    stretched = rate.has(tau)
-    fast = sp.integrate(rate, (tau, 0, tau), conds="none") if stretched else rate * tau
-    fast = sp.simplify(fast)
+    fast, stretched = fast_time(rate, tau)
 
     ws = tuple(sp.Function(f"w{j}")(xi, T0, tau) for j in range(order + 1))
     W = sum(eps ** j * ws[j] for j in range(order + 1))

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..core.frozen import freeze
+from ..core.solvability import solve_for
 from ..core.steps import StepWriter
-from ..errors import UnsupportedError
 from ..log import Derivation
 from . import laurent as L
 from .expand import Expansion
@@ -84,12 +84,8 @@ def solve_orders(ex: Expansion, log: StepWriter | Derivation) -> tuple[OrderResu
                 if sp.expand(nm.reduce(k) - wr) == 0:
                     S += R[j][k] * sp.exp(sp.I * nm.detuned_phase(k - w))
             S = sp.expand(S)
-            a = S.coeff(d[j])
-            rest = sp.expand(S - a * d[j])
-            if a == 0 or rest.has(*d, *db):
-                raise UnsupportedError(f"solvability condition at order {n} is not linear in D_{n}A_{j + 1}",
-                                       where="equations")
-            DA.append(sp.expand(-rest / a))
+            DA.append(solve_for(S, d[j], others=(*d, *db), what=f"solvability condition at order {n}",
+                                label=f"D_{n}A_{j + 1}", where="equations"))
             secular.append(S)
         ex.DA[n] = DA
         ex.DAb[n] = [L.conjugate(e, ex.swap) for e in DA]
