@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _module(**kw):
-    return checks.Module("demo", {"a": "amplitude", "mu": "damping"}, "1/eps", lambda eps: 1 / eps, (), **kw)
+    return checks.Module("demo", {"a": "amplitude", "mu": "damping"}, "1/eps", validity_time=lambda eps: 1 / eps,
+                         **kw)
 
 
 def test_inputs_returns_checked_values_and_shape():
@@ -65,6 +66,28 @@ def test_conditions_refuse_or_warn_with_the_measure():
         warnings.simplefilter("error")
         m.inputs("f", 0.1, {"a": 1.0, "mu": 1.0}, {})
         m.inputs("g", 0.1, {"mu": 1.0}, {})        # a function without a: that condition does not apply
+
+
+def test_checked_decorator_and_validity_function():
+    m = checks.Module("demo", {"a": "amplitude"}, "2/eps", defaults={"a": 1.0})
+    validity_time = m.validity_function(lambda eps, a: 2 * a / eps)
+    assert validity_time(eps=0.1) == 20.0 and validity_time(eps=0.1, a=2) == 40.0
+    with pytest.raises(ValueError, match="validity_time\\(\\): eps must be > 0"):
+        validity_time(eps=0)
+
+    @m.checked("f", time="t", free=("y",))
+    def f(t, y, *, eps, a=1.0, **other):
+        return t, y, eps, a
+
+    t, y, eps, a = f([0, 1], 3, eps=np.float32(0.1), a=2)
+    assert t.dtype == float and y.dtype == float and eps == 0.1 and a.dtype == float
+    assert f.__wrapped__(1, 2, eps=3) == (1, 2, 3, 1.0)
+    with pytest.warns(checks.ValidityWarning, match=r"t in \[0, 30\] leaves .* 2/eps = 20"):
+        f([0.0, 30.0], 1.0, eps=0.1)
+    with pytest.raises(TypeError, match=r"f\(\): missing a required argument: 'eps'"):
+        f(1.0, 2.0)
+    with pytest.raises(TypeError, match=r"f\(\) got unknown parameter\(s\) b"):
+        f(1.0, 2.0, eps=0.1, b=1)
 
 
 def test_time_warns_only_past_validity():

@@ -108,12 +108,12 @@ class FunctionContext:
         return self.block.name
 
     def signature(self, leading: str | None = None, params: list[Param] | None = None) -> str:
-        """``t, *, eps, a=_REQUIRED, beta=0.0, **other`` (``leading`` replaces the positional args)."""
+        """``t, *, eps, a=_checks.REQUIRED, beta=0.0, **other`` (``leading`` replaces the positional args)."""
         parts = [leading] if leading else list(self.args)
         parts.append("*")
         parts.append("eps")
         for p in self.params if params is None else params:
-            default = "_REQUIRED" if p.default is None else repr(float(p.default))
+            default = "_checks.REQUIRED" if p.default is None else repr(float(p.default))
             parts.append(f"{p.name}={default}")
         parts.append("**other")
         return ", ".join(parts)
@@ -160,6 +160,39 @@ class FunctionContext:
             call += ", scalar=True"
         return [f"eps, ({names}), ({targets}), _shape = {call})"]
 
+    def decorator(self, fname: str | None = None, scalar_params: bool = False, slow: str | None = None,
+                  free: tuple[str, ...] = ()) -> str:
+        """``@_M.checked('name', ...)``: the runtime's input checks (:meth:`Module.checked` in
+        ``perturb/runtime/checks.py``) around the function, with its time argument (the block's
+        :meth:`~perturb.ir.Block.time_argument`), or ``slow``, a slow-time argument."""
+        opts = []
+        tname = self.block.time_argument()
+        if slow is not None:
+            opts.append(f"slow={slow!r}")
+        elif tname is not None:
+            opts.append(f"time={tname!r}")
+        if scalar_params:
+            opts.append("scalar=True")
+        if free:
+            opts.append(f"free={tuple(free)!r}")
+        return f"@_M.checked({', '.join([repr(fname or self.name), *opts])})"
+
+    def argument_doc(self, leading: str | None = None, returns: str = "") -> list[str]:
+        """Docstring lines: the positional arguments (``leading`` replaces them), the keywords, ``returns``."""
+        args = leading or (f"{', '.join(self.args)} (array_like, broadcast together)" if self.args else "none")
+        keywords = ", ".join(["eps (0 < eps <= 0.3)"] + [p.name for p in self.params])
+        return _wrap(f"Arguments: {args}; keywords: {keywords} (see PARAMETERS).{returns}", "    ")
+
+    def shape_of(self, args: list[str] | None = None, params: list[Param] | None = None) -> str:
+        """``_checks.shape(<args>, <params>)`` source: the broadcast shape inside a checked function."""
+        names = list(self.args if args is None else args) + [p.name for p in (self.params if params is None
+                                                                             else params)]
+        return "_checks.shape(" + ", ".join(names) + ")"
+
+    def call_keywords(self, params: list[Param] | None = None) -> str:
+        """``eps=eps, mu=mu, ...`` (to call a source's undecorated function)."""
+        return ", ".join(["eps=eps"] + [f"{p.name}={p.name}" for p in (self.params if params is None else params)])
+
     # the four steps of :meth:`input_lines` one by one (for block macros that need them apart)
     def check_lines(self, scalar_params: bool = False) -> list[str]:
         """Keyword, required-parameter, eps and parameter (value and domain) checks."""
@@ -196,7 +229,7 @@ class FunctionContext:
 
         Temporaries are ``_x0, _x1, ...`` (deterministic).  With ``real``, conjugate pairs are folded
         into real parts first (:func:`~perturb.codegen.printing.realify`).  With ``full`` (the name of
-        a shape variable), each output is wrapped in ``_full(..., shape)``; a matrix output becomes an
+        a shape variable), each output is wrapped in ``_checks.full(..., shape)``; a matrix output becomes an
         array of shape ``(rows, cols) + shape``.
         """
         exprs = [sp.sympify(e) for e in (exprs if isinstance(exprs, tuple | list) else (exprs,))]
@@ -212,7 +245,7 @@ class FunctionContext:
             code = print_numpy(e, names)
             if _needs_real(e) and isinstance(original, sp.Expr) and original.is_extended_real:
                 code = f"numpy.real({code})"
-            return f"_full({code}, {full})" if full else code
+            return f"_checks.full({code}, {full})" if full else code
 
         outs = []
         for original, e in zip(exprs, reduced):
@@ -234,13 +267,17 @@ class FunctionContext:
         return self.formula_lines([n for n, _ in pairs], [e for _, e in pairs], indent="    ")
 
     def states_line(self) -> str:
-        """``_s0, _s1 = _source(_full(tau_expr, _shape), eps, p, ...)`` of a composite block (the
-        source's unchecked solver: the inputs were checked here)."""
+        """``_s0, _s1 = source.__wrapped__(_checks.full(tau_expr, shape), eps=eps, p=p, ...)`` of a composite
+        block (the source's undecorated function: the inputs were checked here)."""
         source = self.block.source
-        params = "".join(f", {p.name}" for p in self.module_source_params(source))
+        kw = self.call_keywords(self.module_source_params(source))
         states = ", ".join(f"_s{i}" for i in range(len(self.block.states)))
         states += "," if len(self.block.states) == 1 else ""
-        return f"{states} = _{source}(_full({self.print(self.block.tau_expr)}, _shape), eps{params})"
+        # the parameters are scalars (the source integrates a flow) and the arguments broadcast
+        # together: the states have the shape of the first argument
+        first = self.block.arguments[0][0]
+        tau = f"_checks.full({self.print(self.block.tau_expr)}, {first}.shape)"
+        return f"{states} = {source}.__wrapped__({tau}, {kw})"
 
     def line(self, code: str, indent: str = "    ") -> str:
         """``code`` (an expression line, no string literals) wrapped to 100 columns at ``indent``."""

@@ -12,6 +12,7 @@ out, and methods to print expressions (:meth:`FunctionContext.print`) and share 
 from __future__ import annotations
 
 import functools
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -92,6 +93,13 @@ def make_contexts(mod: ModuleContext) -> list[FunctionContext]:
     return list(contexts.values())
 
 
+def _dunder_all_order(name: str) -> tuple[int, str]:
+    """ruff's RUF022 order of ``__all__``: SCREAMING_CASE, then CamelCase, then the rest."""
+    if name.isupper():
+        return 0, name
+    return (1 if name[0].isupper() else 2), name
+
+
 def render_module(ir: ModuleIR, *, source: str, sha256: str) -> str:
     """Source text of ``generated/NAME.py`` for ``ir``.
 
@@ -111,7 +119,17 @@ def render_module(ir: ModuleIR, *, source: str, sha256: str) -> str:
         stdlib=sorted({m for fc in contexts for m in fc.block.stdlib if m != "warnings"}),
         runtime=sorted({m for fc in contexts for m in fc.block.runtime if m != "checks"}),
         condition_lines=mod.condition_lines(),
+        param_docs=[f"{p.name} = {p.meaning}" + ("" if p.default is None else f" (default {p.default})")
+                    for p in ir.params] or ["none"],
+        defaults="DEFAULTS = {" + ", ".join(f"{p.name!r}: {float(p.default)!r}" for p in ir.params
+                                           if p.default is not None) + "}",
+        exports="__all__ = [" + ", ".join(repr(n) for n in sorted([
+            *(n for fc in contexts for n in fc.block.exported()), "validity_time", "PARAMETERS", "DEFAULTS",
+            "VALIDITY", "VALIDITY_CONDITIONS", "ValidityWarning"], key=_dunder_all_order)) + "]",
+        constant_exports="__all__ += [" + ", ".join(repr(n) for n in sorted((n for n, _ in ir.constants),
+                                                                         key=_dunder_all_order)) + "]",
         constants=[(n, pyliteral(v)) for n, v in ir.constants],
-        wrap=_wrap, sstr=mod.text, doc=docstring_text, version=__version__,
+        wrap=_wrap, para=lambda text: textwrap.wrap(text, width=100, break_long_words=False,
+                                                    break_on_hyphens=False), sstr=mod.text, doc=docstring_text, version=__version__,
     )
     return "\n".join(line.rstrip() for line in text.splitlines()) + "\n"

@@ -1,9 +1,9 @@
 """Input checks shared by every generated evaluator, and the one :class:`ValidityWarning`.
 
 Plain numpy-only Python, shipped verbatim to ``generated/_runtime/checks.py`` by ``perturb regen``.
-A generated module builds one :class:`Module` record (its name, ``PARAMETERS``, ``VALIDITY``, its
-``validity_time`` function and the parameter :class:`Condition` list derived from the spec) and every
-function starts with one call, :meth:`Module.inputs`, which
+A generated module builds one :class:`Module` record (its name, ``PARAMETERS``, ``VALIDITY`` and the
+parameter :class:`Condition` list derived from the spec) and decorates every function with
+:meth:`Module.checked`, so that each call first goes through :meth:`Module.inputs`, which
 
 * refuses unknown keywords and missing required parameters, naming the allowed ones;
 * reads ``eps`` as a real finite scalar in ``(0, EPS_MAX]`` (a ``ValidityWarning`` above ``EPS_MAX``;
@@ -18,6 +18,8 @@ function starts with one call, :meth:`Module.inputs`, which
 
 from __future__ import annotations
 
+import functools
+import inspect
 import warnings
 
 import numpy
@@ -139,17 +141,68 @@ class Condition:
 
 
 class Module:
-    """What the checks need to know about one generated module.
+    """What the checks need to know about one generated module; :meth:`checked` decorates its functions.
 
     ``name``; ``parameters`` (``PARAMETERS``: name -> meaning); ``validity`` (``VALIDITY``, the text of
-    the validity time); ``validity_time`` (the module's unchecked ``_validity_time(eps, *values of
-    validity_params)``); ``conditions``: :class:`Condition` records of the parameter domain.
+    the validity time); ``conditions``: :class:`Condition` records of the parameter domain;
+    ``defaults`` (``DEFAULTS``); ``validity_time`` (``validity_time(eps, **validity_params)``, unchecked;
+    set by :meth:`validity_function`).
     """
 
-    def __init__(self, name: str, parameters: dict, validity: str, validity_time=None,
-                 validity_params: tuple[str, ...] = (), conditions: tuple = ()) -> None:
+    def __init__(self, name: str, parameters: dict, validity: str, conditions: tuple = (), defaults=None,
+                 validity_time=None, validity_params: tuple[str, ...] = ()) -> None:
         self.name, self.parameters, self.validity = name, parameters, validity
         self.validity_time, self.validity_params, self.conditions = validity_time, validity_params, conditions
+        self.defaults = dict(defaults or {})
+
+    def validity_function(self, fn):
+        """The public ``validity_time(*, eps, <params>)`` of ``fn(eps, *params)`` (a lambda whose
+        argument names are ``eps`` and the parameters), checked like every function; registered for
+        the time checks."""
+        code = fn.__code__
+        params = tuple(code.co_varnames[1:code.co_argcount])
+        self.validity_time = lambda eps, **kw: fn(eps, *(kw[n] for n in params))
+        self.validity_params = params
+
+        def validity_time(*, eps, **other):
+            given = {n: other.pop(n, self.defaults.get(n, REQUIRED)) for n in params}
+            eps, values, _, _ = self.inputs("validity_time", eps, given, other)
+            return fn(eps, *values)
+
+        validity_time.__doc__ = f"Time up to which the approximation is claimed: {self.validity}."
+        validity_time.__qualname__ = validity_time.__name__ = "validity_time"
+        return validity_time
+
+    def checked(self, fname: str, *, time: str | None = None, slow: str | None = None, scalar: bool = False,
+                free: tuple[str, ...] = ()):
+        """Decorator of a generated function ``f(<args>, *, eps, <params>, **other)``: every call goes
+        through :meth:`inputs` and ``f`` receives the checked values (positional arguments broadcast
+        together, except those named in ``free``, which are only made real finite arrays).  The
+        undecorated function stays available as ``__wrapped__``."""
+        def wrap(fn):
+            sig = inspect.signature(fn)
+            kinds = inspect.Parameter
+            positional = [n for n, p in sig.parameters.items() if p.kind is kinds.POSITIONAL_OR_KEYWORD]
+            keywords = [n for n, p in sig.parameters.items() if p.kind is kinds.KEYWORD_ONLY and n != "eps"]
+
+            @functools.wraps(fn)
+            def run(*args, **kwargs):
+                try:
+                    bound = sig.bind(*args, **kwargs)
+                except TypeError as exc:
+                    raise TypeError(f"{fname}(): {exc}") from None
+                bound.apply_defaults()
+                v = bound.arguments
+                broadcast = {n: v[n] for n in positional if n not in free}
+                eps, params, arrays, _ = self.inputs(fname, v["eps"], {n: v[n] for n in keywords}, v.get("other", {}),
+                                                     broadcast, time=time, slow=slow, scalar=scalar)
+                checked = dict(zip(broadcast, arrays))
+                call = [checked[n] if n in checked else array(fname, n, v[n]) for n in positional]
+                return fn(*call, eps=eps, **dict(zip(keywords, params)))
+
+            return run
+
+        return wrap
 
     def keywords(self, fname: str, given: dict, other: dict) -> None:
         """Refuse unknown keywords and missing required parameters, naming the allowed ones."""
@@ -203,7 +256,7 @@ class Module:
             return
         if not all(n in values for n in self.validity_params):
             return
-        limit = float(numpy.min(self.validity_time(eps, *(values[n] for n in self.validity_params))))
+        limit = float(numpy.min(self.validity_time(eps=eps, **{n: values[n] for n in self.validity_params})))
         limit *= eps if slow else 1.0
         t_min, t_max = float(numpy.min(t)), float(numpy.max(t))
         if t_min < 0 or t_max > limit * (1 + 1e-9):
