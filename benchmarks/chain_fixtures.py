@@ -19,9 +19,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from test_chain_numeric import SINGULARITY, string_chain  # noqa: E402
+from test_chain_numeric import SINGULARITY, string_chain
 
-from perturb.continuum.chain_numeric import truncated_amplitudes  # noqa: E402
+from perturb.continuum.chain_numeric import truncated_amplitudes
 
 
 def main() -> None:

@@ -43,6 +43,8 @@ problem = StringProblem(
         Parameter(l0, "initial length over the largest length L (order one)"),
     ),
     regime=(
+        (l0 > 1, ("error: l0 > 1: lengths are in units of the largest length L, so l0 = lbar_0/L (of order one) "
+         "cannot exceed 1")),
         (l0 + eps * v * t <= l0 / 10,
          ("error: the retracting cable has become shorter than l0/10 (l(t) = l0 + eps*v*t must stay positive "
          "and of order one); the approximation does not hold there")),

@@ -173,7 +173,7 @@ def generated(sol):
                   derivation=sol.derivation, validity_time=1 / eps, order=1)
     src = render_module(ir, source="derivations/chain_test.py", sha256="0" * 64)
     assert "sympy" not in src and "scipy" not in src
-    import generated   # the generated package: its _runtime holds the evaluators' shared code
+    import generated  # the generated package: its _runtime holds the evaluators' shared code
 
     mod = types.ModuleType("generated.chain_test")
     mod.__package__ = generated.__name__

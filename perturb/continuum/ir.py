@@ -27,7 +27,7 @@ from ..ir.field import ChainNumbers, ModalAmplitudesBlock, ModalFieldBlock, Scal
 from ..log import Derivation
 from .modes import A
 
-__all__ = ["build_ir", "parameter_domain", "undefined_where"]
+__all__ = ["build_ir", "parameter_domain", "resonance_text", "undefined_where"]
 
 
 def parameter_domain(spec) -> tuple[tuple[sp.Basic, str], ...]:
@@ -79,8 +79,18 @@ def undefined_where(expr: sp.Expr) -> tuple[tuple[sp.Basic, str], ...]:
         base = f.base if isinstance(f, sp.Pow) else f
         if base.is_number or not base.free_symbols:
             continue
+        base = base.args[0] if isinstance(base, sp.Abs) else base
         out.append((sp.Eq(base, 0), f"undefined where {base} = 0 (division by zero in {expr})"))
     return tuple(out)
+
+
+def resonance_text(solution, resonances) -> str:
+    """The module's ``RESONANCES`` text, from the derived solution: a chain states the couplings the
+    resonance test found; a diagonal solution says so (the test may find couplings whose first-order
+    coefficients vanish, e.g. the string's tension ordered as B = O(eps^2))."""
+    if isinstance(solution, ClosedForm):
+        return f"the amplitude equations are diagonal: {solution.describe()}"
+    return resonances.describe()
 
 
 def build_ir(spec, d) -> ModuleIR:
@@ -97,10 +107,7 @@ def build_ir(spec, d) -> ModuleIR:
     sol = d.solution.growth if isinstance(d.solution, ClosedForm) else d.solution.chain
     common = {"tau": tau, "k": k, "ak": d.ak, "bk": d.bk, "initial": d.initial}
     domain = parameter_domain(spec)
-    if kind == "chain":
-        resonances = d.resonances.describe()
-    else:   # the resonance test may find couplings whose coefficients vanish: say what was derived
-        resonances = f"the amplitude equations are diagonal: {d.solution.describe()}"
+    resonances = resonance_text(d.solution, d.resonances)
     constants = [("AMPLITUDE_EQUATION", str(d.generic.equation(tau))),
                  ("RESONANCES", resonances)]
     own = (d.initial, sol) if kind == "diagonal" else (d.initial, *ChainNumbers.of(sol).exprs(), sol.weights)

@@ -72,7 +72,8 @@ def fft_sizes(R, rho, order, J, want, max_fft):
     behave like ``n^{p-1}/Gamma(p) (rho/R)^n``: the size ``M`` is the first power of two
     ``>= max(64, 2 (J + want))`` past that hump, ``n log(R/rho) >= max(2 (p - 1), 50)`` for
     ``n = M - J - want``, and where ``rho < 1`` (no a-posteriori check possible) also with
-    ``n^{p-1}/Gamma(p) (rho/R)^n < e^{-39.2}``.  ``2 * max_fft`` where none fits.
+    ``n^{p-1}/Gamma(p) (rho/R)^n < e^{-39.2}``.  ``2 * max_fft`` where none fits, and where
+    ``|R - 1| <= 1e-12`` (the solution then occupies more than 1e12 modes).
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         gap = np.where(np.isfinite(R), np.log(R / rho), np.inf)
@@ -83,7 +84,11 @@ def fft_sizes(R, rho, order, J, want, max_fft):
                 & (n * gap[:, None] >= max(2 * (order - 1), 50.0))
                 & ((rho[:, None] == 1.0) | ((order - 1) * np.log(np.maximum(n, 1.0)) - math.lgamma(order)
                                             - n * gap[:, None] <= -39.2)))
-    return np.where(np.any(fits, axis=1), powers[np.argmax(fits, axis=1)], 2 * powers[-1])
+    sizes = np.where(np.any(fits, axis=1), powers[np.argmax(fits, axis=1)], 2 * powers[-1])
+    # |R - 1| <= 1e-12: the singularity sits on the unit circle to round-off; the coefficients decay
+    # like R^-n, i.e. the solution occupies more than 1e12 modes (a smaller circle would only amplify
+    # round-off by (R/rho)^n): beyond any FFT
+    return np.where(np.abs(R - 1.0) <= 1e-12, 2 * powers[-1], sizes)
 
 
 @dataclass(frozen=True)

@@ -43,9 +43,12 @@ __all__ = ["ChainModes", "DiagonalModes", "StringField", "check_data", "check_mo
 BLOCK_BYTES = 1 << 26
 #: the largest number of modes of a converged chain sum (modes=None)
 MAX_MODES = 32768
-#: the closed mode sum is used where 1 - |C e^{phi tau}/D| exceeds this; its round-off grows like
-#: 1e-16 / (1 - |C/D|), so 1e-9 bounds the error of the Möbius images by about 1e-7
-CLOSED_MARGIN = 1e-9
+#: the closed mode sum is evaluated where 1 - |C e^{phi tau}/D| exceeds this (about 45 ulp), i.e. while
+#: the Möbius images stay inside the unit circle in floating point; for a hyperbolic flow
+#: 1 - |C/D| ~ e^{-2 Re(lambda) tau}, so this is Re(lambda) tau < ~16 (the solution then occupies
+#: ~1e14 modes).  Inside, the absolute error is ~1e-11 of the data (measured against extended
+#: precision); relative to |u|, which decays like 1/<k>, it grows like 1e-16/(1 - |C/D|).
+CLOSED_MARGIN = 1e-14
 
 
 def _fail(fname: str, msg: str) -> None:
@@ -390,11 +393,11 @@ class StringField:
                 i = int(np.nonzero(bad)[0][0])
                 lim = closed_tau_limit(np.broadcast_to(lam, tau.shape)[i] ** 2)
                 _fail(fname, f"at t = {tt[i]:g} (tau = {tau[i]:g}) the exact chain solution is beyond the "
-                      f"floating-point range of its closed mode sum: the Möbius image of the unit circle "
-                      f"reaches it (1 - |C/D| < {CLOSED_MARGIN:g}), which happens once Re(lambda) tau > "
-                      f"{np.log(1 / CLOSED_MARGIN) / 2:.2f}, here tau > {lim:.4g} (t > {lim / eps:.4g}); "
-                      f"the solution then occupies more than ~1e9 modes and no sum can represent it; "
-                      f"evaluate at smaller t")
+                      f"floating-point range of its closed mode sum: the Moebius image of the unit circle "
+                      f"reaches the circle itself (1 - |C/D| < {CLOSED_MARGIN:g}), which happens once "
+                      f"Re(lambda) tau exceeds about {np.log(1 / CLOSED_MARGIN) / 2:.1f}, here for tau > "
+                      f"~{lim:.4g} (t > ~{lim / eps:.4g}); the solution then occupies ~1e14 modes and no "
+                      f"modal sum can represent it either; evaluate at smaller t")
             return mA, mB, mC, mD, grow
 
         def total(A, B, C, D, g, e):
