@@ -96,12 +96,20 @@ def _module_facts(path: Path) -> dict[str, Any]:
     except (OSError, SyntaxError):
         return facts
     for node in tree.body:
-        if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
-            if node.targets[0].id in ("TITLE", "ORDER"):
-                try:
-                    facts[node.targets[0].id] = ast.literal_eval(node.value)
-                except ValueError:
-                    pass
+        if isinstance(node, (ast.Assign, ast.AnnAssign)):
+            target = node.targets[0] if isinstance(node, ast.Assign) and len(node.targets) == 1 else \
+                getattr(node, "target", None)
+            # NAME = value, or NAME1, NAME2 = value1, value2
+            pairs = [(target, node.value)] if isinstance(target, ast.Name) else (
+                list(zip(target.elts, node.value.elts))
+                if isinstance(target, ast.Tuple) and isinstance(node.value, ast.Tuple)
+                and len(target.elts) == len(node.value.elts) else [])
+            for name, value in pairs:
+                if isinstance(name, ast.Name) and name.id in ("TITLE", "ORDER"):
+                    try:
+                        facts[name.id] = ast.literal_eval(value)
+                    except ValueError:
+                        pass
         elif isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
             facts.setdefault("functions", []).append(node.name)
     return facts

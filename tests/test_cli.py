@@ -107,7 +107,9 @@ def test_list_before_and_after_regen(project, capsys):
 def test_regen_with_two_workers(project, capsys):
     assert run(project, "regen", "--jobs", "2") == 0
     assert run(project, "regen", "--check") == 0
-    assert "generated/ is current (7 files, 2 derivations" in capsys.readouterr().out
+    from perturb.codegen.runtime import runtime_files
+
+    assert f"generated/ is current ({7 + len(runtime_files())} files, 2 derivations" in capsys.readouterr().out
 
 
 def test_derive_prints_and_writes_only_with_out(project, tmp_path, capsys):
@@ -393,3 +395,10 @@ def test_check_record_refuses_when_the_spec_changes_during_the_check(project, tm
     assert run(project, "check", "harmonic", "--record", "--out", str(tmp_path / "f")) == 1
     assert "derivations/harmonic.py changed while it was being checked: no record stored" in capsys.readouterr().err
     assert verify.load_record("harmonic", project) is None
+
+
+@pytest.mark.parametrize("source", ["TITLE = 't'\nORDER = 2\n", "NAME, TITLE, ORDER = 'n', 't', 2\n",
+                                    "ORDER: int = 2\nTITLE: str = 't'\n"])
+def test_module_facts_read_every_layout_of_the_constants(tmp_path, source):
+    (tmp_path / "m.py").write_text(source + "def x(t):\n    return t\n")
+    assert cli._module_facts(tmp_path / "m.py") == {"TITLE": "t", "ORDER": 2, "functions": ["x"]}

@@ -13,8 +13,10 @@ from codegen_fixtures import make_project, real_build, snapshot
 from perturb import registry
 from perturb.cli import main
 from perturb.codegen import render_init
+from perturb.codegen.runtime import runtime_files
 
 ROOT = Path(__file__).resolve().parent.parent
+RUNTIME = sorted(runtime_files())      # generated/_runtime/*.py, shipped with every regen
 
 
 def run_cli(args, cwd, seed="0"):
@@ -41,8 +43,8 @@ def test_fixture_regen_is_byte_identical_across_hash_seeds(tmp_path):
     rb = run_cli(["regen"], b, seed="4242")
     assert ra.returncode == 0 and rb.returncode == 0, ra.stderr + rb.stderr
     sa, sb = snapshot(a / "generated"), snapshot(b / "generated")
-    assert sorted(sa) == ["__init__.py", "harmonic.py", "harmonic.tex", "harmonic_body.tex",
-                          "logistic.py", "logistic.tex", "logistic_body.tex"]
+    assert sorted(sa) == sorted(["__init__.py", "harmonic.py", "harmonic.tex", "harmonic_body.tex",
+                                 "logistic.py", "logistic.tex", "logistic_body.tex", *RUNTIME])
     assert sa == sb
     for data in sa.values():
         text = data.decode()
@@ -94,8 +96,8 @@ def test_regen_removes_files_of_removed_derivations(tmp_path):
     assert main(["--root", str(root), "regen", "--jobs", "1"]) == 0
     (root / "derivations" / "logistic.py").unlink()
     assert main(["--root", str(root), "regen", "--jobs", "1"]) == 0
-    assert sorted(snapshot(root / "generated")) == ["__init__.py", "harmonic.py", "harmonic.tex",
-                                                    "harmonic_body.tex"]
+    assert sorted(snapshot(root / "generated")) == sorted(["__init__.py", "harmonic.py", "harmonic.tex",
+                                                           "harmonic_body.tex", *RUNTIME])
     assert "logistic" not in (root / "generated" / "__init__.py").read_text()
 
 
