@@ -134,7 +134,8 @@ class AppendixLatexPrinter(LatexPrinter):
             terms = sorted(expr.args, key=self.term_key)
             numbers = [a for a in terms if a.is_number]
             if numbers and all(a.is_number or (a.as_coeff_Mul()[1].is_Symbol and a.is_integer)
-                               for a in terms):
+                               for a in terms) and not any(
+                                   a.could_extract_minus_sign() for a in terms if not a.is_number):
                 # an index: k + 1, n - 2 (the constant last)
                 return [a for a in terms if not a.is_number] + numbers
             return terms
@@ -166,9 +167,12 @@ class AppendixLatexPrinter(LatexPrinter):
 
     def _print_Derivative(self, expr: sp.Derivative) -> str:
         f = expr.expr
-        if not isinstance(f, AppliedUndef):
+        if isinstance(f, sp.Symbol):
+            d = "d"
+        elif not isinstance(f, AppliedUndef):
             return super()._print_Derivative(expr)
-        d = r"\partial" if len(f.args) - (1 if len(f.args) > 1 and f.args[0].is_integer else 0) > 1 else "d"
+        else:
+            d = r"\partial" if len(f.args) - (1 if len(f.args) > 1 and f.args[0].is_integer else 0) > 1 else "d"
         saved, self._full_args = self._full_args, False
         try:
             head = self._print(f)

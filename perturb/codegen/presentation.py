@@ -45,9 +45,10 @@ MAX_OPS = 400
 MAX_FACTOR_TERMS = 24
 #: a coefficient printed wider than this (units of :func:`~.latex_printing.visual_len`) is named
 NAME_WIDTH = 16.0
-#: fixed rational points at which every rewrite is checked (deterministic)
-_PROBES = (sp.Rational(3, 7), sp.Rational(5, 11), sp.Rational(2, 13), sp.Rational(7, 5), sp.Rational(4, 9),
-           sp.Rational(6, 17), sp.Rational(9, 19), sp.Rational(8, 23), sp.Rational(10, 29), sp.Rational(12, 31))
+#: fixed points (30-digit floats: exact rationals can make SymPy's arithmetic slow) at which every
+#: rewrite is checked (deterministic)
+_PROBES = tuple(sp.Float(x, 30) for x in ("0.4285714", "0.4545454", "0.1538461", "1.4", "0.4444444",
+                                           "0.3529411", "0.4736842", "0.3478260", "0.3448275", "0.3870967"))
 
 
 class PresentationError(PerturbError):
@@ -59,17 +60,24 @@ def _ops(expr: sp.Basic) -> int:
 
 
 def _same(a: sp.Expr, b: sp.Expr) -> bool:
-    """``a == b`` at two sets of fixed rational points (complex-valued expressions allowed)."""
+    """``a == b`` at two sets of fixed rational points (complex-valued expressions allowed; unknown
+    functions and their derivatives are treated as independent symbols)."""
+    opaque = sorted((a.atoms(sp.Derivative) | b.atoms(sp.Derivative)), key=sp.default_sort_key)
+    rep = {d: sp.Dummy(f"d{i}") for i, d in enumerate(opaque)}
+    a, b = a.xreplace(rep), b.xreplace(rep)
+    funcs = sorted({f for e in (a, b) for f in e.atoms(AppliedUndef)}, key=sp.default_sort_key)
+    rep = {f: sp.Dummy(f"f{i}") for i, f in enumerate(funcs)}
+    a, b = a.xreplace(rep), b.xreplace(rep)
     syms = sorted(a.free_symbols | b.free_symbols, key=sp.default_sort_key)
     for shift in (0, 3):
         point = {s: _PROBES[(i + shift) % len(_PROBES)] for i, s in enumerate(syms)}
         try:
-            va, vb = complex(a.xreplace(point).evalf(30)), complex(b.xreplace(point).evalf(30))
+            va, vb = complex(a.xreplace(point).evalf(20)), complex(b.xreplace(point).evalf(20))
         except (TypeError, ValueError, ZeroDivisionError):
             return False
         if not (math.isfinite(abs(va)) and math.isfinite(abs(vb))):
             return False
-        if abs(va - vb) > 1e-12 * max(1.0, abs(va)):
+        if abs(va - vb) > 1e-10 * max(1.0, abs(va)):
             return False
     return True
 
@@ -260,7 +268,8 @@ class _Names:
 
     used: set[str] = field(default_factory=set)
     frequencies: dict[sp.Expr, sp.Symbol] = field(default_factory=dict)
-    letters: dict[sp.Basic, str] = field(default_factory=dict)
+    letters: dict[tuple, str] = field(default_factory=dict)
+    entries: dict[sp.Expr, sp.Expr] = field(default_factory=dict)
 
     def fresh(self, candidates: Iterable[str]) -> sp.Symbol:
         for c in candidates:
@@ -323,7 +332,7 @@ def collect_derivatives(expr: sp.Expr, eps: sp.Symbol | None, order: int, names:
             c = _taylor(c, eps, order)
         c = sp.collect(sp.expand(c), eps, func=sp.factor_terms) if eps is not None else sp.factor_terms(c)
         if name_coefficients and single and visual_len(printer.doprint(c)) > NAME_WIDTH:
-            sym = _coefficient_name(key, names)
+            sym = _coefficient_name(key, names, eps is not None)
             where.append(sp.Eq(sym, c, evaluate=False))
             c = sym
         terms.append(sp.Mul(c, key, evaluate=False) if c != 1 else key)
@@ -332,18 +341,28 @@ def collect_derivatives(expr: sp.Expr, eps: sp.Symbol | None, order: int, names:
     return sp.Add(*terms, evaluate=False)
 
 
-def _coefficient_name(key: sp.Basic, names: _Names) -> sp.Symbol:
+def _coefficient_name(key: sp.Basic, names: _Names, truncated: bool) -> sp.Symbol:
+    """``c_{ij}``: i, j the orders of the derivative in the function's arguments; ``C_{ij}`` for an
+    equation shown exactly (no eps), accents for the next function; never a name used before."""
     f = key.expr if isinstance(key, sp.Derivative) else key
-    head = f.func
-    if head not in names.letters:
-        names.letters[head] = [r"c", r"\tilde{c}", r"\hat{c}", r"\bar{c}"][min(len(names.letters), 3)]
     counts = [0] * len(f.args)
     if isinstance(key, sp.Derivative):
         for v, n in key.variable_count:
             if v in f.args:
                 counts[list(f.args).index(v)] += int(n)
-    letter = names.letters[head]
-    sym = sp.Symbol(f"{letter}_{{{''.join(map(str, counts))}}}")
+    index = "".join(map(str, counts))
+    slot = (f.func, truncated)
+    letters = ([r"c", r"\tilde{c}", r"\hat{c}", r"\bar{c}", r"\check{c}"] if truncated else
+               [r"C", r"\tilde{C}", r"\hat{C}", r"\bar{C}", r"\check{C}"])
+    if slot not in names.letters:
+        taken = set(names.letters.values())
+        names.letters[slot] = next((x for x in letters if x not in taken), letters[-1])
+    sym = sp.Symbol(f"{names.letters[slot]}_{{{index}}}")
+    if sym.name in names.used:
+        taken = set(names.letters.values())
+        names.letters[slot] = next((x for x in letters if x not in taken and f"{x}_{{{index}}}" not in names.used),
+                                   letters[-1])
+        sym = sp.Symbol(f"{names.letters[slot]}_{{{index}}}")
     names.used.add(sym.name)
     return sym
 
@@ -402,10 +421,83 @@ def present(steps: Iterable[Step], *, eps: sp.Symbol | None, order: int, line_wi
     return out
 
 
+def _known(expr: sp.Basic, names: _Names) -> sp.Basic:
+    """Named phases (``sin(Omega t)``) and matrix entries (``M_{12}``) substituted where they occur."""
+    if names.frequencies and isinstance(expr, sp.Basic):
+        rep = {}
+        for f in sorted(expr.atoms(sp.sin, sp.cos), key=sp.default_sort_key):
+            for freq, sym in names.frequencies.items():
+                q = sp.cancel(f.args[0] / freq)
+                if q.is_Symbol:                      # sin(t (pi + eps delta)) -> sin(Omega t)
+                    rep[f] = f.func(sym * q)
+        expr = expr.xreplace(rep) if rep else expr
+    if names.entries and isinstance(expr, sp.Basic):
+        expr = expr.xreplace(names.entries)
+    return expr
+
+
+def _trig_shape(expr: sp.Expr, eps, width: float) -> sp.Expr:
+    """A wide sum of sines and cosines: arguments factored (``pi xi + pi k xi`` -> ``pi xi (k + 1)``),
+    terms collected by sine and cosine with factored coefficients; kept only when it prints narrower."""
+    if not isinstance(expr, sp.Expr) or not expr.has(sp.sin, sp.cos) or _ops(expr) > MAX_OPS:
+        return expr
+    if not _wide(expr, eps, width):
+        return expr
+    trig = {f: f.func(sp.factor_terms(f.args[0])) for f in expr.atoms(sp.sin, sp.cos)}
+    work = expr.xreplace(trig)
+
+    def shape_sum(add: sp.Expr) -> sp.Expr:
+        atoms = sorted(add.atoms(sp.sin, sp.cos), key=sp.default_sort_key)
+        if not atoms or len(add.args) > 3 * MAX_FACTOR_TERMS:
+            return add
+        return sp.collect(sp.expand(add, deep=False), atoms, func=lambda c: _factor_if_product(sp.expand(c))
+                          if len(sp.Add.make_args(sp.expand(c))) <= MAX_FACTOR_TERMS else c)
+
+    if work.is_Add:
+        work = shape_sum(work)
+    elif work.is_Mul:
+        work = sp.Mul(*[shape_sum(f) if f.is_Add else f for f in work.args])
+    from .latex_printing import AppendixLatexPrinter, visual_len
+
+    p = AppendixLatexPrinter(eps=eps)
+    if visual_len(p.doprint(work)) < visual_len(p.doprint(expr)):
+        return _accept(expr, work)
+    return expr
+
+
+def _matrix(eq: sp.Eq, names: _Names, where: list) -> sp.Eq:
+    """``M = [[...]]`` with wide entries: the entries named ``M_{ij}`` and defined below; later
+    equations show the names."""
+    from .latex_printing import AppendixLatexPrinter, visual_len
+
+    lhs, rhs = eq.lhs, eq.rhs
+    if not isinstance(lhs, sp.Symbol) or not isinstance(rhs, sp.MatrixBase):
+        return eq
+    p = AppendixLatexPrinter()
+    if not any(visual_len(p.doprint(e)) > NAME_WIDTH / 2 and e.is_Add for e in rhs):
+        return eq
+    out = rhs.as_mutable()
+    for i in range(rhs.rows):
+        for j in range(rhs.cols):
+            e = rhs[i, j]
+            if e.is_number or e.is_Symbol:
+                continue
+            sym = sp.Symbol(f"{lhs.name}_{{{i + 1}{j + 1}}}")
+            names.used.add(sym.name)
+            names.entries[e] = sym
+            names.entries[sp.expand(-e)] = -sym
+            where.append(sp.Eq(sym, e, evaluate=False))
+            out[i, j] = sym
+    return sp.Eq(lhs, sp.ImmutableMatrix(out), evaluate=False)
+
+
 def _equation(eq, eps, order, names, where, defined, line_width):
     if isinstance(eq, str) or not isinstance(eq, sp.Basic):
         return eq
     if isinstance(eq, sp.Eq):
+        if isinstance(eq.rhs, sp.MatrixBase) and isinstance(eq.lhs, sp.Symbol):
+            return _matrix(eq, names, where)
+        eq = sp.Eq(_known(eq.lhs, names), _known(eq.rhs, names), evaluate=False)
         lhs, rhs = eq.lhs, eq.rhs
         if isinstance(rhs, sp.MatrixBase) or isinstance(lhs, sp.MatrixBase):
             return eq
@@ -413,7 +505,7 @@ def _equation(eq, eps, order, names, where, defined, line_width):
         if rhs == 0 and lhs.has(sp.Derivative) and _wide(lhs, eps, 1.6 * line_width):
             shown = _differential(lhs, eps, order, names, where)
             return sp.Eq(lhs, rhs, evaluate=False) if shown is None else shown
-        rhs = closed_form(rhs)
+        rhs = _trig_shape(closed_form(rhs), eps, line_width)
         return sp.Eq(lhs, rhs, evaluate=False)
     if isinstance(eq, sp.Expr) and eq.has(sp.Derivative) and _wide(eq, eps, 1.6 * line_width):
         shown = _differential(eq, eps, order, names, where)
