@@ -546,10 +546,12 @@ def parser() -> argparse.ArgumentParser:
         description="Derive multiple-timescales approximations from derivations/NAME.py specs, generate "
                     "numpy evaluators (generated/NAME.py) and LaTeX appendices (generated/NAME.tex), and "
                     "verify them against numerical solves of the full problems.",
-        epilog="exit codes: 0 ok; 1 stale generated/, failed check or missing tool; 2 bad spec or usage; "
-               "3 internal error (rerun with --traceback)")
+        epilog="exit codes: 0 ok; 1 stale generated/ (or a stray temporary file), failed check or missing "
+               "tool; 2 bad spec or usage; 3 internal error (rerun with --traceback). A stale verification "
+               "record is reported by regen --check but does not change its exit code.")
     p.add_argument("--version", action="version", version=f"perturb {__version__}")
-    p.add_argument("--root", help="project root (default: nearest ancestor of cwd with derivations/)")
+    p.add_argument("--root", help="project root (default: the nearest ancestor of the working directory "
+                                  "with derivations/; outside a project every command refuses)")
     p.add_argument("--traceback", action="store_true", help="show full tracebacks of internal errors")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
