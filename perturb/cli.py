@@ -574,7 +574,10 @@ def parser() -> argparse.ArgumentParser:
                                    "and write them atomically into generated/ (nothing is written if any "
                                    "derivation fails; a full regen removes files of removed derivations). "
                                    "With --check, write nothing and exit 1 naming each stale, missing or "
-                                   "extra file.")
+                                   "extra file, or stray temporary file of an interrupted run (the next regen "
+                                   "removes those); verification records whose spec hash or order is stale "
+                                   "are reported without changing the exit code. Every spec is loaded before "
+                                   "any is derived; each result is printed as it completes.")
     s.add_argument("names", nargs="*", metavar="NAME")
     s.add_argument("--check", action="store_true", help="only check that generated/ is current")
     s.add_argument("--jobs", type=int, default=2, help="worker processes for deriving (default 2)")
