@@ -492,6 +492,8 @@ def cmd_sweep(args: argparse.Namespace, root: Path) -> int:
 
     grid = sweep_mod.parse_grids(args.grid)
     check_eps_values([args.eps], sweep=False)
+    if args.workers < 1:  # a LocalCluster without workers would wait for ever
+        raise _usage(f"workers must be >= 1, got {args.workers}", "--workers", "e.g. --workers 2")
     problem = registry.load(args.name, root)     # a bad spec fails here, before any cluster starts
     status = generated_status(root, args.name)
     if status != "current":                      # the workers import it: a stale one would be mapped

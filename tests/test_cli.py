@@ -344,6 +344,7 @@ def test_sweep_bad_grid_exits_2(project, capsys):
     (["--grid", "a=0:1:3", "--eps", "-0.01"],
      "--eps: eps must be finite and > 0, got -0.01 -> the small parameter, e.g. --eps 0.01"),
     (["--grid", "a=0:1:3", "--eps", "nan"], "--eps: eps must be finite and > 0, got nan -> the small parameter, e.g. --eps 0.01"),
+    (["--grid", "a=0:1:3", "--eps", "0.01", "--workers", "0"], "--workers: workers must be >= 1, got 0 -> e.g. --workers 2"),
 ])
 def test_sweep_bad_arguments_exit_2_with_one_line(project, tmp_path, capsys, args, message):
     assert run(project, "regen", "--jobs", "1") == 0
