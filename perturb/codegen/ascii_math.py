@@ -114,8 +114,17 @@ def _strong(toks: list[tuple[str, str]]) -> bool:
             or any(k == "open" for k, _ in toks) and any(k == "word" for k, _ in toks))
 
 
-def to_tex(text: str, escape=lambda s: s) -> str:
-    """``text`` with its ASCII mathematics typeset as ``$...$`` (the rest passed through ``escape``)."""
+def _strict(toks: list[tuple[str, str]]) -> bool:
+    """A run that is surely mathematics in running prose: an operator between two items, or an
+    identifier with a subscript, digit or prime (a lone letter stays text)."""
+    items = sum(1 for k, _ in toks if k in ("word", "num"))
+    return (items >= 2 and any(k == "op" for k, _ in toks)) or any(
+        k == "word" and ("_" in v or "'" in v or re.fullmatch(r"[A-Za-z]\d+", v)) for k, v in toks)
+
+
+def to_tex(text: str, escape=lambda s: s, strict: bool = False) -> str:
+    """``text`` with its ASCII mathematics typeset as ``$...$`` (the rest passed through ``escape``);
+    ``strict`` (for running prose) typesets only runs :func:`_strict` accepts."""
     toks = _tokens(text)
     out: list[str] = []
     i = 0
@@ -133,7 +142,7 @@ def to_tex(text: str, escape=lambda s: s) -> str:
             while run and (run[-1][0] in ("space", "comma") or run[-1][1] in ("-", "+", "=", "*", "/")):
                 run.pop()
                 span_end -= 1
-            if run and _strong(run) and not (len(run) == 1 and run[0][0] == "num"):
+            if run and (_strict(run) if strict else _strong(run)) and not (len(run) == 1 and run[0][0] == "num"):
                 flush()
                 out.append("$" + _math(run) + "$")
                 i = span_end
