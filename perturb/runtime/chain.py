@@ -12,7 +12,7 @@ The engine (:mod:`perturb.continuum.chain`) solves ``dA_k/dtau = p A_{k+1} + q A
 verbatim to the generated package (``generated/_runtime/``): a generated evaluator prints the numbers
 ``N, lam^2, kappa, nu, phi, s`` of its chain and calls :class:`Chain`.
 
-* :func:`exp_flow` — ``exp(tau N)`` for arrays of ``tau``, free of 0/0 at ``lam = 0``;
+* :func:`exp_flow` (from :mod:`.spectral`) — ``exp(tau N)`` for arrays of ``tau``, free of 0/0 at ``lam = 0``;
 * :meth:`Chain.columns` — the Taylor coefficients of ``F`` by FFT on a circle inside the disc of
   convergence, sized by the order of the singularity of ``F`` and checked a posteriori;
 * :meth:`Chain.table` / :class:`TauTable` — ``A_k(tau)`` at many ``tau``: Chebyshev interpolation in
@@ -26,43 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .spectral import barycentric, exp_flow
+
 __all__ = ["Chain", "TauTable", "amplitudes", "barycentric", "exp_flow", "fft_sizes"]
 
 #: rows x FFT points per block of FFTs (cache-sized)
 FFT_BLOCK = 1 << 16
 #: distinct tau above which ``A_k(tau)`` is interpolated in tau (4 x the first Chebyshev grid)
 INTERPOLATE_ABOVE = 4 * 17
-
-
-def exp_flow(lam, n, tau):
-    """``[[A, B], [C, D]] = exp(tau N) = cosh(lam tau) I + sinh(lam tau)/lam N`` for a traceless 2x2 ``N``.
-
-    ``n = (n11, n12, n21, n22)`` (scalars or arrays broadcasting with ``tau``), ``lam = sqrt(-det N)``
-    (complex), ``tau`` real.  ``sinh(lam tau)/lam`` is replaced by ``tau`` where ``|lam tau| < 1e-8``
-    (no 0/0 at ``lam = 0``, the parabolic flow ``I + tau N``).  Returns the four entries as complex arrays
-    of the broadcast shape.
-    """
-    lam = np.asarray(lam, dtype=complex)
-    tau = np.asarray(tau, dtype=float)
-    lt = lam * tau
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        S = np.where(np.abs(lt) < 1e-8, tau + 0j, np.sinh(lt) / np.where(lam == 0, 1, lam))
-        ch = np.cosh(lt)
-    mA, mB = ch + S * n[0], S * n[1] + 0 * lt
-    mC, mD = S * n[2] + 0 * lt, ch + S * n[3]
-    return mA, mB, mC, mD
-
-
-def barycentric(s, x, w):
-    """Matrix ``W`` (``len(s) x len(x)``) with ``values @ W.T`` the barycentric interpolant (second kind,
-    weights ``w``) of ``values`` given at the nodes ``x``, evaluated at ``s``; exact at the nodes."""
-    d = np.asarray(s)[:, None] - x[None, :]
-    hit = d == 0
-    W = w / np.where(hit, 1.0, d)
-    rows = np.any(hit, axis=1)
-    W[rows] = hit[rows]
-    W /= np.sum(W, axis=1, keepdims=True)
-    return W
 
 
 def fft_sizes(R, rho, order, J, want, max_fft):
