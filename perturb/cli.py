@@ -240,7 +240,8 @@ def cmd_derive(args: argparse.Namespace, root: Path) -> int:
         if args.out:
             from .codegen.writer import render, write
 
-            files = render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root))
+            files = render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root),
+                           root=root)
             write(Path(args.out), files, prune=False)
             print(f"  wrote {', '.join(sorted(files))} to {args.out}")
     return EXIT_OK

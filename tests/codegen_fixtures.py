@@ -189,7 +189,8 @@ root, out = Path(sys.argv[1]), Path(sys.argv[2])
 
 def one(name):   # exactly what `perturb regen` does for one derivation, keeping the IR
     ir = registry.derive(name, root)
-    return name, ir, render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root))
+    return name, ir, render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root),
+                            root=root)
 
 names = registry.names(root)
 with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pool:

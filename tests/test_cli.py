@@ -403,3 +403,16 @@ def test_check_record_refuses_when_the_spec_changes_during_the_check(project, tm
 def test_module_facts_read_every_layout_of_the_constants(tmp_path, source):
     (tmp_path / "m.py").write_text(source + "def x(t):\n    return t\n")
     assert cli._module_facts(tmp_path / "m.py") == {"TITLE": "t", "ORDER": 2, "functions": ["x"]}
+
+
+def test_the_appendix_reads_the_record_of_the_project_given_by_root(project, tmp_path, monkeypatch, capsys):
+    assert run(project, "regen", "--jobs", "1") == 0
+    assert run(project, "check", "harmonic", "--record", "--out", str(tmp_path / "f")) == 0
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)                  # not inside the project: only --root names it
+    assert run(project, "regen", "--jobs", "2") == 0
+    body = (project / "generated" / "harmonic_body.tex").read_text()
+    assert "No current verification record" not in body and "perturb check harmonic --record" in body
+    assert "No current verification record" in (project / "generated" / "logistic_body.tex").read_text()
+    assert run(project, "regen", "--check") == 0

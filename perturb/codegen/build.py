@@ -63,7 +63,7 @@ def build_one(root: Path, name: str, order: int | None = None) -> Built:
     """Derive ``name`` and render its files."""
     start = time.perf_counter()
     ir = registry.derive(name, root, order)
-    files = render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root))
+    files = render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root), root=root)
     return Built(name, files, time.perf_counter() - start, ir.title, ir.order, tuple(b.name for b in ir.blocks))
 
 

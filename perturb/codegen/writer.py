@@ -27,10 +27,11 @@ from .python import render_module
 MANAGED_SUFFIXES = (".py", ".tex")
 
 
-def render(ir: ModuleIR, *, source: str, sha256: str) -> dict[str, bytes]:
-    """The three files of one derivation, as bytes (UTF-8, ``\\n`` line ends)."""
+def render(ir: ModuleIR, *, source: str, sha256: str, root: Path | None = None) -> dict[str, bytes]:
+    """The three files of one derivation, as bytes (UTF-8, ``\\n`` line ends); the appendix reads the
+    verification record from ``root/generated`` (``root``: the project, default the working directory's)."""
     py = render_module(ir, source=source, sha256=sha256)
-    tex, body = render_appendix(ir, source=source, sha256=sha256)
+    tex, body = render_appendix(ir, source=source, sha256=sha256, root=root)
     return {f"{ir.name}.py": py.encode(), f"{ir.name}.tex": tex.encode(), f"{ir.name}_body.tex": body.encode()}
 
 
