@@ -54,7 +54,7 @@ def _num(x: float, digits: int = 3) -> str:
 
 
 #: size of the error plot (picture environment, unit 1 mm)
-PLOT_W, PLOT_H = 66.0, 42.0
+PLOT_W, PLOT_H = 66.0, 36.0
 
 
 def error_plot(eps: tuple[float, ...], errors: tuple[float, ...], slope: float, intercept: float,
@@ -124,11 +124,10 @@ def verification(name: str, order: int, sha256: str, root: Path | None) -> dict:
     expected = f"{record.expected:g}"
     tmax = "1" if record.tmax in (None, 1.0) else f"{record.tmax:g}"
     verdict = ("within" if record.ok else "outside") + f" the accepted band $[{record.band[0]:g}, {record.band[1]:g}]$"
-    text = (f"The approximation was compared with a numerical solution of the full problem (each reference "
-            f"converged: its change under refinement is far below the error) on $0 \\le t \\le {tmax}/\\varepsilon$ "
-            f"for each $\\varepsilon$ below ({command}, record stored with this spec's hash).  The maximum error "
-            f"scales as $\\varepsilon^{{{record.slope:.3f}}}$ (least-squares slope of $\\log$ error against "
-            f"$\\log\\varepsilon$), against $\\varepsilon^{{{expected}}}$ expected at order {record.order}: {verdict}.")
+    text = (f"Maximum error on $0 \\le t \\le {tmax}/\\varepsilon$ against a converged numerical solution of the "
+            f"full problem ({command}, stored with this spec's hash): it scales as "
+            f"$\\varepsilon^{{{record.slope:.3f}}}$ (least-squares slope), against $\\varepsilon^{{{expected}}}$ "
+            f"expected at order {record.order}, {verdict}.")
     if not record.ok:
         text += "  The check failed: " + escape("; ".join(record.failures)) + "."
     plot = error_plot(record.eps, record.errors, record.slope, record.intercept, record.expected)
@@ -299,10 +298,28 @@ def escape_tag(tag: str) -> str:
     return escape(tag)
 
 
+#: equations narrower than this fraction of the line are set two to a row
+PAIR_FRACTION = 0.42
+
+
+def _paired(displays: list[Display]) -> list[Display]:
+    """Three or more consecutive short one-row, untagged equations (``lhs &= rhs``) set two to a row
+    (``lhs &= rhs & lhs &= rhs``): an ordering or a list of conditions does not take a line each."""
+    short = [len(d.rows) == 1 and not d.tag and d.rows[0].count("&") == 1 and not d.rows[0].startswith("&")
+             and visual_len(d.rows[0]) <= PAIR_FRACTION * LINE_WIDTH for d in displays]
+    if len(displays) < 3 or not all(short):
+        return displays
+    out = []
+    for i in range(0, len(displays), 2):
+        pair = displays[i:i + 2]
+        out.append(Display([r" & \qquad ".join(d.rows[0] for d in pair)]))
+    return out
+
+
 def _align(displays: list[Display]) -> str:
     """One ``align*``; a little extra space between equations, none within a broken one."""
     parts = []
-    for d in displays:
+    for d in _paired(displays):
         rows = [d.rows[0] + (f" \\tag{{{d.tag}}}" if d.tag else "")] + d.rows[1:]
         parts.append(" \\\\\n".join(rows))
     return "\\begin{align*}\n" + " \\\\[4pt]\n".join(parts) + "\n\\end{align*}"

@@ -7,7 +7,8 @@ Customised through ``_print_<Class>`` methods, never by editing printed strings:
   complex-conjugate marker ``cc`` last -- ``x'' + x + \\varepsilon x^3``, not SymPy's ``\\varepsilon x^3 + x + x''``;
 * unknown functions without their argument lists (``x_0``, ``w_0``, ``A_{k+1}``: an integer first
   argument becomes a subscript), except where an equation defines the function (its left-hand side,
-  :meth:`AppendixLatexPrinter.definition`) or an argument is not a bare symbol (``A_k(0)``);
+  :meth:`AppendixLatexPrinter.definition`; not for the terms ``x_n(T_0, T_1, ...)`` of a multiple-scales
+  expansion, whose time scales the text states once) or an argument is not a bare symbol (``A_k(0)``);
   derivatives as ``\\frac{\\partial^2 w_0}{\\partial T_0^2}``;
 * ``exp(-x)`` stays a factor ``e^{-x}`` (never ``1/e^{x}``); ``Re``/``Im`` upright;
 * :meth:`AppendixLatexPrinter.lines` breaks long sums over several lines of an ``align``.
@@ -161,7 +162,8 @@ class AppendixLatexPrinter(LatexPrinter):
             args = args[1:]
         if exp is not None:
             name = f"{name}^{{{exp}}}"
-        if self._full_args or not all(isinstance(a, sp.Symbol) for a in args):
+        timescales = all(re.fullmatch(r"T_\{?\d+\}?", getattr(a, "name", "")) for a in args)
+        if (self._full_args and not timescales) or not all(isinstance(a, sp.Symbol) for a in args):
             return name + r"\left(" + ", ".join(self._print(a) for a in args) + r"\right)"
         return name
 

@@ -10,7 +10,7 @@ accepted); only its shape is chosen for a reader:
   ``a0/sqrt(-a0^2(-1 + e^{-tau})/4 + e^{-tau})`` becomes ``2 a0/sqrt(a0^2 + (4 - a0^2) e^{-tau})``);
   ``log(c/q)`` with a constant ``c`` as ``-log(q/c)``; the constant terms of a sum merged with the
   rational terms' values at ``s = 0`` (``f = f(0) + (f - f(0))``), so the initial value stands alone.
-* **Linear differential equations** too wide for two lines (:func:`collect_derivatives`): terms
+* **Linear differential equations** wider than a line (:func:`collect_derivatives`): terms
   collected by derivative, each coefficient expanded in the small parameter only to the order of the
   derivation (``= O(eps^{N+1})``) with every eps-dependent harmonic phase kept whole and named
   (``sin(t(pi + eps delta))`` -> ``sin(Omega t)``, ``Omega = pi + eps delta``), and coefficients wider than
@@ -390,16 +390,15 @@ def _wide(expr: sp.Basic, eps: sp.Symbol | None, width: float) -> bool:
 def present(steps: Iterable[Step], *, eps: sp.Symbol | None, order: int, line_width: float) -> list[Step]:
     """The display version of ``steps`` (see the module docstring)."""
     names = _Names()
-    for step in steps:
-        for eq in step.equations:
-            if isinstance(eq, sp.Basic):
-                names.used |= {s.name for s in eq.free_symbols}
     steps = list(steps)
     defined: dict = {}
     out = []
     for step in steps:
         eqs, labels = [], []
         step_labels = list(step.labels) + [""] * (len(step.equations) - len(step.labels))
+        # names shown so far (a later step may refer to a name defined here: the fixed-domain step's
+        # c_ij are the coefficients named in the scaled equation)
+        names.used |= {x.name for eq in step.equations if isinstance(eq, sp.Basic) for x in eq.free_symbols}
         for eq, label in zip(step.equations, step_labels):
             if isinstance(eq, BooleanAtom) or eq is True or eq is False:
                 raise PresentationError(
@@ -502,12 +501,12 @@ def _equation(eq, eps, order, names, where, defined, line_width):
         if isinstance(rhs, sp.MatrixBase) or isinstance(lhs, sp.MatrixBase):
             return eq
         rhs = _nested_piecewise(rhs, names, where, defined) if rhs.has(sp.Piecewise) else rhs
-        if rhs == 0 and lhs.has(sp.Derivative) and _wide(lhs, eps, 1.6 * line_width):
+        if rhs == 0 and lhs.has(sp.Derivative) and _wide(lhs, eps, line_width):
             shown = _differential(lhs, eps, order, names, where)
             return sp.Eq(lhs, rhs, evaluate=False) if shown is None else shown
         rhs = _trig_shape(closed_form(rhs), eps, line_width)
         return sp.Eq(lhs, rhs, evaluate=False)
-    if isinstance(eq, sp.Expr) and eq.has(sp.Derivative) and _wide(eq, eps, 1.6 * line_width):
+    if isinstance(eq, sp.Expr) and eq.has(sp.Derivative) and _wide(eq, eps, line_width):
         shown = _differential(eq, eps, order, names, where)
         return eq if shown is None else shown
     return eq
