@@ -288,6 +288,10 @@ def test_check_record_is_stored_and_stale_records_are_reported(project, tmp_path
     text = (project / "generated" / "harmonic_verification.json").read_bytes()
     assert run(project, "check", "harmonic", "--record", "--out", str(tmp_path / "f")) == 0
     assert (project / "generated" / "harmonic_verification.json").read_bytes() == text   # rerun: same bytes
+    capsys.readouterr()
+    assert run(project, "regen", "--check") == 1          # the appendix does not show the new record yet
+    assert "stale: generated/harmonic_body.tex" in capsys.readouterr().out
+    assert run(project, "regen", "--jobs", "1") == 0
     assert run(project, "regen", "--check") == 0
     assert "stale record" not in capsys.readouterr().out
     assert run(project, "list") == 0
