@@ -18,6 +18,9 @@ solution occupies ~2000 modes at τ = 1, so 64 modes truncate it); mode-1 data (
 Prints times, ratios (goals: evaluator >= 1000x faster than the solve, >= 10x faster than lambdify)
 and the agreement (approximation error max|u_gen − u_ref|; max|u_gen − u_lambdify| must be round-off).
 
+Each evaluator line also times the wave-1 module (``git show 4fa5713:generated/NAME.py``, the evaluators
+before the runtime moved out of the templates) on the same call in the same run: ``new/wave1``.
+
 Run: ``python benchmarks/evaluator_speed.py`` (about a minute).
 """
 
@@ -53,37 +56,70 @@ def naive_lambdify(params: dict[str, float], eps: float, a: np.ndarray):
     from derivations.vertical_string_linear import problem
 
     ir = problem.derive()
-    amp = dict(next(b for b in ir.blocks if b.name == "amplitudes").data)
-    fld = dict(next(b for b in ir.blocks if b.name == "u").data)
+    amp = ir.block("amplitudes")      # perturb.ir.field.ModalAmplitudesBlock
+    fld = ir.block("u")               # perturb.ir.field.ModalFieldBlock
     syms = {
         s.name: s
-        for e in (fld["phase"], fld["length"], amp["growth"], amp["initial"])
+        for e in (fld.phase, fld.length, amp.growth, amp.initial)
         for s in e.free_symbols
     }
-    t = next(s for s in fld["tau_expr"].free_symbols if s.name == "t")
-    x = next(s for s in dict(fld["args"]).values() if s.name == "x")
-    k, tau, ak, bk = fld["locals"]
+    t = next(s for s in fld.tau_expr.free_symbols if s.name == "t")
+    x = dict(fld.args)["x"]
+    k, tau, ak, bk = amp.k, amp.tau, amp.ak, amp.bk
     subs = {syms[n]: v for n, v in params.items() if n in syms}
-    epsilon = next(s for s in fld["tau_expr"].free_symbols if s.name != "t")
+    epsilon = next(s for s in fld.tau_expr.free_symbols if s.name != "t")
     subs[epsilon] = eps
     terms = []
     for kk in range(1, a.size + 1):
         rep = {**subs, k: kk, ak: float(a[kk - 1]), bk: 0.0}
-        amp_k = (amp["initial"] * sp.exp(amp["growth"])).subs(tau, fld["tau_expr"]).subs(rep)
-        phase = fld["phase"].subs(rep)
+        amp_k = (amp.initial * sp.exp(amp.growth)).subs(tau, fld.tau_expr).subs(rep)
+        phase = fld.phase.subs(rep)
         terms.append(
             2
             * sp.re(amp_k * sp.exp(sp.I * phase))
-            * sp.sin(kk * sp.pi * x / fld["length"].subs(rep))
+            * sp.sin(kk * sp.pi * x / fld.length.subs(rep))
         )
     t0 = time.perf_counter()
     f = sp.lambdify((x, t), sp.Add(*terms), "numpy")
     return f, time.perf_counter() - t0
 
 
+def wave1(name: str):
+    """The wave-1 module ``generated/NAME.py`` at commit 4fa5713 (self-contained), or None without git."""
+    import importlib.util
+    import subprocess
+    import tempfile
+
+    root = Path(__file__).resolve().parents[1]
+    try:
+        src = subprocess.run(["git", "show", f"4fa5713:generated/{name}.py"], cwd=root, capture_output=True,
+                             text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    path = Path(tempfile.mkdtemp()) / f"wave1_{name}.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def baseline(mod, t_new: float, call) -> str:
+    """``wave 1: T s (new/old = R)`` for the same call of the wave-1 module (same run)."""
+    if mod is None:
+        return ""
+    t_old, _ = best_of(lambda: call(mod))
+    return f"   wave 1 {t_old:.4f}s, new/wave1 = {t_new / t_old:.2f}"
+
+
 def main() -> None:
+    import warnings
+
     import generated.vertical_string_harmonic as harmonic
     import generated.vertical_string_linear as linear
+
+    warnings.simplefilter("ignore")
+    old_linear, old_harmonic = wave1("vertical_string_linear"), wave1("vertical_string_harmonic")
 
     a = 1.0 / np.arange(1, K + 1) ** 2
     b = np.zeros(1)
@@ -111,6 +147,7 @@ def main() -> None:
         f"{t_lam:10.3f} {t_lam / t_gen:7.1f} "
         f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
         f"{ref.change:.1e}   (lambdify build {t_build:.1f}s)"
+        + baseline(old_linear, t_gen, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p))
     )
 
     eps = 0.02
@@ -129,12 +166,14 @@ def main() -> None:
         f"{t_lam:10.3f} {t_lam / t_gen:7.1f} "
         f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
         f"{ref.change:.1e}   (modes=None: every mode, closed form; lambdify build {t_build:.1f}s)"
+        + baseline(old_harmonic, t_gen, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p2))
     )
     for modes in (64, 2048):
         t_k, u_k = best_of(lambda m=modes: harmonic.u(X, T, eps=eps, a=a, b=b, modes=m, **p2), repeat=1)
         print(f"{'  modes=' + str(modes):<10} {t_k:10.4f} {t_ref:10.2f} {t_ref / t_k:9.0f} {'-':>10} {'-':>7} "
               f"{np.max(np.abs(u_k - ref.u)):10.2e} {'-':>10}  truncation |u_K - u_exact| = "
-              f"{np.max(np.abs(u_k - u_gen)):.1e}")
+              f"{np.max(np.abs(u_k - u_gen)):.1e}"
+              + baseline(old_harmonic, t_k, lambda m, mm=modes: m.u(X, T, eps=eps, a=a, b=b, modes=mm, **p2)))
     a1 = np.zeros(1) + 1.0
     t0 = time.perf_counter()
     ref1 = solve_string(*paper_case_ii(eps, **p2), a1, b, t, xi)
@@ -142,7 +181,8 @@ def main() -> None:
     t_gen1, u_gen1 = best_of(lambda: harmonic.u(X, T, eps=eps, a=a1, b=b, **p2))
     print(f"{'  mode 1':<10} {t_gen1:10.4f} {t_ref1:10.2f} {t_ref1 / t_gen1:9.0f} {'-':>10} {'-':>7} "
           f"{np.max(np.abs(u_gen1 - ref1.u)):10.2e} {'-':>10}  N={ref1.n}, {ref1.change:.1e}   "
-          "(data in mode 1 only: S_0 of degree 1)")
+          "(data in mode 1 only: S_0 of degree 1)"
+          + baseline(old_harmonic, t_gen1, lambda m: m.u(X, T, eps=eps, a=a1, b=b, **p2)))
 
 
 def naive_lambdify_closed(params: dict[str, float], eps: float, a: np.ndarray):
@@ -154,20 +194,20 @@ def naive_lambdify_closed(params: dict[str, float], eps: float, a: np.ndarray):
     d = problem.analyse()
     sol = d.solution[1]
     ir = problem.derive()
-    fld = dict(next(blk for blk in ir.blocks if blk.name == "u").data)
+    fld = ir.block("u")               # perturb.ir.field.ModalFieldBlock (rate: psi(t) of the closed sum)
     zeta = sp.Symbol("zeta")
     s0 = sum(sp.Float(float(c) / 2) * zeta ** (j + 1) for j, c in enumerate(a))
     S = sol.mode_sum_formula(zeta, s0)
-    x = next(s for s in dict(fld["args"]).values() if s.name == "x")
-    t = next(s for s in fld["tau_expr"].free_symbols if s.name == "t")
-    epsilon = next(s for s in fld["tau_expr"].free_symbols if s.name != "t")
-    theta = sp.pi * x / fld["length"]
-    expr = S.subs(zeta, sp.exp(sp.I * (fld["phase_rate"] + theta))) - S.subs(
-        zeta, sp.exp(sp.I * (fld["phase_rate"] - theta)))
+    x = dict(fld.args)["x"]
+    t = next(s for s in fld.tau_expr.free_symbols if s.name == "t")
+    epsilon = next(s for s in fld.tau_expr.free_symbols if s.name != "t")
+    theta = sp.pi * x / fld.length
+    expr = S.subs(zeta, sp.exp(sp.I * (fld.rate + theta))) - S.subs(
+        zeta, sp.exp(sp.I * (fld.rate - theta)))
     names = {s.name: s for s in expr.free_symbols}
     subs = {names[n]: v for n, v in params.items() if n in names}
     subs[epsilon] = eps
-    expr = sp.im(expr.subs(fld["tau"], fld["tau_expr"]).subs(subs))
+    expr = sp.im(expr.subs(ir.block("amplitudes").tau, fld.tau_expr).subs(subs))
     t0 = time.perf_counter()
     f = sp.lambdify((x, t), expr, "numpy")
     return f, time.perf_counter() - t0

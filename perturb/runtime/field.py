@@ -300,7 +300,7 @@ class StringField:
             _finite(fname, n, v)
         # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
         tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
-        if not np.all(np.isfinite(tc)) or not np.all(np.isfinite(x)):
+        if not np.all(np.isfinite(tc)):      # (a non-finite x shows in theta below)
             _fail(fname, "x and t must be finite")
         with np.errstate(divide="ignore", invalid="ignore"):
             ell = self.length(tc, eps, **p) + 0 * tc
@@ -411,10 +411,10 @@ class StringField:
             e = np.exp(1j * angles)[None, :]
             table = np.empty((tu.size, angles.size))
             rows = max(1, step // max(angles.size, 1))
+            mA, mB, mC, mD, g = flow(np.arange(tu.size))    # one time axis: O(times) memory
             for r in range(0, tu.size, rows):
-                sl = np.arange(r, min(r + rows, tu.size))
-                mA, mB, mC, mD, g = flow(sl)
-                table[sl] = total(mA[:, None], mB[:, None], mC[:, None], mD[:, None], g[:, None], e)
+                sl = slice(r, r + rows)
+                table[sl] = total(mA[sl, None], mB[sl, None], mC[sl, None], mD[sl, None], g[sl, None], e)
             return _out(table if axis == 1 else table.T, shape)
         order, ids = pts
         out = np.empty(theta_flat.size)
