@@ -225,6 +225,8 @@ class AppendixLatexPrinter(LatexPrinter):
             for i, term in enumerate(self._as_ordered_terms(expr, order=None)):
                 neg = term.could_extract_minus_sign()
                 sub = self.pieces(-term if neg else term)
+                if not neg and sub[0].startswith("- "):   # an unevaluated product with a negative factor
+                    neg, sub[0] = True, sub[0][2:]
                 sub[0] = ("- " if neg else ("+ " if i else "")) + sub[0]
                 out.extend(sub)
             return out

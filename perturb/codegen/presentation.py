@@ -15,7 +15,8 @@ accepted); only its shape is chosen for a reader:
   derivation (``= O(eps^{N+1})``) with every eps-dependent harmonic phase kept whole and named
   (``sin(t(pi + eps delta))`` -> ``sin(Omega t)``, ``Omega = pi + eps delta``), and coefficients wider than
   :data:`NAME_WIDTH` named ``c_{ij}`` (the coefficient of the i-th derivative in the first variable and
-  the j-th in the second) and defined below the equation.
+  the j-th in the second) and defined below the equation; an equation ``= 0`` shown exactly is multiplied
+  by the common denominator of its coefficients.
 * A **Piecewise inside an expression** (never legible in an exponent) is named and defined below.
 * A **SymPy boolean** among the equations (``Eq(N, Matrix)`` evaluates to ``False``) is an engine bug
   and raises :class:`~perturb.codegen.printing.CodegenError` naming the step.
@@ -297,8 +298,19 @@ def _phases(expr: sp.Expr, eps: sp.Symbol, names: _Names, where: list) -> sp.Exp
     return expr.xreplace(rep)
 
 
+def _cleared(coeffs: dict) -> dict:
+    """The coefficients of an equation ``sum c_D D = 0`` multiplied by their common denominator
+    (when that is not a number): ``D/l^2 - D'/l^2 = 0`` is shown as ``D - D' = 0``."""
+    dens = [sp.fraction(sp.together(c))[1] for c in coeffs.values()]
+    if all(d.is_number for d in dens) or any(_ops(d) > MAX_OPS // 4 for d in dens):
+        return coeffs
+    common = sp.factor(sp.lcm_list(dens)) if len(dens) > 1 else dens[0]
+    return {k: sp.factor(sp.cancel(c * common)) if _ops(c) < MAX_OPS // 2 else sp.cancel(c * common)
+            for k, c in coeffs.items()}
+
+
 def collect_derivatives(expr: sp.Expr, eps: sp.Symbol | None, order: int, names: _Names,
-                        where: list, *, name_coefficients: bool) -> sp.Expr | None:
+                        where: list, *, name_coefficients: bool, homogeneous: bool = False) -> sp.Expr | None:
     """``expr`` (linear in the derivatives of unknown functions) as sum c_D D, coefficients expanded to
     ``eps**order`` (the caller writes ``= O(eps^{order+1})``) and named when wide; None when ``expr``
     is not linear in them or too large."""
@@ -322,6 +334,8 @@ def collect_derivatives(expr: sp.Expr, eps: sp.Symbol | None, order: int, names:
         if c != 0:
             coeffs[key] = c
     rest = sp.expand(work.subs({d: 0 for d in dummies.values()}))
+    if homogeneous and rest == 0 and eps is None:
+        coeffs = _cleared(coeffs)
     printer = AppendixLatexPrinter(eps=eps)
     terms = []
     single = len({k.expr if isinstance(k, sp.Derivative) else k for k in coeffs}) == 1
@@ -501,7 +515,7 @@ def _equation(eq, eps, order, names, where, defined, line_width):
         if isinstance(rhs, sp.MatrixBase) or isinstance(lhs, sp.MatrixBase):
             return eq
         rhs = _nested_piecewise(rhs, names, where, defined) if rhs.has(sp.Piecewise) else rhs
-        if rhs == 0 and lhs.has(sp.Derivative) and _wide(lhs, eps, line_width):
+        if rhs == 0 and lhs.has(sp.Derivative) and (_wide(lhs, eps, line_width) or _fractional(lhs)):
             shown = _differential(lhs, eps, order, names, where)
             return sp.Eq(lhs, rhs, evaluate=False) if shown is None else shown
         rhs = _trig_shape(closed_form(rhs), eps, line_width)
@@ -512,11 +526,19 @@ def _equation(eq, eps, order, names, where, defined, line_width):
     return eq
 
 
+def _fractional(expr: sp.Expr) -> bool:
+    """Whether every term of ``expr`` shares a non-numeric denominator (cleared for display)."""
+    if _ops(expr) > MAX_OPS or not expr.is_Add:
+        return False
+    dens = [sp.fraction(t)[1] for t in expr.args]
+    return all(not d.is_number for d in dens) and len(set(dens)) == 1
+
+
 def _differential(expr, eps, order, names, where):
     truncate = eps is not None and expr.has(eps) and _eps_degree(expr, eps) > order
     local: list = []
     shown = collect_derivatives(expr, eps if truncate else None, order, names, local,
-                                name_coefficients=True)
+                                name_coefficients=True, homogeneous=not truncate)
     if shown is None:
         return None
     where.extend(local)
