@@ -165,3 +165,15 @@ def test_string_passes_are_pure(root_2pi):
     assert art["solution"].chain.alpha == problem.analyse().solution.chain.alpha
     with pytest.raises(UnsupportedError):
         compile(problem, resume=art)
+
+
+def test_every_string_pass_including_lowering_is_pure_and_repeatable():
+    """The linear string through every pass with the purity check, and again through the problem's own
+    entry point: the same log and the same blocks."""
+    problem = _load("vertical_string_linear")
+    art = compile(problem, check_pure=True)
+    assert [n for n, _ in art.pass_steps] == [p.name for p in MULTIPLE_SCALES.for_kind("field")]
+    assert isinstance(art["solution"], ClosedForm)
+    ir = problem.derive()
+    assert _steps_equal(art.steps, ir.derivation.steps)
+    assert art.ir.blocks == ir.blocks

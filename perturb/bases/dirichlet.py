@@ -19,6 +19,7 @@ resonance pass then solves ``omega_k = +-omega_n + Omega`` instead of the intege
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -86,6 +87,7 @@ class DirichletBasis:
         return integrate_poly_trig(self.norm * expr * self.shape(k), self.xi, index=index, k_min=k_min)
 
 
+@functools.lru_cache(maxsize=16)   # keyed by the symbols' values; the result is a frozen record
 def dirichlet_basis(xi: sp.Symbol, T0: sp.Symbol, tau: sp.Symbol, n: sp.Symbol | None = None) -> DirichletBasis:
     """Derive the modes of ``phi'' + omega^2 phi = 0``, ``phi(0) = phi(1) = 0`` (module docstring).
 
