@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
@@ -76,7 +77,91 @@ def test_wrap_code_keeps_the_code_equivalent():
     assert len("    " + first) <= 100 and all(len(line) <= 100 for line in rest)
     env1, env2 = {"A": 0.3, "B": -1.2, "t": 2.5, "w": 0.7, "numpy": np}, {}
     env2.update(env1)
-    exec(code, env1)
-    exec(wrapped, env2)
+    exec(code, env1)  # noqa: S102 - printed code under test
+    exec(wrapped, env2)  # noqa: S102
     assert env1["y"] == env2["y"]
     assert wrap_code("x = 1") == "x = 1"
+
+
+# --- stable forms of removable singularities and flat statements (perturb/codegen/stable.py) -------
+
+def test_log_and_exp_quotients_are_printed_in_stable_form():
+    from perturb.codegen.stable import expm1_ratio, log1p_ratio, stable_forms
+
+    eps, l0, tt = sp.symbols("epsilon l_0 t", positive=True)
+    v = sp.Symbol("v", real=True)
+    phase = sp.pi * sp.log((eps * tt * v + l0) / l0) / (eps * v)
+    stable = stable_forms(phase)
+    assert stable == sp.pi * tt / l0 * log1p_ratio(eps * tt * v / l0)
+    assert stable_forms(sp.Piecewise((sp.pi * tt / l0, sp.Eq(v, 0)), (phase, True))) == stable
+    assert stable_forms((sp.exp(eps * v * tt) - 1) / v) == eps * tt * expm1_ratio(eps * tt * v)
+    # not removable, or not of the kind: left alone
+    assert stable_forms(sp.log(1 + tt) / tt**2) == sp.log(1 + tt) / tt**2
+    assert stable_forms(sp.log(tt) / v) == sp.log(tt) / v
+    code = print_numpy(stable, {eps: "eps", tt: "t", v: "v", l0: "l0"})
+    assert code == "numpy.pi*t*_stable.log1p_ratio(eps*t*v/l0)/l0"
+
+
+def test_runtime_ratios_are_accurate_through_zero():
+    from perturb.runtime.stable import expm1_ratio, log1p_ratio
+
+    z = np.array([-0.5, -1e-3, -1e-5, -1e-12, -2.2e-16, 0.0, 2.2e-16, 1e-12, 1e-5, 1e-3, 0.5, 10.0])
+    with np.errstate(all="raise"):
+        got_l, got_e = log1p_ratio(z), expm1_ratio(z)
+    with mpmath.workdps(40):
+        ref_l = [float(mpmath.log1p(mpmath.mpf(x)) / x) if x else 1.0 for x in z]
+        ref_e = [float(mpmath.expm1(mpmath.mpf(x)) / x) if x else 1.0 for x in z]
+    np.testing.assert_allclose(got_l, ref_l, rtol=4.5e-16, atol=0)   # two units in the last place
+    np.testing.assert_allclose(got_e, ref_e, rtol=4.5e-16, atol=0)
+
+
+def test_bounded_statements_compile_where_one_expression_cannot():
+    # issue 12: a 1.44 MB generated module failed to import (RecursionError in the compiler): a sum
+    # of 6000 terms printed as one expression does not compile; as bounded flat statements it does
+    from perturb.codegen.stable import CHUNK, bounded
+
+    a = sp.Symbol("a", real=True)
+    xs = sp.symbols("x0:6000", real=True)
+    terms = [sp.Integer(k % 5 + 1) * a * x for k, x in enumerate(xs)]
+    wide = sp.Add(*terms, evaluate=False)
+    names = {a: "a", **{x: str(x) for x in xs}}
+    with pytest.raises(RecursionError):   # what printing it as one expression gives
+        compile("r = " + " + ".join(print_numpy(term, names) for term in terms), "one", "exec")
+    temps, (out,) = bounded([wide], sp.numbered_symbols("_x"))
+    lines = []
+    for sym, value in temps:
+        assert len(value.args) <= CHUNK
+        lines.append(f"{sym} = {print_numpy(value, names)}")
+        names[sym] = str(sym)
+    lines.append(f"r = {print_numpy(out, names)}")
+    assert max(len(line) for line in lines) < 1000
+    values = np.random.default_rng(4).normal(size=len(xs))
+    scope = {"numpy": np, "a": 0.7, **{str(x): v for x, v in zip(xs, values)}}
+    exec(compile("\n".join(lines), "bounded", "exec"), scope)  # noqa: S102 - our own printed code
+    assert scope["r"] == pytest.approx(0.7 * float(np.sum((np.arange(6000) % 5 + 1) * values)), rel=1e-12)
+
+
+def test_large_and_nested_outputs_give_an_importable_module(tmp_path):
+    from codegen_fixtures import generate
+
+    from perturb.ir import ExprBlock, ModuleIR, Param
+    from perturb.log import Derivation
+
+    eps, a, tt = sp.Symbol("epsilon", positive=True), sp.Symbol("a", real=True), sp.Symbol("t", real=True)
+    wide = sp.Add(*[sp.Rational(1, k) * a ** (k % 5) * sp.cos(k * tt) * eps ** (k % 3) for k in range(1, 601)])
+    deep = tt
+    for k in range(1, 60):                                    # 60 nested levels, no common subexpressions
+        deep = sp.cos(deep) * (1 + sp.Rational(1, k) * a) + k * tt
+    ir = ModuleIR(name="huge", title="A huge expression", kind="oscillator", eps=eps,
+                  params=(Param("a", a, "amplitude", 0.5),),
+                  blocks=(ExprBlock("wide", "Many terms.", args=(("t", tt),), outputs=(wide,)),
+                          ExprBlock("deep", "Deep nesting.", args=(("t", tt),), outputs=(deep,))),
+                  derivation=Derivation("huge"), validity_time=1 / eps, order=1)
+    module = generate(ir, tmp_path)
+    source = (tmp_path / "huge.py").read_text()
+    code = [line for line in source.splitlines()[1:] if not line.startswith("__all__ = [")]
+    assert max(len(line) for line in code) <= 110
+    assert "too large to show here" in module.wide.__doc__
+    x = np.array([0.3, 1.7])
+    np.testing.assert_allclose(module.wide(x, eps=0.1), sp.lambdify((tt, a, eps), wide)(x, 0.5, 0.1), rtol=1e-12)
+    np.testing.assert_allclose(module.deep(x, eps=0.1), sp.lambdify((tt, a), deep)(x, 0.5), rtol=1e-12)

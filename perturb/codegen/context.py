@@ -22,6 +22,7 @@ import sympy as sp
 from .. import __version__
 from ..ir import Block, ModuleIR, Param
 from .printing import CodegenError, print_numpy, realify
+from .stable import STABLE_FUNCTIONS, bounded, stable_forms
 
 
 def _check_identifier(name: str, what: str) -> str:
@@ -46,7 +47,7 @@ def wrap_code(line: str, indent: str = "    ", width: int = 100) -> str:
     if len(indent) + len(line) <= width:
         return line
     lhs, sep, rhs = line.partition(" = ")
-    if sep and lhs.isidentifier() and not (rhs.startswith("(") and rhs.endswith(")")):
+    if sep and lhs.isidentifier() and not _one_group(rhs):
         line = f"{lhs} = ({rhs})"
     out, current, depth = [], "", 0
     for token in line.split(" "):
@@ -59,6 +60,18 @@ def wrap_code(line: str, indent: str = "    ", width: int = 100) -> str:
         depth += token.count("(") + token.count("[") - token.count(")") - token.count("]")
     out.append(current)
     return ("\n" + indent + "    ").join(out)
+
+
+def _one_group(code: str) -> bool:
+    """True when ``code`` is one bracketed group ``( ... )`` (its first bracket closes at the end)."""
+    if not (code.startswith("(") and code.endswith(")")):
+        return False
+    depth = 0
+    for i, c in enumerate(code):
+        depth += {"(": 1, ")": -1}.get(c, 0)
+        if depth == 0:
+            return i == len(code) - 1
+    return False
 
 
 def docstring_text(text: str) -> str:
@@ -220,9 +233,16 @@ class FunctionContext:
         self.names[symbol] = pyname
         return ""
 
+    def _prepare(self, expr: Any) -> Any:
+        """``expr`` with removable singularities in stable form; notes the runtime modules it needs."""
+        expr = stable_forms(sp.sympify(expr))
+        if isinstance(expr, sp.Basic | sp.MatrixBase) and expr.has(*STABLE_FUNCTIONS):
+            self.module.runtime_used.add("stable")
+        return expr
+
     def print(self, expr: Any) -> str:
-        """numpy code of ``expr`` with this function's symbol names."""
-        return print_numpy(sp.sympify(expr), self.names)
+        """numpy code of ``expr`` with this function's symbol names (stable forms, :mod:`.stable`)."""
+        return print_numpy(self._prepare(expr), self.names)
 
     def cse(self, exprs: Any, real: bool = True, full: str | None = None) -> tuple[list[tuple[str, str]], list[str]]:
         """Common subexpressions of ``exprs``: ``([(temp, code), ...], [output code, ...])``.
@@ -235,10 +255,18 @@ class FunctionContext:
         exprs = [sp.sympify(e) for e in (exprs if isinstance(exprs, tuple | list) else (exprs,))]
         if real:
             exprs = [realify(e) for e in exprs]
-        temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"), order="canonical")
+        exprs = [self._prepare(e) for e in exprs]
+        symbols = sp.numbered_symbols("_x")
+        temps, reduced = sp.cse(exprs, symbols=symbols, order="canonical")
+        flat = []   # every statement flat and of bounded size (stable.bounded)
+        for sym, value in temps:
+            extra, (value,) = bounded([value], symbols)
+            flat += [*extra, (sym, value)]
+        extra, reduced = bounded(list(reduced), symbols)
+        flat += extra
         names = dict(self.names)
         lines = []
-        for sym, value in temps:
+        for sym, value in flat:
             lines.append((str(sym), print_numpy(value, names)))
             names[sym] = str(sym)
         def one(original: Any, e: Any) -> str:
@@ -293,10 +321,21 @@ class FunctionContext:
         return "_shape = _checks.shape(" + ", ".join(names) + ")"
 
     def formula_lines(self, lhs: list[str], exprs: Any, indent: str = "    ") -> list[str]:
-        """Docstring lines ``lhs = formula`` (plain text, wrapped)."""
+        """Docstring lines ``lhs = formula`` (plain text, wrapped); a formula of more than
+        :data:`FORMULA_NODES` nodes is named, not shown (the appendix has it)."""
         out = []
         for name, e in zip(lhs, exprs):
-            out += _wrap(f"{name} = {self.text(e)}", indent)
+            size = _nodes(e)
+            text = None
+            if size <= FORMULA_NODES:
+                try:
+                    text = self.text(e)
+                except RecursionError:
+                    text = None
+            if text is None:
+                text = (f"(a formula of {size} nodes, too large to show here; generated/{self.module.ir.name}.tex "
+                        "has the derivation)")
+            out += _wrap(f"{name} = {text}", indent)
         return out
 
     def text(self, expr: Any) -> str:
@@ -313,6 +352,7 @@ class ModuleContext:
     source: str
     sha256: str
     contexts: dict = field(default_factory=dict)
+    runtime_used: set = field(default_factory=set)   # runtime modules the printed expressions call
 
     @property
     def header(self) -> str:
@@ -365,6 +405,24 @@ class ModuleContext:
             raise CodegenError(f"module {self.ir.name}: expressions use undeclared symbol(s) {bad}; "
                                "declare them as module params or block args")
         return [p for p in self.ir.params if p.symbol in free and p.symbol not in exclude]
+
+
+#: formulas larger than this are not printed into docstrings
+FORMULA_NODES = 3000
+
+
+def _nodes(expr: Any) -> int:
+    """Number of nodes of ``expr`` (a SymPy tree or matrix), iteratively (no recursion limit)."""
+    if isinstance(expr, sp.MatrixBase):
+        return sum(_nodes(e) for e in expr)
+    if not isinstance(expr, sp.Basic):
+        return 1
+    count, stack = 0, [expr]
+    while stack:
+        e = stack.pop()
+        count += 1
+        stack.extend(e.args)
+    return count
 
 
 def _needs_real(expr: Any) -> bool:

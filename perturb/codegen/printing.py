@@ -44,17 +44,17 @@ def realify(expr: sp.Basic) -> sp.Basic:
         return expr
     terms = sorted(expr.args, key=sp.default_sort_key)
     used = [False] * len(terms)
+    where: dict = {}
+    for i, term in enumerate(terms):
+        where.setdefault(term, []).append(i)
     out = []
     for i, term in enumerate(terms):
         if used[i]:
             continue
         conj = sp.conjugate(term)
         partner = None
-        if conj != term:
-            for j in range(i + 1, len(terms)):
-                if not used[j] and terms[j] == conj:
-                    partner = j
-                    break
+        if conj != term:   # the first unused later copy of the conjugate (linear time, not quadratic)
+            partner = next((j for j in where.get(conj, ()) if j > i and not used[j]), None)
         if partner is None:
             out.append(term)
         else:
@@ -105,6 +105,13 @@ class NumpyCodePrinter(NumPyPrinter):
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         return str(expr.p)
+
+    def _print_log1p_ratio(self, expr: sp.Expr) -> str:
+        # removable singularities in stable form (perturb/codegen/stable.py, perturb/runtime/stable.py)
+        return f"_stable.log1p_ratio({self._print(expr.args[0])})"
+
+    def _print_expm1_ratio(self, expr: sp.Expr) -> str:
+        return f"_stable.expm1_ratio({self._print(expr.args[0])})"
 
     def _print_Function(self, expr: sp.Expr) -> str:
         raise CodegenError(
