@@ -39,7 +39,8 @@ def log_problem(nm, log: Derivation) -> None:
     T = nm.T
     eps = spec.eps
     D = sum((eps**m * sp.Symbol(f"D_{m}") for m in range(len(T))), sp.Integer(0))
-    log.add("Time scales", f"Multiple scales $T_m = \\varepsilon^m t$, $m = 0, \\dots, {nm.order}$, and "
+    ms = ", ".join(str(m) for m in range(nm.order + 1)) if nm.order <= 3 else f"0, 1, \\dots, {nm.order}"
+    log.add("Time scales", f"Multiple scales $T_m = \\varepsilon^m t$, $m = {ms}$, and "
             "$x_j = \\sum_n \\varepsilon^n x_{jn}(T_0, T_1, \\dots)$.", _Eq(sp.Symbol("d/dt"), D))
     eqs = []
     for j in range(nm.n):
