@@ -126,6 +126,21 @@ def _phase_split(term: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     return coeff, sp.expand(theta)
 
 
+def _re_im_monomial(c: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """(Re c, Im c) of a coefficient whose symbols are real: a monomial with a rational or imaginary
+    rational factor directly, anything else by conjugation (I -> -I) and expansion."""
+    if c.is_Mul or c.is_Atom or c.is_Pow:
+        facs = sp.Mul.make_args(c)
+        n_i = sum(1 for f in facs if f is sp.I)
+        if all(f is sp.I or f.is_Rational or (f.is_Symbol or f.is_Pow and f.base.is_Symbol) for f in facs) \
+                and n_i <= 1:
+            if n_i == 0:
+                return c, sp.Integer(0)
+            return sp.Integer(0), sp.Mul(*[f for f in facs if f is not sp.I])
+    cc = c.xreplace({sp.I: -sp.I})
+    return sp.expand((c + cc) / 2), sp.expand((c - cc) / (2 * sp.I))
+
+
 def _sign_normal(theta: sp.Expr) -> tuple[sp.Expr, int]:
     """Return (theta', s) with theta = s*theta' and theta' having a positive leading coefficient."""
     if theta == 0:
@@ -141,19 +156,21 @@ def real_imag(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     Returns (Re, Im) as sums of C_theta cos(theta) + S_theta sin(theta), grouped by phase.
     """
     groups: dict = {}
-    for term in sp.Add.make_args(sp.expand(expr)):
+    phases: dict = {}
+    for term in sp.Add.make_args(expanded(sp.sympify(expr))):
         c, theta = _phase_split(term)
-        theta, s = _sign_normal(theta)
-        cc = c.xreplace({sp.I: -sp.I})
-        re_c, im_c = sp.expand((c + cc) / 2), sp.expand((c - cc) / (2 * sp.I))
-        g = groups.setdefault(theta, [0, 0, 0, 0])  # Re: cos, sin ; Im: cos, sin
-        g[0] += re_c
-        g[1] += -s * im_c
-        g[2] += im_c
-        g[3] += s * re_c
+        if theta not in phases:
+            phases[theta] = _sign_normal(theta)
+        theta, s = phases[theta]
+        re_c, im_c = _re_im_monomial(c)
+        g = groups.setdefault(theta, ([], [], [], []))  # Re: cos, sin ; Im: cos, sin (summed once below)
+        g[0].append(re_c)
+        g[1].append(-s * im_c)
+        g[2].append(im_c)
+        g[3].append(s * re_c)
     re_part, im_part = sp.Integer(0), sp.Integer(0)
     for theta in sorted(groups, key=sp.default_sort_key):
-        g = [sp.expand(v) for v in groups[theta]]
+        g = [expanded(sp.Add(*v)) for v in groups[theta]]
         if theta == 0:
             re_part += g[0]
             im_part += g[2]
