@@ -259,6 +259,24 @@ def cmd_latex(args: argparse.Namespace, root: Path) -> int:
     return compile_pdf(root, args.name)
 
 
+def cmd_export(args: argparse.Namespace, root: Path) -> int:
+    """One self-contained evaluator file: generated/NAME.py with the runtime inlined."""
+    from .codegen.runtime import export
+
+    name = args.name
+    if generated_status(root, name) == "current":
+        source = (root / "generated" / f"{name}.py").read_text(encoding="utf-8")
+    else:
+        print(f"re-deriving {name}: generated/{name}.py is {generated_status(root, name)}", file=sys.stderr)
+        files, _ = _build(args, root, [name])
+        source = files[f"{name}.py"].decode()
+    out = Path(args.out) if args.out else root / "out" / name / f"{name}.py"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(export(source), encoding="utf-8")
+    print(f"wrote {out} (self-contained: numpy only, the perturb runtime inlined)")
+    return EXIT_OK
+
+
 LATEX_MAX_RUNS = 4
 """pdflatex is rerun while its auxiliary files (.aux, .out, .toc) change, at most this often."""
 
@@ -593,6 +611,13 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("name", metavar="NAME")
     s.add_argument("--pdf", action="store_true", help="compile with pdflatex (needs a LaTeX installation)")
     s.set_defaults(func=cmd_latex, jobs=1)
+
+    s = sub.add_parser("export", help="write NAME's evaluator as one self-contained file",
+                       description="Write generated/NAME.py with the shared runtime (generated/_runtime/) "
+                                   "inlined: one file that needs only numpy (default out/NAME/NAME.py).")
+    s.add_argument("name", metavar="NAME")
+    s.add_argument("-o", "--out", help="the file to write")
+    s.set_defaults(func=cmd_export, jobs=1)
 
     s = sub.add_parser("check", help="verify NAME against a numerical solve of the full problem",
                        description="Run an eps sweep: solve the full problem numerically for each eps, "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from perturb.ir import Block, ModuleIR, Param
+from perturb.ir import CompositeBlock, ExprBlock, ModuleIR, OdeBlock, Param
 from perturb.log import Derivation
 
 eps = sp.Symbol("epsilon", positive=True)
@@ -28,10 +28,10 @@ def harmonic_ir(name: str = "harmonic") -> ModuleIR:
     zc = Ac * sp.exp(sp.I * w * t)
     complex_form = zc + sp.conjugate(zc)
     blocks = (
-        Block.make("expr", "x", "Displacement x(t).", args=(("t", t),), outputs=(sol,), output_names=("x",)),
-        Block.make("expr", "x_complex", "Displacement from the complex amplitude.", args=(("t", t),),
+        ExprBlock("x", "Displacement x(t).", args=(("t", t),), outputs=(sol,), output_names=("x",)),
+        ExprBlock("x_complex", "Displacement from the complex amplitude.", args=(("t", t),),
                    outputs=(complex_form,), output_names=("x",)),
-        Block.make("expr", "frequency", "Frequency and its derivative with respect to a.", args=(("a", a),),
+        ExprBlock("frequency", "Frequency and its derivative with respect to a.", args=(("a", a),),
                    outputs=(w, sp.diff(w, a)), output_names=("omega", "domega_da")),
     )
     params = (Param("a", a, "amplitude of the first harmonic"),
@@ -47,9 +47,9 @@ def logistic_ir(name: str = "logistic") -> ModuleIR:
     log = Derivation("Logistic slow flow")
     log.add("Slow flow", "The amplitude obeys a logistic equation.", sp.Eq(sp.Symbol("dr/dtau"), r * (1 - r)))
     blocks = (
-        Block.make("ode", "amplitudes", "Slow amplitude r(tau).", states=(r,), rhs=(r * (1 - r),),
+        OdeBlock("amplitudes", "Slow amplitude r(tau).", states=(r,), rhs=(r * (1 - r),),
                    tau=tau, initial=(r0,)),
-        Block.make("composite", "x", "Displacement x(t) = r(eps t) cos(omega t).", args=(("t", t),),
+        CompositeBlock("x", "Displacement x(t) = r(eps t) cos(omega t).", args=(("t", t),),
                    outputs=(r * sp.cos(omega * t),), output_names=("x",), states=(r,),
                    source="amplitudes", tau_expr=eps * t),
     )

@@ -74,3 +74,21 @@ def test_linear_string_is_continuous_through_v_zero():
         assert u0 == pytest.approx(0.88693, abs=1e-5)
         for v in (1e-12, 1e-14, 2.2e-16, -2.2e-16, -1e-14, -1e-12):
             assert abs(lin.u(0.2, 40.0, v=v, **kw) - u0) <= 1e-9, v
+
+
+def test_parameter_domains_from_the_spec():
+    # issue 13: duffing.x(a0=100) was accepted although eps a0^2 = 1000; a spec's positive symbols
+    from generated import duffing, duffing_forced, internal_resonance_12
+
+    with pytest.warns(duffing.ValidityWarning, match=r"x\(\): a0\*\*2\*eps = 1000 is not small \(> 0.3\): "
+                                                      r"the expansion treats the degree-3 terms"):
+        duffing.x(np.linspace(0, 1, 3), eps=0.1, a0=100.0)
+    with pytest.warns(duffing.ValidityWarning, match=r"a0\*\*2\*eps\*Abs\(alpha\) = 2.5 is not small"):
+        duffing_forced.slow_flow(np.array([0.0, 0.1]), eps=0.1, a0=5.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        duffing.x(np.linspace(0, 1, 3), eps=0.1, a0=1.0)
+        duffing_forced.slow_flow(np.array([0.0, 0.1]), eps=0.1, a0=5.0, alpha=0.0)   # no cubic term
+    with pytest.raises(ValueError, match=r"x\(\): omega_1 must be > 0: the spec declares omega_1 positive"):
+        internal_resonance_12.x(1.0, eps=0.1, omega_1=-1.0)
+    assert len(internal_resonance_12.VALIDITY_CONDITIONS) == 3

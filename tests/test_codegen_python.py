@@ -222,10 +222,10 @@ print('ok')
 
 def test_unknown_symbol_is_a_codegen_error():
     from perturb.codegen import CodegenError, render_module
-    from perturb.ir import Block
+    from perturb.ir import ExprBlock
 
     ir = harmonic_ir()
-    bad = Block.make("expr", "oops", "uses k", args=(("t", t),), outputs=(sp.Symbol("k") * t,))
+    bad = ExprBlock("oops", "uses k", args=(("t", t),), outputs=(sp.Symbol("k") * t,))
     ir = type(ir)(**{**ir.__dict__, "blocks": ir.blocks + (bad,)})
     with pytest.raises(CodegenError, match="undeclared symbol"):
         render_module(ir, source="derivations/harmonic.py", sha256="0" * 64)
@@ -233,11 +233,11 @@ def test_unknown_symbol_is_a_codegen_error():
 
 def test_cse_shares_subexpressions():
     from perturb.codegen import render_module
-    from perturb.ir import Block
+    from perturb.ir import ExprBlock
 
     ir = harmonic_ir()
     big = sp.sin(a * t + beta) ** 2 + sp.cos(a * t + beta) * sp.sin(a * t + beta)
-    blk = Block.make("expr", "shared", "shared subexpressions", args=(("t", t),), outputs=(big, big * a))
+    blk = ExprBlock("shared", "shared subexpressions", args=(("t", t),), outputs=(big, big * a))
     ir = type(ir)(**{**ir.__dict__, "blocks": (blk,)})
     src = render_module(ir, source="derivations/harmonic.py", sha256="0" * 64)
     body = src.split("def shared", 1)[1]
@@ -245,11 +245,11 @@ def test_cse_shares_subexpressions():
 
 
 def test_matrix_output(tmp_path):
-    from perturb.ir import Block
+    from perturb.ir import ExprBlock
 
     ir = harmonic_ir("mat")
     jac = sp.Matrix([[a * t, 1], [0, sp.cos(t)]])
-    blk = Block.make("expr", "jacobian", "A matrix.", args=(("t", t),), outputs=(jac,), output_names=("J",))
+    blk = ExprBlock("jacobian", "A matrix.", args=(("t", t),), outputs=(jac,), output_names=("J",))
     ir = type(ir)(**{**ir.__dict__, "blocks": (blk,)})
     m = generate(ir, tmp_path)
     tt = np.linspace(0, 2, 5)

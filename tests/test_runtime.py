@@ -154,3 +154,18 @@ def test_export_is_self_contained(tmp_path):
     assert out.returncode == 0, out.stderr
     shape, origin = out.stdout.split(") ")
     assert shape == "(2," and origin.strip().startswith("_perturb_runtime_")
+
+
+def test_perturb_export_writes_one_importable_file(tmp_path):
+    out = tmp_path / "duffing_alone.py"
+    run = subprocess.run([sys.executable, "-m", "perturb.cli", "export", "duffing", "-o", str(out)], cwd=ROOT,
+                         capture_output=True, text=True, check=False)
+    assert run.returncode == 0, run.stderr
+    code = ("import sys; sys.modules['perturb'] = None; sys.modules['sympy'] = None\n"
+            f"sys.path.insert(0, {str(tmp_path)!r}); import duffing_alone as m, numpy\n"
+            "print(float(m.x(numpy.array([1.0]), eps=0.1)[0]))")
+    got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False, cwd=tmp_path)
+    assert got.returncode == 0, got.stderr
+    from generated import duffing
+
+    assert float(got.stdout) == float(duffing.x(np.array([1.0]), eps=0.1)[0])

@@ -6,8 +6,7 @@ blocks (:mod:`.blocks`; one per function of the generated module) and the
 from it; nothing downstream of the IR does algebra.
 
 Core blocks: :class:`ExprBlock`, :class:`OdeBlock`, :class:`CompositeBlock` (:mod:`.blocks`); problem
-classes subclass :class:`Block` (e.g. ``perturb/ir/field.py``).  ``Block.make(macro, name, doc, **data)``
-is the transitional wave-1 constructor (typed blocks for the core macros, a :class:`BagBlock` for others).
+classes subclass :class:`Block` (e.g. ``perturb/ir/field.py``).
 """
 
 from __future__ import annotations
@@ -19,18 +18,16 @@ import sympy as sp
 
 from ..log import Derivation
 from .blocks import (
-    BagBlock,
     Block,
     CompositeBlock,
     ExprBlock,
     IRError,
     OdeBlock,
     freeze,
-    make_block,
 )
 
-__all__ = ["BagBlock", "Block", "CompositeBlock", "Condition", "ExprBlock", "IRError", "ModuleIR", "OdeBlock", "Param",
-           "freeze", "make_block"]
+__all__ = ["Block", "CompositeBlock", "Condition", "ExprBlock", "IRError", "ModuleIR", "OdeBlock", "Param",
+           "freeze"]
 
 
 @dataclass(frozen=True)

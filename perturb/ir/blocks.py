@@ -25,7 +25,7 @@ Problem classes add their own subclasses (e.g. ``perturb/ir/field.py``) with the
 from __future__ import annotations
 
 import keyword
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import sympy as sp
@@ -107,7 +107,7 @@ class Block:
     def validate(self) -> None:
         """Check the block's data (raise :class:`IRError`); subclasses extend it."""
 
-    # --- transitional wave-1 access (``block["outputs"]``), kept while callers switch to attributes --
+    # --- read access by field name (``block["outputs"]``, ``block.data``), for tests and tools ------
     @property
     def data(self) -> tuple[tuple[str, Any], ...]:
         """``((field, value), ...)`` sorted by field name (every field except ``name`` and ``doc``)."""
@@ -312,65 +312,3 @@ class CompositeBlock(ExprBlock):
 
     def sources(self) -> tuple[str, ...]:
         return (self.source,)
-
-
-@dataclass(frozen=True)
-class BagBlock(Block):
-    """Transitional: a block whose data is a sorted key/value bag (the wave-1 ``Block.make`` form).
-
-    Kept only until every engine builds typed blocks; ``macro`` is an instance field here.  Reads
-    ``args``, ``outputs``, ``extra_exprs``, ``locals`` and ``time`` as the wave-1 codegen did.
-    """
-
-    bag_macro: str = ""
-    bag: tuple = field(default_factory=tuple)
-
-    @property
-    def macro(self) -> str:  # type: ignore[override]
-        return self.bag_macro
-
-    @property
-    def data(self) -> tuple[tuple[str, Any], ...]:
-        return self.bag
-
-    @property
-    def stdlib(self) -> tuple[str, ...]:  # type: ignore[override]
-        chain = self.bag_macro == "chain" or (self.bag_macro == "string_amplitudes"
-                                              and self.get("kind") == "chain")
-        return ("math",) if chain else ()
-
-    @property
-    def arguments(self) -> tuple[Arg, ...]:
-        return tuple(self.get("args", ()))
-
-    def parameter_exprs(self) -> tuple:
-        outs = self.get("outputs", ())
-        outs = outs if isinstance(outs, tuple) else (outs,)
-        return tuple(outs) + tuple(self.get("extra_exprs", ()))
-
-    def bound_symbols(self) -> frozenset:
-        return super().bound_symbols() | frozenset(_free(self.get("locals", ())) |
-                                                   {s for s in self.get("locals", ()) if isinstance(s, sp.Symbol)})
-
-    def time_argument(self) -> str | None:
-        return self.get("time", super().time_argument())
-
-    def call_arguments(self) -> tuple[str, ...]:
-        if not self.arguments and self.get("tau") is not None:
-            return ("tau",)
-        return super().call_arguments()
-
-
-def make_block(macro: str, name: str, doc: str, **data: Any) -> Block:
-    """Wave-1 constructor ``Block.make(macro, name, doc, **data)``: the typed core block for
-    ``"expr"``, ``"ode"``, ``"composite"``; a :class:`BagBlock` for any other macro."""
-    if macro == "expr":
-        return ExprBlock(name, doc, **data)
-    if macro == "ode":
-        return OdeBlock(name, doc, **data)
-    if macro == "composite":
-        return CompositeBlock(name, doc, **data)
-    return BagBlock(name, doc, bag_macro=macro, bag=tuple(sorted(data.items())))
-
-
-Block.make = staticmethod(make_block)  # type: ignore[attr-defined]

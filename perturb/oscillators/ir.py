@@ -1,4 +1,4 @@
-"""The ModuleIR of an oscillator problem (contract: perturb/ir.py).
+"""The ModuleIR of an oscillator problem (typed blocks: perturb/ir/blocks.py).
 
 Blocks: ``amplitudes``, ``x``, ``xdot`` ("expr" with closed-form amplitudes, or "composite" over the
 "ode" block ``slow_flow``), ``modulation`` (polar right-hand side), ``modulation_autonomous`` and
@@ -20,7 +20,7 @@ from typing import Any
 
 import sympy as sp
 
-from ..ir import Block, ModuleIR, Param
+from ..ir import Block, CompositeBlock, Condition, ExprBlock, ModuleIR, OdeBlock, Param
 from . import laurent as L
 from .solve import closed_form
 
@@ -73,7 +73,9 @@ class _Ctx:
     constants: list = field(default_factory=list)
 
     def add(self, macro: str, name: str, doc: str, **data: Any) -> None:
-        self.blocks.append(Block.make(macro, name, doc, **data))
+        """Append the typed block of kind ``macro`` ("expr", "ode" or "composite")."""
+        kind: type[Block] = {"expr": ExprBlock, "ode": OdeBlock, "composite": CompositeBlock}[macro]
+        self.blocks.append(kind(name, doc, **data))
 
 
 def _params(nm, single: bool) -> tuple[list[Param], tuple, tuple]:
@@ -188,7 +190,7 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
         d = sp.diff(x, t) + eps * sp.diff(x, tau)
         d += eps * sum((sp.diff(x, s) * r for s, r in zip(states, rates)), sp.Integer(0))
         xd.append(sp.expand(fix(d.xreplace({tau: eps * t}))))
-    common = dict(args=(("t", t),), states=states, source="slow_flow", tau_expr=eps * t)
+    common = {"args": (("t", t),), "states": states, "source": "slow_flow", "tau_expr": eps * t}
     c.add("composite", "x", "The approximation x(t) = x_0 + eps x_1 + ..., amplitudes from the slow flow.",
           outputs=tuple(xt), output_names=c.names, **common)
     c.add("composite", "xdot", "Time derivative of x(t) along the slow flow.", outputs=tuple(xd),
@@ -309,8 +311,54 @@ def _mode_blocks(c: _Ctx) -> None:
                 "detuning on the mode, and the branches at exact tuning.", *steps)
 
 
+def _conditions(nm, params: list[Param], a0: tuple, fix: Callable[[sp.Expr], sp.Expr]) -> tuple[Condition, ...]:
+    """The parameter domain the derivation assumes, as :class:`~perturb.ir.Condition` records.
+
+    * A parameter declared positive (nonnegative) in the spec must be so: refused otherwise.
+    * The nonlinear terms must be small against the linear ones at the initial amplitudes: for every
+      perturbation term ``eps^p c x^i x'^j x''^k`` of degree ``d = i + j + k >= 2`` of equation ``n``
+      (frequency ``omega_n``), the small quantity ``eps^p |c| A^(d-1) omega_n^(j + 2k - 2)`` with
+      ``A = sqrt(sum a_j0^2)`` is warned above 0.3 (the bound on eps): the expansion orders the terms by
+      powers of eps, which holds only while this product is small.
+    """
+    eps = nm.spec.eps
+    out = []
+    for p in params:
+        if p.symbol.is_positive or p.symbol.is_nonnegative:
+            strict = bool(p.symbol.is_positive)
+            test = sp.Le(p.symbol, 0, evaluate=False) if strict else sp.Lt(p.symbol, 0, evaluate=False)
+            out.append(Condition(test, f"{p.name} must be {'>' if strict else '>='} 0: the spec declares "
+                                       f"{p.symbol} {'positive' if strict else 'nonnegative'} ({p.meaning})",
+                                 refuse=True))
+    rename = {p.symbol: sp.Symbol(p.name) for p in params} | {eps: sp.Symbol("eps")}
+    amp = a0[0] if len(a0) == 1 else sp.sqrt(sum(a**2 for a in a0))
+    amp_text = sp.sstr(amp.xreplace(rename))
+    seen = set()
+    n = nm.n
+    for j, terms in enumerate(nm.pert):
+        w = fix(sp.sympify(nm.omegas[j])).subs(eps, 0)
+        for order in sorted(terms):
+            for coeff, mono in terms[order]:
+                degree = sum(mono)
+                if degree < 2 or 0 not in coeff:
+                    continue
+                derivs = sum(mono[n:2 * n]) + 2 * sum(mono[2 * n:])
+                measure = eps**order * sp.Abs(fix(coeff[0])) * amp ** (degree - 1) * w ** (derivs - 2)
+                measure = sp.powsimp(measure)
+                if measure in seen or measure.is_number:
+                    continue
+                seen.add(measure)
+                text = sp.sstr(measure.xreplace(rename))
+                out.append(Condition(measure > sp.Rational(3, 10),
+                                     f"{text} = {{value}} is not small (> 0.3): the expansion treats the "
+                                     f"degree-{degree} terms of order eps^{order} as small against the linear ones "
+                                     f"at the initial amplitude ({amp_text}); lower the amplitude or eps",
+                                     refuse=False, measure=measure))
+    return tuple(out)
+
+
 def build_ir(res) -> ModuleIR:
-    """The ModuleIR of a derivation (blocks: see the module docstring and perturb/ir.py)."""
+    """The ModuleIR of a derivation (blocks: see the module docstring and perturb/ir/blocks.py)."""
     nm, mod = res.normal, res.modulation
     spec = nm.spec
     eps, t = spec.eps, spec.time
@@ -340,4 +388,5 @@ def build_ir(res) -> ModuleIR:
     validity = sp.Float(spec.tmax) / eps if spec.tmax != 1 else 1 / eps
     return ModuleIR(name=spec.name, title=spec.title or spec.name, kind="oscillator", eps=eps,
                     params=tuple(params), blocks=tuple(c.blocks), derivation=res.log, validity_time=validity,
-                    order=N, summary=summary, constants=tuple(c.constants))
+                    order=N, summary=summary, constants=tuple(c.constants),
+                    conditions=_conditions(nm, params, a0, fix))
