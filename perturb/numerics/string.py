@@ -35,9 +35,18 @@ R_N = (4u_{2N} − u_N)/3 (fourth order) is formed and returned once two success
 most ``tol``.  ``change`` is that measured relative difference; ConvergenceError if it is not
 reached by ``max_n``.
 
+**Damping.**  With ``damping`` = κ >= 0 the equation is D²u + κ Du/Dt − ∂x(P ∂x u) = 0: viscous
+damping of the material (transverse) velocity Du/Dt = w_t (for a fixed length simply u_t; on a
+moving domain the two differ by l' u_x, which is O(ε²) when κ and l' are both O(ε)).  Then
+w_tt + κ w_t = ∂ζ(P ∂ζ w), and ŵ = e^{κt/2} w solves ŵ_tt = ∂ζ(P ∂ζ ŵ) + (κ²/4) ŵ, so the same
+reduction gives v_ττ − v_ss = (W + κ²/(4q)) v with v_τ(s, 0) built from ŵ_t(ζ, 0) = w1 + κ w0/2,
+and u = e^{−κt/2} p^{-1/4} q^{-1/4} v.  A fixed-length mode decays at the rate κ/2 in amplitude,
+with frequency √(ω² − κ²/4).  κ = 0 (the default) runs exactly the code path of the undamped
+problem.
+
 **Ill-posed input** raises SpecError: l(t) <= 0 (a cable retracted to nothing), a tension that
 is not positive on 0 <= ζ <= l(t) (e.g. the exact car-acceleration tension 1 + γ sin Ωt with
-|γ| >= 1), an end that moves as fast as the waves, inconsistent ``length_rate``; a non-separable
+|γ| >= 1), a damping coefficient that is negative or not finite, an end that moves as fast as the waves, inconsistent ``length_rate``; a non-separable
 tension raises UnsupportedError.  The functions are evaluated slightly outside [0, max t] (a short margin before
 t = 0 and after the last output time), where they must stay well defined.
 """
@@ -166,8 +175,13 @@ def _reduce(
     w1: Fn,
     t_end: float,
     margin: float = 1.0,
+    damping: float = 0.0,
 ) -> tuple[Reduced, _Maps]:
-    """Build the travel-time maps, the end motion s_b(τ), the potential W and the data for v."""
+    """Build the travel-time maps, the end motion s_b(τ), the potential W and the data for v.
+
+    With ``damping`` κ the unknown is ŵ = e^{κt/2} w (module docstring, *Damping*): W gains
+    κ²/(4q(t)) and the velocity data κ/2 w0.
+    """
     _, lmax, qmin = _check_problem(length, length_rate, tension, t_end)
     P00 = float(_call(tension, np.zeros(1), np.zeros(1))[0])
     pmin_est = float(np.min(_call(tension, np.linspace(0, lmax, 65), np.zeros(65)))) / P00
@@ -201,6 +215,9 @@ def _reduce(
     qdd = qd.deriv()
     wsz = lambda z: pdd(z) / 4 - pd(z) ** 2 / (16 * p(z))
     wtt = lambda t: qdd(t) / (4 * q(t) ** 2) - 5 * qd(t) ** 2 / (16 * q(t) ** 3)
+    if damping:
+        wtt_0 = wtt
+        wtt = lambda t: wtt_0(t) + damping**2 / (4 * q(t))
     s_hi = float(maps.s_of_zeta(np.array([lmax]))[0])
     zs = np.linspace(0, lmax, 257)
     tt = np.linspace(t_lo, t_hi, 4001)
@@ -227,6 +244,8 @@ def _reduce(
 
     def v1(s: Array) -> Array:
         z = maps.zeta_of_s(s)
+        if damping:
+            return p(z) ** 0.25 * (w1(z) + 0.5 * damping * w0(z) + 0.25 * qd0 * w0(z))
         return p(z) ** 0.25 * (w1(z) + 0.25 * qd0 * w0(z))
 
     return Reduced(sb, sb.deriv(), wt, wt_d, ws, v0, v1), maps
@@ -244,6 +263,7 @@ def solve_string_data(
     n: int | None = None,
     tol: float = 1e-6,
     max_n: int = 2048,
+    damping: float = 0.0,
 ) -> StringSolution:
     """Like :func:`solve_string` but with initial data in the material coordinate.
 
@@ -261,10 +281,18 @@ def solve_string_data(
         raise _err("output positions xi = x/l(t) must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)")
     if not tol > 0:
         raise _err(f"tol must be positive, got {tol}", "the default is 1e-6")
+    damping = float(damping)
+    if not (np.isfinite(damping) and damping >= 0):
+        raise _err(
+            f"the damping coefficient kappa = {damping:g} is not a finite number >= 0",
+            "pass damping = eps*kappa >= 0 (the coefficient of Du/Dt); 0 means undamped",
+        )
     margin = 1.0
     while True:
         try:
-            return _solve(length, length_rate, tension, w0, w1, t, xi, n, tol, max_n, margin)
+            return _solve(
+                length, length_rate, tension, w0, w1, t, xi, n, tol, max_n, margin, damping
+            )
         except (
             RangeExceeded
         ):  # the lattice is stretched (resonant end motion): fit the maps further out
@@ -285,13 +313,16 @@ def _solve(
     tol: float,
     max_n: int,
     margin: float,
+    damping: float = 0.0,
 ) -> StringSolution:
-    red, maps = _reduce(length, length_rate, tension, w0, w1, float(np.max(t)), margin)
+    red, maps = _reduce(length, length_rate, tension, w0, w1, float(np.max(t)), margin, damping)
     T, X = np.meshgrid(t, xi, indexing="ij")
     zeta = _call(length, T) * (1.0 - X)
     s = maps.s_of_zeta(zeta)
     tau = maps.tau_of_t(T)
     factor = maps.p(zeta) ** -0.25 * maps.q(T) ** -0.25
+    if damping:
+        factor = factor * np.exp(-0.5 * damping * T)
 
     alpha, beta = moore_inverse(red, (tau + s).ravel()), moore_inverse(red, (tau - s).ravel())
 
@@ -349,6 +380,7 @@ def solve_string(
     n: int | None = None,
     tol: float = 1e-6,
     max_n: int = 2048,
+    damping: float = 0.0,
 ) -> StringSolution:
     """Solve the full moving-string problem (module docstring) and return u at x = ξ l(t).
 
@@ -356,7 +388,8 @@ def solve_string(
     material coordinate ζ = l(t) − x; ``a``, ``b``: sine coefficients of u and u_t at t = 0 on
     [0, l(0)]; ``t``: output times; ``xi``: output fractions x/l(t); ``n``: starting lattice
     resolution (cells across the string; default from the highest mode present); ``tol``: required
-    relative change.
+    relative change; ``damping``: the viscous coefficient κ >= 0 of the term κ Du/Dt (module
+    docstring, *Damping*; 0, the default, is the undamped problem, computed exactly as before).
     """
     a = np.atleast_1d(np.asarray(a, dtype=float))
     b = np.atleast_1d(np.asarray(b, dtype=float))
@@ -375,7 +408,9 @@ def solve_string(
     if n is None:
         n = max(N_MIN, 1 << int(np.ceil(np.log2(12 * kmax))))
     w0, w1 = _sine_data(a, b, l0, rate0)
-    return solve_string_data(length, length_rate, tension, w0, w1, t, xi, n=n, tol=tol, max_n=max_n)
+    return solve_string_data(
+        length, length_rate, tension, w0, w1, t, xi, n=n, tol=tol, max_n=max_n, damping=damping
+    )
 
 
 def paper_case_i(eps: float, *, v: float, mu: float, l0: float) -> tuple[Fn, Fn, Callable]:
@@ -426,6 +461,7 @@ def modal_coefficients(
     nxi: int = 513,
     dt: float = 1e-3,
     tol: float = 1e-6,
+    damping: float = 0.0,
 ) -> tuple[Array, Array, StringSolution]:
     """Sine coefficients of the full-PDE solution on the current domain and their time derivatives.
 
@@ -433,13 +469,13 @@ def modal_coefficients(
     error is O(nxi^-2)), ṗ_k by the one-sided 3-point formula with step ``dt`` (O(dt²)).  With
     ω_k = kπ/l(t), the modal energy is E_k = ½(ṗ_k² + ω_k² p_k²) (per unit l/2) and the complex
     modal amplitude p_k − iṗ_k/ω_k, for comparisons with amplitude equations (e.g. the harmonic
-    string's exact chain vs its truncations vs this full PDE).  Returns (p, ṗ) of shape (len(t),
+    string's exact chain vs its truncations vs this full PDE).  ``damping`` as in solve_string.  Returns (p, ṗ) of shape (len(t),
     modes) and the underlying solution (for its ``change``).
     """
     t = np.asarray(t, dtype=float).ravel()
     xi = np.linspace(0.0, 1.0, nxi)
     tt = np.concatenate([t, t + dt, t + 2 * dt])
-    sol = solve_string(length, length_rate, tension, a, b, tt, xi, tol=tol)
+    sol = solve_string(length, length_rate, tension, a, b, tt, xi, tol=tol, damping=damping)
     k = np.arange(1, modes + 1)
     w = np.full(nxi, 1.0 / (nxi - 1))
     w[[0, -1]] *= 0.5
