@@ -89,9 +89,9 @@ class Expansion:
         out: dict = {}
         T = self.nm.T[m]
         for k, c in term.items():
-            parts = [L.expanded(sp.diff(c, T))]
+            parts = [L.expanded(L.diff(c, T))]
             for j in range(self.nm.n):
-                ca, cb = sp.diff(c, self.A[j]), sp.diff(c, self.Ab[j])
+                ca, cb = L.diff(c, self.A[j]), L.diff(c, self.Ab[j])
                 if ca != 0:
                     parts.append(L.distribute(L.expanded(ca), L.expanded(self.DA[m][j])))
                 if cb != 0:

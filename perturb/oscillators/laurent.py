@@ -48,6 +48,32 @@ def distribute(left: sp.Expr, right: sp.Expr) -> sp.Expr:
     return sp.Add(*[t1 * t2 for t1 in sp.Add.make_args(left) for t2 in sp.Add.make_args(right)])
 
 
+def diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
+    """d expr / d sym of a sum of monomials, term by term: a power sym^k gives k sym^(k-1), an exponential
+    exp(g) gives g' exp(g); any other factor holding ``sym`` falls back to ``sp.diff`` of that term."""
+    out = []
+    for term in sp.Add.make_args(expr):
+        if not term.has(sym):
+            continue
+        facs = sp.Mul.make_args(term)
+        hits = [i for i, f in enumerate(facs) if f.has(sym)]
+        if len(hits) != 1:
+            out.append(sp.diff(term, sym))
+            continue
+        i = hits[0]
+        f = facs[i]
+        rest = facs[:i] + facs[i + 1:]
+        if f is sym:
+            out.append(sp.Mul(*rest))
+        elif f.is_Pow and f.base is sym and f.exp.is_Integer:
+            out.append(sp.Mul(f.exp, sym ** (f.exp - 1), *rest))
+        elif isinstance(f, sp.exp):
+            out.append(distribute(expanded(sp.diff(f.args[0], sym)), term))
+        else:
+            out.append(sp.diff(term, sym))
+    return sp.Add(*out)
+
+
 def add_into(target: Laurent, key: sp.Expr, coeff: sp.Expr) -> None:
     """target[key] += coeff (in place), dropping coefficients that vanish."""
     if coeff == 0:
