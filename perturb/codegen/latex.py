@@ -303,11 +303,11 @@ PAIR_FRACTION = 0.42
 
 
 def _paired(displays: list[Display]) -> list[Display]:
-    """Three or more consecutive short one-row, untagged equations (``lhs &= rhs``) set two to a row
+    """Four or more consecutive short one-row, untagged equations (``lhs &= rhs``) set two to a row
     (``lhs &= rhs & lhs &= rhs``): an ordering or a list of conditions does not take a line each."""
     short = [len(d.rows) == 1 and not d.tag and d.rows[0].count("&") == 1 and not d.rows[0].startswith("&")
              and visual_len(d.rows[0]) <= PAIR_FRACTION * LINE_WIDTH for d in displays]
-    if len(displays) < 3 or not all(short):
+    if len(displays) < 4 or not all(short):
         return displays
     out = []
     for i in range(0, len(displays), 2):
