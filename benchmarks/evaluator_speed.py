@@ -104,12 +104,16 @@ def wave1(name: str):
     return mod
 
 
-def baseline(mod, t_new: float, call) -> str:
-    """``wave 1: T s (new/old = R)`` for the same call of the wave-1 module (same run)."""
+def baseline(mod, new, call) -> str:
+    """``new T1 s, wave 1 T2 s, new/wave1 = R`` for the same call of the current module ``new`` and the
+    wave-1 module ``mod``, timed alternately (best of 7 each), so that a changing load hits both."""
     if mod is None:
         return ""
-    t_old, _ = best_of(lambda: call(mod))
-    return f"   wave 1 {t_old:.4f}s, new/wave1 = {t_new / t_old:.2f}"
+    t_new = t_old = np.inf
+    for _ in range(7):
+        t_new = min(t_new, best_of(lambda: call(new), repeat=1)[0])
+        t_old = min(t_old, best_of(lambda: call(mod), repeat=1)[0])
+    return f"   [alternating: new {t_new:.4f}s, wave 1 {t_old:.4f}s, new/wave1 = {t_new / t_old:.2f}]"
 
 
 def main() -> None:
@@ -147,7 +151,7 @@ def main() -> None:
         f"{t_lam:10.3f} {t_lam / t_gen:7.1f} "
         f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
         f"{ref.change:.1e}   (lambdify build {t_build:.1f}s)"
-        + baseline(old_linear, t_gen, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p))
+        + baseline(old_linear, linear, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p))
     )
 
     eps = 0.02
@@ -166,14 +170,14 @@ def main() -> None:
         f"{t_lam:10.3f} {t_lam / t_gen:7.1f} "
         f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
         f"{ref.change:.1e}   (modes=None: every mode, closed form; lambdify build {t_build:.1f}s)"
-        + baseline(old_harmonic, t_gen, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p2))
+        + baseline(old_harmonic, harmonic, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p2))
     )
     for modes in (64, 2048):
         t_k, u_k = best_of(lambda m=modes: harmonic.u(X, T, eps=eps, a=a, b=b, modes=m, **p2), repeat=1)
         print(f"{'  modes=' + str(modes):<10} {t_k:10.4f} {t_ref:10.2f} {t_ref / t_k:9.0f} {'-':>10} {'-':>7} "
               f"{np.max(np.abs(u_k - ref.u)):10.2e} {'-':>10}  truncation |u_K - u_exact| = "
               f"{np.max(np.abs(u_k - u_gen)):.1e}"
-              + baseline(old_harmonic, t_k, lambda m, mm=modes: m.u(X, T, eps=eps, a=a, b=b, modes=mm, **p2)))
+              + baseline(old_harmonic, harmonic, lambda m, mm=modes: m.u(X, T, eps=eps, a=a, b=b, modes=mm, **p2)))
     a1 = np.zeros(1) + 1.0
     t0 = time.perf_counter()
     ref1 = solve_string(*paper_case_ii(eps, **p2), a1, b, t, xi)
@@ -182,7 +186,7 @@ def main() -> None:
     print(f"{'  mode 1':<10} {t_gen1:10.4f} {t_ref1:10.2f} {t_ref1 / t_gen1:9.0f} {'-':>10} {'-':>7} "
           f"{np.max(np.abs(u_gen1 - ref1.u)):10.2e} {'-':>10}  N={ref1.n}, {ref1.change:.1e}   "
           "(data in mode 1 only: S_0 of degree 1)"
-          + baseline(old_harmonic, t_gen1, lambda m: m.u(X, T, eps=eps, a=a1, b=b, **p2)))
+          + baseline(old_harmonic, harmonic, lambda m: m.u(X, T, eps=eps, a=a1, b=b, **p2)))
 
 
 def naive_lambdify_closed(params: dict[str, float], eps: float, a: np.ndarray):
