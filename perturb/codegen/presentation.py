@@ -42,8 +42,11 @@ from ..log import Step
 
 #: expressions with more operations than this are displayed as derived (no rewriting attempted)
 MAX_OPS = 400
-#: polynomials with more terms than this are not factored
-MAX_FACTOR_TERMS = 24
+#: polynomials with more terms, or more symbols, than this are not factored
+MAX_FACTOR_TERMS = 16
+MAX_FACTOR_SYMBOLS = 5
+#: sums with more distinct sines and cosines than this are not collected by them
+MAX_TRIG_ATOMS = 8
 #: a coefficient printed wider than this (units of :func:`~.latex_printing.visual_len`) is named
 NAME_WIDTH = 16.0
 #: fixed points (30-digit floats: exact rationals can make SymPy's arithmetic slow) at which every
@@ -63,6 +66,8 @@ def _ops(expr: sp.Basic) -> int:
 def _same(a: sp.Expr, b: sp.Expr) -> bool:
     """``a == b`` at two sets of fixed rational points (complex-valued expressions allowed; unknown
     functions and their derivatives are treated as independent symbols)."""
+    if a.has(sp.Sum, sp.Integral) or b.has(sp.Sum, sp.Integral):
+        return False                      # no numerical test of an infinite sum: keep what was derived
     opaque = sorted((a.atoms(sp.Derivative) | b.atoms(sp.Derivative)), key=sp.default_sort_key)
     rep = {d: sp.Dummy(f"d{i}") for i, d in enumerate(opaque)}
     a, b = a.xreplace(rep), b.xreplace(rep)
@@ -92,8 +97,9 @@ def _accept(old: sp.Expr, new: sp.Expr) -> sp.Expr:
 def _even_factor(poly: sp.Expr) -> sp.Expr:
     """``factor`` that does not split squares: a symbol occurring only in even powers is factored as
     one variable (``4 - a^2 - 4E + a^2 E = (a^2 - 4)(E - 1)``, not ``(a - 2)(a + 2)(E - 1)``)."""
-    if len(sp.Add.make_args(poly)) > MAX_FACTOR_TERMS or _ops(poly) > MAX_OPS:
-        return poly
+    if (len(sp.Add.make_args(poly)) > MAX_FACTOR_TERMS or _ops(poly) > MAX_OPS or poly.has(sp.I)
+            or len(poly.free_symbols) + len(poly.atoms(AppliedUndef)) > MAX_FACTOR_SYMBOLS):
+        return poly                       # multivariate (or Gaussian) factoring is not bounded enough
     back = {}
     work = poly
     for s in sorted(poly.free_symbols, key=sp.default_sort_key):
@@ -130,6 +136,8 @@ def _negative(e: sp.Expr) -> bool:
 
 def _factor_if_product(e: sp.Expr) -> sp.Expr:
     """``_even_factor(e)`` when it is a genuine product (not only a sign or a number pulled out)."""
+    if not e.is_Add:
+        return e
     f = _even_factor(e)
     if f.is_Mul and sum(1 for a in f.args if not a.is_number) >= 2:
         return f
@@ -218,7 +226,7 @@ def _merge_constants(expr: sp.Expr, E: sp.Symbol) -> sp.Expr:
 
 def closed_form(expr: sp.Expr) -> sp.Expr:
     """``expr`` in textbook shape (see the module docstring); ``expr`` itself when nothing applies."""
-    if not isinstance(expr, sp.Expr) or _ops(expr) > MAX_OPS or expr.has(sp.Piecewise):
+    if not isinstance(expr, sp.Expr) or _ops(expr) > MAX_OPS or expr.has(sp.Piecewise, sp.Sum, sp.Integral):
         return expr
     found = _exp_variable(expr)
     if found is None:
@@ -461,7 +469,7 @@ def _trig_shape(expr: sp.Expr, eps, width: float) -> sp.Expr:
 
     def shape_sum(add: sp.Expr) -> sp.Expr:
         atoms = sorted(add.atoms(sp.sin, sp.cos), key=sp.default_sort_key)
-        if not atoms or len(add.args) > 3 * MAX_FACTOR_TERMS:
+        if not atoms or len(atoms) > MAX_TRIG_ATOMS or len(add.args) > 3 * MAX_FACTOR_TERMS:
             return add
         return sp.collect(sp.expand(add, deep=False), atoms, func=lambda c: _factor_if_product(sp.expand(c))
                           if len(sp.Add.make_args(sp.expand(c))) <= MAX_FACTOR_TERMS else c)
