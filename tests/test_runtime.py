@@ -169,3 +169,17 @@ def test_perturb_export_writes_one_importable_file(tmp_path):
     from generated import duffing
 
     assert float(got.stdout) == float(duffing.x(np.array([1.0]), eps=0.1)[0])
+
+
+def test_rotate_and_a_rotating_frame_flow():
+    # dA/dtau = i w A - A + f e^{i w tau} (damped, forced): in the frame B = A e^{-i w tau} it settles
+    w, fo = 0.7, 0.3
+    tau = np.array([0.0, 1.0, 5e3])
+
+    def frame(s, y):   # y = (P, Q), B = P + i Q: dB/dtau = -B + f
+        return np.stack(np.broadcast_arrays(-y[0] + fo, -y[1] + 0 * s))
+
+    Y = collocation.solve(frame, [1.0, 0.0], tau)
+    pq = collocation.rotate(Y, (w,), tau)
+    B = fo + (1 - fo) * np.exp(-tau)
+    np.testing.assert_allclose(pq[0] + 1j * pq[1], B * np.exp(1j * w * tau), rtol=1e-12, atol=1e-13)

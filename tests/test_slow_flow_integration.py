@@ -56,13 +56,23 @@ def test_singular_flow_is_refused_with_a_clear_error():
 
 
 def test_long_times_cost_follows_the_slow_time_and_fail_early():
-    # issue 13: x(np.array([0, T])) took 12.6 s at T = 1e5 and never finished at T = 1e7
+    # issue 13: x(np.array([0, T])) took 12.6 s at T = 1e5 and never finished at T = 1e7.  The forced
+    # flow is integrated in the frame where it is autonomous, settles, and takes ever longer intervals;
+    # past validity it warns first.  An oscillating slow flow is refused early, by the work bound.
     for T in (1e5, 1e7):
         start = time.perf_counter()
-        with (pytest.warns(duffing_forced.ValidityWarning, match="leaves the validity interval"),
-              pytest.raises(RuntimeError, match="ask for smaller times")):
-            duffing_forced.x(np.array([0.0, T]), eps=0.1)
+        with pytest.warns(duffing_forced.ValidityWarning, match="leaves the validity interval"):
+            far = duffing_forced.x(np.array([0.0, T - 2 * np.pi, T]), eps=0.1)
         assert time.perf_counter() - start < 5.0   # a bound against hanging, not a timing assertion
+        # at the settled steady state the response is periodic: x(T) is x one forcing period earlier
+        period = 2 * np.pi / (1 + 0.1 * 0.5)
+        again = duffing_forced.x(np.array([T - period, T]), eps=0.1)
+        assert abs(again[1] - again[0]) < 1e-6 and np.isfinite(far).all()
+    start = time.perf_counter()
+    with (pytest.warns(internal_resonance_12.ValidityWarning, match="leaves the validity interval"),
+          pytest.raises(RuntimeError, match="ask for smaller times")):
+        internal_resonance_12.x(np.array([0.0, 1e7]), eps=0.1)
+    assert time.perf_counter() - start < 5.0
 
 
 def test_stiff_settling_flow_takes_long_intervals():

@@ -307,6 +307,14 @@ class FunctionContext:
         tau = f"_checks.full({self.print(self.block.tau_expr)}, {first}.shape)"
         return f"{states} = {source}.__wrapped__({tau}, {kw})"
 
+    def codes(self, exprs: Any) -> list[str]:
+        """:meth:`print` of each of ``exprs``."""
+        return [self.print(e) for e in _flatten(exprs)]
+
+    def texts(self, exprs: Any) -> list[str]:
+        """:meth:`text` of each of ``exprs``."""
+        return [self.text(e) for e in _flatten(exprs)]
+
     def line(self, code: str, indent: str = "    ") -> str:
         """``code`` (an expression line, no string literals) wrapped to 100 columns at ``indent``."""
         return wrap_code(code, indent)

@@ -230,7 +230,11 @@ class OdeBlock(Block):
     ``states``: Symbols; ``rhs``: expressions in ``tau``, the states and parameters; ``tau``: the
     slow-time Symbol; ``initial``: expressions in the parameters, one per state; ``matrix``: ``None`` or
     the four entries of a constant ``M`` with ``rhs = M states`` (two states): then ``exp(tau M)`` in
-    closed form.
+    closed form.  ``frame``: ``None`` or rotation rates ``omega_j`` (one per pair of states
+    ``(p_j, q_j)``, states ordered ``p_1..p_n, q_1..q_n``) of a frame
+    ``P_j + i Q_j = (p_j + i q_j) e^{-i omega_j tau}`` in which the flow is autonomous;
+    ``frame_rhs``: its right-hand side in the same state symbols (standing for ``P, Q``), integrated
+    instead and rotated back.
     """
 
     states: tuple[sp.Symbol, ...] = ()
@@ -238,6 +242,8 @@ class OdeBlock(Block):
     tau: sp.Symbol = _TAU
     initial: tuple = ()
     matrix: tuple | None = None
+    frame: tuple | None = None
+    frame_rhs: tuple | None = None
 
     macro: ClassVar[str] = "ode"
     runtime: ClassVar[tuple[str, ...]] = ("collocation",)
@@ -259,9 +265,16 @@ class OdeBlock(Block):
                 _fail(self.name, "a closed-form matrix needs two states and four entries")
             if _free(self.matrix) & (set(self.states) | {self.tau}):
                 _fail(self.name, "the matrix must be constant (free of the states and tau)")
+        if (self.frame is None) != (self.frame_rhs is None):
+            _fail(self.name, "frame and frame_rhs go together")
+        if self.frame is not None:
+            if len(self.states) % 2 or len(self.frame) != len(self.states) // 2 or len(self.frame_rhs) != len(self.states):
+                _fail(self.name, "a rotating frame needs pairs of states, one rate per pair and a full rhs")
+            if _free(self.frame) & (set(self.states) | {self.tau}) or self.tau in _free(self.frame_rhs):
+                _fail(self.name, "the frame's rates must be constant and its rhs free of tau")
 
     def parameter_exprs(self) -> tuple:
-        return self.rhs + self.initial + (self.matrix or ())
+        return self.rhs + self.initial + (self.matrix or ()) + (self.frame or ()) + (self.frame_rhs or ())
 
     def bound_symbols(self) -> frozenset:
         return frozenset(self.states) | {self.tau}

@@ -137,6 +137,44 @@ def _constant_linear(rhs: tuple, states: list, tau: sp.Symbol) -> sp.Matrix | No
     return M
 
 
+def _rotating_frame(mod, rhs: tuple, tau: sp.Symbol) -> tuple[tuple, tuple] | None:
+    """``(omegas, frame_rhs)``: rotation rates ``omega_j`` of the amplitudes, ``A_j = B_j e^{i omega_j tau}``,
+    chosen so that every autonomous phase ``gamma = c.beta + s tau`` of the modulation equations has
+    ``c.omega + s = 0``, and the Cartesian right-hand side of ``B_j = (P_j + i Q_j)/2`` in the same state
+    symbols, which is then free of ``tau``; ``None`` when the flow is autonomous already or no such frame
+    makes it so.  (In that frame a damped forced flow settles to a fixed point, so its integration
+    takes intervals growing with tau.)"""
+    if not mod.gamma_defs or not any(tau in e.free_symbols for e in rhs):
+        return None
+    n = len(mod.A)
+    w = sp.symbols(f"_w0:{n}")
+    eqs = [sum(sp.diff(g, b) * w[j] for j, b in enumerate(mod.beta)) + sp.diff(g, tau) for g in mod.gamma_defs]
+    sols = list(sp.linsolve(eqs, w))
+    if not sols:
+        return None
+    omegas = tuple(sp.sympify(o).xreplace({x: sp.Integer(0) for x in w}) for o in sols[0])
+    p, q = list(mod.p), list(mod.q)
+    cos = [sp.cos(o * tau) for o in omegas]
+    sin = [sp.sin(o * tau) for o in omegas]
+    sub = {}
+    for j in range(n):
+        sub[p[j]] = p[j] * cos[j] - q[j] * sin[j]
+        sub[q[j]] = p[j] * sin[j] + q[j] * cos[j]
+    dp = [r.xreplace(sub) for r in rhs[:n]]
+    dq = [r.xreplace(sub) for r in rhs[n:]]
+    new = [cos[j] * dp[j] + sin[j] * dq[j] + omegas[j] * q[j] for j in range(n)]
+    new += [-sin[j] * dp[j] + cos[j] * dq[j] - omegas[j] * p[j] for j in range(n)]
+    out = []
+    for e in new:
+        e = sp.expand(e.rewrite(sp.exp))
+        if tau in e.free_symbols:
+            e = sp.expand(sp.cancel(sp.together(e)))
+        if tau in e.free_symbols or e.has(sp.I):
+            return None
+        out.append(e)
+    return omegas, tuple(out)
+
+
 def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
     """slow_flow (ode, Cartesian A = (p + iq)/2), amplitudes, x, xdot (composite) blocks."""
     res, fix = c.res, c.fix
@@ -151,9 +189,11 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
     init = tuple(c.a0[j] * sp.cos(c.b0[j]) for j in range(n)) + tuple(c.a0[j] * sp.sin(c.b0[j]) for j in range(n))
     rhs = tuple(fix(e) for e in rates)
     matrix = _constant_linear(rhs, states, tau)
+    frame = _rotating_frame(mod, rhs, tau) if matrix is None else None
     if matrix is None:
         c.add("ode", "slow_flow", "The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, integrated "
-              "numerically (no closed form found).", states=states, rhs=rhs, tau=tau, initial=init)
+              "numerically (no closed form found).", states=states, rhs=rhs, tau=tau, initial=init,
+              frame=None if frame is None else frame[0], frame_rhs=None if frame is None else frame[1])
     else:
         c.add("ode", "slow_flow", "The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, solved in "
               "closed form (a linear system with constant coefficients).", states=states, rhs=rhs, tau=tau,

@@ -6,9 +6,10 @@ Plain numpy-only Python, shipped verbatim to ``generated/_runtime/``.
   degree-31 polynomial through 32 Chebyshev points that satisfies the integral form
   ``Y = y(a) + \int_a^s f(Y)`` exactly at the points (matrix ``Q``: exact integration of the interpolant).
   The collocation equations are solved by Picard iteration, and where that does not converge (an
-  interval long against the flow's rate) by Newton's method (Jacobian of ``f`` by finite differences,
-  one dense solve of size ``32 m`` per iteration), so the interval length is limited by accuracy alone,
-  not by the Lipschitz constant: an interval is accepted when its last three
+  interval long against the flow's rate) by a simplified Newton iteration (the Jacobian of ``f`` at the
+  interval's start, by finite differences, diagonalised: ``m`` small solves per iteration), so the
+  interval length is limited by accuracy alone where the flow settles: an interval is accepted when its
+  last three
   Chebyshev coefficients are below ``1e-13 max(1, |Y|)``, else halved; the next one is tried twice as
   long.  A flow settling to an equilibrium therefore costs O(log tau) intervals; an oscillating one
   O(tau / period).  Output by barycentric interpolation on each interval (spectrally accurate at every
@@ -25,7 +26,7 @@ import numpy
 
 from .spectral import barycentric, exp_flow
 
-__all__ = ["linear_flow", "nodes", "solve"]
+__all__ = ["linear_flow", "nodes", "rotate", "solve"]
 
 #: Chebyshev points per interval
 N_POINTS = 32
@@ -91,23 +92,34 @@ def _picard(f, s, h, y, Q, Vinv):
 
 
 def _newton(f, s, h, y, Q, Vinv):
-    """Newton's method on the collocation equations ``G(Y) = Y - y - (h/2) f(Y) Q^T = 0`` (one dense
-    solve of size ``m n`` per iteration): converges for intervals far longer than ``1/L``."""
-    m, n = len(y), Q.shape[0]
+    """Simplified Newton iteration on the collocation equations ``G(Y) = Y - y - (h/2) f(Y) Q^T = 0``
+    with the Jacobian ``J`` of ``f`` frozen at the start of the interval (finite differences) and
+    diagonalised, ``J = V diag(lam) V^-1``: each iteration solves ``m`` systems ``(I - (h/2) lam_i Q)``
+    of size ``n`` (stacked, no large dense solve), so it converges for intervals far longer than ``1/L``
+    where the flow settles.  Falls back to no step (``(Y, False)``) if ``J`` is not diagonalisable
+    with a well-conditioned ``V``."""
+    n = Q.shape[0]
     Y = numpy.repeat(y[:, None], n, axis=1)
-    eye = numpy.eye(m * n)
-    previous = numpy.inf
     with numpy.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        for _ in range(16):
-            F = f(s, Y)
+        F = f(s, Y)
+        J = _jacobian(f, s[:1], Y[:, :1], F[:, :1])[:, :, 0]
+        if not numpy.all(numpy.isfinite(J)):
+            return Y, False
+        lam, V = numpy.linalg.eig(J)
+        if numpy.linalg.cond(V) > 1e8:
+            return Y, False
+        Vi = numpy.linalg.inv(V)
+        A = numpy.eye(n)[None, :, :] - (h / 2) * lam[:, None, None] * Q[None, :, :]    # (m, n, n)
+        previous = numpy.inf
+        for _ in range(40):
             G = Y - y[:, None] - (h / 2) * (F @ Q.T)
-            A = eye - (h / 2) * numpy.einsum("pq,ijq->ipjq", Q, _jacobian(f, s, Y, F)).reshape(m * n, m * n)
-            if not (numpy.all(numpy.isfinite(A)) and numpy.all(numpy.isfinite(G))):
+            if not numpy.all(numpy.isfinite(G)):
                 return Y, False
             try:
-                step = numpy.linalg.solve(A, G.ravel()).reshape(m, n)
+                Z = numpy.linalg.solve(A, (Vi @ G)[:, :, None])[:, :, 0]      # in the eigenbasis of J
             except numpy.linalg.LinAlgError:
                 return Y, False
+            step = (V @ Z).real
             Y = Y - step
             size = float(numpy.max(numpy.abs(step)))
             if not numpy.all(numpy.isfinite(Y)) or size > 2 * previous:   # diverging: a shorter interval
@@ -115,18 +127,21 @@ def _newton(f, s, h, y, Q, Vinv):
             previous = size
             if size <= 1e-14 * (1.0 + numpy.max(numpy.abs(Y))):
                 return Y, _accept(Y, Vinv)
+            F = f(s, Y)
     return Y, False
 
 
-def _interval(f, a: float, h: float, y: numpy.ndarray):
-    """Collocation solution on ``[a, a + h]`` from ``y``: ``(Y, accepted)``; Picard first, Newton
-    when Picard does not converge (an interval long against the flow's rate)."""
+def _interval(f, a: float, h: float, y: numpy.ndarray, newton: bool = True):
+    """Collocation solution on ``[a, a + h]`` from ``y``: ``(Y, accepted, newton_tried)``; Picard
+    first, Newton (if ``newton``) when Picard does not converge (an interval long against the flow's
+    rate)."""
     x, Q, Vinv, _ = nodes()
     s = a + (x + 1) * (h / 2)
     Y, ok = _picard(f, s, h, y, Q, Vinv)
-    if Y is None:
+    if Y is None and newton:
         Y, ok = _newton(f, s, h, y, Q, Vinv)
-    return Y, ok
+        return Y, ok, True
+    return Y, ok, False
 
 
 def solve(f, y0, tau, *, name: str = "slow_flow", max_intervals: int = 2000) -> numpy.ndarray:
@@ -145,10 +160,13 @@ def solve(f, y0, tau, *, name: str = "slow_flow", max_intervals: int = 2000) -> 
     out = numpy.empty((len(y0), grid.size))
     end = float(grid[-1])
     a, y, h, done, count = 0.0, y0.copy(), min(1.0, end), 0, 0
+    newton_below, streak = numpy.inf, 0   # Newton failed at this length: retried after 8 accepted intervals
     while done < grid.size:
         h = min(h, end - a)
-        Y, ok = _interval(f, a, h, y)
+        Y, ok, tried = _interval(f, a, h, y, newton=h < newton_below)
         count += 1
+        if tried and not ok:
+            newton_below, streak = h, 0
         if not ok:
             h /= 2
             if h < 1e-6 * max(1.0, end):
@@ -157,11 +175,13 @@ def solve(f, y0, tau, *, name: str = "slow_flow", max_intervals: int = 2000) -> 
             continue
         stop = done + int(numpy.searchsorted(grid[done:], a + h, side="right")) if a + h < end else grid.size
         out[:, done:stop] = Y @ barycentric(2 * (grid[done:stop] - a) / h - 1, x, w).T
-        # intervals still needed: at (twice) this length, and at the average length so far
-        ahead = count + (end - a - h) / (4 * h)
-        if count >= 32:
-            ahead = max(ahead, count * end / (a + h))
+        # intervals still needed, once the step control has settled: at (twice) this length, and at the
+        # average length so far (a flow settling to a fixed point takes ever longer intervals)
+        ahead = max(count + (end - a - h) / (4 * h), count * end / (a + h)) if count >= 32 else 0
         done, a, y, h = stop, a + h, Y[:, -1], 2 * h
+        streak += 1
+        if streak >= 8:
+            newton_below, streak = 2 * newton_below, 0
         if done < grid.size and ahead > max_intervals:
             raise RuntimeError(f"{name}(): the slow flow would take about {ahead:.3g} collocation intervals to "
                                f"reach tau = {end:.6g} (limit {max_intervals}; near tau = {a:.6g} it varies on a "
@@ -185,3 +205,17 @@ def linear_flow(M, y0, tau) -> numpy.ndarray:
     grow = numpy.exp(h * s)
     out = numpy.stack([grow * (mA * y0[0] + mB * y0[1]).real, grow * (mC * y0[0] + mD * y0[1]).real])
     return out.reshape((2,) + tau.shape)
+
+
+def rotate(Y, rates, tau) -> numpy.ndarray:
+    """States ``(p_1..p_n, q_1..q_n)`` from those of the rotating frame ``(P, Q)``:
+    ``p_j + i q_j = (P_j + i Q_j) e^{i omega_j tau}``; ``Y`` has shape ``(2n,) + tau.shape``."""
+    Y = numpy.asarray(Y, dtype=float)
+    tau = numpy.asarray(tau, dtype=float)
+    n = len(rates)
+    out = numpy.empty_like(Y)
+    for j, w in enumerate(rates):
+        c, s = numpy.cos(w * tau), numpy.sin(w * tau)
+        out[j] = Y[j] * c - Y[n + j] * s
+        out[n + j] = Y[j] * s + Y[n + j] * c
+    return out

@@ -16,23 +16,22 @@ __all__ = ["expm1_ratio", "log1p_ratio"]
 _SERIES = 1e-4
 
 
-def log1p_ratio(z):
-    """``log(1 + z)/z`` (1 at ``z = 0``), accurate to round-off for ``z > -1``, real or complex."""
+def _ratio(z, direct, series):
+    """``direct(z)`` away from 0, the Taylor polynomial with coefficients ``series`` below ``_SERIES``."""
     z = numpy.asarray(z)
     small = numpy.abs(z) < _SERIES
     safe = numpy.where(small, 1.0, z)
-    with numpy.errstate(divide="ignore", invalid="ignore"):
-        direct = numpy.log1p(safe) / safe
-    series = 1 - z / 2 + z * z / 3 - z * z * z / 4
-    return numpy.where(small, series, direct)
+    with numpy.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        far = direct(safe)
+    near = sum(c * z**k for k, c in enumerate(series))
+    return numpy.where(small, near, far)
+
+
+def log1p_ratio(z):
+    """``log(1 + z)/z`` (1 at ``z = 0``), accurate to round-off for ``z > -1``, real or complex."""
+    return _ratio(z, lambda u: numpy.log1p(u) / u, (1.0, -1 / 2, 1 / 3, -1 / 4))
 
 
 def expm1_ratio(z):
     """``(exp(z) - 1)/z`` (1 at ``z = 0``), accurate to round-off, real or complex."""
-    z = numpy.asarray(z)
-    small = numpy.abs(z) < _SERIES
-    safe = numpy.where(small, 1.0, z)
-    with numpy.errstate(over="ignore", invalid="ignore"):
-        direct = numpy.expm1(safe) / safe
-    series = 1 + z / 2 + z * z / 6 + z * z * z / 24
-    return numpy.where(small, series, direct)
+    return _ratio(z, lambda u: numpy.expm1(u) / u, (1.0, 1 / 2, 1 / 6, 1 / 24))
