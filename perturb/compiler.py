@@ -13,16 +13,17 @@ Oscillators (``kind = "oscillators"``)
 1. ``normal``: problem -> ``normal`` (:class:`~perturb.oscillators.normal.Normal`: ordering applied,
    fast exponentials split, O(1) checks) — :func:`perturb.oscillators.normal.normalize`;
    steps: the problem, scaling, ordering, detuning, Taylor expansions, time scales, order 0.
-2. ``expansion``: normal -> ``expansion`` (:class:`~perturb.oscillators.expand.Expansion`: the
+2. ``basis``: normal -> ``basis`` (:class:`~perturb.bases.finite.FiniteBasis`: mode j, omega_j).
+3. ``expansion``: normal, basis -> ``expansion`` (:class:`~perturb.oscillators.expand.Expansion`: the
    multiple-scales series x_j = sum eps^n x_jn, slow derivatives D_m A_j, frozen) and ``orders``
    (one :class:`~perturb.oscillators.secular.OrderResult` per order: forcing R_n, secular terms,
    solvability D_n A, particular solution x_n) — :func:`perturb.oscillators.secular.solve_orders`.
-3. ``modulation``: expansion -> ``modulation`` (:class:`~perturb.oscillators.polar.Modulation`:
+4. ``modulation``: expansion -> ``modulation`` (:class:`~perturb.oscillators.polar.Modulation`:
    complex, polar, autonomous and Cartesian amplitude equations) — :mod:`perturb.oscillators.polar`.
-4. ``steady``: normal, modulation -> ``steady`` (:class:`~perturb.oscillators.steady.SteadyStates`).
-5. ``result``: every record above -> ``result`` (:class:`~perturb.oscillators.pipeline.Result`);
+5. ``steady``: normal, modulation -> ``steady`` (:class:`~perturb.oscillators.steady.SteadyStates`).
+6. ``result``: every record above -> ``result`` (:class:`~perturb.oscillators.pipeline.Result`);
    steps: amplitude equations, backbone, steady states, stability, transition curves.
-6. ``lower``: result -> ``ir`` (:class:`~perturb.ir.ModuleIR`) — :func:`perturb.oscillators.ir.build_ir`.
+7. ``lower``: result -> ``ir`` (:class:`~perturb.ir.ModuleIR`) — :func:`perturb.oscillators.ir.build_ir`.
 
 Fields on a moving domain (``kind = "field"``, the string)
 
@@ -57,6 +58,7 @@ from typing import Any
 
 import sympy as sp
 
+from .core.frozen import FrozenDict
 from .core.steps import Steps
 from .errors import SpecError
 from .log import Derivation
@@ -73,7 +75,7 @@ class Artefacts:
     problem: Any
     order: int
     method: str
-    records: MappingProxyType
+    records: FrozenDict
     pass_steps: tuple[tuple[str, Steps], ...]
     ir: Any = None
 
@@ -147,8 +149,7 @@ def compile(problem: Any, order: int | None = None, *, method: Method | None = N
         pass_steps.append((p.name, tuple(steps)))
         if p.name == stop_after:
             break
-    return Artefacts(problem, order, method.name, MappingProxyType(records), tuple(pass_steps),
-                     records.get("ir"))
+    return Artefacts(problem, order, method.name, FrozenDict(records), tuple(pass_steps), records.get("ir"))
 
 
 def _snapshot(records: dict) -> dict:

@@ -1,6 +1,6 @@
 """The method of multiple scales as a named list of passes, per problem class.
 
-Oscillators: ``normal`` -> ``expansion`` -> ``modulation`` -> ``steady`` -> ``result`` -> ``lower``.
+Oscillators: ``normal`` -> ``basis`` -> ``expansion`` -> ``modulation`` -> ``steady`` -> ``result`` -> ``lower``.
 Fields (the string): ``problem`` -> ``scale`` -> ``fix_domain`` -> ``timescales`` -> ``basis`` ->
 ``resonance`` -> ``secular`` -> ``initial`` -> ``solve`` -> ``variants`` -> ``analysis`` -> ``lower``.
 
@@ -19,7 +19,8 @@ __all__ = ["FIELD_PASSES", "MULTIPLE_SCALES", "OSCILLATOR_PASSES"]
 
 OSCILLATOR_PASSES = (
     Pass("normal", osc.normal_pass, ("problem", "order"), ("normal",)),
-    Pass("expansion", osc.expansion_pass, ("normal",), ("expansion", "orders")),
+    Pass("basis", osc.basis_pass, ("normal",), ("basis",)),
+    Pass("expansion", osc.expansion_pass, ("normal", "basis"), ("expansion", "orders")),
     Pass("modulation", osc.modulation_pass, ("expansion",), ("modulation",)),
     Pass("steady", osc.steady_pass, ("normal", "modulation"), ("steady",)),
     Pass("result", osc.result_pass, ("normal", "expansion", "orders", "modulation", "steady"), ("result",)),

@@ -1,6 +1,7 @@
 """The oscillators' stages: each a pure function (records) -> (new records, steps).
 
-normal form (:func:`normal_pass`) -> expansion and orders (:func:`expansion_pass`) -> modulation
+normal form (:func:`normal_pass`) -> the finite basis (:func:`basis_pass`) -> expansion and orders
+(:func:`expansion_pass`) -> modulation
 equations (:func:`modulation_pass`) -> steady states (:func:`steady_pass`) -> :class:`Result`
 (:func:`result_pass`) -> ModuleIR (:func:`lower_pass`).  The driver is :func:`perturb.compiler.compile`
 (the list of passes: :data:`perturb.methods.multiple_scales.MULTIPLE_SCALES`).  :class:`Result` exposes
@@ -16,6 +17,7 @@ from typing import Any
 
 import sympy as sp
 
+from ..bases.finite import finite_basis
 from ..core.steps import Steps, StepWriter
 from ..log import Derivation
 from ..methods.base import Records
@@ -109,11 +111,16 @@ def normal_pass(r: Records) -> tuple[dict, Steps]:
     return {"normal": nm}, w.steps
 
 
+def basis_pass(r: Records) -> tuple[dict, Steps]:
+    """normal -> ``basis``: the trivial finite basis of the O(1) oscillators (mode j, frequency omega_j)."""
+    return {"basis": finite_basis(r["normal"].omegas)}, ()
+
+
 def expansion_pass(r: Records) -> tuple[dict, Steps]:
-    """normal -> ``expansion`` (frozen after the last order), ``orders``: forcing, secular terms,
+    """normal, basis -> ``expansion`` (frozen after the last order), ``orders``: forcing, secular terms,
     solvability and particular solution at each order."""
     ex, w = Expansion(r["normal"]), StepWriter()
-    orders = solve_orders(ex, w)
+    orders = solve_orders(ex, w, r["basis"])
     return {"expansion": ex, "orders": orders}, w.steps
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..bases.finite import FiniteBasis, finite_basis
 from ..core.frozen import freeze
 from ..core.solvability import solve_for
 from ..core.steps import StepWriter
@@ -58,12 +59,15 @@ def laurent_expr(term: dict, T0: sp.Symbol, cc: bool = True) -> sp.Expr:
     return out
 
 
-def solve_orders(ex: Expansion, log: StepWriter | Derivation) -> tuple[OrderResult, ...]:
+def solve_orders(ex: Expansion, log: StepWriter | Derivation, basis: FiniteBasis | None = None
+                 ) -> tuple[OrderResult, ...]:
     """Run orders 1..N: secular terms, solvability, particular solutions; the steps go to ``log``.
 
-    ``ex`` is filled order by order and frozen at the end (:meth:`.expand.Expansion.freeze`).
+    ``ex`` is filled order by order and frozen at the end (:meth:`.expand.Expansion.freeze`); the leading
+    frequencies come from ``basis`` (the trivial finite basis of the O(1) oscillators).
     """
     nm = ex.nm
+    basis = basis if basis is not None else finite_basis(nm.omegas)
     N = nm.order
     T0 = nm.T[0]
     results = []
@@ -77,7 +81,7 @@ def solve_orders(ex: Expansion, log: StepWriter | Derivation) -> tuple[OrderResu
         R_shown = [{k: ex.restore(c.xreplace(shown)) for k, c in Rj.items()} for Rj in R]
         secular, DA = [], []
         for j in range(nm.n):
-            w = nm.omegas[j]
+            w = basis.frequency(j)
             wr = nm.reduce(w)
             S = sp.Integer(0)
             for k in L.sorted_keys(R[j]):
@@ -96,7 +100,8 @@ def solve_orders(ex: Expansion, log: StepWriter | Derivation) -> tuple[OrderResu
         if n < N:
             xn = []
             for j in range(nm.n):
-                w, wr = nm.omegas[j], nm.reduce(nm.omegas[j])
+                w = basis.frequency(j)
+                wr = nm.reduce(w)
                 part: dict = {}
                 for k, c in R[j].items():
                     kr = nm.reduce(k)
@@ -110,7 +115,7 @@ def solve_orders(ex: Expansion, log: StepWriter | Derivation) -> tuple[OrderResu
         eqs = []
         for j in range(nm.n):
             xn_f = sp.Function(f"x_{{{j + 1}{n}}}" if nm.n > 1 else f"x_{n}")(*nm.T[: n + 1])
-            lhs = sp.Symbol(r"D_0^2") * xn_f + nm.omegas[j] ** 2 * xn_f
+            lhs = sp.Symbol(r"D_0^2") * xn_f + basis.frequency(j) ** 2 * xn_f
             eqs.append(_Eq(lhs, laurent_expr(R_shown[j], T0)))
         log.add(f"Order $\\varepsilon^{{{n}}}$", "The right-hand side, with the lower-order solutions "
                 "substituted, as a sum of fast exponentials ($cc$: the complex conjugate of all terms shown).", *eqs)
