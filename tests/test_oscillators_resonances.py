@@ -13,6 +13,8 @@ order), so the modulation equations are polynomial in sigma and the steady state
 the branches are the eps-series sigma = s_0(a) + eps s_1(a) of the frequency-response relation.
 """
 
+import functools
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -27,7 +29,9 @@ Om = sp.Symbol("Omega", positive=True)
 x = sp.Function("x")
 
 
+@functools.cache
 def hard_duffing(omega0):
+    """One spec per resonance (it memoises its derivations, so the tests share them)."""
     return Oscillators(
         equations=[x(t).diff(t, 2) + x(t) + eps * (2 * mu * x(t).diff(t) + alpha * x(t) ** 3) - K * sp.cos(Om * t)],
         unknowns=[x(t)], time=t, eps=eps, name="hard_duffing",
