@@ -98,6 +98,11 @@ class CoupledMode:
     branch_frequencies: tuple = ()    # omega(a_1) along them (sigma = 0)
 
 
+def _degree(expr: sp.Expr, x: sp.Symbol) -> int:
+    """Degree in x of an expanded polynomial expression (term by term, no Poly)."""
+    return max((int(t.as_powers_dict().get(x, 0)) for t in sp.Add.make_args(expr)), default=0)
+
+
 def _small(expr: sp.Expr, limit: int = MAX_OPS) -> bool:
     return sp.count_ops(expr) <= limit
 
@@ -128,7 +133,7 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     eqs = []
     for e in mod.auto_rhs:
         num = sp.expand(sp.numer(sp.together(e)).xreplace({sp.sin(g): s, sp.cos(g): c}))
-        if num.has(g) or sp.degree(num, s) > 1 or sp.degree(num, c) > 1 or num.coeff(s).has(c):
+        if num.has(g) or _degree(num, s) > 1 or _degree(num, c) > 1 or num.coeff(s).has(c):
             notes.append("steady state not linear in sin(gamma), cos(gamma): no frequency-response relation")
             return {}
         eqs.append(num)
@@ -470,8 +475,7 @@ def _quadratic_roots(expr: sp.Expr, x: sp.Symbol) -> tuple:
     if poly.degree() != 2:
         return ()
     a2, a1, a0 = poly.all_coeffs()
-    disc = sp.expand(a1**2 - 4 * a2 * a0)
-    disc = sp.factor(disc) if _small(disc, 200) else disc
+    disc = sp.factor_terms(sp.expand(a1**2 - 4 * a2 * a0))      # common factors out (no factor(): cost)
     mid = -a1 / (2 * a2)
     mid = sp.expand(sp.cancel(mid)) if _small(mid, 400) else mid
     return tuple(mid + sgn * sp.sqrt(disc) / (2 * a2) for sgn in (-1, 1))
