@@ -161,7 +161,9 @@ def build_ir(spec, d) -> ModuleIR:
     closed = kind == "chain" and sol.mode_sum and k not in rate.free_symbols
     field = ModalFieldBlock("u", "First-order approximation of u at positions x (0 <= x <= l(t)) and times t.",
                             args=(("x", X), ("t", t)), k=k, tau_expr=eps * t, length=length, phase=phase,
-                            rate=rate if closed else None, source="amplitudes", refuse=domain + errors,
+                            rate=rate if closed else None, source="amplitudes",
+                            refuse=domain + errors + tuple((c.condition.subs(tau, eps * t), c.message)
+                                                           for c in d.resonances.passage),
                             warn=warns)
     blocks = [amp, field]
     if kind == "chain":

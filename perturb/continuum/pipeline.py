@@ -30,12 +30,22 @@ from ..log import Derivation
 from ..methods.base import Records
 from .domain import FixedDomain, to_fixed_domain
 from .modes import A
-from .resonance import Harmonic, Resonances, find_resonances, split_harmonics
+from .resonance import (
+    Drifting,
+    Harmonic,
+    Resonances,
+    drifting_harmonics,
+    find_resonances,
+    split_harmonics,
+)
 from .scaling import Scaled
 from .secular import AmplitudeEquation, amplitude_equations, projections
 from .timescales import OrderEquations, introduce_timescales
 
-__all__ = ["AmplitudeSystem", "InitialData", "StringDerivation", "run"]
+__all__ = ["CLAIMED_TAU", "AmplitudeSystem", "InitialData", "StringDerivation", "run"]
+
+CLAIMED_TAU = sp.Integer(1)
+"""The slow-time interval ``0 <= tau <= CLAIMED_TAU`` on which the approximation is claimed (t <= 1/eps)."""
 
 
 @dataclass(frozen=True)
@@ -161,14 +171,40 @@ def resonance_pass(r: Records) -> tuple[dict, Steps]:
     ts = oe.scales
     R = oe.orders[1].subs(oe.w[1], 0).doit()
     R = sp.expand(R.subs(oe.w[0], md.term).doit() / ts.rate ** 2)
+    drifting = None
+    if ts.t_fast is not None and R.has(ts.t_fast):
+        drifting = drifting_harmonics(R, ts.t_fast, ts.rate, md.frequency_unit(), ts.tau, CLAIMED_TAU,
+                                      sp.simplify(oe.length.subs(r["problem"].eps, 0)))
+        R = drifting.rest
     harmonics = split_harmonics(R, md.n, ts.T0, unit=md.frequency_unit())
     res = find_resonances(harmonics)
+    if drifting is not None:
+        res = dataclasses.replace(res, passage=drifting.passages)
+        _drifting_step(w, drifting, ts)
     qs = sorted({h.q for h in harmonics}, key=sp.default_sort_key)
     w.add("Resonance analysis",
           r"The forcing of mode $n$ carries $e^{i(\pm n + q)\pi T_0}$ with coefficient harmonics "
           rf"$q \in \{{{', '.join(sp.latex(q) for q in qs)}\}}$.  Mode $k$ is forced secularly when "
           r"$\pm n + q = k$ has a positive integer solution: " + res.describe() + ".")
     return {"harmonics": harmonics, "resonances": res}, w.steps
+
+
+def _drifting_step(w: StepWriter, d: Drifting, ts) -> None:
+    tau = ts.tau
+    lines = [sp.Eq(sp.Function(rf"Q_{{{i + 1}}}")(tau), q, evaluate=False) for i, q in enumerate(d.indices)]
+    prose = (r"The fast time is stretched, so a coefficient harmonic $e^{i\nu t}$ of constant frequency is not a "
+             r"harmonic of $T_0$: against the modes $e^{in\pi T_0}$ it has the drifting index "
+             r"$Q(\tau) = \nu/(\pi r(\tau))$ (below, for $\nu = "
+             + ", ".join(sp.latex(nu) for nu in d.frequencies) + r"$).  It resonates only where $Q(\tau)$ is "
+             r"a nonzero integer; elsewhere its terms are not secular and do not enter the first-order "
+             r"amplitude equations.")
+    if d.passages:
+        prose += (r"  On $0 \le \tau \le 1$ that depends on the parameters: the evaluator refuses times past "
+                  r"a passage through resonance, where")
+        lines += [p.condition for p in d.passages]
+    else:
+        prose += r"  $Q(\tau)$ avoids the integers on $0 \le \tau \le 1$: no resonance is passed."
+    w.add("Harmonics against the stretched fast time", prose, *lines)
 
 
 def secular_pass(r: Records) -> tuple[dict, Steps]:

@@ -25,7 +25,7 @@ import sympy as sp
 
 from .modes import A, Abar
 
-__all__ = ["Harmonic", "Resonances", "find_resonances", "split_harmonics"]
+__all__ = ["Drifting", "Harmonic", "Resonances", "drifting_harmonics", "find_resonances", "split_harmonics"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,9 @@ class Resonances:
 
     offsets: tuple[tuple[int, int], ...]
     conjugate: tuple[tuple[int, int], ...]
+    passage: tuple = ()
+    """Stretched fast time only: the :class:`perturb.core.resonance.Passage` s the slow drift may reach
+    (parameter-dependent; the evaluator refuses past them)."""
 
     @property
     def infinite_chain(self) -> bool:
@@ -109,3 +112,41 @@ def find_resonances(harmonics: tuple[Harmonic, ...]) -> Resonances:
         else:
             conj += [(k, q - k) for k in range(1, q)]
     return Resonances(tuple(sorted(set(offsets))), tuple(sorted(set(conj))))
+
+
+@dataclass(frozen=True)
+class Drifting:
+    """The forcing's terms ``e^{i nu t}`` of constant frequency ``nu`` against a stretched fast time:
+    ``frequencies`` (``nu > 0``), their drifting ``indices`` ``Q(tau)`` and the ``passages`` the slow
+    drift may reach; ``rest`` is the forcing without them (they are not secular away from a passage)."""
+
+    frequencies: tuple[sp.Expr, ...]
+    indices: tuple[sp.Expr, ...]
+    passages: tuple
+    rest: sp.Expr
+
+
+def drifting_harmonics(R: sp.Expr, S: sp.Symbol, rate: sp.Expr, unit: sp.Expr, tau: sp.Symbol,
+                       tau_max: sp.Expr, slow: sp.Expr) -> Drifting:
+    """Separate the terms of ``R`` that carry ``e^{i nu S}`` (``S`` = the unstretched fast time ``t``).
+
+    Each frequency's passages through resonance on ``0 <= tau <= tau_max`` are found by
+    :func:`perturb.core.resonance.passage_conditions` (which refuses a certain passage by name); the
+    terms themselves are non-secular off the passages and are removed from the forcing.
+    """
+    from ..core.resonance import drifting_index, passage_conditions
+
+    R = R.replace(lambda e: isinstance(e, (sp.sin, sp.cos)) and e.has(S), lambda e: e.rewrite(sp.exp))
+    R = sp.expand(sp.powsimp(sp.expand(R)))
+    rest, freqs = [], set()
+    for term in sp.Add.make_args(R):
+        if not term.has(S):
+            rest.append(term)
+            continue
+        nu = sp.cancel(sp.diff(term, S) / (sp.I * term))
+        if nu.has(S):
+            raise ValueError(f"forcing term {term} is not harmonic in {S}")
+        freqs.add(sp.Abs(nu) if nu.is_real is not False else nu)
+    freqs = tuple(sorted(freqs, key=sp.default_sort_key))
+    passages = tuple(p for nu in freqs for p in passage_conditions(nu, rate, unit, tau, tau_max, slow))
+    return Drifting(freqs, tuple(drifting_index(nu, rate, unit) for nu in freqs), passages, sp.Add(*rest))

@@ -3,8 +3,11 @@
 Explicit time in the coefficients is allowed in two forms only:
 
 * harmonics ``sin/cos((p + eps d) t + phi)`` with ``p`` of order one: the phase is split as
-  ``p T0 + d tau + phi`` (fast time ``T0``, slow time ``tau = eps t``) — never Taylor-expanded in ``eps``,
-  which would create spurious secular terms;
+  ``p t + d tau + phi`` (slow time ``tau = eps t``) — never Taylor-expanded in ``eps``, which would create
+  spurious secular terms.  With a constant rate ``r`` of the fast time ``T0 = r t`` this is
+  ``(p/r) T0 + d tau + phi``; with a *stretched* ``T0`` it is not a harmonic of ``T0`` at all (its index
+  against the modes drifts with ``tau``): ``t`` is then kept as the symbol ``TimeScales.t_fast`` and the
+  resonance pass decides, by :mod:`perturb.core.resonance`, whether the drift passes a resonance;
 * slow dependence ``f(eps t)``: ``eps t -> tau``.
 
 Any other explicit ``t`` (``t`` not multiplied by ``eps``) is refused with a SpecError.
@@ -39,6 +42,10 @@ class TimeScales:
     rate: sp.Expr
     stretched: bool
     fast_time: sp.Expr      # T0 in terms of tau (multiply by 1/eps): T0 = fast_time/eps
+    t_fast: sp.Symbol | None = None
+    """Stretched ``T0`` only: the symbol standing for the unstretched fast time ``t`` in the phase
+    ``p t + delta tau + phi`` of a harmonic coefficient (``p t`` is not ``p T0`` then; its drifting index
+    against the modes is found by :mod:`perturb.core.resonance`)."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,8 @@ class OrderEquations:
 
 def _split_phases(expr: sp.Expr, t: sp.Symbol, eps: sp.Symbol, T0: sp.Symbol, tau: sp.Symbol
                   ) -> sp.Expr:
+    """``sin(Omega t + phi)`` -> ``sin(p T0 + delta tau + phi)`` with ``Omega = p + eps delta``; ``T0`` is the
+    fast time of the harmonic (the symbol of ``t`` itself, or ``T0/r`` for a constant rate ``r``)."""
     def rule(f):
         arg = sp.expand(f.args[0])
         if not arg.has(t):
@@ -85,15 +94,18 @@ def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEq
     """Expand the fixed-domain operator with ``T0``, ``tau`` (see the module docstring)."""
     T0, tau = sp.Symbol("T_0", real=True), sp.Symbol("tau", real=True, nonnegative=True)
     xi, t = fd.xi, fd.t
+    # harmonics are first split against the unstretched fast time S = t; once the rate r of T0 is known,
+    # S = T0/r (constant r) or S stays (stretched T0: a constant frequency has a drifting index)
+    S = sp.Symbol("t_f", real=True)
     coeffs = {}
     for key, c in fd.coeffs:
-        c = _split_phases(c, t, eps, T0, tau)
+        c = _split_phases(c, t, eps, S, tau)
         try:
             coeffs[key] = _to_slow(c, t, eps, tau, order)
         except (ValueError, NotImplementedError) as exc:  # pragma: no cover - sympy limit failure
             raise SpecError(f"cannot expand coefficient {c} in eps: {exc}", where="ordering") from exc
-    length = _to_slow(_split_phases(fd.length, t, eps, T0, tau), t, eps, tau, order)
-    lead = {key: sp.simplify(c.subs(eps, 0)) for key, c in coeffs.items()}
+    length = _to_slow(_split_phases(fd.length, t, eps, S, tau), t, eps, tau, order)
+    lead = {key: sp.simplify(c.subs(eps, 0).subs(S, T0)) for key, c in coeffs.items()}
     lead = {key: c for key, c in lead.items() if c != 0}
     if set(lead) != {(0, 2), (2, 0)}:
         raise UnsupportedError(
@@ -108,6 +120,11 @@ def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEq
     # the leading length and wave speed are positive in the regime of validity
     rate = sp.simplify(sp.powdenest(sp.sqrt(sp.factor(kappa)), force=True))
     fast, stretched = fast_time(rate, tau)
+    if not stretched:
+        coeffs = {key: c.subs(S, T0 / rate) for key, c in coeffs.items()}
+        length = length.subs(S, T0 / rate)
+    elif not any(c.has(S) for c in coeffs.values()):
+        S = None
 
     ws = tuple(sp.Function(f"w{j}")(xi, T0, tau) for j in range(order + 1))
     W = sum(eps ** j * ws[j] for j in range(order + 1))
@@ -125,5 +142,5 @@ def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEq
         total += c * f
     total = sp.expand(total)
     orders = tuple(sp.expand(total.coeff(eps, m)) for m in range(order + 1))
-    return OrderEquations(xi, TimeScales(T0, tau, rate, stretched, fast), ws, orders,
+    return OrderEquations(xi, TimeScales(T0, tau, rate, stretched, fast, S if stretched else None), ws, orders,
                           tuple(sorted(coeffs.items())), length)
