@@ -58,7 +58,9 @@ def test_real_derivations_regen_identical_across_seeds_and_current():
     check = run_cli(["regen", "--check"], ROOT, seed="98765")
     assert check.returncode == 0, check.stdout + check.stderr
     assert "generated/ is current" in check.stdout
-    fresh = {"__init__.py": render_init(registry.names(ROOT))}
+    from perturb.codegen.runtime import runtime_files  # generated/_runtime/, shipped by regen
+
+    fresh = {"__init__.py": render_init(registry.names(ROOT)), **runtime_files()}
     for (_ir, files) in real_build(str(ROOT)).values():
         fresh.update(files)
     committed = {k: v for k, v in snapshot(ROOT / "generated").items() if "__pycache__" not in k}
