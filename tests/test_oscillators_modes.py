@@ -132,3 +132,30 @@ def test_one_to_three_coupled_mode_detuning():
         assert max(abs(float(r.subs(w2, 3))) for r in rates) < 1e-13
     (sm,) = res.steady.single_modes
     assert sm.dof == 1 and sp.expand(sm.steady.backbone[0] - (3 + eps * sigma + eps * alpha * a2**2 / 8)) == 0
+
+
+def test_one_to_two_saturation_branch():
+    """Nayfeh & Mook sec. 6.5: with both amplitudes nonzero the directly forced oscillator saturates,
+    a_2 = 2 sqrt(4 mu_1^2 + sigma_2^2)/alpha_1 whatever F; on the branch every modulation rate vanishes."""
+    p = one_to_two()
+    res = p.run()
+    m = res.modulation
+    a1, a2 = m.a
+    (cb,) = res.steady.coupled_branches
+    assert cb.fixed == a2 and cb.other == a1
+    vals = {mu1: 0.1, mu2: 0.1, al1: 1.0, al2: 1.0, F: 3.0, sigma: 0.2, sigma2: 0.1}
+    assert abs(float((cb.fixed_value - 2 * sp.sqrt(4 * mu1**2 + sigma2**2) / al1).xreplace(vals))) < 1e-14
+    A2 = float(cb.fixed_value.xreplace(vals))
+    roots = [float(r.xreplace(vals)) for r in cb.other_squared]
+    assert max(roots) > 0
+    A1 = np.sqrt(max(roots))
+    (g1, sm, cm), (g2, sr, cr) = cb.phase_sin_cos     # the first phase from its sub-system, then the other
+    point = {**vals, a1: A1, a2: A2}
+    gm_val = np.arctan2(float(sm.xreplace(point)), float(cm.xreplace(point)))
+    first = {sp.sin(g1): np.sin(gm_val), sp.cos(g1): np.cos(gm_val)}
+    gr_val = np.arctan2(float(sr.xreplace(point).xreplace(first)), float(cr.xreplace(point).xreplace(first)))
+    rates = [float(e.xreplace(point).xreplace({w2: 2, g1: gm_val, g2: gr_val})) for e in m.auto_rhs]
+    assert max(abs(r) for r in rates) < 1e-12, rates
+    mod = load(p)
+    out = mod.coupled_branch(eps=0.05, **{str(k): v for k, v in vals.items()})
+    assert abs(out[0] - A2) < 1e-12 and abs(max(out[1:]) - max(roots)) < 1e-9

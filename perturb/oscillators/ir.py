@@ -329,6 +329,15 @@ def _mode_blocks(c: _Ctx) -> None:
                 f"${sp.latex(sm.gamma)} = {sp.latex(sm.gamma_def)}$.", _Eq(s1.response, 0),
                 *[_Eq(s1.detuning, b) for b in s1.branches],
                 _Eq(sp.Symbol(r"\operatorname{tr} J"), s1.trace), _Eq(sp.Symbol(r"\det J"), s1.det))
+    for cb in getattr(st, "coupled_branches", ()):
+        names = tuple(f"{cb.other}_squared_{i + 1}" for i in range(len(cb.other_squared)))
+        c.add("expr", "coupled_branch", f"Steady states with both amplitudes nonzero: {cb.fixed} (saturated, "
+              f"independent of the forcing) and {cb.other}^2 on each branch (nan or negative where none).",
+              args=(), outputs=(fix(cb.fixed_value),) + tuple(fix(r) for r in cb.other_squared),
+              output_names=(str(cb.fixed),) + names)
+        log.add("Coupled branch (saturation)", f"With both amplitudes nonzero, ${sp.latex(cb.fixed)}$ follows "
+                "from a sub-system in one amplitude and one phase; the other amplitude from the remaining "
+                "equations.", _Eq(cb.fixed, cb.fixed_value), *[_Eq(cb.other**2, r) for r in cb.other_squared])
     for cm in st.coupled_modes:
         tag = "in_phase" if cm.gamma0 == 0 else "anti_phase"
         args = tuple((str(a), a) for a in cm.amplitudes)

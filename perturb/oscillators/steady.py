@@ -25,6 +25,11 @@
   oscillators).  Coefficients
   holding a detuned natural frequency (omega_2 = omega_1 + eps sigma) are expanded in eps to the order
   of the modulation equations, so the relations are polynomial in sigma.
+  *Coupled branches* of two forced oscillators with two phases (the 1:2 saturation branch): a
+  sub-system of the steady-state equations (a_j' / a_j and the differences of the phase rates) in one
+  amplitude and one phase alone gives, by sin^2 + cos^2 = 1, that amplitude (the saturated one, independent
+  of the forcing); the remaining two equations, linear in the other phase, give the other amplitude
+  squared as the roots of a quadratic.
 * Linear parametric problems (modulation equations linear and homogeneous in A, conj A, autonomous):
   the Cartesian system (p, q)' = M (p, q); a periodic solution of the full problem (transition between
   bounded and growing solutions) needs a zero eigenvalue, det M = 0.  With a parameter ordered as
@@ -68,6 +73,7 @@ class SteadyStates:
     transition_terms: tuple = ()      # per curve, the coefficients (delta_1, delta_2, ...)
     single_modes: tuple = ()          # n >= 2: SingleMode per oscillator with the others at zero
     coupled_modes: tuple = ()         # n >= 2: CoupledMode per phase lock gamma_0
+    coupled_branches: tuple = ()      # n = 2 forced: CoupledBranch (e.g. the 1:2 saturation branch)
     notes: tuple = ()
 
 
@@ -81,6 +87,19 @@ class SingleMode:
     gamma: sp.Symbol | None
     gamma_def: sp.Expr | None
     steady: SteadyStates
+
+
+@dataclass(frozen=True)
+class CoupledBranch:
+    """A steady state of two oscillators with both amplitudes nonzero found by elimination: the
+    amplitude ``fixed`` from a sub-system in (a_k, gamma_m) alone (the saturated amplitude), the other
+    from sin^2 + cos^2 = 1 of the remaining equations, ``other_squared`` its square on each branch."""
+
+    fixed: sp.Symbol
+    fixed_value: sp.Expr
+    other: sp.Symbol
+    other_squared: tuple
+    phase_sin_cos: tuple             # ((gamma_m, sin, cos), (gamma_r, sin, cos)) on the branch (symbolic)
 
 
 @dataclass(frozen=True)
@@ -120,6 +139,7 @@ def analyse(nm: Normal, mod: Modulation) -> SteadyStates:
     if nm.n >= 2 and mod.autonomous and not mod.linear:
         out["single_modes"] = _single_modes(nm, mod, out["notes"])
         out["coupled_modes"] = _coupled_modes(nm, mod, out["notes"])
+        out["coupled_branches"] = _coupled_branches(nm, mod, out["notes"])
     if mod.linear and not any(f.has(mod.tau) for f in mod.F):
         out.update(_transition(nm, mod))
     out["notes"] = tuple(out["notes"])
@@ -334,6 +354,87 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
         out.append(CoupledMode(g, mod.gamma_defs[0], g0, (a1, a2), sig, s_of_a, omega, tuple(branches),
                                tuple(freqs)))
     return tuple(out)
+
+
+def _coupled_branches(nm: Normal, mod: Modulation, notes: list) -> tuple:
+    """Two forced oscillators with two phases: steady states with both amplitudes nonzero (module
+    docstring; the 1:2 saturation branch).  Every step is a linear solve for (sin, cos) of one phase and
+    sin^2 + cos^2 = 1; anything else gives ()."""
+    if nm.n != 2 or len(mod.gammas) != 2 or len(mod.auto_rhs) != 4 or nm.order != 1:
+        return ()
+    a, g = mod.a, mod.gammas
+    S, C = sp.Symbol("_S"), sp.Symbol("_C")
+    dep = _natural_dep(nm)
+    auto = [_eps_truncate(sp.expand(e.xreplace(dep)), nm.spec.eps, 0) for e in mod.auto_rhs]
+    amp_eqs, rate_eqs = [], []
+    for j in range(2):          # a_j' = 0 with a_j != 0: a_j divided out where it is a factor
+        e = sp.expand(sp.numer(sp.together(auto[j])))
+        low = min(_degree_low(t, a[j]) for t in sp.Add.make_args(e))
+        amp_eqs.append(sp.expand(e / a[j] ** low) if low else e)
+    for r in range(2):
+        rate_eqs.append(sp.expand(auto[2 + r]))
+    cands = amp_eqs + [sp.expand(sp.numer(sp.together(rate_eqs[0] - rate_eqs[1])))]
+    cands += [sp.expand(sp.numer(sp.together(e))) for e in rate_eqs]
+    for k in range(2):
+        for m in range(2):
+            other_g, other_a = g[1 - m], a[1 - k]
+            sub = [e for e in cands if not e.has(other_g) and not e.has(other_a) and e.has(g[m])]
+            if len(sub) < 2:
+                continue
+            sc = _sin_cos(sub[:2], g[m], S, C)
+            if sc is None:
+                continue
+            rel = sp.expand(sp.numer(sp.together(sc[0] ** 2 + sc[1] ** 2 - 1)))
+            if not rel.has(a[k]) or not rel.is_polynomial(a[k]):
+                continue
+            lows = [_degree_low(t, a[k]) for t in sp.Add.make_args(rel)]
+            rel = sp.expand(rel / a[k] ** min(lows))
+            if sp.degree(rel, a[k]) != 2 or rel.coeff(a[k], 1) != 0:
+                continue
+            fixed = sp.sqrt(sp.factor_terms(sp.expand(-rel.coeff(a[k], 0) / rel.coeff(a[k], 2))))
+            rest = [e for e in amp_eqs + [sp.expand(sp.numer(sp.together(x))) for x in rate_eqs]
+                    if e.has(other_g)]
+            fix = {sp.sin(g[m]): sc[0], sp.cos(g[m]): sc[1]}
+            rest = [sp.expand(sp.numer(sp.together(e.xreplace(fix)))) for e in rest]
+            if len(rest) < 2:
+                continue
+            sc2 = _sin_cos(rest[:2], other_g, S, C)
+            if sc2 is None:
+                continue
+            rel2 = sp.expand(sp.numer(sp.together(sc2[0] ** 2 + sc2[1] ** 2 - 1)).xreplace({a[k]: fixed}))
+            u = sp.Dummy("u")
+            if not rel2.has(other_a) or any(_degree_low(t, other_a) % 2 for t in sp.Add.make_args(rel2)):
+                continue
+            q = sp.expand(rel2.xreplace({other_a: sp.sqrt(u)}))
+            if not q.is_polynomial(u) or sp.degree(q, u) not in (1, 2) or not _small(q, 1500):
+                continue
+            roots = _quadratic_roots(sp.expand(q / u ** min(_degree_low(t, u) for t in sp.Add.make_args(q))), u)
+            if not roots:
+                continue
+            return (CoupledBranch(a[k], fixed, other_a, tuple(roots),
+                                  ((g[m], sc[0], sc[1]), (other_g, sc2[0], sc2[1]))),)
+    return ()
+
+
+def _degree_low(term: sp.Expr, x: sp.Symbol) -> int:
+    """The power of x in a monomial (0 when absent)."""
+    return int(term.as_powers_dict().get(x, 0))
+
+
+def _sin_cos(eqs: list, g: sp.Symbol, S: sp.Symbol, C: sp.Symbol) -> tuple | None:
+    """(sin g, cos g) from two equations linear in them (Cramer), or None."""
+    rows, rhs = [], []
+    for e in eqs:
+        e = sp.expand(e.xreplace({sp.sin(g): S, sp.cos(g): C}))
+        if e.has(g) or _degree(e, S) > 1 or _degree(e, C) > 1 or e.coeff(S).has(C):
+            return None
+        rows.append([e.coeff(S), e.coeff(C)])
+        rhs.append(-sp.expand(e - e.coeff(S) * S - e.coeff(C) * C))
+    det = sp.expand(rows[0][0] * rows[1][1] - rows[0][1] * rows[1][0])
+    if det == 0:
+        return None
+    return (sp.cancel((rhs[0] * rows[1][1] - rhs[1] * rows[0][1]) / det),
+            sp.cancel((rows[0][0] * rhs[1] - rows[1][0] * rhs[0]) / det))
 
 
 def _forcing_sigmas(nm: Normal) -> set:
