@@ -274,7 +274,7 @@ def oscilate_worker(problem: str) -> dict:
     return {"seconds": seconds, "cpu": cpu, "values": values}
 
 
-def run_worker(tool: str, problem: str) -> dict:
+def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
     env = dict(os.environ)
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
@@ -282,8 +282,12 @@ def run_worker(tool: str, problem: str) -> dict:
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", tool, problem], env=env,
-                         capture_output=True, text=True, timeout=900, check=False)
+    try:
+        out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", tool, problem], env=env,
+                             capture_output=True, text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:     # a lower bound: the time it was given
+        return {"seconds": timeout, "cpu": timeout, "values": [], "process": timeout, "process_cpu": timeout,
+                "error": [f"timed out after {timeout:g} s (times are lower bounds)"]}
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -300,6 +304,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=PROBLEMS)
     ap.add_argument("--json", help="write the measured numbers to this file")
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds per worker process (then a lower bound)")
     ap.add_argument("--worker", nargs=2, metavar=("TOOL", "PROBLEM"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -315,7 +320,7 @@ def main(argv=None) -> int:
     ok, rows = True, []
     tools = ("perturb", "perturb-stages", "oscilate")
     for problem in args.problems:
-        runs = {tool: [run_worker(tool, problem) for _ in range(args.repeat)] for tool in tools}
+        runs = {tool: [run_worker(tool, problem, args.timeout) for _ in range(args.repeat)] for tool in tools}
         tp, ts, to = (min(r["seconds"] for r in runs[tool]) for tool in tools)
         pp, _, po = (min(r["process"] for r in runs[tool]) for tool in tools)
         cp, cs, co = (min(r["cpu"] for r in runs[tool]) for tool in tools)
