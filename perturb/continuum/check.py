@@ -5,8 +5,10 @@ must have the form ``D^2u/Dt^2 - d/dx(P du/dx) = 0`` with ``D/Dt = d/dt + l'(t) 
 
     c_tt = 1,  c_xt = 2 l',  c_xx = l'^2 - P,  c_x = l'' - dP/dx,
 
-which is checked symbolically; ``P`` is then expressed in the material coordinate ``zeta = l(t) - x`` and
-handed, with ``l`` and ``l'``, to :func:`perturb.numerics.string.solve_string`.
+which is checked symbolically (a viscous damping ``kappa Du/Dt``, kappa constant, adds ``c_t = kappa``
+and ``kappa l'`` to ``c_x``: :func:`reference_damping`); ``P`` is then expressed in the material
+coordinate ``zeta = l(t) - x`` and handed, with ``l``, ``l'`` and ``kappa``, to
+:func:`perturb.numerics.string.solve_string`.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import sympy as sp
 from ..amplitude import Chain
 from ..errors import SpecError
 
-__all__ = ["modal_energy_figure", "reference_problem", "sample"]
+__all__ = ["modal_energy_figure", "reference_damping", "reference_problem", "sample"]
 
 
 def reference_problem(spec, values: dict[str, float], eps: float):
@@ -31,10 +33,13 @@ def reference_problem(spec, values: dict[str, float], eps: float):
     ell = sc.length
     dl = ell.diff(t)
     P = sp.expand(dl**2 - c[(2, 0)])
-    checks = [c.get((0, 2), 0) - 1, c.get((1, 1), 0) - 2 * dl, c.get((1, 0), 0) - (ell.diff(t, 2) - P.diff(X))]
-    if any(sp.simplify(e) != 0 for e in checks) or set(c) - {(0, 2), (1, 1), (2, 0), (1, 0)}:
-        raise SpecError("the scaled equation is not of the form D^2u/Dt^2 - (P u_x)_x = 0",
-                        where="equation", hint="the string reference solver needs that form")
+    kap = c.get((0, 1), sp.Integer(0))     # viscous damping kappa Du/Dt = kappa (u_t + l' u_x)
+    checks = [c.get((0, 2), 0) - 1, c.get((1, 1), 0) - 2 * dl,
+              c.get((1, 0), 0) - (ell.diff(t, 2) - P.diff(X) + kap * dl)]
+    if (any(sp.simplify(e) != 0 for e in checks) or set(c) - {(0, 2), (1, 1), (2, 0), (1, 0), (0, 1)}
+            or kap.has(X) or kap.has(t)):
+        raise SpecError("the scaled equation is not of the form D^2u/Dt^2 + kappa Du/Dt - (P u_x)_x = 0 "
+                        "(kappa constant)", where="equation", hint="the string reference solver needs that form")
     zeta = sp.Symbol("zeta")
     subs = {spec.eps: eps}
     for p in spec.parameters:
@@ -59,6 +64,13 @@ def reference_problem(spec, values: dict[str, float], eps: float):
     return length, rate, tension
 
 
+def reference_damping(spec, values: dict[str, float], eps: float) -> float:
+    """The damping coefficient ``kappa`` of ``kappa Du/Dt`` in the full scaled problem (0 without one)."""
+    kap = dict(spec.scaled().coeffs).get((0, 1), sp.Integer(0))
+    subs = {spec.eps: eps} | {p.symbol: values.get(p.symbol.name, p.default) for p in spec.parameters}
+    return float(sp.sympify(kap).subs(subs))
+
+
 def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int = 241, nxi: int = 17,
            tmax: float = 1.0, tol: float = 1e-5, modes: Any = None):
     """Max error of ``module.u`` against the full PDE on ``0 <= t <= tmax/eps`` (a ``verify.Sample``)."""
@@ -69,7 +81,8 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     length, rate, tension = reference_problem(spec, params, eps)
     t = np.linspace(0.0, tmax / eps, nt)
     xi = np.linspace(0.0, 1.0, nxi)
-    ref = solve_string(length, rate, tension, a, b, t, xi, tol=tol)
+    ref = solve_string(length, rate, tension, a, b, t, xi, tol=tol,
+                       damping=reference_damping(spec, params, eps))
     x = xi[None, :] * length(t)[:, None]
     approx = module.u(x, t[:, None], eps=eps, a=a, b=b, modes=modes, **params)
     err = float(np.max(np.abs(approx - ref.u)))
@@ -141,7 +154,7 @@ def map_point(spec, eps: float, values: dict[str, float], *, tmax: float = 2.0, 
     T = tmax / eps
     t = np.unique(np.concatenate([np.linspace(0, 2, 41), np.linspace(2, T - 2, nt), np.linspace(T - 2, T, 41)]))
     xi = np.linspace(0.0, 1.0, nxi)
-    ref = solve_string(length, rate, tension, a, b, t, xi, tol=tol)
+    ref = solve_string(length, rate, tension, a, b, t, xi, tol=tol, damping=reference_damping(spec, params, eps))
     ell = length(t)
     valid = t <= 1.0 / eps
     approx = module.u(xi[None, :] * ell[valid, None], t[valid, None], eps=eps, a=a, b=b, **params)
