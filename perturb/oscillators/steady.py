@@ -248,7 +248,10 @@ def _eps_truncate(expr: sp.Expr, eps: sp.Symbol, kmax: int) -> sp.Expr:
         return expr
     out, d = sp.Integer(0), expr
     for k in range(kmax + 1):
-        out += eps**k * sp.expand(d.subs(eps, 0)) / sp.factorial(k)
+        at0 = d.xreplace({eps: 0})                  # cheap; subs() where that is not a plain evaluation
+        if at0.has(sp.zoo, sp.nan, sp.oo):
+            at0 = d.subs(eps, 0)
+        out += eps**k * sp.expand(at0) / sp.factorial(k)
         if k < kmax:
             d = sp.diff(d, eps)
     return sp.expand(out)
