@@ -112,6 +112,16 @@ def test_constant_terms_merged_with_the_initial_value():
         assert abs(complex((shown - derived).evalf(30, subs=point))) < 1e-20
 
 
+def test_closed_form_never_takes_a_negative_content_out_of_a_root():
+    """(c X)^p = c^p X^p only for c > 0: 1/sqrt(a0^2 e^{-tau} - 4) is real and positive for a0 = 3,
+    tau = 0.1 (a0^2 e^{-tau} > 4), and must not become -i/sqrt(4 - a0^2 e^{-tau}) (= minus the value)."""
+    for derived in (1 / sp.sqrt(a0**2 * sp.exp(-tau) - 4), sp.sqrt(sp.exp(-tau) - 1) * a0,
+                    (a0**2 * sp.exp(-tau) - 4) ** sp.Rational(1, 3)):
+        shown = closed_form(derived)
+        for point in ({a0: 3.0, tau: 0.1}, {a0: 1.0, tau: 0.5}, {a0: 2.5, tau: 2.0}):
+            assert abs(complex((shown - derived).evalf(30, subs=point))) < 1e-20, (derived, shown, point)
+
+
 def test_closed_form_leaves_what_it_cannot_improve():
     e = a0 * sp.cos(tau) + 1
     assert closed_form(e) == e

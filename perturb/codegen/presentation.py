@@ -64,7 +64,7 @@ def _ops(expr: sp.Basic) -> int:
 
 
 def _same(a: sp.Expr, b: sp.Expr) -> bool:
-    """``a == b`` at two sets of fixed rational points (complex-valued expressions allowed; unknown
+    """``a == b`` at three sets of fixed points (complex-valued expressions allowed; unknown
     functions and their derivatives are treated as independent symbols)."""
     if a.has(sp.Sum, sp.Integral) or b.has(sp.Sum, sp.Integral):
         return False                      # no numerical test of an infinite sum: keep what was derived
@@ -75,8 +75,12 @@ def _same(a: sp.Expr, b: sp.Expr) -> bool:
     rep = {f: sp.Dummy(f"f{i}") for i, f in enumerate(funcs)}
     a, b = a.xreplace(rep), b.xreplace(rep)
     syms = sorted(a.free_symbols | b.free_symbols, key=sp.default_sort_key)
-    for shift in (0, 3):
-        point = {s: _PROBES[(i + shift) % len(_PROBES)] for i, s in enumerate(syms)}
+    for shift, scale in ((0, 1), (3, 1), (5, 9)):
+        # the third set leaves the narrow band (0.15, 1.4): symbols not known to be positive are
+        # negative there and the others large, so a rewrite true only on part of the domain (a
+        # branch of a root or logarithm chosen by sign) is refused
+        point = {s: _PROBES[(i + shift) % len(_PROBES)] * (scale if s.is_positive or scale == 1 else -1)
+                 for i, s in enumerate(syms)}
         try:
             va, vb = complex(a.xreplace(point).evalf(20)), complex(b.xreplace(point).evalf(20))
         except (TypeError, ValueError, ZeroDivisionError):
@@ -242,6 +246,8 @@ def closed_form(expr: sp.Expr) -> sp.Expr:
         if isinstance(e, sp.Pow) and not e.exp.is_Integer and e.base.has(E):
             nc, num, dc, den = _polynomial_form(e.base, E)
             c = sp.Rational(1) * nc / dc
+            if c.is_negative:         # (c X)^p = c^p X^p holds for c > 0 only: keep the sign inside
+                c, num = -c, sp.Mul(-1, num, evaluate=False)
             return c ** e.exp * (num / den) ** e.exp
         if isinstance(e, sp.log):
             nc, num, dc, den = _polynomial_form(sp.cancel(e.args[0]), E)
