@@ -115,6 +115,21 @@ def test_runtime_ratios_are_accurate_through_zero():
     np.testing.assert_allclose(got_e, ref_e, rtol=4.5e-16, atol=0)
 
 
+def test_runtime_ratios_are_accurate_for_complex_arguments():
+    """The docstrings claim round-off accuracy for complex z too: numpy's complex log1p is log(1 + z)
+    (relative error ~1e-16/|z|, 7e-13 at |z| = 1.4e-4), so log1p_ratio must not rely on it."""
+    from perturb.runtime.stable import expm1_ratio, log1p_ratio
+
+    z = np.array([1.01e-4j, 1e-4 + 1e-4j, -1e-4 + 2e-4j, 3e-4j, 1e-3j, 0.3 - 0.2j, -0.5 + 0.5j, 2 + 3j,
+                  5e-5 + 7e-5j])
+    got_l, got_e = log1p_ratio(z), expm1_ratio(z)
+    with mpmath.workdps(40):
+        ref_l = [complex(mpmath.log1p(mpmath.mpc(x)) / mpmath.mpc(x)) for x in z]
+        ref_e = [complex(mpmath.expm1(mpmath.mpc(x)) / mpmath.mpc(x)) for x in z]
+    np.testing.assert_allclose(got_l, ref_l, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(got_e, ref_e, rtol=1e-15, atol=0)
+
+
 def test_bounded_statements_compile_where_one_expression_cannot():
     # issue 12: a 1.44 MB generated module failed to import (RecursionError in the compiler): a sum
     # of 6000 terms printed as one expression does not compile; as bounded flat statements it does

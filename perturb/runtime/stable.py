@@ -27,9 +27,19 @@ def _ratio(z, direct, series):
     return numpy.where(small, near, far)
 
 
+def _log1p(z):
+    """``log(1 + z)`` to round-off, real or complex.  numpy's complex ``log1p`` is ``log(1 + z)``
+    (relative error ~1e-16/|z|); here ``Re = log|1 + z| = log1p(x (2 + x) + y^2)/2`` and
+    ``Im = atan2(y, 1 + x)``, both without cancellation."""
+    if not numpy.iscomplexobj(z):
+        return numpy.log1p(z)
+    x, y = z.real, z.imag
+    return 0.5 * numpy.log1p(x * (2 + x) + y * y) + 1j * numpy.arctan2(y, 1 + x)
+
+
 def log1p_ratio(z):
     """``log(1 + z)/z`` (1 at ``z = 0``), accurate to round-off for ``z > -1``, real or complex."""
-    return _ratio(z, lambda u: numpy.log1p(u) / u, (1.0, -1 / 2, 1 / 3, -1 / 4))
+    return _ratio(z, lambda u: _log1p(u) / u, (1.0, -1 / 2, 1 / 3, -1 / 4))
 
 
 def expm1_ratio(z):
