@@ -43,7 +43,7 @@ def test_frequency_response_and_stability():
 def test_generated_steady_states_and_their_stability():
     """Three steady states at one detuning: the middle one is a saddle (unstable)."""
     mod = evaluator(problem)
-    p = dict(mu=0.1, alpha=1.0, k=0.5)
+    p = {"mu": 0.1, "alpha": 1.0, "k": 0.5}
     a = np.linspace(0.05, 3.0, 60001)
     res = mod.frequency_response(a, eps=0.05, sigma=1.2, **p)
     brackets = np.nonzero(np.sign(res[:-1]) != np.sign(res[1:]))[0]

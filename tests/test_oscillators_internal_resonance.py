@@ -51,7 +51,7 @@ def test_sweep_against_full_ode():
 def test_energy_exchange_against_full_ode():
     """gamma(0) = pi/2: a2 grows at the expense of a1 (a2' = a1^2/(4 w2) at tau = 0)."""
     mod = evaluator(problem)
-    opts = dict(a1_0=2.0, beta2_0=float(sp.pi / 2))
+    opts = {"a1_0": 2.0, "beta2_0": float(sp.pi / 2)}
     a1, a2, *_ = mod.amplitudes([0.0, 1.0], eps=0.05, **opts)
     assert a2[1] - a2[0] > 0.3 and a1[1] < a1[0]
     sweep = run_sweep(lambda e: problem.sample(mod, e, **opts), EPS, expected=1.0)
@@ -71,7 +71,7 @@ def test_trap_second_mode_starting_at_zero_is_excited():
     """a2(0) = 0 (beta2' has a 1/a2 in polar form): the slow flow is integrated in Cartesian form, a2 grows
     like a1^2 alpha2 tau/(4 w2) and the approximation still converges at first order."""
     mod = evaluator(problem)
-    a1, a2, *_ = mod.amplitudes([0.0, 0.1, 1.0], eps=0.05, a2_0=0.0)
+    _a1, a2, *_ = mod.amplitudes([0.0, 0.1, 1.0], eps=0.05, a2_0=0.0)
     assert a2[0] == 0 and abs(a2[1] - 0.1 / 8) < 2e-3 and a2[2] > 0.05
     sweep = run_sweep(lambda e: problem.sample(mod, e, a2_0=0.0), EPS, expected=1.0)
     assert all(s.converged for s in sweep.samples), sweep.failures()

@@ -109,7 +109,7 @@ def test_slow_flow_closed_form_against_integration(order):
     mod = evaluator(problem, order)
     eps = 0.05
     d2_edge = (16 - 3 * eps) / (32 * eps) if order == 2 else 0.0     # lambda^2 = 0 at delta_1 = 0 (order 2)
-    cases = [dict(delta_1=0.1), dict(delta_1=1.3), dict(delta_1=0.5 if order == 1 else 0.0, delta_2=d2_edge)]
+    cases = [{"delta_1": 0.1}, {"delta_1": 1.3}, {"delta_1": 0.5 if order == 1 else 0.0, "delta_2": d2_edge}]
     tau = np.linspace(0.0, 3.0, 31)
     for p in cases:
         got = mod.slow_flow(tau, eps=eps, a0=0.8, beta0=0.4, **p)

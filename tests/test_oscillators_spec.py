@@ -22,7 +22,7 @@ mu, mu_hat, c = sp.symbols("mu mu_hat c", real=True)
 
 
 def duffing(**kw):
-    base = dict(equations=[x(t).diff(t, 2) + x(t) + eps * x(t) ** 3], unknowns=[x(t)], time=t, eps=eps)
+    base = {"equations": [x(t).diff(t, 2) + x(t) + eps * x(t) ** 3], "unknowns": [x(t)], "time": t, "eps": eps}
     base.update(kw)
     return Oscillators(**base)
 
