@@ -8,7 +8,8 @@ Problems (w0 the natural frequency, eps the small parameter; every parameter O(1
 * ``forced3``: the same undamped (c = 0) at order 3, with the stability analysis (agreement: the backbone
   at order 3; with damping OSCILATE finds no phase at order 3 and cannot run its stability analysis);
 * ``odd3``: odd nonlinearities to order 3, x'' + w0^2 x + eps g x^3 + eps^2 g5 x^5 + eps^3 g7 x^7 + eps c x'
-  = eps F cos(w t), with the stability analysis where OSCILATE can run it (agreement: the backbone);
+  = eps F cos(w t), with the stability analysis where OSCILATE can run it (agreement: the backbone; with
+  damping at order 3 OSCILATE finds no phase, so it does not compute the forced response or its stability);
 * ``vdp_param``: van der Pol with parametric forcing, x'' + w0^2 x - eps m (1 - x^2) x' + eps F x cos(w t),
   w = 2 w0 + eps sigma (agreement: branches sigma(a));
 * ``rayleigh_param``: Rayleigh with parametric forcing, x'' + w0^2 x - eps m (x' - x'^3) + eps F x cos(w t);
@@ -206,7 +207,10 @@ def oscilate_worker(problem: str) -> dict:
             mms = MMS.Multiple_scales_oscillator(dyn, eps, 1 if problem == "forced" else 3, w0, sub)
             mms.apply_MMS()
             ss = MMS.Steady_state(mms)
-            ss.solve_forced(solve_dof=0)
+            try:      # OSCILATE 1.0.7 raises here when it finds no phase (damping at order 3)
+                ss.solve_forced(solve_dof=0)
+            except AttributeError:
+                pass
             if hasattr(ss.sol_forced, "sin_phase"):      # OSCILATE found the phase (else no stability)
                 ss.stability_analysis_forced(coord="polar")
             if problem != "forced":
