@@ -56,6 +56,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from .core.frozen import FrozenDict
@@ -163,6 +164,10 @@ def _freeze_view(value: Any, depth: int = 0) -> Any:
     reference (they own caches that passes fill legitimately).  Comparing the picture taken before a
     pass with one taken after shows whether the pass changed a record it received.
     """
+    if isinstance(value, sp.MatrixBase) and not isinstance(value, sp.Basic):
+        return (type(value), sp.ImmutableMatrix(value))      # a mutable Matrix: copied, not by reference
+    if isinstance(value, np.ndarray):
+        return (np.ndarray, value.dtype.str, value.shape, value.tobytes())
     if depth > 60 or isinstance(value, (sp.Basic, str, int, float, complex, bool, type(None))):
         return value
     if hasattr(value, "check_form"):

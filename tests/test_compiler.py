@@ -177,3 +177,21 @@ def test_every_string_pass_including_lowering_is_pure_and_repeatable():
     ir = problem.derive()
     assert _steps_equal(art.steps, ir.derivation.steps)
     assert art.ir.blocks == ir.blocks
+
+
+def test_check_pure_sees_mutable_matrices_and_arrays_changed_in_place():
+    """The purity check must see a mutable SymPy Matrix or a numpy array changed in place (both used to
+    be kept by reference, so a mutation compared equal to itself; an array made the check crash)."""
+    import numpy as np
+
+    from perturb.compiler import _assert_unchanged, _snapshot
+
+    m, a = sp.Matrix([[1, 2], [3, 4]]), np.zeros(3)
+    for records, mutate in (({"m": m}, lambda: m.__setitem__((0, 0), 99)),
+                            ({"a": a}, lambda: a.__setitem__(0, 1.0)),
+                            ({"r": (m, [a])}, lambda: m.__setitem__((1, 1), 7))):
+        before = _snapshot(records)
+        _assert_unchanged("p", before, records)             # unchanged: no error
+        mutate()
+        with pytest.raises(AssertionError, match="mutated the record"):
+            _assert_unchanged("p", before, records)
