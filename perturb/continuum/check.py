@@ -22,7 +22,7 @@ import sympy as sp
 from ..amplitude import Chain
 from ..errors import SpecError
 
-__all__ = ["modal_energy_figure", "reference_damping", "reference_problem", "sample"]
+__all__ = ["modal_energy_figure", "reference_belt", "reference_damping", "reference_problem", "sample"]
 
 
 def reference_problem(spec, values: dict[str, float], eps: float):
@@ -71,6 +71,41 @@ def reference_damping(spec, values: dict[str, float], eps: float) -> float:
     return float(sp.sympify(kap).subs(subs))
 
 
+def reference_belt(spec, values: dict[str, float], eps: float):
+    """``(V, dV)`` numeric callables when the scaled equation is the axially moving string of fixed length,
+    ``u_tt + 2V u_xt + V_t u_x + (V^2 - 1) u_xx = 0`` (checked symbolically), else ``None``."""
+    sc = spec.scaled()
+    X, t = sc.X, sc.s
+    c = dict(sc.coeffs)
+    if sp.sympify(sc.length).has(t) or set(c) - {(0, 2), (1, 1), (2, 0), (1, 0)} or c.get((0, 2)) != 1:
+        return None
+    V = sp.expand(c.get((1, 1), 0) / 2)
+    if V == 0 or V.has(X) or any(sp.simplify(e) != 0 for e in (c.get((1, 0), 0) - V.diff(t),
+                                                               c.get((2, 0), 0) - (V**2 - 1))):
+        return None
+    subs = {spec.eps: eps} | {p.symbol: values.get(p.symbol.name, p.default) for p in spec.parameters}
+    fV, fdV = (sp.lambdify(t, e.subs(subs), "numpy") for e in (V, V.diff(t)))
+    return (lambda tt: np.asarray(fV(tt), dtype=float) + 0 * np.asarray(tt, dtype=float),
+            lambda tt: np.asarray(fdV(tt), dtype=float) + 0 * np.asarray(tt, dtype=float))
+
+
+def _sample_belt(spec, module, eps, belt, *, params, a, b, nt, nxi, tmax, tol, modes, start):
+    from ..numerics.belt import belt_dalembert
+    from ..verify import Sample
+
+    t = np.linspace(0.0, tmax / eps, nt)
+    xi = np.linspace(0.0, 1.0, nxi)
+    ref = belt_dalembert(belt[0], a, b, t, xi)   # exact (reflected characteristics); change = fit effect
+    approx = module.u(xi[None, :], t[:, None], eps=eps, a=a, b=b, modes=modes, **params)
+    mid = nxi // 2
+    return Sample(eps=eps, error=float(np.max(np.abs(approx - ref.u))), ref_change=float(ref.change),
+                  resolution="exact", seconds=time.perf_counter() - start,
+                  traces={"t": t, "approx": approx[:, mid], "reference": ref.u[:, mid],
+                          "x": np.array([xi[mid]]), "quantity": "u", "params": {**params, "a": a, "b": b},
+                          "approx_fn": lambda tt: module.u(xi[mid], tt, eps=eps, a=a, b=b, modes=modes,
+                                                           **params)})
+
+
 def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int = 241, nxi: int = 17,
            tmax: float = 1.0, tol: float = 1e-5, modes: Any = None):
     """Max error of ``module.u`` against the full PDE on ``0 <= t <= tmax/eps`` (a ``verify.Sample``)."""
@@ -78,6 +113,10 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     from ..verify import Sample
 
     start = time.perf_counter()
+    belt = reference_belt(spec, params, eps)
+    if belt is not None:   # the axially moving string: perturb.numerics.belt
+        return _sample_belt(spec, module, eps, belt, params=params, a=a, b=b, nt=nt, nxi=nxi, tmax=tmax,
+                            tol=tol, modes=modes, start=start)
     length, rate, tension = reference_problem(spec, params, eps)
     t = np.linspace(0.0, tmax / eps, nt)
     xi = np.linspace(0.0, 1.0, nxi)
@@ -190,6 +229,8 @@ def modal_energy_figure(spec, module, eps: float, path, *, params: dict[str, flo
     solution = spec.analyse().solution
     if not isinstance(solution, Chain):
         return None
+    if reference_belt(spec, params, eps) is not None:
+        return None   # the belt's full-PDE modal coefficients (solve_belt) take minutes: no figure
     sol = solution.chain
     tau = np.linspace(0.0, tmax, ntau)
     a = np.asarray(a, dtype=float)

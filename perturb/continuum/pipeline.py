@@ -270,6 +270,9 @@ def variants_pass(r: Records) -> tuple[dict, Steps]:
         eqs = [other.generic.equation(tau), *[s.equation(tau) for s in other.special]]
         prose = (f"The same engine with the ordering changed to {label}: "
                  + other.resonances.describe() + ". ")
+        if other.resonances.infinite_chain and not any(d for (kind, d), _ in other.generic.terms if kind == "A"):
+            prose += ("But every coupling projects to zero (the integrals of the resonant forcing against the "
+                      "modes vanish), so at first order no mode couples to another. ")
         if isinstance(sol, SubChain):
             p, ch = sol.step, sol.chain
             eqs.append(sp.Eq(sp.Symbol(rf"\alpha_{{{p}}}"), ch.alpha))
@@ -346,14 +349,14 @@ def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: De
     """The amplitude system's solution (a :mod:`perturb.amplitude` class), or UnsolvedAmplitudes by name."""
     offsets = sorted(d for (kind, d), _ in generic.terms if kind == "A")
     conj = any(kind == "Abar" for s in special for (kind, _), _ in s.terms)
-    if offsets == [0] and not conj:
+    if offsets in ([0], []) and not conj:   # [] : every projection vanished (dA/dtau = 0)
         f = generic.coefficient("A", 0)
         G = sp.simplify(sp.integrate(f, (tau, 0, tau), conds="none"))
         log.add("Solution of the amplitude equations",
                 r"The equations decouple; each integrates in closed form:",
                 sp.Eq(A(k, tau), A(k, 0) * sp.exp(G)))
         return ClosedForm(G, k, tau)
-    if offsets == [-1, 0, 1] and not conj:
+    if offsets in ([-1, 0, 1], [-1, 1]) and not conj:   # a zero diagonal is a three-term chain too
         for s in special:  # the low modes must be the generic equation with A_0 = 0
             gen = generic.rhs(tau).subs(k, s.k).subs(A(0, tau), 0)
             if sp.simplify(sp.expand(gen - s.rhs(tau))) != 0:
@@ -362,8 +365,8 @@ def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: De
         chain = solve_chain(generic.coefficient("A", 1), generic.coefficient("A", -1),
                             generic.coefficient("A", 0), k, tau, derivation=log)
         return Chain(chain)
-    if len(offsets) == 3 and offsets[0] == -offsets[2] and offsets[1] == 0 and offsets[2] > 1:
-        return _subchain(generic, special, res, offsets[2], k, tau, log)
+    if set(offsets) - {0} == {-offsets[-1], offsets[-1]} and offsets[-1] > 1:   # +-p, any diagonal
+        return _subchain(generic, special, res, offsets[-1], k, tau, log)
     reason = (f"amplitude equations with offsets {offsets}" + (" and conjugate couplings" if conj else "")
               + " are derived but not solved in closed form")
     raise UnsolvedAmplitudes(reason + " (" + res.describe() + ")",

@@ -108,6 +108,8 @@ def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) ->
                           label="dA/dtau")
     terms: dict[tuple[str, int], sp.Expr] = {}
     for term in sp.Add.make_args(rest):
+        if term == 0:    # no coupling at all (dA/dtau = 0)
+            continue
         amps = [f for f in term.atoms(sp.Function) if f.func in (A, Abar)]
         if len(amps) != 1 or term.has(sp.Derivative):
             raise NoClosedFormError(f"secular term {term} is not linear in one amplitude")
