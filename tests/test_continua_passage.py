@@ -73,3 +73,19 @@ def test_resonant_frequency_with_drifting_length_is_refused_for_the_true_reason(
     with pytest.raises(UnsupportedError, match="exactly resonant at tau = 0") as exc:
         compile(spec(sp.pi), 1, stop_after="resonance")
     assert "not of the form" not in str(exc.value)
+
+
+def test_frequency_with_higher_powers_of_eps_is_refused_for_what_it_is():
+    from perturb.core.timescales import detuned_frequency
+    assert detuned_frequency(sp.pi + eps * delta, eps) == (sp.pi, delta)
+    with pytest.raises(UnsupportedError, match="only up to the remainder"):
+        detuned_frequency((sp.pi + eps * delta) / sp.sqrt(1 + eps), eps)
+
+
+def test_display_factor_is_bounded():
+    from perturb.continuum.secular import bounded
+    y = sp.Symbol("y")
+    small = y**2 - 1
+    assert bounded(sp.factor, small) == (y - 1) * (y + 1)
+    big = sp.expand((y + 1) ** 200 - 1)        # factor would work hard; above the bound it is returned as is
+    assert bounded(sp.factor, big, limit=50) is big

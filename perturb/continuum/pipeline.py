@@ -39,7 +39,7 @@ from .resonance import (
     split_harmonics,
 )
 from .scaling import Scaled
-from .secular import AmplitudeEquation, amplitude_equations, projections
+from .secular import AmplitudeEquation, amplitude_equations, bounded, projections
 from .timescales import OrderEquations, introduce_timescales
 
 __all__ = ["CLAIMED_TAU", "AmplitudeSystem", "InitialData", "StringDerivation", "run"]
@@ -331,7 +331,8 @@ def _by_amplitude(expr: sp.Expr) -> sp.Expr:
             else:
                 rest *= f
         groups[amp] = groups.get(amp, 0) + rest
-    return sp.Add(*[sp.factor(c) * a for a, c in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
+    return sp.Add(*[bounded(sp.factor, c) * a
+                    for a, c in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
 
 
 def _projection_lines(parts, basis, k) -> list[sp.Eq]:

@@ -83,6 +83,16 @@ def secular_equation(harmonics: tuple[Harmonic, ...], res: Resonances, basis, k:
     return sp.expand(total)
 
 
+DISPLAY_OPS = 150
+"""Display simplifications (factor/simplify for the log) are tried only below this operation count."""
+
+
+def bounded(fn, expr: sp.Expr, limit: int = DISPLAY_OPS) -> sp.Expr:
+    """``fn(expr)`` (e.g. ``sp.factor``) if ``expr`` has at most ``limit`` operations, else ``expr`` itself:
+    a display simplification never hangs on a large expression (the fallback is the unchanged form)."""
+    return fn(expr) if sp.count_ops(expr) <= limit else expr
+
+
 def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
                 k_min: int) -> list[tuple[int, sp.Expr, sp.Expr]]:
     """``(q, integrand, closed form)`` of each resonant projection for the generic mode ``k`` (for the log)."""
@@ -97,7 +107,7 @@ def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
         amps = sorted({f for f in value.atoms(sp.Function, sp.Derivative)
                        if getattr(f, "func", None) in (A,) or isinstance(f, sp.Derivative)},
                       key=sp.default_sort_key)
-        value = sp.collect(value, amps, func=sp.factor)
+        value = sp.collect(value, amps, func=lambda c: bounded(sp.factor, c))
         out.append((int(h.q), sp.collect(sp.expand(integrand), amps), value))
     return out
 
@@ -116,7 +126,7 @@ def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) ->
         amp = amps[0]
         key = ("A", int(sp.expand(amp.args[0] - k))) if amp.func == A else ("Abar", int(amp.args[0]))
         terms[key] = terms.get(key, 0) + term / amp
-    out = tuple(sorted(((key, sp.factor(sp.simplify(-c / a))) for key, c in terms.items()),
+    out = tuple(sorted(((key, bounded(sp.factor, bounded(sp.simplify, -c / a))) for key, c in terms.items()),
                        key=lambda kv: kv[0]))
     return AmplitudeEquation(k, tuple((key, c) for key, c in out if c != 0), k_min)
 

@@ -19,8 +19,15 @@ __all__ = ["detuned_frequency", "fast_time"]
 def detuned_frequency(omega: sp.Expr, eps: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
     """``(p, delta)`` with ``omega = p + eps delta``; UnsupportedError naming the frequency otherwise."""
     p, d = omega.subs(eps, 0), sp.diff(omega, eps).subs(eps, 0)
-    if sp.simplify(omega - p - eps * d) != 0:
-        raise UnsupportedError(f"frequency {omega} is not of the form p + eps*delta", where="ordering")
+    rest = sp.simplify(omega - p - eps * d)
+    if rest != 0 and sp.simplify(sp.expand(rest)) != 0:
+        p, d = sp.simplify(p), sp.simplify(d)
+        raise UnsupportedError(
+            f"the frequency {omega} equals {p} + eps*({d}) only up to the remainder {rest} (O(eps^2)); a "
+            "harmonic's phase must be exactly p t + delta tau, and this remainder is not split off",
+            where="ordering",
+            hint="order the frequency group itself as p + eps*delta (choose the time unit so that the scaled "
+                 "frequency has no higher powers of eps)")
     return p, d
 
 
