@@ -96,10 +96,26 @@ def test_log_and_exp_quotients_are_printed_in_stable_form():
     assert stable_forms(sp.Piecewise((sp.pi * tt / l0, sp.Eq(v, 0)), (phase, True))) == stable
     assert stable_forms((sp.exp(eps * v * tt) - 1) / v) == eps * tt * expm1_ratio(eps * tt * v)
     # not removable, or not of the kind: left alone
-    assert stable_forms(sp.log(1 + tt) / tt**2) == sp.log(1 + tt) / tt**2
+    # a pole that stays: the cancelling factor is still taken out (an identity; 1/t remains)
+    assert stable_forms(sp.log(1 + tt) / tt**2) == log1p_ratio(tt) / tt
     assert stable_forms(sp.log(tt) / v) == sp.log(tt) / v
     code = print_numpy(stable, {eps: "eps", tt: "t", v: "v", l0: "l0"})
     assert code == "numpy.pi*t*_stable.log1p_ratio(eps*t*v/l0)/l0"
+
+
+def test_stable_form_found_when_a_regular_parameter_divides_too():
+    """log(1 + eps t v/l0)/(eps v l0) is removable at v = 0 like the phase without the l0: the factor
+    l0 (> 0) left in the denominator of c = t/l0^2 does not make c singular where eps v -> 0."""
+    from perturb.codegen.stable import expm1_ratio, log1p_ratio, stable_forms
+
+    eps, l0, tt = sp.symbols("epsilon l_0 t", positive=True)
+    v = sp.Symbol("v", real=True)
+    assert stable_forms(sp.log((eps * tt * v + l0) / l0) / (eps * v * l0)) == tt / l0**2 * log1p_ratio(
+        eps * tt * v / l0)
+    assert stable_forms((sp.exp(eps * v * tt / l0) - 1) / (v * l0)) == eps * tt / l0**2 * expm1_ratio(
+        eps * tt * v / l0)
+    assert stable_forms(sp.log(tt) / v) == sp.log(tt) / v                  # not removable: left alone
+    assert stable_forms(sp.log(1 + v) / (v * tt)) == log1p_ratio(v) / tt
 
 
 def test_runtime_ratios_are_accurate_through_zero():

@@ -51,13 +51,22 @@ STABLE_FUNCTIONS = (log1p_ratio, expm1_ratio)
 
 
 def _regular_ratio(num: sp.Expr, den: sp.Expr) -> sp.Expr | None:
-    """``num/den`` when it stays regular where ``den -> 0`` (its denominator shares no symbol with
-    ``den``), else ``None``."""
+    """``num/den`` when the quotient cancels a vanishing factor of ``den`` (``den`` divided by the part
+    of it still dividing the quotient is not a number), else ``None``.  The rewrite is an identity in
+    any case (``c log1p_ratio(z) = log(1 + z)/D`` wherever ``D != 0``); a factor of ``den`` left in
+    the quotient's denominator (``l0`` in ``c = t/l0^2`` for ``D = eps v l0``) was singular in the
+    original as well."""
     if den.is_number:
         return None
     ratio = sp.cancel(sp.together(num / den))
+    if ratio.is_zero:
+        return None
     _, rden = sp.fraction(ratio)
-    if rden.free_symbols & den.free_symbols or ratio.is_zero:
+    try:
+        removed = sp.cancel(den / sp.gcd(rden, den))
+    except (sp.PolynomialError, NotImplementedError):
+        return None
+    if removed.is_number:
         return None
     return ratio
 
