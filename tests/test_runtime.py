@@ -53,6 +53,14 @@ def test_eps_float32_is_the_decimal_typed_and_large_eps_warns():
         checks.eps_value("f", 0.5)
 
 
+def test_eps_float32_in_a_zero_dimensional_array_is_read_as_typed():
+    # numpy.asarray(np.float32(0.1)) or a reduction result: the same value, the same reading
+    assert checks.eps_value("f", np.array(0.1, dtype=np.float32)) == 0.1
+    assert checks.eps_value("f", np.float32([0.1, 0.2]).min()) == 0.1
+    assert checks.eps_value("f", np.array(0.02, dtype=np.float16)) == float(np.format_float_positional(
+        np.float16(0.02), unique=True))
+
+
 def test_conditions_refuse_or_warn_with_the_measure():
     cond = (checks.Condition(("eps", "a"), lambda eps, a: eps * a**2 > 0.3, "eps*a**2 = {value} is not small",
                              False, lambda eps, a: eps * a**2),

@@ -85,6 +85,8 @@ def eps_value(fname: str, eps) -> float:
 
     A float32 or float16 value is read as the shortest decimal that rounds to it in its own precision
     (``float32(0.1)`` -> 0.1), so that the validity time ``1/eps`` is what the user typed."""
+    if isinstance(eps, numpy.ndarray) and eps.ndim == 0:
+        eps = eps[()]                     # a 0-d array: its scalar (float32 read as typed, below)
     if isinstance(eps, numpy.floating) and eps.dtype.itemsize < 8 and numpy.isfinite(eps):
         eps = float(numpy.format_float_positional(eps, unique=True, trim="-"))
     value = real_scalar(fname, "eps", eps)
