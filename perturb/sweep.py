@@ -65,6 +65,12 @@ def parse_grid(spec: str) -> tuple[str, NDArray[np.float64]]:
             hint="e.g. alpha=-4:4:41",
             where="--grid",
         ) from None
+    if not (np.isfinite(lo_f) and np.isfinite(hi_f)):
+        raise SpecError(
+            f"grid spec {spec!r}: LO and HI must be finite numbers",
+            hint="e.g. alpha=-4:4:41",
+            where="--grid",
+        )
     if n_i < 1 or (n_i > 1 and not hi_f > lo_f):
         raise SpecError(
             f"grid spec {spec!r}: need N >= 1 and HI > LO",

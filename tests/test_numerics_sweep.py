@@ -30,6 +30,9 @@ def test_parse_grid_specs() -> None:
         ("alpha=-4:4", "NAME=LO:HI:N"),
         ("alpha=a:4:3", "numbers"),
         ("alpha=4:-4:3", "HI > LO"),
+        ("alpha=0:inf:3", "finite"),         # linspace(0, inf, 3) is [0, nan, inf]: never run it
+        ("alpha=nan:1:3", "finite"),
+        ("alpha=-inf:0:1", "finite"),
     ]:
         with pytest.raises(SpecError, match=what):
             parse_grid(bad)
