@@ -83,8 +83,9 @@ def secular_equation(harmonics: tuple[Harmonic, ...], res: Resonances, basis, k:
     return sp.expand(total)
 
 
-DISPLAY_OPS = 150
-"""Display simplifications (factor/simplify for the log) are tried only below this operation count."""
+DISPLAY_OPS = 600
+"""Display simplifications (factor/simplify for the log) are tried only up to this operation count
+(the shipped specs reach 482; above it the expression is shown as it is)."""
 
 
 def bounded(fn, expr: sp.Expr, limit: int = DISPLAY_OPS) -> sp.Expr:
