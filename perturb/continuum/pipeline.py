@@ -395,5 +395,31 @@ def _subchain(generic: AmplitudeEquation, special, res: Resonances, p: int, k, t
     chain = solve_chain(coeff[p], coeff[-p], coeff[0], j, tau, derivation=log)
     couplings = ", ".join(f"mode {kk} by the conjugate of mode {nn}" for kk, nn in res.conjugate)
     unsolved = (f"the residue classes k not divisible by {p} stay coupled to conjugate amplitudes"
-                + (f" ({couplings})" if couplings else "") + " and are not solved")
+                + (f" ({couplings})" if couplings else "") + " and are not solved"
+                + _reflection(generic, special, p, tau))
     return SubChain(p, chain, unsolved)
+
+
+def _reflection(generic: AmplitudeEquation, special, p: int, tau) -> str:
+    """Whether the low modes' conjugate couplings are the generic stencil continued to negative indices
+    with ``A_{-n} = -conj(A_n)`` (sin(-n pi xi) = -sin(n pi xi)): the other residue classes then form
+    bi-infinite chains.  Returns a clause for the refusal text (empty if no low mode couples)."""
+    from .modes import Abar
+    low = [s for s in special if int(s.k) % p and any(kind == "Abar" for (kind, _), _ in s.terms)]
+    if not low:
+        return ""
+    bad = []
+    for s in low:
+        gen = generic.rhs(tau).subs(generic.k, s.k)
+        gen = gen.replace(lambda e: isinstance(e, sp.Function) and e.func == A and e.args[0].is_Integer
+                          and e.args[0] <= 0,
+                          lambda e: -Abar(-e.args[0], tau) if e.args[0] != 0 else sp.Integer(0))
+        diff = sp.simplify(sp.expand(gen - s.rhs(tau)))
+        if diff != 0:
+            bad.append(f"mode {s.k} differs by {diff}")
+    if bad:
+        return ("; the low modes are not the stencil continued to negative indices with A_(-n) = "
+                "-conj(A_n) (" + "; ".join(bad) + ")")
+    return ("; their equations are the stencil continued to negative indices with A_(-n) = -conj(A_n), "
+            "so each pair of residue classes is one bi-infinite chain (not solved: its generating function "
+            "is a Laurent series, which the chain solver does not handle)")
