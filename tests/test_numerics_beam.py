@@ -1,0 +1,187 @@
+"""The beam (elevator cable with bending stiffness) reference solver: basis, textbook frequencies,
+exact modes, the η → 0 limit against the string solver, self-convergence, refusals.
+
+Longer runs are in benchmarks/beam_solver.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perturb.errors import SpecError
+from perturb.numerics import ConvergenceError
+from perturb.numerics.beam import Basis, beam_modes, solve_beam
+from perturb.numerics.string import solve_string_data
+
+XI = np.linspace(0.0, 1.0, 9)
+
+
+def const(c: float):
+    return lambda t: c + 0.0 * np.asarray(t, dtype=float)
+
+
+@pytest.mark.parametrize(
+    "ends", [("pinned", "pinned"), ("clamped", "clamped"), ("pinned", "clamped")]
+)
+def test_basis_is_orthonormal_and_meets_the_end_conditions(ends) -> None:
+    basis = Basis(10, ends)
+    z, w = np.polynomial.legendre.leggauss(40)
+    xq, wq = (z + 1) / 2, w / 2
+    phi = basis.values(xq)
+    assert np.max(np.abs((phi * wq[:, None]).T @ phi - np.eye(10))) < 1e-13
+    for x0, end in zip((0.0, 1.0), ends, strict=True):
+        d = 2 if end == "pinned" else 1
+        assert np.max(np.abs(basis.values(np.array([x0])))) < 1e-12
+        assert np.max(np.abs(basis.values(np.array([x0]), d))) < 1e-8
+
+
+def test_textbook_frequencies() -> None:
+    """Pinned, unit tension: ω_k = kπ√(1 + ηk²π²).  Clamped pure beam (P = 0, η = 1): ω = β²
+    with cos β cosh β = 1, β = 4.730040745, 7.853204624, 10.99560784."""
+    om, _ = beam_modes(0.01, bc="pinned", n=40)
+    k = np.arange(1, 6)
+    assert np.max(np.abs(om[:5] / (k * np.pi * np.sqrt(1 + 0.01 * k**2 * np.pi**2)) - 1)) < 1e-8
+    om, shapes = beam_modes(1.0, bc="clamped", tension=lambda z: 0 * z, n=40)
+    beta = np.array([4.730040745, 7.853204624, 10.99560784])
+    assert np.max(np.abs(om[:3] / beta**2 - 1)) < 1e-8
+    assert shapes.shape == (40, 101)
+
+
+def test_pinned_beam_mode_on_a_fixed_domain_is_exact() -> None:
+    """l = 1, P = 1, η = 0.01, u0 = sin 2πx: u = cos(ω₂t) sin 2πx, ω₂ = 2π√(1 + 4ηπ²); the
+    frequency of the computed mode-2 coefficient (least squares) is ω₂."""
+    eta = 0.01
+    t = np.linspace(0.0, 3.0, 61)
+    sol = solve_beam(
+        const(1.0), const(0.0), const(0.0), lambda z, t: 1 + 0 * z, eta, [0, 1.0], [0.0], t, XI
+    )
+    om = 2 * np.pi * np.sqrt(1 + eta * 4 * np.pi**2)
+    assert np.max(np.abs(sol.u - np.outer(np.cos(om * t), np.sin(2 * np.pi * XI)))) < 1e-7
+    assert sol.change < 1e-6
+    xi = np.linspace(0, 1, 201)
+    p2 = 2 * np.trapezoid(
+        solve_beam(
+            const(1.0), const(0.0), const(0.0), lambda z, t: 1 + 0 * z, eta, [0, 1.0], [0.0], t, xi
+        ).u
+        * np.sin(2 * np.pi * xi),
+        xi,
+        axis=1,
+    )
+    grid = om * (1 + np.linspace(-1e-3, 1e-3, 2001))
+    fit = grid[np.argmin([np.sum((p2 - np.cos(w * t)) ** 2) for w in grid])]
+    assert abs(fit / om - 1) < 2e-6
+
+
+def test_clamped_pure_beam_mode_is_exact() -> None:
+    """P = 0, η = 1, clamped: u = X₁(x) cos(β₁²t), X₁ = cosh βx − cos βx − σ(sinh βx − sin βx)."""
+    b = 4.730040745
+    sig = (np.cosh(b) - np.cos(b)) / (np.sinh(b) - np.sin(b))
+    mode = lambda x: np.cosh(b * x) - np.cos(b * x) - sig * (np.sinh(b * x) - np.sin(b * x))
+    t = np.linspace(0.0, 0.6, 31)
+    sol = solve_beam(
+        const(1.0),
+        const(0.0),
+        const(0.0),
+        lambda z, t: 0 * z,
+        1.0,
+        mode,
+        lambda x: 0 * x,
+        t,
+        XI,
+        bc="clamped",
+    )
+    exact = np.outer(np.cos(b**2 * t), mode(XI))
+    assert np.max(np.abs(sol.u - exact)) < 1e-6 * np.max(np.abs(exact)) and sol.change < 1e-6
+
+
+def _moving(eps: float = 0.04, l0: float = 1.0):
+    V = eps
+    length = lambda t: l0 + V * np.asarray(t, dtype=float)
+    tension = lambda z, t: 1 + eps * z + 0 * t
+    u0 = lambda x: np.sin(np.pi * x) ** 4
+    u1 = lambda x: -V / l0 * 4 * np.pi * np.sin(np.pi * x) ** 3 * np.cos(np.pi * x)
+    return length, const(V), const(0.0), tension, u0, u1, l0
+
+
+def test_small_stiffness_approaches_the_moving_string() -> None:
+    """Case (i) (l = 1 + 0.04t, P = 1 + 0.04ζ), data sin⁴(πξ) with Du/Dt = 0, pinned: as η falls
+    tenfold the difference from the string solver falls about tenfold (the O(η) dispersion)."""
+    length, rate, accel, tension, u0, u1, l0 = _moving()
+    t = np.linspace(0.0, 0.5, 6)
+    ref = solve_string_data(
+        length, rate, tension, lambda z: u0((l0 - z) / l0), lambda z: 0 * z, t, XI
+    )
+    diffs = []
+    for eta in (1e-3, 1e-4, 1e-5):
+        sol = solve_beam(length, rate, accel, tension, eta, u0, u1, t, XI, tol=1e-4)
+        diffs.append(float(np.max(np.abs(sol.u - ref.u))))
+    assert diffs[1] < diffs[0] / 5 and diffs[2] < diffs[1] / 5 and diffs[2] < 2e-3
+
+
+def test_self_convergence_clamped_damped_moving() -> None:
+    """Harmonic length l = 1 + 0.04 sin πt, clamped, η = 1e-3, κ = 0.1, t ≤ 0.5: the reported change
+    is below tol, and a solve started from the converged number of modes (so ending with 1.5x as
+    many) agrees to within it; damping matters."""
+    B = 0.04
+    args = (
+        lambda t: 1 + B * np.sin(np.pi * t),
+        lambda t: B * np.pi * np.cos(np.pi * t),
+        lambda t: -B * np.pi**2 * np.sin(np.pi * t),
+        lambda z, t: 1 + 0.04 * (z - 1) + 0 * t,
+        1e-3,
+        lambda x: np.sin(np.pi * x) ** 4,
+        lambda x: 0 * x,
+    )
+    t = np.linspace(0.0, 0.5, 6)
+    sol = solve_beam(*args, t, XI, bc="clamped", damping=0.1, tol=1e-4)
+    fine = solve_beam(*args, t, XI, bc="clamped", damping=0.1, tol=1e-4, modes=sol.n)
+    undamped = solve_beam(*args, t, XI, bc="clamped", tol=1e-4)
+    scale = np.max(np.abs(fine.u))
+    assert sol.change < 1e-4 and np.max(np.abs(fine.u - sol.u)) < 1e-4 * scale
+    assert fine.n > sol.n and np.max(np.abs(undamped.u - sol.u)) > 1e-2
+
+
+def test_refusals() -> None:
+    one = lambda z, t: 1 + 0 * z
+    t, c1, c0 = np.linspace(0, 1, 5), const(1.0), const(0.0)
+    with pytest.raises(SpecError, match="eta"):
+        solve_beam(c1, c0, c0, one, 0.0, [1.0], [0.0], t, XI)
+    with pytest.raises(SpecError, match="tension.*negative"):
+        solve_beam(c1, c0, c0, lambda z, t: -1 + 0 * z, 0.01, [1.0], [0.0], t, XI)
+    with pytest.raises(SpecError, match="length l\\(t\\).*not positive"):
+        solve_beam(lambda t: 0.5 - t, const(-1.0), c0, one, 0.01, [1.0], [0.0], t, XI)
+    with pytest.raises(SpecError, match="length_accel"):
+        solve_beam(
+            lambda t: 1 + 0.1 * np.sin(t),
+            lambda t: 0.1 * np.cos(t),
+            c0,
+            one,
+            0.01,
+            [1.0],
+            [0.0],
+            t,
+            XI,
+        )
+    with pytest.raises(SpecError, match="violate the clamped end"):
+        solve_beam(c1, c0, c0, one, 0.01, [1.0], [0.0], t, XI, bc="clamped")
+    with pytest.raises(SpecError, match="unknown end"):
+        solve_beam(c1, c0, c0, one, 0.01, [1.0], [0.0], t, XI, bc="free")
+    with pytest.raises(SpecError, match="damping"):
+        solve_beam(c1, c0, c0, one, 0.01, [1.0], [0.0], t, XI, damping=np.nan)
+    with pytest.raises(SpecError, match="finite sine"):
+        solve_beam(c1, c0, c0, one, 0.01, [np.inf], [0.0], t, XI)
+    with pytest.raises(ConvergenceError, match="did not reach"):
+        solve_beam(
+            c1,
+            c0,
+            c0,
+            one,
+            0.01,
+            lambda x: np.sin(np.pi * x) ** 4,
+            [0.0],
+            t,
+            XI,
+            tol=1e-12,
+            max_modes=20,
+        )
