@@ -1,0 +1,133 @@
+r"""The string to O(eps^2): the order loop (:mod:`perturb.core.orders`) on the string's own records.
+
+:func:`derive` runs the first-order passes (scale, fixed domain, time scales to O(eps^2), basis) and then
+the shared order loop for a symbolic mode ``k``; it returns a :class:`SecondOrder` record with
+
+* ``orders``: the :class:`~perturb.core.orders.ModalOrders` (``f_1``, ``w_1 = A_k P_1 + B_k phi_k``, the
+  first-order growth ``g`` and the O(eps^2) secular coefficient ``c_2``);
+* ``free``: the :class:`~perturb.core.orders.FreeWaveData` (the free waves of ``w_1`` fixed by the data);
+* ``initial``: ``A_k(0)`` in terms of ``a_k, b_k``.
+
+The approximation to O(eps^2) on ``t <= T/eps`` is then (``xi = x/l(t)``, ``tau = eps t``)
+
+    u = sum_k 2 Re[Ahat_k e^{i omega_k T0} (phi_k + eps P_1)] + eps [Phi(theta + xi) - Phi(theta - xi)],
+    Ahat_k = A_k(0) exp(int g + eps int c_2),
+
+:func:`evaluator` lambdifies it (a verification tool for the eps-sweeps; the shipped evaluator is
+generated code).  What is not derived is refused by name: harmonic coefficients (the second-order chain),
+a first-order growth that is not a pure phase linear in k (the free waves are then not d'Alembert).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..bases.dirichlet import DirichletBasis, dirichlet_basis
+from ..core.orders import FreeWaveData, ModalOrders, free_wave_data, modal_orders
+from ..errors import SpecError, UnsupportedError
+from .domain import to_fixed_domain
+from .timescales import OrderEquations, introduce_timescales
+
+__all__ = ["SecondOrder", "derive", "evaluator"]
+
+
+@dataclass(frozen=True)
+class SecondOrder:
+    """Records of the O(eps^2) string derivation (module docstring)."""
+
+    orders_eq: OrderEquations
+    basis: DirichletBasis
+    orders: ModalOrders
+    free: FreeWaveData
+    initial: sp.Expr
+    ak: sp.Symbol
+    bk: sp.Symbol
+
+
+def derive(spec) -> SecondOrder:
+    """The string's O(eps^2) records (module docstring); UnsupportedError names what is not derived."""
+    fd = to_fixed_domain(spec.scaled())
+    oe = introduce_timescales(fd, spec.eps, 2)
+    ts = oe.scales
+    md = dirichlet_basis(oe.xi, ts.T0, ts.tau)
+    k = sp.Symbol("k", integer=True, positive=True)
+    mo = modal_orders(oe.orders, oe.w, md, ts.rate, ts.T0, ts.tau, k, 2)
+    # d_t w|_xi = u_t|_x + xi l'/l w_xi, l' = eps l_tau: its O(eps) part at t = 0
+    wph = sp.Function("w")(oe.xi)
+    ell = oe.length
+    if ell.has(ts.T0):
+        raise UnsupportedError("a length oscillating on the fast time: the w_1 data are not derived",
+                               where="second order")
+    shift = (oe.xi * ell.diff(ts.tau) / ell).subs(ts.tau, 0) * wph.diff(oe.xi)
+    r0 = ts.rate.subs(ts.tau, 0)
+    free = free_wave_data(mo, md, r0, shift)
+    ak, bk = sp.Symbol("a_k", real=True), sp.Symbol("b_k", real=True)
+    initial = ak / 2 - sp.I * bk / (2 * r0 * md.frequency(k))
+    return SecondOrder(oe, md, mo, free, initial, ak, bk)
+
+
+def evaluator(spec, so: SecondOrder, values: dict[str, float], a: Sequence[float], b: Sequence[float]
+              ) -> Callable[..., np.ndarray]:
+    """``u(x, t, eps, order=2)`` for the given parameters and sine data (numpy, via lambdify).
+
+    ``order=1`` gives the first-order approximation (the leading term with ``Ahat = A_k(0) e^{int g}``).
+    """
+    oe, mo, fw = so.orders_eq, so.orders, so.free
+    ts, xi, k = oe.scales, oe.xi, mo.k
+    tau = ts.tau
+    syms = {p.symbol: float(values[p.symbol.name]) for p in spec.parameters}
+    K = max(len(a), len(b))
+    a = [float(x) for x in a] + [0.0] * (K - len(a))
+    b = [float(x) for x in b] + [0.0] * (K - len(b))
+    G_all, I_all, modes = sp.Integer(0), sp.Integer(0), []
+    g_int = sp.integrate(mo.growth, (tau, 0, tau), conds="none")
+    for j in range(K):
+        if a[j] == 0 and b[j] == 0:
+            continue
+        kk = j + 1
+        A0 = complex(so.initial.subs({so.ak: a[j], so.bk: b[j], k: kk}).subs(syms))
+        G_all += 2 * sp.re(sp.expand(A0 * fw.displacement.subs(k, kk).subs(fw.A0, 1).subs(syms)))
+        I_all += 2 * sp.re(sp.expand(A0 * fw.antiderivative.subs(k, kk).subs(fw.A0, 1).subs(syms)))
+        f_P = sp.lambdify((xi, tau), mo.w1.subs(k, kk).subs(syms), "numpy")
+        f_g = sp.lambdify(tau, g_int.subs(k, kk).subs(syms), "numpy")
+        f_c = sp.lambdify(tau, mo.phase2.subs(k, kk).subs(syms), "numpy")
+        f_phi = sp.lambdify(xi, so.basis.shape(kk), "numpy")
+        modes.append((so.basis.frequency(kk), A0, f_P, f_g, f_c, f_phi))
+    f_G = sp.lambdify(xi, G_all, "numpy")
+    f_I = sp.lambdify(xi, I_all, "numpy")
+    f_len = sp.lambdify(tau, oe.length.subs(syms), "numpy")
+    fast = ts.fast_time.subs(syms)
+    if fast.has(sp.zoo, sp.nan, sp.oo):
+        raise SpecError(f"the fast time {ts.fast_time} is undefined at {values} (take the limit, e.g. v != 0)",
+                        where="second order")
+    f_fast = sp.lambdify(tau, fast, "numpy")
+    f_shift = sp.lambdify(tau, fw.shift.subs(syms), "numpy")
+
+    def Phi(z):
+        z = np.mod(z + 1.0, 2.0) - 1.0
+        zz = np.abs(z)
+        return np.where(z >= 0, 0.5, -0.5) * f_G(zz) + 0.5 * f_I(zz)
+
+    def u(x, t, eps_value: float, order: int = 2) -> np.ndarray:
+        if order not in (1, 2):
+            raise UnsupportedError(f"order {order}: orders 1 and 2 are derived", where="evaluator")
+        x, t = np.asarray(x, float), np.asarray(t, float)
+        T = eps_value * t
+        X = x / f_len(T)
+        T0 = f_fast(T) / eps_value
+        out = np.zeros(np.broadcast(X, T).shape)
+        e2 = eps_value if order == 2 else 0.0
+        for om, A0, f_P, f_g, f_c, f_phi in modes:
+            amp = A0 * np.exp(f_g(T) + e2 * f_c(T))
+            term = f_phi(X) + e2 * f_P(X, T)
+            out = out + 2 * np.real(amp * np.exp(1j * float(om) * T0) * term)
+        if order == 2:
+            th = T0 + f_shift(T)
+            out = out + eps_value * (Phi(th + X) - Phi(th - X))
+        return out
+
+    return u

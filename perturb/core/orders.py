@@ -1,0 +1,169 @@
+r"""The order loop of a field on a modal basis: forcing -> resonant part -> solvability -> particular solution.
+
+The order equations (:mod:`perturb.continuum.timescales`) read ``r^2 (w_n,T0T0 - w_n,xixi) = -R_n`` with
+``R_n`` built from ``w_0 .. w_{n-1}``.  For one mode ``k`` (symbolic) of the leading solution,
+
+    w_0 = A_k(tau) phi_k(xi) e^{i omega_k T0},
+    w_1 = (A_k P_1(xi, tau) + B_k(tau) phi_k(xi)) e^{i omega_k T0},
+
+the loop :func:`modal_orders` runs ``n = 1 .. N`` (``N <= 2``):
+
+1. forcing ``R_n / r^2`` with ``w_0 .. w_{n-1}`` substituted; its part at the fast harmonic
+   ``e^{i omega_k T0}`` (found from ``basis.frequency``) is ``f_n(xi)``: ``w_n = W e^{i omega_k T0}``
+   then solves ``W'' + omega_k^2 W = f_n``.  A forcing carrying *other*
+   fast harmonics (coefficients periodic in T0: the harmonic string, where the modes chain) is refused
+   by name — that second-order chain is not derived here;
+2. solvability (:mod:`perturb.core.solvability`): the projection of ``f_n`` on ``phi_k`` vanishes,
+   solved for ``dA_k/dtau = g A_k`` (n = 1) or ``dB_k/dtau = g B_k + c_2 A_k`` (n = 2);
+3. particular solution (:mod:`perturb.core.particular`): ``W'' + omega_k^2 W = f_n``, ``W(0) = W(1) = 0``
+   in closed form for symbolic ``k`` (``W(1) = 0`` is checked: it is the solvability condition again).
+
+Reconstituted, ``Ahat_k = A_k + eps B_k`` obeys ``dAhat_k/dtau = (g + eps c_2) Ahat_k``, so
+
+    Ahat_k(tau) = A_k(0) exp(int_0^tau g + eps int_0^tau c_2)
+
+(the O(eps) correction of the phase is the next term of the stretched fast time).  The free waves of
+``w_1`` (all modes, fixed by the initial data) are carried by :func:`free_wave_data`: when the first-order
+growth is a pure phase linear in the mode index, ``g = i omega_k c(tau)``, the free waves are a
+d'Alembert solution ``Phi(theta + xi) - Phi(theta - xi)`` in the shifted time ``theta = T0 + int c``,
+with ``Phi`` 2-periodic and built from the w_1 data in closed form — this is where the kink of the
+incompatible sine data lives (its slope jump comes from ``Phi'`` jumping at ``s = +-1``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ..errors import UnsupportedError
+from .particular import particular_solution
+from .solvability import linear_part
+
+__all__ = ["FreeWaveData", "ModalOrders", "free_wave_data", "modal_orders"]
+
+
+@dataclass(frozen=True)
+class ModalOrders:
+    """The loop's records for mode ``k`` (all SymPy; ``A``/``B`` are functions of ``tau``).
+
+    ``forcing[n-1]`` is ``f_n(xi)`` (``W_n'' + omega_k^2 W_n = f_n``); ``w1`` is ``P_1(xi, tau)``, the
+    particular solution of order one per unit ``A_k``; ``growth`` is ``g`` (``dA_k/dtau = g A_k``);
+    ``secular2`` is ``c_2`` (``dB_k/dtau = g B_k + c_2 A_k``; ``None`` when ``N = 1``); ``phase2`` is
+    ``int_0^tau c_2``.
+    """
+
+    k: sp.Symbol
+    xi: sp.Symbol
+    tau: sp.Symbol
+    A: sp.Expr
+    B: sp.Expr
+    forcing: tuple[sp.Expr, ...]
+    growth: sp.Expr
+    w1: sp.Expr
+    secular2: sp.Expr | None
+    phase2: sp.Expr | None
+
+
+def _harmonic_part(R: sp.Expr, T0: sp.Symbol, E: sp.Expr) -> sp.Expr:
+    """The coefficient of ``E = e^{i omega_k T0}`` in ``R``; refuse any other T0 dependence by name."""
+    part = sp.expand(sp.expand(R) / E)
+    if part.has(T0):
+        raise UnsupportedError(
+            "the forcing couples other fast harmonics (coefficients periodic in T0): the second-order chain "
+            "of a harmonic coefficient is not derived", where="order loop",
+            hint="the order loop derives second order when the first-order operator has no fast time "
+                 "dependence (the linear string); use order=1 for the harmonic string")
+    return part
+
+
+def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rate: sp.Expr, T0: sp.Symbol,
+                 tau: sp.Symbol, k: sp.Symbol, N: int) -> ModalOrders:
+    """Run the order loop n = 1..N for mode ``k`` (module docstring)."""
+    if N not in (1, 2) or len(orders) < N + 1:
+        raise UnsupportedError(f"order {N}: the field order loop derives orders 1 and 2", where="order loop")
+    xi = basis.xi
+    Af, Bf = sp.Function("A")(tau), sp.Function("B")(tau)
+    omega, phi = basis.frequency(k), basis.shape(k)
+    E = sp.exp(sp.I * omega * T0)
+    Dp = sp.Symbol("D")            # the unknown slow derivative of the order's solvability condition
+    forcing, W1, g, c2, phase2 = [], sp.Integer(0), None, None, None
+    for n in range(1, N + 1):
+        known = {w[0]: Af * phi * E}
+        if n >= 2:
+            known[w[1]] = (Af * W1 + Bf * phi) * E
+        R = orders[n].subs(w[n], 0).subs(known).doit() / rate ** 2
+        part = _harmonic_part(R, T0, E)
+        unknown = Af if n == 1 else Bf
+        if n >= 2:   # slow derivatives of A from order 1 (g may depend on tau)
+            part = part.subs(sp.Derivative(Af, (tau, 2)), (g ** 2 + g.diff(tau)) * Af)
+            part = part.subs(sp.Derivative(Af, tau), g * Af)
+        part = sp.expand(part.subs(sp.Derivative(unknown, tau), Dp))
+        S = sp.expand(basis.project(part, k))
+        a, rest = linear_part(S, Dp, what=f"the O(eps^{n}) solvability condition", label=f"d{unknown}/dtau",
+                              where="order loop")
+        D = sp.expand(-rest / a)
+        if n == 1:
+            g = sp.cancel(D / Af)
+            if g.has(Af):
+                raise UnsupportedError("the first-order amplitude equation is not diagonal", where="order loop")
+            f = sp.expand(part.subs(Dp, g * Af) / Af)
+            W1, W1_end = particular_solution(f, xi, omega)
+            if W1_end != 0:
+                raise UnsupportedError(f"the O(eps) particular solution misses w(1) = 0 by {W1_end}",
+                                       where="order loop")
+        else:
+            cB = sp.cancel(D.coeff(Bf))
+            if sp.cancel(cB - g) != 0:
+                raise UnsupportedError(f"the O(eps^2) condition gives dB/dtau = {cB} B + ..., not g B",
+                                       where="order loop")
+            c2 = sp.cancel(sp.expand(D - cB * Bf).coeff(Af))
+            f = sp.expand(part.subs(Dp, g * Bf + c2 * Af))
+            phase2 = sp.integrate(sp.apart(sp.expand(c2), tau), (tau, 0, tau), conds="none")
+        forcing.append(f)
+    return ModalOrders(k, xi, tau, Af, Bf, tuple(forcing), g, sp.expand(W1), c2, phase2)
+
+
+@dataclass(frozen=True)
+class FreeWaveData:
+    """The free waves of ``w_1``: ``Phi(theta + xi) - Phi(theta - xi)``, ``theta = T0 + shift(tau)``.
+
+    For one mode ``k`` with ``A_k(0)`` (symbol ``A0``), per unit of it and its conjugate:
+    ``displacement`` is the mode's part of ``G(xi) = w_1^free(xi, 0)``, ``antiderivative`` of
+    ``int_0^xi H`` with ``H = d_theta w_1^free(xi, 0)`` (each ``2 Re`` of the expression).  ``Phi`` on
+    ``[-1, 1]``: ``Phi(s) = G(s)/2 + I(s)/2``, ``Phi(-s) = -G(s)/2 + I(s)/2`` (``0 <= s <= 1``),
+    extended 2-periodically.
+    """
+
+    A0: sp.Symbol
+    shift: sp.Expr
+    displacement: sp.Expr
+    velocity: sp.Expr
+    antiderivative: sp.Expr
+
+
+def free_wave_data(mo: ModalOrders, basis, rate0: sp.Expr, velocity_shift: sp.Expr) -> FreeWaveData:
+    """The w_1 data of mode ``k``: ``w_1(xi, 0) = 0`` and the O(eps) velocity condition.
+
+    ``d/dt w = r d_T0 w + eps d_tau w``; the data are prescribed for ``u_t`` at fixed ``x``, and
+    ``d_t w|_xi = u_t|_x + eps velocity_shift[w]`` (``velocity_shift`` the O(eps) operator at t = 0 as
+    an expression in a placeholder ``Function('w')(xi)``, e.g. ``xi l_tau/l w_xi``).  So at t = 0:
+    ``r_0 d_T0 w_1 + d_tau w_0 = velocity_shift[w_0]``.
+    """
+    k, xi, tau = mo.k, mo.xi, mo.tau
+    omega, phi = basis.frequency(k), basis.shape(k)
+    c = sp.simplify(mo.growth / (sp.I * omega))
+    if c.has(k) or c.has(sp.I):
+        raise UnsupportedError(f"the first-order growth {mo.growth} is not i omega_k c(tau): the free waves of "
+                               "w_1 are not a d'Alembert solution", where="free waves")
+    shift = sp.integrate(c, (tau, 0, tau), conds="none")
+    A0 = sp.Symbol("A0")
+    P0 = mo.w1.subs(tau, 0)
+    G = sp.expand(-A0 * P0)
+    wph = sp.Function("w")(xi)
+    w0 = A0 * phi
+    shifted = velocity_shift.subs(wph, w0).doit()
+    H = sp.expand((shifted - mo.growth.subs(tau, 0) * w0) / rate0 - sp.I * omega * A0 * P0)
+    s = sp.Symbol("s", real=True)
+    I = sp.expand(sp.integrate(H.subs(xi, s), (s, 0, xi), conds="none").rewrite(sp.cos))
+    return FreeWaveData(A0, sp.simplify(shift), G, H, I)

@@ -1,0 +1,106 @@
+"""The linear string to O(eps^2) through the shared order loop (perturb.core.orders), against the full PDE."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from perturb.continuum.second_order import derive, evaluator
+from perturb.errors import UnsupportedError
+from perturb.numerics.string import paper_case_i, solve_string
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _spec(name):
+    s = importlib.util.spec_from_file_location(name, ROOT / "derivations" / f"{name}.py")
+    m = importlib.util.module_from_spec(s)
+    s.loader.exec_module(m)
+    return m.problem
+
+
+@pytest.fixture(scope="module")
+def linear():
+    spec = _spec("vertical_string_linear")
+    return spec, derive(spec)
+
+
+def test_w1_solves_the_order_one_equation_for_symbolic_k(linear):
+    _, so = linear
+    oe, mo, md = so.orders_eq, so.orders, so.basis
+    k, T0, tau = mo.k, oe.scales.T0, oe.scales.tau
+    E = sp.exp(sp.I * md.frequency(k) * T0)
+    w0 = mo.A * md.shape(k) * E
+    w1 = (mo.A * mo.w1 + mo.B * md.shape(k)) * E
+    res = oe.orders[1].subs({oe.w[0]: w0, oe.w[1]: w1}).doit()
+    res = res.subs(sp.Derivative(mo.A, tau), mo.growth * mo.A)
+    assert sp.simplify(sp.expand(res / E)) == 0
+    assert sp.simplify(mo.w1.subs(oe.xi, 0)) == 0 and sp.simplify(mo.w1.subs(oe.xi, 1)) == 0
+
+
+def test_first_order_growth_is_the_first_order_engine_s(linear):
+    from perturb.compiler import compile
+    spec, so = linear
+    amp = compile(spec, 1, stop_after="secular")["amplitude"]
+    g1 = amp.generic.coefficient("A", 0).subs(amp.k, so.orders.k)
+    assert sp.simplify(g1 - so.orders.growth) == 0
+
+
+def test_second_order_forcing_is_solvable(linear):
+    _, so = linear
+    mo, md = so.orders, so.basis
+    f2 = mo.forcing[1]
+    assert sp.simplify(md.project(f2, mo.k)) == 0
+    assert mo.secular2.has(mo.k) and not mo.secular2.has(so.orders_eq.scales.T0)
+
+
+def test_free_wave_data_vanish_at_the_ends(linear):
+    _, so = linear
+    fw, xi = so.free, so.orders_eq.xi
+    assert sp.simplify(fw.displacement.subs(xi, 0)) == 0
+    assert sp.simplify(fw.displacement.subs(xi, 1)) == 0
+    vals = {s: sp.Rational(3, 7) + i for i, s in enumerate(sorted(fw.velocity.free_symbols - {xi, so.orders.k},
+                                                                  key=str))}
+    d = fw.antiderivative.diff(xi) - fw.velocity
+    for kk in (1, 2, 5):
+        for x0 in (0.1, 0.5, 0.93):
+            assert abs(complex(d.subs(vals).subs({so.orders.k: kk, xi: x0}))) < 1e-12
+    assert fw.antiderivative.subs(xi, 0) == 0
+
+
+def test_harmonic_string_refused_by_name():
+    with pytest.raises(UnsupportedError, match="second-order chain"):
+        derive(_spec("vertical_string_harmonic"))
+
+
+def _sweep(spec, so, vals, a, b, E):
+    u = evaluator(spec, so, vals, a, b)
+    errs = {1: [], 2: []}
+    for eps in E:
+        L, Ld, P = paper_case_i(eps, **vals)
+        t = np.linspace(0, 1 / eps, 161)
+        xi = np.linspace(0, 1, 17)
+        ref = solve_string(L, Ld, P, a, b, t, xi, tol=1e-7)
+        x = xi[None, :] * L(t)[:, None]
+        for o in (1, 2):
+            errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref.u))))
+    return {o: (np.polyfit(np.log(E), np.log(errs[o]), 1)[0], errs[o]) for o in (1, 2)}
+
+
+def test_eps_sweep_mode_one_extending(linear):
+    spec, so = linear
+    E = [0.04, 0.02, 0.01, 0.005]
+    out = _sweep(spec, so, {"v": 1.0, "mu": 1.0, "l0": 0.5}, [1.0], [0.0], E)
+    assert 0.9 <= out[1][0] <= 1.2
+    assert out[2][0] >= 1.8
+    assert out[2][1][2] <= out[1][1][2] / 4
+
+
+def test_eps_sweep_retracting_multimode(linear):
+    spec, so = linear
+    E = [0.04, 0.02, 0.01]
+    out = _sweep(spec, so, {"v": -0.25, "mu": 1.0, "l0": 0.5}, [1.0, 0.0, 0.4], [0.0, 1.0], E)
+    assert out[2][0] >= 1.8
+    assert out[2][1][2] <= out[1][1][2] / 4
