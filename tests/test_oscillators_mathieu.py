@@ -133,3 +133,14 @@ def test_slow_flow_closed_form_against_integration(order):
     out = subprocess.run([sys.executable, "-c", code], input=export(src), capture_output=True, text=True,
                          check=False)
     assert out.returncode == 0 and out.stdout.strip() == "(2,)", out.stderr
+
+
+def test_output_names_never_reuse_a_parameter_name():
+    """help(transition_curves) showed 'delta_1 = 1 - eps/2 - eps^2/32' although delta_1 is the module's
+    first-order detuning (delta = 1 + eps delta_1): the curves are values of delta, named apart."""
+    ir = problem.derive()
+    params = {p.name for p in ir.params}
+    assert {"delta_1", "delta_2"} <= params
+    for blk in ir.blocks:
+        clash = set(getattr(blk, "output_names", ()) or ()) & params
+        assert not clash, (blk.name, clash)

@@ -294,7 +294,8 @@ def _steady_blocks(c: _Ctx) -> None:
         c.add("expr", "transition_curves", f"Transition curves {st.transition_param}(eps) between bounded and "
               "growing solutions (zero eigenvalue of the amplitude system).", args=(),
               outputs=tuple(st.transition),
-              output_names=tuple(f"{st.transition_param}_{i + 1}" for i in range(len(st.transition))))
+              # "delta_curve_1", not "delta_1": that may be a parameter (the detuning delta = 1 + eps delta_1)
+              output_names=tuple(f"{st.transition_param}_curve_{i + 1}" for i in range(len(st.transition))))
 
 
 def _mode_blocks(c: _Ctx) -> None:
@@ -344,7 +345,7 @@ def _mode_blocks(c: _Ctx) -> None:
         c.add("expr", f"mode_{tag}", f"Phase-locked mode {cm.gamma} = {cm.gamma0} ({tag.replace('_', '-')}): the "
               f"internal detuning {cm.detuning} at which it has amplitudes {cm.amplitudes}, and its frequency.",
               args=args, outputs=(fix(cm.detuning_of_a), fix(cm.frequency)),
-              output_names=(str(cm.detuning), "omega"))
+              output_names=(f"{cm.detuning}_on_mode", "omega"))
         steps = [_Eq(cm.detuning, cm.detuning_of_a), _Eq(sp.Symbol("omega"), cm.frequency)]
         if cm.branches:
             a1 = cm.amplitudes[0]
