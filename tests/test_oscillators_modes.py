@@ -159,3 +159,18 @@ def test_one_to_two_saturation_branch():
     mod = load(p)
     out = mod.coupled_branch(eps=0.05, **{str(k): v for k, v in vals.items()})
     assert abs(out[0] - A2) < 1e-12 and abs(max(out[1:]) - max(roots)) < 1e-9
+
+
+def test_mode_output_names_never_reuse_a_parameter_name():
+    """help(backbone_in_phase) of internal_resonance_12 read 'omega_1 = ... + omega_1' (omega_1 is the
+    natural frequency parameter); branch frequencies are named apart from every parameter."""
+    import runpy
+    from pathlib import Path
+
+    spec = Path(__file__).resolve().parents[1] / "derivations" / "internal_resonance_12.py"
+    ir = runpy.run_path(str(spec))["problem"].derive()
+    params = {p.name for p in ir.params}
+    assert "omega_1" in params
+    for blk in ir.blocks:
+        clash = set(getattr(blk, "output_names", ()) or ()) & params
+        assert not clash, (blk.name, clash)

@@ -353,7 +353,7 @@ def _mode_blocks(c: _Ctx) -> None:
                   f"mode branches {cm.amplitudes[1]}({a1}) and their frequencies.", args=((str(a1), a1),),
                   outputs=tuple(fix(b) for b in cm.branches) + tuple(fix(w) for w in cm.branch_frequencies),
                   output_names=tuple(f"a2_{i + 1}" for i in range(len(cm.branches)))
-                  + tuple(f"omega_{i + 1}" for i in range(len(cm.branches))))
+                  + tuple(f"omega_branch_{i + 1}" for i in range(len(cm.branches))))  # omega_1 may be a parameter
             steps += [_Eq(cm.amplitudes[1], b) for b in cm.branches]
             steps += [_Eq(sp.Symbol("omega"), w) for w in cm.branch_frequencies]
         log.add(f"Coupled mode ${sp.latex(cm.gamma)} = {sp.latex(cm.gamma0)}$", "Phase-locked steady state "
