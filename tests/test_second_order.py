@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.continuum.second_order import derive, evaluator
+from perturb.continuum.second_order import derive, evaluator, steps
 from perturb.errors import UnsupportedError
 from perturb.numerics.string import paper_case_i, solve_string
 
@@ -104,3 +104,13 @@ def test_eps_sweep_retracting_multimode(linear):
     out = _sweep(spec, so, {"v": -0.25, "mu": 1.0, "l0": 0.5}, [1.0, 0.0, 0.4], [0.0, 1.0], E)
     assert out[2][0] >= 1.8
     assert out[2][1][2] <= out[1][1][2] / 4
+
+
+def test_appendix_steps_show_w1_and_the_order_two_equations(linear):
+    _, so = linear
+    st = steps(so)
+    assert [s.title for s in st] == ["The O(eps) problem", "The O(eps) field",
+                                     "Second-order secular terms and amplitude equations"]
+    assert any(e.has(so.orders.secular2) or e.rhs == so.orders.w1 for s in st for e in s.equations)
+    for s in st:
+        assert s.latex_lines()

@@ -28,11 +28,12 @@ import sympy as sp
 
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
 from ..core.orders import FreeWaveData, ModalOrders, free_wave_data, modal_orders
+from ..core.steps import Steps, StepWriter
 from ..errors import SpecError, UnsupportedError
 from .domain import to_fixed_domain
 from .timescales import OrderEquations, introduce_timescales
 
-__all__ = ["SecondOrder", "derive", "evaluator"]
+__all__ = ["SecondOrder", "derive", "evaluator", "steps"]
 
 
 @dataclass(frozen=True)
@@ -131,3 +132,41 @@ def evaluator(spec, so: SecondOrder, values: dict[str, float], a: Sequence[float
         return out
 
     return u
+
+
+def steps(so: SecondOrder) -> Steps:
+    """The appendix steps of the O(eps^2) derivation: the O(eps) problem, w_1, the secular terms and the
+    amplitude equations to O(eps^2) (with the O(eps^2) frequency of mode k: the next term of the fast time)."""
+    oe, mo, fw, md = so.orders_eq, so.orders, so.free, so.basis
+    xi, tau, k, T0 = oe.xi, oe.scales.tau, mo.k, oe.scales.T0
+    W = sp.Function("W_1")(xi)
+    w = StepWriter()
+    w.add("The O(eps) problem",
+          r"With $w_0 = A_k(\tau)\sin(k\pi\xi) e^{ik\pi T_0}$ and $dA_k/d\tau = g_k A_k$ (first order), "
+          r"the part $W_1(\xi)e^{ik\pi T_0}$ of $w_1$ solves a two-point problem whose forcing is "
+          r"polynomial times trigonometric in $\xi$:",
+          sp.Eq(W.diff(xi, 2) + md.frequency(k) ** 2 * W, mo.A * mo.forcing[0]),
+          sp.Eq(sp.Symbol("g_k"), mo.growth))
+    w.add("The O(eps) field",
+          r"Its particular solution (undetermined coefficients for symbolic $k$, $W_1(0) = W_1(1) = 0$, no "
+          r"$\sin k\pi\xi$ term) and the free waves of all modes fixed by the initial data, a d'Alembert "
+          r"solution in the shifted fast time $\theta$; $\Phi$ is 2-periodic, built from $G = w_1^{free}(\xi, 0)$ "
+          r"and $H = \partial_\theta w_1^{free}(\xi, 0)$ (per mode, $2\,\mathrm{Re}$ of the expressions "
+          r"times $A_k(0)$): the slope jump of $\Phi$ at $\pm 1$ is the kink of the sine data.",
+          sp.Eq(sp.Function("P_1")(xi, tau), mo.w1),
+          sp.Eq(sp.Symbol("w_1"), sp.Symbol(r"\sum_k 2\mathrm{Re}[(A_k P_1 + B_k \sin k\pi\xi) e^{ik\pi T_0}]"
+                                                r" + \Phi(\theta+\xi) - \Phi(\theta-\xi)")),
+          sp.Eq(sp.Symbol(r"\theta"), T0 + fw.shift),
+          sp.Eq(sp.Function("G_k")(xi), fw.displacement.subs(fw.A0, 1)),
+          sp.Eq(sp.Function("H_k")(xi), fw.velocity.subs(fw.A0, 1)))
+    B = mo.B
+    w.add("Second-order secular terms and amplitude equations",
+          r"The projection of the O(eps^2) forcing at $e^{ik\pi T_0}$ on $\sin k\pi\xi$ vanishes when "
+          r"$dB_k/d\tau = g_k B_k + c_2 A_k$; reconstituted, $\hat A_k = A_k + \varepsilon B_k$ obeys the "
+          r"amplitude equation to O(eps^2), integrated in closed form:",
+          sp.Eq(sp.Derivative(B, tau), mo.growth * B + mo.secular2 * mo.A),
+          sp.Eq(sp.Derivative(sp.Function(r"\hat{A}_k")(tau), tau),
+                (mo.growth + sp.Symbol("epsilon") * mo.secular2) * sp.Function(r"\hat{A}_k")(tau)),
+          sp.Eq(sp.Function(r"\hat{A}_k")(tau),
+                sp.Symbol("A_k(0)") * sp.exp(sp.integrate(mo.growth, (tau, 0, tau)) + sp.Symbol("epsilon") * mo.phase2)))
+    return w.steps
