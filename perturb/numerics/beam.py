@@ -17,23 +17,32 @@ c = (1 − ξ) l'/l, and
     w_tt + 2c w_ξt + (1 − ξ)(l''/l − 2l'²/l²) w_ξ + c² w_ξξ + κ(w_t + c w_ξ)
         − l⁻² ∂ξ(P ∂ξ w) + η l⁻⁴ w_ξξξξ = 0,   P = P(l(1 − ξ), t).
 
-**Discretisation: Legendre-Galerkin.**  The trial/test space is the polynomials of degree ≤ N + 3
-on [0, 1] that satisfy the four end conditions, with an L²-orthonormal basis φ_1..φ_N (null space
-of the end functionals in the orthonormal Legendre basis, by SVD), so the mass matrix is I.
-Integrating by parts (the boundary terms vanish for pinned and for clamped ends),
+**Discretisation: Legendre-Galerkin, restricted to the operator's lower modes.**  The polynomial
+space is the polynomials of degree ≤ N + 3 on [0, 1] that satisfy the four end conditions, with an
+L²-orthonormal basis φ_1..φ_N (null space of the end functionals in the orthonormal Legendre
+basis, by SVD).  Integrating by parts (the boundary terms vanish for pinned and for clamped ends),
 
     q'' + (2f C1 + κI) q' + [(l''/l − 2f²) C1 + f² C2 + κ f C1 + l⁻² K_P(t) + η l⁻⁴ K4] q = 0,
 
 f = l'/l, C1 = (φ_i, (1 − ξ)φ_j'), C2 = (φ_i, (1 − ξ)²φ_j''), K_P = (P φ_i', φ_j'),
-K4 = (φ_i'', φ_j''), all by Gauss-Legendre quadrature on 2N + 24 nodes (exact for the
-polynomial parts).  The data are projected on the basis.  The η K4 term is stiff (eigenvalues
-~ηN⁸), so the linear system y' = J(t) y is integrated by Radau IIA (order 5, L-stable) with the
-exact Jacobian J(t).
+K4 = (φ_i'', φ_j''), all by Gauss-Legendre quadrature on 2N + 24 nodes (exact for the polynomial
+parts; K_P q is applied at the nodes without forming K_P).  The trial space actually used is
+the span of the K lowest eigenfunctions of the t = 0 operator l⁻²K_P + ηl⁻⁴K4 computed in the
+polynomial space of size N = 2K + 16: the discarded upper half of the polynomial spectrum is
+spurious (eigenvalues ~ηN⁸) and would make the system needlessly stiff.  The K-mode system is
+integrated by DOP853 at ``rtol`` (its highest frequency, ~Kπ√(1 + ηK²π²)/l, sets the step).  The
+data are projected on the K modes (w_t(ξ, 0) = u_t + ξ l'(0) u_x, with u_x from a spectral
+Legendre derivative).
 
-**Proof of convergence.**  N is doubled from ``n`` until two successive solutions differ by at
-most ``tol``·max|u| on the output grid; the finest N is then re-integrated at rtol/10 and
-``change`` = (N change) + (tolerance change) must still be <= ``tol``; otherwise
-ConvergenceError.  For data satisfying the end conditions the convergence in N is spectral.
+**Proof of convergence.**  K is grown ×1.5 from ``modes`` until two successive solutions differ
+by at most ``tol``·max|u| on the output grid; the finest K is then re-integrated at rtol/10 and
+``change`` = (K change) + (tolerance change) must still be <= ``tol``; otherwise ConvergenceError.
+The K change falls like K⁻⁴ or faster for data meeting the end conditions (eigenfunction
+expansions of the beam operator; spectral for data in the span of a few modes), measured in
+benchmarks/beam_solver.py.  K is capped at ``max_modes`` = 64 by default: beyond ~60 modes the
+t = 0 eigenproblem (its condition grows like ηN⁸) loses accuracy on the low modes and the change
+stops falling (measured: clamped, η = 1e-3, 2.7e-6 at K = 62 but 1.4e-5 at K = 93), and the solver
+then refuses rather than return numbers.
 
 :func:`beam_modes` gives the frequencies and mode shapes of the fixed-length beam with a
 time-independent tension from the same discretisation (a symmetric eigenproblem), e.g. the clamped
@@ -331,7 +340,7 @@ def solve_beam(
     modes: int = 12,
     tol: float = 1e-6,
     rtol: float = 1e-10,
-    max_modes: int = 96,
+    max_modes: int = 64,
 ) -> BeamSolution:
     """Solve the full beam problem (module docstring); return u at x = ξ l(t) with its error estimate.
 
