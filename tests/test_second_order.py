@@ -114,3 +114,13 @@ def test_appendix_steps_show_w1_and_the_order_two_equations(linear):
     assert any(e.has(so.orders.secular2) or e.rhs == so.orders.w1 for s in st for e in s.equations)
     for s in st:
         assert s.latex_lines()
+
+
+def test_evaluator_refuses_v_zero_and_orders_beyond_two(linear):
+    from perturb.errors import SpecError
+    spec, so = linear
+    with pytest.raises(SpecError, match="fast time"):
+        evaluator(spec, so, {"v": 0.0, "mu": 1.0, "l0": 0.5}, [1.0], [0.0])
+    u = evaluator(spec, so, {"v": 1.0, "mu": 1.0, "l0": 0.5}, [1.0], [0.0])
+    with pytest.raises(UnsupportedError, match="order 3"):
+        u(0.1, 1.0, 0.01, order=3)
