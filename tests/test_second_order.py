@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.continuum.second_order import derive, evaluator, steps
+from perturb.continuum.second_order import derive, evaluator, second_order_pass, steps
 from perturb.errors import UnsupportedError
 from perturb.numerics.string import paper_case_i, solve_string
 
@@ -124,3 +124,11 @@ def test_evaluator_refuses_v_zero_and_orders_beyond_two(linear):
     u = evaluator(spec, so, {"v": 1.0, "mu": 1.0, "l0": 0.5}, [1.0], [0.0])
     with pytest.raises(UnsupportedError, match="order 3"):
         u(0.1, 1.0, 0.01, order=3)
+
+
+def test_second_order_pass_is_pure_and_matches_derive(linear):
+    spec, so = linear
+    records = {"problem": spec}
+    out, st = second_order_pass(records)
+    assert records == {"problem": spec}
+    assert out["second_order"] == so and len(st) == 3

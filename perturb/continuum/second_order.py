@@ -33,7 +33,7 @@ from ..errors import SpecError, UnsupportedError
 from .domain import to_fixed_domain
 from .timescales import OrderEquations, introduce_timescales
 
-__all__ = ["SecondOrder", "derive", "evaluator", "steps"]
+__all__ = ["SecondOrder", "derive", "evaluator", "second_order_pass", "steps"]
 
 
 @dataclass(frozen=True)
@@ -170,3 +170,10 @@ def steps(so: SecondOrder) -> Steps:
           sp.Eq(sp.Function(r"\hat{A}_k")(tau),
                 sp.Symbol("A_k(0)") * sp.exp(sp.integrate(mo.growth, (tau, 0, tau)) + sp.Symbol("epsilon") * mo.phase2)))
     return w.steps
+
+
+def second_order_pass(r) -> tuple[dict, Steps]:
+    """problem -> ``second_order`` (a :class:`SecondOrder`) with its appendix steps: the pass a method
+    list would run after ``analysis`` at order 2 (the lowering of order 2 is not written yet)."""
+    so = derive(r["problem"])
+    return {"second_order": so}, steps(so)
