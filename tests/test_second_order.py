@@ -110,7 +110,8 @@ def test_appendix_steps_show_w1_and_the_order_two_equations(linear):
     _, so = linear
     st = steps(so)
     assert [s.title for s in st] == ["The O(eps) problem", "The O(eps) field",
-                                     "Second-order secular terms and amplitude equations"]
+                                     "Second-order secular terms and amplitude equations",
+                                     "The fast time to O(eps^2)"]
     assert any(e.has(so.orders.secular2) or e.rhs == so.orders.w1 for s in st for e in s.equations)
     for s in st:
         assert s.latex_lines()
@@ -131,4 +132,4 @@ def test_second_order_pass_is_pure_and_matches_derive(linear):
     records = {"problem": spec}
     out, st = second_order_pass(records)
     assert records == {"problem": spec}
-    assert out["second_order"] == so and len(st) == 3
+    assert out["second_order"] == so and len(st) == 4

@@ -169,6 +169,15 @@ def steps(so: SecondOrder) -> Steps:
                 (mo.growth + sp.Symbol("epsilon") * mo.secular2) * sp.Function(r"\hat{A}_k")(tau)),
           sp.Eq(sp.Function(r"\hat{A}_k")(tau),
                 sp.Symbol("A_k(0)") * sp.exp(sp.integrate(mo.growth, (tau, 0, tau)) + sp.Symbol("epsilon") * mo.phase2)))
+    e = sp.Symbol("epsilon")
+    im2 = sp.factor(sp.cancel(sp.im(sp.expand(mo.secular2))))
+    omega_t = md.frequency(k) * oe.scales.rate + e * sp.im(mo.growth) + e ** 2 * im2
+    w.add("The fast time to O(eps^2)",
+          r"The phase of mode $k$ advances at $d\varphi_k/dt$ (the stretched fast time, the first-order drift "
+          r"and the O(eps^2) term: the next term of the stretched fast time); its amplitude changes at the "
+          r"rate $\varepsilon^2\,\mathrm{Re}\,c_2$:",
+          sp.Eq(sp.Symbol(r"\frac{d\varphi_k}{dt}"), omega_t),
+          sp.Eq(sp.Symbol(r"\mathrm{Re}\,c_2"), sp.simplify(sp.re(sp.expand(mo.secular2)))))
     return w.steps
 
 
