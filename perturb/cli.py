@@ -6,7 +6,8 @@ Commands (``perturb COMMAND --help`` for each):
   and their verification records (slope and verdict when current, else why not);
 * ``perturb derive NAME... [--order N] [--show] [--out DIR]`` — derive and summarise (write to DIR);
 * ``perturb regen [NAME...] [--check] [--jobs N]`` — derive and (re)write ``generated/`` atomically, or
-  with ``--check`` only compare (exit 1 naming each stale, missing, extra or stray temporary file);
+  with ``--check`` only compare (exit 1 naming each stale, missing, extra or stray temporary file; a
+  stray, whose writer is gone, is also removed);
   every spec is loaded before any derivation starts, and each result is reported as it completes;
 * ``perturb latex NAME [--pdf]`` — write the appendix ``generated/NAME.tex`` (+ ``NAME_body.tex``) and
   compile it into ``out/NAME/`` (latexmk when installed, else pdflatex rerun until its .aux/.out/.toc
@@ -175,6 +176,9 @@ def cmd_regen(args: argparse.Namespace, root: Path) -> int:
         problems = compare(gen, files, full=full)
         for status, name in problems:
             print(f"{status}: generated/{name}")
+            if status == "stray":  # its writer is dead, so it can never be completed: remove it now
+                (gen / name).unlink(missing_ok=True)
+                print(f"removed stray temporary file generated/{name} (its writer is gone)")
         for line in _record_notes(root, built, full):
             print(line)
         if problems:
@@ -595,8 +599,8 @@ def parser() -> argparse.ArgumentParser:
                                    "and write them atomically into generated/ (nothing is written if any "
                                    "derivation fails; a full regen removes files of removed derivations). "
                                    "With --check, write nothing and exit 1 naming each stale, missing or "
-                                   "extra file, or stray temporary file of an interrupted run (the next regen "
-                                   "removes those); verification records whose spec hash or order is stale "
+                                   "extra file, or stray temporary file of an interrupted run (its writer is "
+                                   "gone: --check removes it too, as does the next regen); verification records whose spec hash or order is stale "
                                    "are reported without changing the exit code. Every spec is loaded before "
                                    "any is derived; each result is printed as it completes.")
     s.add_argument("names", nargs="*", metavar="NAME")

@@ -202,6 +202,11 @@ def test_stray_temporary_files_are_reported_by_check_and_removed_by_the_next_reg
     out = capsys.readouterr().out
     assert f"stray: generated/{old_style.name}" in out and f"stray: generated/{dead.name}" in out
     assert live.name not in out
+    # --check reported them (exit 1) and removed them: a stray's writer is gone, it can never complete
+    assert not old_style.exists() and not dead.exists() and live.exists()
+    assert f"removed stray temporary file generated/{dead.name}" in out
+    for p in (old_style, dead):
+        p.write_text("partial")
     assert main(["--root", str(root), "regen", "harmonic", "--jobs", "1"]) == 0   # a partial regen too
     out = capsys.readouterr().out
     assert f"removed stray temporary file generated/{old_style.name}" in out

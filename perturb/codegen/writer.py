@@ -9,7 +9,7 @@
   stray temporary files.
 * :func:`strays` — temporary files an interrupted write left behind.  Every temporary file is named
   ``.FILE.PID-XXXX.tmp`` (PID of the writing process); a temporary file whose writer is no longer
-  running is a stray: ``regen --check`` reports it and the next :func:`write` removes it.
+  running is a stray: ``regen --check`` reports it (exit 1) and removes it, as does the next :func:`write`.
 """
 
 from __future__ import annotations
