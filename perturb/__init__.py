@@ -12,6 +12,6 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import NoClosedFormError, PerturbError, SpecError, UnsupportedError  # noqa: E402
+from .errors import NoClosedFormError, PerturbError, SpecError, UnsupportedError
 
-__all__ = ["__version__", "PerturbError", "SpecError", "UnsupportedError", "NoClosedFormError"]
+__all__ = ["NoClosedFormError", "PerturbError", "SpecError", "UnsupportedError", "__version__"]

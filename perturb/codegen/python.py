@@ -117,7 +117,7 @@ def render_module(ir: ModuleIR, *, source: str, sha256: str) -> str:
     text = environment().get_template("module.py.j2").render(
         mod=mod, ir=ir, functions=functions, contexts=contexts, vt=vt_ctx,
         stdlib=sorted({m for fc in contexts for m in fc.block.stdlib if m != "warnings"}),
-        runtime=sorted({m for fc in contexts for m in fc.block.runtime if m != "checks"} | mod.runtime_used),
+        runtime=sorted({"checks"} | {m for fc in contexts for m in fc.block.runtime} | mod.runtime_used),
         condition_lines=mod.condition_lines(),
         param_docs=[f"{p.name} = {p.meaning}" + ("" if p.default is None else f" (default {p.default})")
                     for p in ir.params] or ["none"],

@@ -136,7 +136,11 @@ class ModalAmplitudesBlock(Block):
     refuse: tuple[Condition, ...] = ()
 
     macro: ClassVar[str] = "string_amplitudes"
-    runtime: ClassVar[tuple[str, ...]] = ("chain", "field")
+
+    @property
+    def runtime(self) -> tuple[str, ...]:  # type: ignore[override]
+        """The runtime modules the printed function calls: the chain's only for a chain solution."""
+        return ("field",) if self.growth is not None else ("chain", "field")
 
     def validate(self) -> None:
         _exprs(self.name, "initial", self.initial)
