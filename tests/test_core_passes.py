@@ -29,7 +29,7 @@ def test_a_condition_not_linear_in_the_unknown_is_refused_by_name():
 
 def test_detuned_frequency_splits_p_plus_eps_delta():
     assert detuned_frequency(sp.pi + eps * delta, eps) == (sp.pi, delta)
-    with pytest.raises(UnsupportedError, match="not of the form p \\+ eps\\*delta"):
+    with pytest.raises(UnsupportedError, match="only up to the remainder"):
         detuned_frequency(sp.pi + eps**2 * delta, eps)
 
 

@@ -14,6 +14,7 @@ from perturb import registry
 from perturb.cli import main
 from perturb.codegen import render_init
 from perturb.codegen.runtime import runtime_files
+from perturb.verify import RECORD_SUFFIX
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNTIME = sorted(runtime_files())      # generated/_runtime/*.py, shipped with every regen
@@ -63,7 +64,9 @@ def test_real_derivations_regen_identical_across_seeds_and_current():
     fresh = {"__init__.py": render_init(registry.names(ROOT)), **runtime_files()}
     for (_ir, files) in real_build(str(ROOT)).values():
         fresh.update(files)
-    committed = {k: v for k, v in snapshot(ROOT / "generated").items() if "__pycache__" not in k}
+    # verification records are written by `perturb check --record`, not by regen (which only reads them)
+    committed = {k: v for k, v in snapshot(ROOT / "generated").items()
+                 if "__pycache__" not in k and not k.endswith(RECORD_SUFFIX)}
     assert sorted(fresh) == sorted(committed)
     for name in sorted(fresh):
         assert fresh[name] == committed[name], f"generated/{name} differs between PYTHONHASHSEED 1 and 98765"
