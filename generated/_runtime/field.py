@@ -1,0 +1,576 @@
+r"""Modal fields of a string on a moving domain, evaluated with numpy in blocks.
+
+A first-order string evaluator is
+
+.. math::  u(x, t) = \sum_{k\ge1} 2\,\mathrm{Re}\big(A_k(\tau) e^{i\,\mathrm{phase}_k(t)}\big)\,
+           \sin\frac{k\pi x}{l(t)},\qquad \tau = \varepsilon t,
+
+with slow amplitudes ``A_k`` from a diagonal closed form (:class:`DiagonalModes`:
+``A_k(tau) = A_k(0) e^{g(k, tau)}``) or from the exact solution of an infinite chain
+(:class:`ChainModes`, :mod:`.chain`).  A generated module prints the expressions of its derivation
+(``l(t)``, ``phase_k(t)``, ``A_k(0)``, ``g``, the chain's numbers, the refusal and warning conditions) as
+small functions and hands them to the classes here; everything numerical happens in this module.
+
+Summation (:class:`StringField`):
+
+* **closed mode sum** (chains with ``k c_k = 1``, ``nu = 2``): ``u = Im e^{kappa tau}[S_0(w+) - S_0(w-)]``,
+  ``S_0(w) = sum_j A_j(0) w^j``, ``w+- = Phi_tau(e^{phi tau} e^{i(psi +- theta)})``, every mode at once,
+  while ``|C e^{phi tau}| < |D|`` holds in floating point (see :data:`CLOSED_MARGIN`);
+* **tensor grids** of times and angles (``x = xi l(t)``, detected by strides): one matrix product
+  ``sin(theta k) @ c(t)`` per block of times;
+* **scattered points**: Clenshaw's recurrence ``b_k = c_k + 2 cos(theta) b_{k+1} - b_{k+2}``,
+  ``u = b_1 sin(theta)``, over blocks of points sorted by time.
+
+Memory is ``O(block)``: at most about :data:`BLOCK_BYTES` of mode coefficients at a time, never
+``points x modes``.
+
+To O(eps^2) (modes that do not couple) a module adds :class:`SecondOrderField`: ``eps w_1``, the
+particular response ``P_1`` of each data mode and the free waves ``Phi(theta + xi) - Phi(theta - xi)``
+of all of them (the kink of sine data on a moving end), with the reconstituted amplitudes
+``Ahat_k = A_k(0) exp(int g + eps int c_2)``; the leading sum with ``Ahat_k`` is a :class:`StringField`
+over a :class:`DiagonalModes` of that exponent.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+
+from . import chain as _chain
+from .checks import ValidityWarning
+
+__all__ = ["ChainModes", "DiagonalModes", "SecondOrderField", "StringField", "check_data", "check_modes",
+           "check_order", "closed_tau_limit", "real_arrays", "refuse_where"]
+
+#: bytes of mode coefficients per block (amplitudes, phases, coefficients)
+BLOCK_BYTES = 1 << 26
+#: the largest number of modes of a converged chain sum (modes=None)
+MAX_MODES = 32768
+#: the closed mode sum is evaluated where 1 - |C e^{phi tau}/D| exceeds this (about 45 ulp), i.e. while
+#: the Möbius images stay inside the unit circle in floating point; for a hyperbolic flow
+#: 1 - |C/D| ~ e^{-2 Re(lambda) tau}, so this is Re(lambda) tau < ~16 (the solution then occupies
+#: ~1e14 modes).  Inside, the absolute error is ~1e-11 of the data (measured against extended
+#: precision); relative to |u|, which decays like 1/<k>, it grows like 1e-16/(1 - |C/D|).
+CLOSED_MARGIN = 1e-14
+
+
+def _fail(fname: str, msg: str) -> None:
+    raise ValueError(f"{fname}(): {msg}")
+
+
+def check_data(fname: str, name: str, values) -> np.ndarray:
+    """A 1-D float array of finite sine coefficients (``a`` or ``b``); refuses anything else by name."""
+    try:
+        arr = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError(f"{fname}(): {name} must be a 1-D sequence of real sine coefficients "
+                        f"(got {type(values).__name__})") from None
+    if arr.ndim != 1:
+        _fail(fname, f"{name} must be a 1-D sequence of sine coefficients (got shape {arr.shape})")
+    bad = np.nonzero(~np.isfinite(arr))[0]
+    if bad.size:
+        _fail(fname, f"{name} must be finite: {name}[{bad[0]}] = {arr[bad[0]]}")
+    return arr
+
+
+def check_modes(fname: str, modes) -> int | None:
+    """``None`` or a positive int."""
+    if modes is None:
+        return None
+    if isinstance(modes, bool) or not np.isscalar(modes) or int(modes) != modes or modes < 1:
+        _fail(fname, f"modes must be None or a positive int (got {modes!r})")
+    return int(modes)
+
+
+def _finite(fname: str, name: str, value) -> None:
+    if not np.all(np.isfinite(value)):
+        _fail(fname, f"{name} must be finite (got {value!r})" if np.ndim(value) == 0 else f"{name} must be finite")
+
+
+def _check_memory(fname: str, count: int, what: str) -> None:
+    """A clear MemoryError before allocating ``count`` complex values that cannot fit."""
+    need = 16.0 * count
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        total = float("inf")
+    if need > 0.5 * total:
+        raise MemoryError(f"{fname}(): {what} needs {need / 2**30:.1f} GiB, more than half of this "
+                          f"machine's memory ({total / 2**30:.1f} GiB); pass fewer points or a smaller "
+                          "modes= (u() evaluates in blocks and needs no such array)")
+
+
+def _data(fname: str, a, b) -> tuple[np.ndarray, np.ndarray]:
+    a, b = check_data(fname, "a", a), check_data(fname, "b", b)
+    J = max(a.size, b.size)
+    return np.concatenate([a, np.zeros(J - a.size)]), np.concatenate([b, np.zeros(J - b.size)])
+
+
+def _take(p: dict, index) -> dict:
+    return {n: (v if np.ndim(v) == 0 else v[index]) for n, v in p.items()}
+
+
+def _groups(p: dict, size: int) -> tuple[list[dict], np.ndarray]:
+    """Distinct rows of parameter values: ``([values of group g], group of each point)``."""
+    if all(np.ndim(v) == 0 for v in p.values()):
+        return [p], np.zeros(size, dtype=int)
+    names = list(p)
+    table = np.stack([np.broadcast_to(p[n], (size,)) for n in names], axis=-1)
+    rows, which = np.unique(table, axis=0, return_inverse=True)
+    return [dict(zip(names, row)) for row in rows], np.ravel(which)
+
+
+class DiagonalModes:
+    """``A_k(tau) = A_k(0) exp(g(k, tau))`` for modes that do not couple.
+
+    ``initial(k, a_k, b_k, eps, **p)`` and ``growth(k, tau, eps, **p)`` are the printed expressions
+    (parameters passed as complex arrays); ``params`` the names they take.
+    """
+
+    def __init__(self, name: str, params: tuple[str, ...], initial: Callable, growth: Callable,
+                 refuse: Callable | None = None) -> None:
+        self.name, self.params, self.initial, self.growth = name, tuple(params), initial, growth
+        self.refuse = refuse
+
+    def provider(self, taus, eps, p, a, b, modes, fname):
+        """The amplitudes at the points ``taus`` (1-D) with parameters ``p`` (scalars or 1-D)."""
+        return _DiagonalRows(self, np.asarray(taus, dtype=float), eps, p, a, b, modes)
+
+    def amplitudes(self, tau, eps, p, a, b, modes):
+        """The generated ``amplitudes()``: complex ``(K,) + broadcast shape of tau and p``."""
+        return _amplitudes(self, tau, eps, p, a, b, modes)
+
+
+class _DiagonalRows:
+    def __init__(self, model, taus, eps, p, a, b, modes):
+        a, b = _data(model.name, a, b)
+        J = a.size
+        self.K = J if modes is None else modes
+        self.a = np.concatenate([a, np.zeros(max(self.K - J, 0))])[: self.K]
+        self.b = np.concatenate([b, np.zeros(max(self.K - J, 0))])[: self.K]
+        self.model, self.taus, self.eps = model, taus, eps
+        self.p = {n: np.asarray(v, dtype=complex) for n, v in p.items()}
+
+    def rows(self, index) -> np.ndarray:
+        k = np.arange(1, self.K + 1, dtype=float)[:, None]
+        p = {n: (v if v.ndim == 0 else v[index][None, :]) for n, v in self.p.items()}
+        tau = self.taus[index][None, :]
+        init = self.model.initial(k, self.a[:, None], self.b[:, None], self.eps, **p)
+        return init * np.exp(self.model.growth(k, tau, self.eps, **p)) + 0 * tau
+
+
+class ChainModes:
+    """``A_k(tau)`` from the exact solution of an infinite chain (:class:`.chain.Chain`).
+
+    ``initial(k, a_k, b_k, eps, **p)`` gives ``A_k(0)``; ``chain(eps, **p)`` the :class:`.chain.Chain` of
+    one set of parameter values (also called with parameter arrays by the closed mode sum);
+    ``weights(k, eps, **p)`` the ``w_k`` of the conserved ``sum_k w_k |A_k|^2``.  ``modes=None``: ``K`` =
+    the modes holding all but 1e-13 of ``sum_k |A_k|^2`` at the evaluated tau, doubled until
+    ``sum_{k<=K} w_k |A_k|^2`` holds the conserved total to 1e-10 (relative) at every tau (at most
+    :data:`MAX_MODES`).
+    """
+
+    def __init__(self, name: str, params: tuple[str, ...], initial: Callable, chain: Callable,
+                 weights: Callable, refuse: Callable | None = None) -> None:
+        self.name, self.params, self.refuse = name, tuple(params), refuse
+        self.initial, self.chain, self.weights = initial, chain, weights
+
+    def initial_values(self, eps, p, a, b) -> np.ndarray:
+        k = np.arange(1, a.size + 1, dtype=float)
+        return self.initial(k, a, b, eps, **p) + 0j * k
+
+    def provider(self, taus, eps, p, a, b, modes, fname):
+        return _ChainRows(self, np.asarray(taus, dtype=float), eps, p, a, b, modes, fname)
+
+    def amplitudes(self, tau, eps, p, a, b, modes):
+        return _amplitudes(self, tau, eps, p, a, b, modes)
+
+
+class _ChainRows:
+    def __init__(self, model, taus, eps, p, a, b, modes, fname):
+        a, b = _data(model.name, a, b)
+        self.model, self.taus, self.eps, self.p = model, taus, eps, p
+        groups, self.which = _groups(p, taus.size)
+        self.parts = []
+        for g, pv in enumerate(groups):
+            idx = np.nonzero(self.which == g)[0]
+            vals, pos = np.unique(taus[idx], return_inverse=True)
+            a0 = model.initial_values(eps, pv, a, b)
+            ch = model.chain(eps, **pv)
+            self.parts.append([pv, a0, ch, vals, np.ravel(pos), idx])
+        self.pos = np.zeros(taus.size, dtype=int)
+        for _, _, _, _, pos, idx in self.parts:
+            self.pos[idx] = pos
+        self._tables(modes)
+        if modes is None:
+            self._converge(a.size, fname)
+
+    def _tables(self, K):
+        self.tables = [_chain.TauTable(ch, vals, a0, K) for _, a0, ch, vals, _, _ in self.parts]
+        self.K = max([t.K for t in self.tables] + [self.parts[0][1].size if K is None else K])
+
+    def _converge(self, J, fname):
+        self.K = min(self.K, MAX_MODES)
+        while True:
+            ok = True
+            for (pv, a0, _, _, _, idx), tab in zip(self.parts, self.tables):
+                total = np.sum(np.real(self.model.weights(np.arange(1.0, J + 1), self.eps, **pv)) * np.abs(a0) ** 2)
+                w = np.real(self.model.weights(np.arange(1.0, self.K + 1), self.eps, **pv))[:, None]
+                step = max(1, BLOCK_BYTES // (16 * self.K))
+                for r in range(0, tab.vals.size, step):
+                    amp = tab.at_unique(np.arange(r, min(r + step, tab.vals.size)))[: self.K]
+                    held = np.sum(w[: amp.shape[0]] * np.abs(amp) ** 2, axis=0)
+                    if total != 0 and not np.all(np.abs(held - total) <= 1e-10 * total):
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if ok:
+                return
+            if self.K >= MAX_MODES:
+                raise RuntimeError(f"{fname}(): {self.K} modes do not hold the conserved quantity to 1e-10 "
+                                   "(energy has spread too far for this tau); pass modes= explicitly")
+            self._tables(min(2 * self.K, MAX_MODES))
+
+    def rows(self, index) -> np.ndarray:
+        index = np.asarray(index, dtype=int)
+        out = np.zeros((self.K, index.size), dtype=complex)
+        which = self.which[index]
+        for g, tab in enumerate(self.tables):
+            sel = np.nonzero(which == g)[0] if len(self.tables) > 1 else np.arange(index.size)
+            if sel.size:
+                part = tab.at_unique(self.pos[index[sel]])[: self.K]
+                out[: part.shape[0], sel] = part
+        return out
+
+
+def _amplitudes(model, tau, eps, p, a, b, modes):
+    """``A_k(tau)`` at every point of ``broadcast(tau, p)``: complex ``(K,) + shape``."""
+    fname = model.name
+    modes = check_modes(fname, modes)
+    _finite(fname, "eps", eps)
+    tau = np.asarray(tau, dtype=float)
+    _finite(fname, "tau", tau)
+    for n, v in p.items():
+        _finite(fname, n, v)
+    if model.refuse is not None:
+        refuse_where(fname, model.refuse(eps, **p))
+    arrays = np.broadcast_arrays(tau, *p.values())
+    shape = arrays[0].shape
+    flat = arrays[0].ravel()
+    pf = {n: (v if np.ndim(v) == 0 else arr.ravel()) for (n, v), arr in zip(p.items(), arrays[1:])}
+    rows = model.provider(flat, eps, pf, a, b, modes, fname)
+    _check_memory(fname, rows.K * flat.size, f"the array of {rows.K} modes at {flat.size} times")
+    out = np.empty((rows.K, flat.size), dtype=complex)
+    step = max(1, BLOCK_BYTES // (16 * max(rows.K, 1)))
+    for r in range(0, flat.size, step):
+        sl = np.arange(r, min(r + step, flat.size))
+        out[:, sl] = rows.rows(sl)
+    return out.reshape((rows.K,) + shape)
+
+
+def closed_tau_limit(lam) -> float:
+    """The slow time beyond which the closed mode sum fails in floating point: ``1 - |C/D|`` falls like
+    ``e^{-2 Re(lam) tau}`` and reaches :data:`CLOSED_MARGIN` at ``tau = log(1/CLOSED_MARGIN)/(2 Re lam)``
+    (``inf`` for an elliptic or parabolic flow)."""
+    re = float(np.real(np.sqrt(complex(lam))) if np.ndim(lam) == 0 else np.min(np.real(lam)))
+    return float(np.log(1 / CLOSED_MARGIN) / (2 * re)) if re > 0 else float("inf")
+
+
+class StringField:
+    """``u(x, t)`` of a string: ``sum_k 2 Re(A_k(eps t) e^{i phase_k(t)}) sin(k pi x/l(t))``.
+
+    ``length(t, eps, **p)``, ``phase(k, t, eps, **p)``: the printed ``l(t)`` and ``phase_k(t)``;
+    ``modes``: the :class:`DiagonalModes` / :class:`ChainModes` of the amplitudes (it takes the parameters
+    named in its ``params``); ``refuse(t, eps, **p)`` / ``warn(t, eps, **p)``: tuples of
+    ``(condition array, message)`` — ``ValueError`` / ``ValidityWarning`` where the condition holds;
+    ``rate(t, eps, **p)``: ``psi(t) = phase_k(t)/k`` when the chain's mode sum is closed (else ``None``).
+    """
+
+    def __init__(self, name: str, *, length: Callable, phase: Callable, modes, refuse: Callable,
+                 warn: Callable, rate: Callable | None = None, warning: type = ValidityWarning) -> None:
+        self.name, self.length, self.phase, self.modes = name, length, phase, modes
+        self.refuse, self.warn, self.rate, self.warning = refuse, warn, rate, warning
+
+    def __call__(self, x, t, eps, p: dict, a, b, modes, shape):
+        """Evaluate at the broadcast arrays ``x, t`` (parameters ``p``: scalars or arrays broadcasting
+        with them); returns a float array of ``shape``."""
+        fname = self.name
+        modes = check_modes(fname, modes)
+        a, b = _data(fname, a, b)
+        _finite(fname, "eps", eps)
+        for n, v in p.items():
+            _finite(fname, n, v)
+        # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
+        tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
+        if not np.all(np.isfinite(tc)):      # (a non-finite x shows in theta below)
+            _fail(fname, "x and t must be finite")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ell = self.length(tc, eps, **p) + 0 * tc
+            refuse_where(fname, self.refuse(tc, eps, **p))
+            for cond, msg in self.warn(tc, eps, **p):
+                if np.any(cond):
+                    warnings.warn(f"{fname}(): {msg}", self.warning, stacklevel=3)
+        theta = x * (np.pi / ell)
+        if theta.size:
+            lo, hi = np.min(theta), np.max(theta)
+            if not np.isfinite(lo + hi):
+                _fail(fname, "x and t must be finite")
+            if lo < -1e-12 * np.pi or hi > np.pi * (1 + 1e-12):
+                _fail(fname, "x must lie in the domain 0 <= x <= l(t)")
+        if a.size == 0:
+            return np.zeros(shape)
+        scalar = all(np.ndim(v) == 0 for v in p.values())
+        tensor = _tensor_axis(t, theta) if scalar else None
+        if tensor is not None:
+            axis, tu, angles = tensor
+            pts = None
+        elif scalar:
+            # amplitudes and phases once per distinct time; points sorted by time, in blocks
+            tflat = np.broadcast_to(t, shape).ravel()
+            order = np.argsort(tflat, kind="stable")
+            ts = tflat[order]
+            new = np.empty(ts.size, dtype=bool)
+            new[:1] = True
+            np.not_equal(ts[1:], ts[:-1], out=new[1:])
+            tu = ts[new]
+            pts = (order, np.cumsum(new) - 1)
+            del ts, new
+        else:
+            # parameter arrays: every point has its own time and parameter values
+            arrays = np.broadcast_arrays(x, t, theta, *p.values())
+            tu = arrays[1].ravel()
+            p = {n: arr.ravel() for n, arr in zip(p, arrays[3:])}
+            pts = (np.arange(tu.size), np.arange(tu.size))
+        theta_flat = None if tensor is not None else np.broadcast_to(theta, shape).ravel()
+        if modes is None and self.rate is not None:
+            return self._closed(tu, eps, p, a, b, tensor, theta_flat, pts, shape)
+        pa = {n: p[n] for n in self.modes.params}
+        rows = self.modes.provider(eps * tu, eps, pa, a, b, modes, fname)
+        if tensor is not None:
+            return _tensor_sum(self, rows, tu, eps, p, angles, axis, shape)
+        return _clenshaw(self, rows, tu, eps, p, theta_flat, pts, shape)
+
+    def coefficients(self, rows, index, tu, eps, p):
+        """Real mode coefficients ``c_k(t) = 2 Re(A_k(tau) e^{i phase_k(t)})`` at ``tu[index]`` (one row
+        per mode), with the modes below 1e-17 of the largest at every time dropped from the top."""
+        amp = rows.rows(index)
+        k = np.arange(1.0, amp.shape[0] + 1)[:, None]
+        pk = _take(p, index)
+        pk = {n: (v if np.ndim(v) == 0 else v[None, :]) for n, v in pk.items()}
+        tb = tu[index][None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            phase = self.phase(k, tb, eps, **pk) + 0 * tb
+        coef = 2 * np.real(amp * np.exp(1j * phase))
+        size = np.max(np.abs(coef), axis=1) if coef.size else np.zeros(0)
+        keep = np.nonzero(size > 1e-17 * (np.max(size) if size.size else 0.0))[0]
+        return coef[: keep[-1] + 1 if keep.size else 0]
+
+    def _closed(self, tu, eps, p, a, b, tensor, theta_flat, pts, shape):
+        """Every mode of the exact chain at once (``ChainSolution.mode_sum_formula``)."""
+        fname, model = self.name, self.modes
+        pa = {n: p[n] for n in model.params}
+        s0 = model.initial_values(eps, pa, a, b)
+
+        def _s0(w):
+            out = np.full(w.shape, s0[-1])
+            for c in s0[-2::-1]:
+                out *= w
+                out += c
+            return out * w
+
+        def flow(index):
+            tt = tu[index]
+            pk = _take(p, index)
+            ch = model.chain(eps, **{n: pk[n] for n in model.params})
+            tau = eps * tt
+            lam = np.sqrt(np.asarray(ch.lam2, dtype=complex))
+            mA, mB, mC, mD = _chain.exp_flow(lam, ch.gen, tau)
+            rot = np.exp(ch.gauge * tau + 1j * (self.rate(tt, eps, **pk) + 0 * tt))
+            grow = np.exp(ch.kappa * tau + 0j * tau)
+            mA, mC = mA * rot, mC * rot
+            # the series converges on |zeta| = 1 where |C e^{gauge tau}| < |D|, in floating point with margin
+            with np.errstate(divide="ignore", invalid="ignore"):
+                bad = ~(np.abs(mC) < (1 - CLOSED_MARGIN) * np.abs(mD))
+            if np.any(bad):
+                i = int(np.nonzero(bad)[0][0])
+                lim = closed_tau_limit(np.broadcast_to(lam, tau.shape)[i] ** 2)
+                _fail(fname, f"at t = {tt[i]:g} (tau = {tau[i]:g}) the exact chain solution is beyond the "
+                      f"floating-point range of its closed mode sum: the Moebius image of the unit circle "
+                      f"reaches the circle itself (1 - |C/D| < {CLOSED_MARGIN:g}), which happens once "
+                      f"Re(lambda) tau exceeds about {np.log(1 / CLOSED_MARGIN) / 2:.1f}, here for tau > "
+                      f"~{lim:.4g} (t > ~{lim / eps:.4g}); the solution then occupies ~1e14 modes and no "
+                      f"modal sum can represent it either; evaluate at smaller t")
+            return mA, mB, mC, mD, grow
+
+        def total(A, B, C, D, g, e):
+            # Im g [S_0(Phi(e)) - S_0(Phi(conj e))] for |e| = 1, with the rotation folded into A and C
+            ec = e.conj()
+            return np.imag(g * (_s0((A * e + B) / (C * e + D)) - _s0((A * ec + B) / (C * ec + D))))
+
+        step = 16384
+        if tensor is not None:
+            axis, _, angles = tensor
+            e = np.exp(1j * angles)[None, :]
+            table = np.empty((tu.size, angles.size))
+            rows = max(1, step // max(angles.size, 1))
+            mA, mB, mC, mD, g = flow(np.arange(tu.size))    # one time axis: O(times) memory
+            for r in range(0, tu.size, rows):
+                sl = slice(r, r + rows)
+                table[sl] = total(mA[sl, None], mB[sl, None], mC[sl, None], mD[sl, None], g[sl, None], e)
+            return _out(table if axis == 1 else table.T, shape)
+        order, ids = pts
+        out = np.empty(theta_flat.size)
+        for r in range(0, out.size, step):
+            sl = slice(r, r + step)
+            where, uid = order[sl], ids[sl]
+            first = int(uid[0])
+            mA, mB, mC, mD, g = flow(np.arange(first, int(uid[-1]) + 1))
+            j = uid - first
+            out[where] = total(mA[j], mB[j], mC[j], mD[j], g[j], np.exp(1j * theta_flat[where]))
+        return out.reshape(shape)
+
+
+def check_order(fname: str, order, highest: int) -> int:
+    """``order`` as an int in ``1 .. highest`` (the module's ORDER), else a ValueError naming both."""
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= highest:
+        _fail(fname, f"order must be an int from 1 to {highest} (the orders this module derives), got {order!r}")
+    return int(order)
+
+
+class SecondOrderField:
+    r"""The O(eps) field ``w_1`` of a string to O(eps^2), ``u_2 = u_leading(Ahat) + eps w_1`` with
+
+    .. math:: w_1 = \sum_k 2\,\mathrm{Re}\big[\hat A_k e^{i\,\mathrm{phase}_k} P_1(\xi, \tau; k)\big]
+              + \Phi(\theta + \xi) - \Phi(\theta - \xi),\qquad \xi = x/l(t),
+
+    ``theta = phase_1(t)/pi + shift(tau)``, ``Phi(s) = sign(s) G(|s|)/2 + I(|s|)/2`` on ``[-1, 1]``,
+    2-periodic, ``G, I = sum_k 2 Re[A_k(0) (displacement_k, antiderivative_k)]``, the sums over the
+    data modes (``modes=K`` truncates them).  The callables are the printed expressions:
+    ``length(t, eps, **p)``, ``phase(k, t, eps, **p)``, ``initial(k, a_k, b_k, eps, **p)``,
+    ``exponent(k, tau, eps, **p)``, ``p1(k, xi, tau, eps, **p)``, ``free(k, xi, eps, **p)`` ->
+    ``(displacement, antiderivative)``, ``shift(tau, eps, **p)``.  Points are taken in blocks of
+    :data:`BLOCK_BYTES`; inputs are checked by the :class:`StringField` call that precedes this one.
+    """
+
+    def __init__(self, name: str, *, length: Callable, phase: Callable, initial: Callable, exponent: Callable,
+                 p1: Callable, free: Callable, shift: Callable) -> None:
+        self.name, self.length, self.phase, self.initial = name, length, phase, initial
+        self.exponent, self.p1, self.free, self.shift = exponent, p1, free, shift
+
+    def __call__(self, x, t, eps, p: dict, a, b, modes, shape) -> np.ndarray:
+        fname = self.name
+        modes = check_modes(fname, modes)
+        a, b = _data(fname, a, b)
+        _finite(fname, "eps", eps)
+        if modes is not None:
+            a, b = a[:modes], b[:modes]
+        data = [(j + 1.0, a[j], b[j]) for j in range(a.size) if a[j] != 0 or b[j] != 0]
+        size = int(np.prod(shape, dtype=np.int64))
+        out = np.zeros(size)
+        if not data or size == 0:
+            return out.reshape(shape)
+        arrays = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
+                                     *(np.asarray(v, dtype=float) for v in p.values()))
+        arrays = [np.broadcast_to(arr, shape).ravel() for arr in arrays]
+        step = max(1, BLOCK_BYTES // (16 * 8 * max(1, len(data))))
+        for lo in range(0, size, step):
+            sl = slice(lo, lo + step)
+            xs, ts = arrays[0][sl], arrays[1][sl]
+            ps = {n: (v[sl] if np.ndim(p[n]) else float(p[n])) for n, v in zip(p, arrays[2:])}
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xi = xs / (self.length(ts, eps, **ps) + 0 * ts)
+                tau = eps * ts
+                theta = self.phase(1.0, ts, eps, **ps) / np.pi + self.shift(tau, eps, **ps)
+                acc = np.zeros(xs.shape)
+                for k, ak, bk in data:
+                    a0 = self.initial(k, ak, bk, eps, **ps)
+                    amp = a0 * np.exp(self.exponent(k, tau, eps, **ps) + 1j * self.phase(k, ts, eps, **ps))
+                    acc += 2 * np.real(amp * self.p1(k, xi, tau, eps, **ps))
+                    for sign, z in ((1.0, theta + xi), (-1.0, theta - xi)):
+                        z = np.mod(z + 1.0, 2.0) - 1.0
+                        disp, anti = self.free(k, np.abs(z), eps, **ps)
+                        acc += sign * (np.where(z >= 0, 1.0, -1.0) * np.real(a0 * disp) + np.real(a0 * anti))
+            out[sl] = acc
+        if not np.all(np.isfinite(out)):
+            _fail(fname, "the O(eps) field is not finite here (parameters outside the derivation's domain?)")
+        return out.reshape(shape)
+
+
+def refuse_where(fname: str, conditions) -> None:
+    """``ValueError`` with the message of the first ``(condition, message)`` that holds anywhere."""
+    for cond, msg in conditions:
+        if np.any(cond):
+            _fail(fname, msg)
+
+
+def real_arrays(fname: str, names, values) -> tuple:
+    """Float arrays of the arguments ``values``; non-numeric or non-finite ones refused by name."""
+    out = []
+    for name, value in zip(names, values):
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "biuf":
+            raise TypeError(f"{fname}(): {name} must be real (got {type(value).__name__})")
+        arr = arr.astype(float)
+        _finite(fname, name, arr)
+        out.append(arr)
+    return tuple(out)
+
+
+def _out(value, shape):
+    value = np.asarray(value, dtype=float)
+    return value if value.shape == shape else np.broadcast_to(value, shape).copy()
+
+
+def _tensor_axis(t, theta):
+    """``(axis, times, angles)`` when ``t`` varies along one axis only and ``theta`` along the other
+    (a tensor grid of times and angles, e.g. ``x = xi l(t)`` from ``xi[:, None], t[None, :]``)."""
+    if t.ndim != 2 or t.size < 4096:
+        return None
+    for axis in (0, 1):
+        if ((t.strides[axis] == 0 or np.all(np.ptp(t, axis=axis) == 0))
+                and np.all(np.ptp(theta, axis=1 - axis) <= 1e-14)):
+            tu = t[0] if axis == 0 else t[:, 0]
+            angles = theta[:, 0] if axis == 0 else theta[0]
+            return axis, np.ascontiguousarray(tu), np.ascontiguousarray(angles)
+    return None
+
+
+def _tensor_sum(field, rows, tu, eps, p, angles, axis, shape):
+    """``u[angle, time] = sum_k sin(k theta) c_k(t)``: a matrix product per block of times."""
+    K = max(rows.K, 1)
+    out = np.empty((angles.size, tu.size))
+    step = max(1, BLOCK_BYTES // (32 * K))
+    sines, width = None, -1
+    for r in range(0, tu.size, step):
+        sl = np.arange(r, min(r + step, tu.size))
+        coef = field.coefficients(rows, sl, tu, eps, p)
+        if coef.shape[0] != width:
+            width = coef.shape[0]
+            sines = np.sin(angles[:, None] * np.arange(1.0, width + 1)[None, :])
+        out[:, sl] = sines @ coef
+    return _out(out if axis == 0 else out.T, shape)
+
+
+def _clenshaw(field, rows, tu, eps, p, theta_flat, pts, shape):
+    """``sum_k c_k sin(k theta)`` by Clenshaw's recurrence, over blocks of points sorted by time."""
+    order, ids = pts
+    K = max(rows.K, 1)
+    out = np.empty(theta_flat.size)
+    step = max(256, BLOCK_BYTES // (32 * K))
+    for r in range(0, out.size, step):
+        where, uid = order[r:r + step], ids[r:r + step]
+        first = int(uid[0])
+        coef = field.coefficients(rows, np.arange(first, int(uid[-1]) + 1), tu, eps, p)
+        j = uid - first
+        theta = theta_flat[where]
+        two_cos = 2 * np.cos(theta)
+        b1 = np.zeros(theta.size)
+        b2 = np.zeros(theta.size)
+        for row in coef[::-1]:
+            b1, b2 = row[j] + two_cos * b1 - b2, b1
+        out[where] = b1 * np.sin(theta)
+    return out.reshape(shape)
