@@ -37,6 +37,7 @@ problem = StringProblem(
     units={"length": L, "time": L * sp.sqrt(rho / (m * g))},
     ordering={rho * L / m: eps * mu, vbar * sp.sqrt(rho / (m * g)): eps * v, l0_d / L: l0},
     eps=eps,
+    order=2,
     parameters=(
         Parameter(v, "scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)"),
         Parameter(mu, "scaled cable/car mass ratio, rho*L/m = eps*mu"),

@@ -70,8 +70,8 @@ def test_linear_string_is_continuous_through_v_zero():
     kw = {"eps": 0.02, "mu": 1.0, "l0": 0.5, "a": [1.0, 0.5], "b": [0.3]}
     with warnings.catch_warnings():
         warnings.simplefilter("error")                       # no RuntimeWarning at v = 0
-        u0 = lin.u(0.2, 40.0, v=0.0, **kw)
-        assert u0 == pytest.approx(0.88693, abs=1e-5)
+        assert lin.u(0.2, 40.0, v=0.0, order=1, **kw) == pytest.approx(0.88693, abs=1e-5)   # first order
+        u0 = lin.u(0.2, 40.0, v=0.0, **kw)                   # the module's order (2), checked below
         for v in (1e-12, 1e-14, 2.2e-16, -2.2e-16, -1e-14, -1e-12):
             assert abs(lin.u(0.2, 40.0, v=v, **kw) - u0) <= 1e-9, v
 

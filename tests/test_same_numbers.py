@@ -32,6 +32,8 @@ def test_fixture_covers_every_case_and_module():
 @pytest.mark.parametrize("case", W.CASES, ids=[c[0] for c in W.CASES])
 def test_same_numbers_as_wave1(case):
     module = importlib.import_module(f"generated.{case[1]}")
+    if case[2] == "u" and getattr(module, "ORDER", 1) > 1:   # the wave-1 numbers are first order
+        case = (*case[:4], {**case[4], "order": 1})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         got = W.evaluate(module, case)

@@ -261,7 +261,7 @@ def test_generated_linear_u_matches_engine_formula_in_mpmath(linear):
     a, b = [1.0, 0.0, 0.4], [0.2, 0.5]
     x = np.array([0.1, 0.33, 0.5])
     t = np.array([0.0, 7.3, 49.0])
-    got = m.u(x, t, eps=eps, v=v, mu=mu, l0=l0v, a=a, b=b)
+    got = m.u(x, t, eps=eps, v=v, mu=mu, l0=l0v, a=a, b=b, order=1)   # the first-order formula
     ts = linear.orders.scales
     syms = {s.name: s for s in linear.generic.coefficient("A", 0).free_symbols | ts.rate.free_symbols}
     vals = {syms["v"]: v, syms["mu"]: mu, syms["l0"]: l0v}
@@ -310,9 +310,12 @@ def test_missing_ordering_is_refused():
         _linear_spec(ordering={})
 
 
-def test_order_two_is_refused():
-    with pytest.raises(SpecError, match="first order only"):
-        _linear_spec().analyse(order=2)
+def test_order_three_and_a_coupled_order_two_are_refused():
+    with pytest.raises(SpecError, match="orders 1 and 2 only"):
+        _linear_spec().analyse(order=3)
+    from derivations import vertical_string_harmonic as har
+    with pytest.raises(SpecError, match="order 2 requested"):
+        har.problem.analyse(order=2)
 
 
 def test_leading_problem_must_be_a_wave_equation():

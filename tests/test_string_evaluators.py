@@ -264,7 +264,7 @@ def test_eps_warning_once_per_call(module, params, length):
 def test_linear_v_zero_leaks_no_numpy_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        u0 = linear.u(0.2, 40.0, eps=EPS, v=0.0, mu=1.0, l0=0.5, a=[1.0, 0.5], b=[0.3])
+        u0 = linear.u(0.2, 40.0, eps=EPS, v=0.0, mu=1.0, l0=0.5, a=[1.0, 0.5], b=[0.3], order=1)  # first order
         grid = linear.u(np.linspace(0, 0.5, 9), np.full(9, 40.0), eps=EPS, v=0.0, mu=1.0, l0=0.5, a=A32, b=B32)
     assert abs(u0 - 0.88693) < 1e-5 and np.all(np.isfinite(grid))    # the value of issue 13's table
 

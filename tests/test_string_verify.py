@@ -17,8 +17,8 @@ from perturb.verify import fit_slope
 EPS = (0.04, 0.02, 0.01, 0.005)
 
 
-def _sweep(problem, module, params, a, b):
-    samples = [problem.sample(module, eps, params=params, a=a, b=b) for eps in EPS]
+def _sweep(problem, module, params, a, b, order=None):
+    samples = [problem.sample(module, eps, params=params, a=a, b=b, order=order) for eps in EPS]
     for s in samples:
         assert s.converged, f"reference not converged at eps={s.eps}: change {s.ref_change} vs error {s.error}"
     slope, _ = fit_slope([s.eps for s in samples], [s.error for s in samples])
@@ -30,8 +30,12 @@ def _sweep(problem, module, params, a, b):
     ({"v": -0.5, "mu": 2.0, "l0": 1.0}, [1.0, 0.0, 0.4], [0.0, 1.0]),        # retracting, several modes
 ], ids=["extend-mode1", "retract-multimode"])
 def test_linear_string_error_is_order_eps(params, a, b):
-    slope, samples = _sweep(linear_problem, linear, params, a, b)
+    slope, samples = _sweep(linear_problem, linear, params, a, b, order=1)
     assert 0.8 <= slope <= 1.2, (slope, [(s.eps, s.error) for s in samples])
+    # issue 10: the shipped order 2 (the module's default), slope >= 1.8, a quarter of order 1 at eps = 0.01
+    slope2, samples2 = _sweep(linear_problem, linear, params, a, b, order=2)
+    assert slope2 >= 1.8, (slope2, [(s.eps, s.error) for s in samples2])
+    assert samples2[2].error <= 0.25 * samples[2].error, (samples2[2].error, samples[2].error)
 
 
 @pytest.mark.parametrize("delta", [0.0, 3.0], ids=["alpha-inside", "alpha-outside"])

@@ -107,8 +107,16 @@ def _sample_belt(spec, module, eps, belt, *, params, a, b, nt, nxi, tmax, tol, m
 
 
 def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int = 241, nxi: int = 17,
-           tmax: float = 1.0, tol: float = 1e-5, modes: Any = None):
-    """Max error of ``module.u`` against the full PDE on ``0 <= t <= tmax/eps`` (a ``verify.Sample``)."""
+           tmax: float = 1.0, tol: float | None = None, modes: Any = None, order: int | None = None):
+    """Max error of ``module.u`` against the full PDE on ``0 <= t <= tmax/eps`` (a ``verify.Sample``).
+
+    ``order``: passed to ``module.u`` when the module derives more than first order (its ``ORDER``);
+    the reference tolerance ``tol`` defaults to 1e-5, and to 1e-7 for an order-2 sample (the O(eps^2)
+    error at eps = 0.005 is ~1e-5: the reference must be well below it)."""
+    use = int(getattr(module, "ORDER", 1)) if order is None else order
+    if tol is None:
+        tol = 1e-7 if use >= 2 else 1e-5
+    kw = {"order": use} if getattr(module, "ORDER", 1) > 1 else {}
     from ..numerics.string import solve_string
     from ..verify import Sample
 
@@ -123,7 +131,7 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     ref = solve_string(length, rate, tension, a, b, t, xi, tol=tol,
                        damping=reference_damping(spec, params, eps))
     x = xi[None, :] * length(t)[:, None]
-    approx = module.u(x, t[:, None], eps=eps, a=a, b=b, modes=modes, **params)
+    approx = module.u(x, t[:, None], eps=eps, a=a, b=b, modes=modes, **params, **kw)
     err = float(np.max(np.abs(approx - ref.u)))
     mid = nxi // 2
     return Sample(eps=eps, error=err, ref_change=float(ref.change), resolution=f"n={ref.n}",
@@ -131,7 +139,7 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
                   traces={"t": t, "approx": approx[:, mid], "reference": ref.u[:, mid],
                           "x": np.array([xi[mid]]), "quantity": "u", "params": {**params, "a": a, "b": b},
                           "approx_fn": lambda tt: module.u(xi[mid] * length(tt), tt, eps=eps, a=a, b=b,
-                                                           modes=modes, **params)})
+                                                           modes=modes, **params, **kw)})
 
 
 def _solve_for(fn, target: str, value: float, params: dict[str, float]) -> float:

@@ -23,7 +23,13 @@ import sympy as sp
 
 from ..amplitude import Chain, ClosedForm
 from ..ir import ModuleIR, Param
-from ..ir.field import ChainNumbers, ModalAmplitudesBlock, ModalFieldBlock, ScalarBlock
+from ..ir.field import (
+    ChainNumbers,
+    ModalAmplitudesBlock,
+    ModalFieldBlock,
+    ScalarBlock,
+    SecondOrderTerms,
+)
 from ..log import Derivation
 from .modes import A
 
@@ -93,8 +99,27 @@ def resonance_text(solution, resonances) -> str:
     return resonances.describe()
 
 
-def build_ir(spec, d) -> ModuleIR:
-    """Build the ModuleIR of a string derivation ``d`` (:class:`~.pipeline.StringDerivation`)."""
+def second_order_terms(so, k: sp.Symbol, eps: sp.Symbol) -> SecondOrderTerms:
+    """The :class:`~perturb.ir.field.SecondOrderTerms` of a :class:`~.second_order.SecondOrder` record
+    (mode index renamed to ``k``): ``A_k(0)``, ``int g + eps int c_2``, ``P_1``, the free-wave data per
+    unit ``A_k(0)`` and the theta-shift."""
+    mo, fw, oe = so.orders, so.free, so.orders_eq
+    tau = oe.scales.tau
+    ren = {mo.k: k}
+    g_int = sp.integrate(mo.growth, (tau, 0, tau), conds="none")
+    return SecondOrderTerms(xi=oe.xi, tau=tau, k=k, ak=so.ak, bk=so.bk,
+                            initial=so.initial.xreplace(ren),
+                            exponent=(g_int + eps * mo.phase2).xreplace(ren),
+                            p1=mo.w1.xreplace(ren),
+                            displacement=fw.displacement.subs(fw.A0, 1).xreplace(ren),
+                            antiderivative=fw.antiderivative.subs(fw.A0, 1).xreplace(ren),
+                            shift=fw.shift)
+
+
+def build_ir(spec, d, so=None) -> ModuleIR:
+    """Build the ModuleIR of a string derivation ``d`` (:class:`~.pipeline.StringDerivation`); with the
+    O(eps^2) record ``so`` (:mod:`.second_order`) the field ``u`` carries the second-order terms and the
+    module is of order 2 (``u(..., order=1)`` still gives the first-order approximation)."""
     eps = spec.eps
     log = Derivation(d.log.title, list(d.log.steps))   # d may be shared (cached): append to a copy
     ts = d.orders.scales
@@ -141,7 +166,10 @@ def build_ir(spec, d) -> ModuleIR:
     log.add("The approximation",
             r"Back in the physical variables ($\xi = x/l(t)$, $\tau = \varepsilon t$) the first-order "
             r"approximation is the leading term with its slowly varying amplitudes; its error is "
-            r"$O(\varepsilon)$ on $0 \le t \le 1/\varepsilon$.",
+            r"$O(\varepsilon)$ on $0 \le t \le 1/\varepsilon$" + (
+                "." if so is None else
+                r" (order 1). To $O(\varepsilon^2)$ (order 2) the amplitudes are the reconstituted $\hat A_k$ "
+                r"and the field adds $\varepsilon w_1$ of the O(eps) field above."),
             sp.Eq(sp.Function("u")(X, t), approx))
     rename = {spec.t: t, spec.x: X}
     regime = tuple((sp.sympify(c).xreplace(rename), m) for c, m in spec.regime)
@@ -159,12 +187,17 @@ def build_ir(spec, d) -> ModuleIR:
     # [S_0(w+) - S_0(w-)], w+- = Phi_tau(e^{phi tau} e^{i(psi +- theta)}), when phase_k = k psi(t)
     rate = sp.simplify(phase / k)
     closed = kind == "chain" and sol.mode_sum and k not in rate.free_symbols
-    field = ModalFieldBlock("u", "First-order approximation of u at positions x (0 <= x <= l(t)) and times t.",
+    second = None if so is None else second_order_terms(so, k, eps)
+    if second is not None and kind != "diagonal":
+        raise d.solution.refuse("a second-order evaluator of coupled modes")
+    what = ("First-order approximation" if second is None else
+            "Approximation to O(eps^2) (order=2, the default; order=1: first order)")
+    field = ModalFieldBlock("u", f"{what} of u at positions x (0 <= x <= l(t)) and times t.",
                             args=(("x", X), ("t", t)), k=k, tau_expr=eps * t, length=length, phase=phase,
                             rate=rate if closed else None, source="amplitudes",
                             refuse=domain + errors + tuple((c.condition.subs(tau, eps * t), c.message)
                                                            for c in d.resonances.passage),
-                            warn=warns)
+                            warn=warns, second=second)
     blocks = [amp, field]
     if kind == "chain":
         syms = sorted(sol.alpha.free_symbols, key=lambda s: [p.symbol for p in spec.parameters].index(s))
@@ -173,8 +206,8 @@ def build_ir(spec, d) -> ModuleIR:
                                   "over all modes, |alpha| > 2 it stays bounded.",
                                   args=tuple((s.name, s) for s in syms), outputs=(sol.alpha,),
                                   undefined=undefined_where(sol.alpha)))
-    summary = (f"{spec.title}: first-order multiple-timescales approximation; "
+    summary = (f"{spec.title}: {'first' if so is None else 'second'}-order multiple-timescales approximation; "
                f"{resonances}.")
     return ModuleIR(name=spec.name, title=spec.title, kind="continuum", eps=eps, params=params,
-                    blocks=tuple(blocks), derivation=log, validity_time=1 / eps, order=spec.order,
+                    blocks=tuple(blocks), derivation=log, validity_time=1 / eps, order=1 if so is None else 2,
                     summary=summary, constants=tuple(constants))

@@ -298,11 +298,12 @@ def _collect(r: Records, solution, title: str, steps: Steps, *, variants: tuple 
 
 
 def lower_pass(r: Records) -> tuple[dict, Steps]:
-    """analysis -> ``ir``: the ModuleIR (:func:`.ir.build_ir`); its own steps are returned, not appended."""
+    """analysis (and ``second_order`` at order 2) -> ``ir``: the ModuleIR (:func:`.ir.build_ir`); its own
+    steps are returned, not appended."""
     from .ir import build_ir
 
     d = dataclasses.replace(r["analysis"], steps=())
-    ir = build_ir(r["problem"], d)
+    ir = build_ir(r["problem"], d, r.get("second_order"))
     return {"ir": ir}, tuple(ir.derivation.steps)
 
 

@@ -183,6 +183,11 @@ def steps(so: SecondOrder) -> Steps:
 
 def second_order_pass(r) -> tuple[dict, Steps]:
     """problem -> ``second_order`` (a :class:`SecondOrder`) with its appendix steps: the pass a method
-    list would run after ``analysis`` at order 2 (the lowering of order 2 is not written yet)."""
-    so = derive(r["problem"])
+    list runs after ``analysis``; below order 2 it makes ``None`` and no steps.  The spec memoises the
+    record (its :meth:`~.spec.StringProblem.resolve_order` derived it to admit order 2)."""
+    if r.get("order", 2) < 2:
+        return {"second_order": None}, ()
+    spec = r["problem"]
+    memo = getattr(spec, "_memoised", None)
+    so = memo("second_order", lambda: derive(spec)) if memo is not None else derive(spec)
     return {"second_order": so}, steps(so)

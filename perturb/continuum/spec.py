@@ -89,11 +89,20 @@ class StringProblem:
                                 hint="the leading operator must be the wave operator u_tt - c^2 u_xx")
 
     def resolve_order(self, order: int | None) -> int:
-        """The order to derive (the spec's by default); the string engine derives first order only."""
+        """The order to derive (the spec's by default): 1, or 2 where :func:`.second_order.derive`
+        succeeds (a diagonal string: w_1, its free waves and the O(eps^2) secular terms derived)."""
         order = self.order if order is None else order
-        if order != 1:
-            raise UnsupportedError(f"order {order} requested; the string engine derives first order only",
-                                   hint="use order=1", where="order")
+        if order == 2:
+            from .second_order import derive
+            try:
+                self._memoised("second_order", lambda: derive(self))
+            except UnsupportedError as exc:
+                raise UnsupportedError(f"order 2 requested; the string engine derives order 2 only where "
+                                       f"the second-order pass does: {exc}", hint="use order=1",
+                                       where="order") from exc
+        elif order != 1:
+            raise UnsupportedError(f"order {order} requested; the string engine derives orders 1 and 2 only",
+                                   hint="use order=1 or 2", where="order")
         return order
 
     def default_method(self):
@@ -187,7 +196,7 @@ class StringProblem:
         ``tmax``, ``tol``, ``modes``; missing ones come from the spec's ``sample_defaults``.
         """
         from .check import sample
-        return sample(self, module, eps, **self._split_opts(opts))
+        return sample(self, module, eps, order=order, **self._split_opts(opts))
 
     def map_point(self, *, eps: float, **values: float) -> dict[str, float]:
         """One point of a parameter map (``perturb sweep``): see :func:`perturb.continuum.check.map_point`."""

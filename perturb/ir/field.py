@@ -15,6 +15,10 @@
 :class:`ScalarBlock` (``"string_scalar"``)
     ``name(<args>)``: a plain function of its arguments (no eps), refused where ``undefined`` holds.
 
+:class:`SecondOrderTerms`
+    the O(eps^2) data a :class:`ModalFieldBlock` carries at order 2 (diagonal string): closed forms in
+    the symbolic mode index ``k``, summed over the data modes at run time (``field.SecondOrderField``).
+
 Conditions are ``(SymPy condition, message)`` pairs: ``refuse`` raises ``ValueError`` where the condition
 holds anywhere, ``warn`` a ``ValidityWarning``.
 """
@@ -28,7 +32,8 @@ import sympy as sp
 
 from .blocks import Arg, Block, IRError
 
-__all__ = ["ChainBlock", "ChainNumbers", "ModalAmplitudesBlock", "ModalFieldBlock", "ScalarBlock"]
+__all__ = ["ChainBlock", "ChainNumbers", "ModalAmplitudesBlock", "ModalFieldBlock", "ScalarBlock",
+           "SecondOrderTerms"]
 
 Condition = tuple[Any, str]
 _TAU, _K, _AK, _BK = sp.symbols("tau k a_k b_k")
@@ -86,6 +91,59 @@ class ChainNumbers:
     def exprs(self) -> tuple:
         """Every expression (for the parameter detection of code generation)."""
         return self.N + (self.lam2, self.kappa, self.nu, self.gauge) + (() if self.shift is None else (self.shift,))
+
+
+@dataclass(frozen=True)
+class SecondOrderTerms:
+    r"""The string to O(eps^2) for modes that do not couple, per mode ``k`` (symbolic), ``xi = x/l(t)``:
+
+        u = sum_k 2 Re[Ahat_k e^{i phase_k} (sin(k pi xi) + eps P_1(xi, tau))]
+            + eps [Phi(theta + xi) - Phi(theta - xi)],
+        Ahat_k = initial(k, a_k, b_k) exp(exponent(k, tau)),  exponent = int g + eps int c_2,
+        theta = phase_1/pi + shift(tau),
+        Phi(s) = +-G(|s|)/2 + I(|s|)/2 on [-1, 1] (sign of s), 2-periodic,
+        G = sum_k 2 Re[A_k(0) displacement_k(xi)],  I = sum_k 2 Re[A_k(0) antiderivative_k(xi)].
+
+    ``p1``, ``displacement``, ``antiderivative`` are in ``xi``, ``k`` (``p1`` also ``tau``) and the
+    parameters; ``initial`` in ``k, a_k, b_k``; ``exponent`` in ``k, tau``, ``eps``; ``shift`` in ``tau``.
+    """
+
+    xi: sp.Symbol
+    tau: sp.Symbol
+    k: sp.Symbol
+    ak: sp.Symbol
+    bk: sp.Symbol
+    initial: Any
+    exponent: Any
+    p1: Any
+    displacement: Any
+    antiderivative: Any
+    shift: Any
+
+    def __post_init__(self) -> None:
+        for name in ("initial", "exponent", "p1", "displacement", "antiderivative", "shift"):
+            object.__setattr__(self, name, sp.sympify(getattr(self, name)))
+        for name in ("xi", "tau", "k", "ak", "bk"):
+            if not isinstance(getattr(self, name), sp.Symbol):
+                raise IRError(f"second-order terms: {name} must be a Symbol")
+        own = {"initial": {self.k, self.ak, self.bk}, "exponent": {self.k, self.tau},
+               "p1": {self.k, self.xi, self.tau}, "displacement": {self.k, self.xi},
+               "antiderivative": {self.k, self.xi}, "shift": {self.tau}}
+        bound = {self.xi, self.tau, self.k, self.ak, self.bk}
+        for name, allowed in own.items():
+            e = getattr(self, name)
+            if e.has(sp.zoo, sp.nan, sp.oo) or e.atoms(sp.core.function.AppliedUndef):
+                raise IRError(f"second-order terms: {name} is not a closed form ({e})")
+            stray = (e.free_symbols & bound) - allowed
+            if stray:
+                raise IRError(f"second-order terms: {name} depends on {sorted(map(str, stray))}")
+
+    def exprs(self) -> tuple:
+        """Every expression (for the parameter detection of code generation)."""
+        return (self.initial, self.exponent, self.p1, self.displacement, self.antiderivative, self.shift)
+
+    def bound(self) -> frozenset:
+        return frozenset({self.xi, self.tau, self.k, self.ak, self.bk})
 
 
 @dataclass(frozen=True)
@@ -191,6 +249,7 @@ class ModalFieldBlock(Block):
     source: str = ""
     refuse: tuple[Condition, ...] = ()
     warn: tuple[Condition, ...] = ()
+    second: SecondOrderTerms | None = None
 
     macro: ClassVar[str] = "string_field"
     runtime: ClassVar[tuple[str, ...]] = ("field",)
@@ -207,17 +266,29 @@ class ModalFieldBlock(Block):
             _fail(self.name, f"source {self.source!r} is not a function name")
         _check_conditions(self.name, self.refuse, "refuse")
         _check_conditions(self.name, self.warn, "warn")
+        if self.second is not None:
+            if not isinstance(self.second, SecondOrderTerms):
+                _fail(self.name, "second must be SecondOrderTerms")
+            if self.second.k != self.k:
+                _fail(self.name, "the second-order terms must use the block's mode index k")
+            if self.rate is not None:
+                _fail(self.name, "second-order terms are derived for modes that do not couple (no chain sum)")
 
     @property
     def arguments(self) -> tuple[Arg, ...]:
         return self.args
 
+    @property
+    def order(self) -> int:
+        """2 when the block carries the O(eps^2) terms, else 1."""
+        return 1 if self.second is None else 2
+
     def parameter_exprs(self) -> tuple:
         return (self.length, self.phase, self.tau_expr) + (() if self.rate is None else (self.rate,)) + \
-            tuple(c for c, _ in self.refuse + self.warn)
+            tuple(c for c, _ in self.refuse + self.warn) + (() if self.second is None else self.second.exprs())
 
     def bound_symbols(self) -> frozenset:
-        return super().bound_symbols() | {self.k}
+        return super().bound_symbols() | {self.k} | (frozenset() if self.second is None else self.second.bound())
 
     def sources(self) -> tuple[str, ...]:
         return (self.source,)

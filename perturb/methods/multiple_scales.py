@@ -2,7 +2,8 @@
 
 Oscillators: ``normal`` -> ``basis`` -> ``expansion`` -> ``modulation`` -> ``steady`` -> ``result`` -> ``lower``.
 Fields (the string): ``problem`` -> ``scale`` -> ``fix_domain`` -> ``timescales`` -> ``basis`` ->
-``resonance`` -> ``secular`` -> ``initial`` -> ``solve`` -> ``variants`` -> ``analysis`` -> ``lower``.
+``resonance`` -> ``secular`` -> ``initial`` -> ``solve`` -> ``variants`` -> ``analysis`` -> ``second_order``
+(order 2: w_1 and the O(eps^2) secular terms, :mod:`perturb.continuum.second_order`) -> ``lower``.
 
 What each pass reads and makes is listed in :mod:`perturb.compiler`.  A method that differs in a few
 stages (Lindstedt--Poincaré: the ``expansion`` and ``secular`` passes) is
@@ -12,6 +13,7 @@ stages (Lindstedt--Poincaré: the ``expansion`` and ``secular`` passes) is
 from __future__ import annotations
 
 from ..continuum import pipeline as field
+from ..continuum.second_order import second_order_pass
 from ..oscillators import pipeline as osc
 from .base import Method, Pass
 
@@ -40,7 +42,8 @@ FIELD_PASSES = (
     Pass("variants", field.variants_pass, ("problem", "order"), ("variants",)),
     Pass("analysis", field.analysis_pass, ("scaled", "fixed", "orders", "basis", "harmonics", "resonances",
                                            "amplitude", "initial", "solution", "variants"), ("analysis",)),
-    Pass("lower", field.lower_pass, ("problem", "analysis"), ("ir",)),
+    Pass("second_order", second_order_pass, ("problem", "order", "analysis"), ("second_order",)),
+    Pass("lower", field.lower_pass, ("problem", "analysis", "second_order"), ("ir",)),
 )
 
 MULTIPLE_SCALES = Method("multiple scales", (("oscillators", OSCILLATOR_PASSES), ("field", FIELD_PASSES)))

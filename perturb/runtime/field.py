@@ -23,6 +23,12 @@ Summation (:class:`StringField`):
 
 Memory is ``O(block)``: at most about :data:`BLOCK_BYTES` of mode coefficients at a time, never
 ``points x modes``.
+
+To O(eps^2) (modes that do not couple) a module adds :class:`SecondOrderField`: ``eps w_1``, the
+particular response ``P_1`` of each data mode and the free waves ``Phi(theta + xi) - Phi(theta - xi)``
+of all of them (the kink of sine data on a moving end), with the reconstituted amplitudes
+``Ahat_k = A_k(0) exp(int g + eps int c_2)``; the leading sum with ``Ahat_k`` is a :class:`StringField`
+over a :class:`DiagonalModes` of that exponent.
 """
 
 from __future__ import annotations
@@ -36,8 +42,8 @@ import numpy as np
 from . import chain as _chain
 from .checks import ValidityWarning
 
-__all__ = ["ChainModes", "DiagonalModes", "StringField", "check_data", "check_modes", "closed_tau_limit",
-           "real_arrays", "refuse_where"]
+__all__ = ["ChainModes", "DiagonalModes", "SecondOrderField", "StringField", "check_data", "check_modes",
+           "check_order", "closed_tau_limit", "real_arrays", "refuse_where"]
 
 #: bytes of mode coefficients per block (amplitudes, phases, coefficients)
 BLOCK_BYTES = 1 << 26
@@ -425,6 +431,72 @@ class StringField:
             mA, mB, mC, mD, g = flow(np.arange(first, int(uid[-1]) + 1))
             j = uid - first
             out[where] = total(mA[j], mB[j], mC[j], mD[j], g[j], np.exp(1j * theta_flat[where]))
+        return out.reshape(shape)
+
+
+def check_order(fname: str, order, highest: int) -> int:
+    """``order`` as an int in ``1 .. highest`` (the module's ORDER), else a ValueError naming both."""
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= highest:
+        _fail(fname, f"order must be an int from 1 to {highest} (the orders this module derives), got {order!r}")
+    return int(order)
+
+
+class SecondOrderField:
+    r"""The O(eps) field ``w_1`` of a string to O(eps^2), ``u_2 = u_leading(Ahat) + eps w_1`` with
+
+    .. math:: w_1 = \sum_k 2\,\mathrm{Re}\big[\hat A_k e^{i\,\mathrm{phase}_k} P_1(\xi, \tau; k)\big]
+              + \Phi(\theta + \xi) - \Phi(\theta - \xi),\qquad \xi = x/l(t),
+
+    ``theta = phase_1(t)/pi + shift(tau)``, ``Phi(s) = sign(s) G(|s|)/2 + I(|s|)/2`` on ``[-1, 1]``,
+    2-periodic, ``G, I = sum_k 2 Re[A_k(0) (displacement_k, antiderivative_k)]``, the sums over the
+    data modes (``modes=K`` truncates them).  The callables are the printed expressions:
+    ``length(t, eps, **p)``, ``phase(k, t, eps, **p)``, ``initial(k, a_k, b_k, eps, **p)``,
+    ``exponent(k, tau, eps, **p)``, ``p1(k, xi, tau, eps, **p)``, ``free(k, xi, eps, **p)`` ->
+    ``(displacement, antiderivative)``, ``shift(tau, eps, **p)``.  Points are taken in blocks of
+    :data:`BLOCK_BYTES`; inputs are checked by the :class:`StringField` call that precedes this one.
+    """
+
+    def __init__(self, name: str, *, length: Callable, phase: Callable, initial: Callable, exponent: Callable,
+                 p1: Callable, free: Callable, shift: Callable) -> None:
+        self.name, self.length, self.phase, self.initial = name, length, phase, initial
+        self.exponent, self.p1, self.free, self.shift = exponent, p1, free, shift
+
+    def __call__(self, x, t, eps, p: dict, a, b, modes, shape) -> np.ndarray:
+        fname = self.name
+        modes = check_modes(fname, modes)
+        a, b = _data(fname, a, b)
+        _finite(fname, "eps", eps)
+        if modes is not None:
+            a, b = a[:modes], b[:modes]
+        data = [(j + 1.0, a[j], b[j]) for j in range(a.size) if a[j] != 0 or b[j] != 0]
+        size = int(np.prod(shape, dtype=np.int64))
+        out = np.zeros(size)
+        if not data or size == 0:
+            return out.reshape(shape)
+        arrays = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
+                                     *(np.asarray(v, dtype=float) for v in p.values()))
+        arrays = [np.broadcast_to(arr, shape).ravel() for arr in arrays]
+        step = max(1, BLOCK_BYTES // (16 * 8 * max(1, len(data))))
+        for lo in range(0, size, step):
+            sl = slice(lo, lo + step)
+            xs, ts = arrays[0][sl], arrays[1][sl]
+            ps = {n: (v[sl] if np.ndim(p[n]) else float(p[n])) for n, v in zip(p, arrays[2:])}
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xi = xs / (self.length(ts, eps, **ps) + 0 * ts)
+                tau = eps * ts
+                theta = self.phase(1.0, ts, eps, **ps) / np.pi + self.shift(tau, eps, **ps)
+                acc = np.zeros(xs.shape)
+                for k, ak, bk in data:
+                    a0 = self.initial(k, ak, bk, eps, **ps)
+                    amp = a0 * np.exp(self.exponent(k, tau, eps, **ps) + 1j * self.phase(k, ts, eps, **ps))
+                    acc += 2 * np.real(amp * self.p1(k, xi, tau, eps, **ps))
+                    for sign, z in ((1.0, theta + xi), (-1.0, theta - xi)):
+                        z = np.mod(z + 1.0, 2.0) - 1.0
+                        disp, anti = self.free(k, np.abs(z), eps, **ps)
+                        acc += sign * (np.where(z >= 0, 1.0, -1.0) * np.real(a0 * disp) + np.real(a0 * anti))
+            out[sl] = acc
+        if not np.all(np.isfinite(out)):
+            _fail(fname, "the O(eps) field is not finite here (parameters outside the derivation's domain?)")
         return out.reshape(shape)
 
 
