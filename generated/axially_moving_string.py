@@ -137,16 +137,10 @@ def u(x, t, *, eps, v0=_checks.REQUIRED, v1=_checks.REQUIRED, delta=0.0, a, b, m
     phase_k(t) = pi*k*t
     tau = eps*t
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    Summed by the runtime (field.StringField) in blocks, memory independent of points x modes: a
-    matrix product on tensor grids of times and angles, else Clenshaw's recurrence; modes below 1e-17
-    of the largest at every time are left out.
-    modes=None: the whole infinite sum in closed form (every mode of the exact chain solution), while
-    |C exp(gauge tau)| < (1 - 1e-14) |D| holds in floating point (Re(lambda) tau < ~16; absolute error
-    ~1e-11 of the data; beyond it a ValueError that names the limit: the solution then occupies ~1e14
-    modes and no sum represents it); with psi(t) = phase_k(t)/k,
-    theta = pi x/l(t) and S_0(w) = sum_j A_j(0) w^j,
-    u = Im exp(kappa tau) [S_0(w+) - S_0(w-)],  w+- = Phi_tau(exp(gauge tau) exp(i (psi +- theta))),
-    Phi_tau(z) = (A z + B)/(C z + D), [[A, B], [C, D]] = exp(tau N) (see amplitudes());
+    Summed in blocks by the runtime (help(_field.StringField)): memory independent of points x modes.
+    modes=None: every mode of the exact chain, by the closed mode sum
+    u = Im exp(kappa tau) [S_0(w+) - S_0(w-)] (see amplitudes() and help(_field.StringField),
+    which states its floating-point range: Re(lambda) tau < ~16, beyond it a ValueError);
     modes=K: the first K modes
 
     Parameters

@@ -105,9 +105,7 @@ def u(x, t, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, a, b, modes=Non
     phase_k(t) = pi*k*t
     tau = eps*t
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    Summed by the runtime (field.StringField) in blocks, memory independent of points x modes: a
-    matrix product on tensor grids of times and angles, else Clenshaw's recurrence; modes below 1e-17
-    of the largest at every time are left out.
+    Summed in blocks by the runtime (help(_field.StringField)): memory independent of points x modes.
 
     Parameters
     ----------

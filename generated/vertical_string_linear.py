@@ -157,9 +157,7 @@ def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED
     I_k = -I*pi*k*l0*mu*xi**2*sin(pi*k*xi)/4 + I*pi*k*l0*mu*xi*sin(pi*k*xi)/4 +
         pi*k*v*xi**2*cos(pi*k*xi)/2 - pi*k*v*xi*cos(pi*k*xi) - I*l0*mu*xi*cos(pi*k*xi)/4 +
         I*l0*mu*cos(pi*k*xi)/2 - I*l0*mu/2 + v*sin(pi*k*xi) + I*l0*mu*sin(pi*k*xi)/(4*pi*k)
-    Summed by the runtime (field.StringField) in blocks, memory independent of points x modes: a
-    matrix product on tensor grids of times and angles, else Clenshaw's recurrence; modes below 1e-17
-    of the largest at every time are left out.
+    Summed in blocks by the runtime (help(_field.StringField)): memory independent of points x modes.
 
     Parameters
     ----------

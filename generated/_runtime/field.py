@@ -288,6 +288,16 @@ class StringField:
     named in its ``params``); ``refuse(t, eps, **p)`` / ``warn(t, eps, **p)``: tuples of
     ``(condition array, message)`` — ``ValueError`` / ``ValidityWarning`` where the condition holds;
     ``rate(t, eps, **p)``: ``psi(t) = phase_k(t)/k`` when the chain's mode sum is closed (else ``None``).
+
+    Summation: a matrix product on tensor grids of times and angles, else Clenshaw's recurrence, in
+    blocks of points (memory independent of points x modes); modes below 1e-17 of the largest at every
+    time are left out.  ``modes=None`` on a closed chain: the whole infinite sum in closed form, with
+    ``psi = phase_k/k``, ``theta = pi x/l(t)`` and ``S_0(w) = sum_j A_j(0) w^j``,
+    ``u = Im exp(kappa tau) [S_0(w+) - S_0(w-)]``, ``w+- = Phi_tau(exp(gauge tau) exp(i (psi +- theta)))``,
+    ``Phi_tau(z) = (A z + B)/(C z + D)``, ``[[A, B], [C, D]] = exp(tau N)``; it holds while
+    ``|C exp(gauge tau)| < (1 - 1e-14) |D|`` in floating point (``Re(lambda) tau < ~16``, absolute error
+    ~1e-11 of the data) and raises a ``ValueError`` naming the limit beyond it (the solution then
+    occupies ~1e14 modes and no sum represents it).
     """
 
     def __init__(self, name: str, *, length: Callable, phase: Callable, modes, refuse: Callable,
