@@ -130,7 +130,7 @@ _u_second = _field.SecondOrderField('u', length=_u_length, phase=_u_phase,
 
 
 def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED, a, b, modes=None, order=2, **other):
-    r"""Approximation to O(eps^2) (order=2, the default; order=1: first order) of u at positions x (0 <= x <= l(t)) and times t.
+    r"""Second-order approximation (the default; the keyword order set to 1 gives the first order) of u at positions x (0 <= x <= l(t)) and times t.
 
     Formulas
     --------

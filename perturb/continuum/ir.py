@@ -169,7 +169,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
             r"$O(\varepsilon)$ on $0 \le t \le 1/\varepsilon$" + (
                 "." if so is None else
                 r" (order 1). To $O(\varepsilon^2)$ (order 2) the amplitudes are the reconstituted $\hat A_k$ "
-                r"and the field adds $\varepsilon w_1$ of the O(eps) field above."),
+                r"and the field adds $\varepsilon w_1$ of the $O(\varepsilon)$ field above."),
             sp.Eq(sp.Function("u")(X, t), approx))
     rename = {spec.t: t, spec.x: X}
     regime = tuple((sp.sympify(c).xreplace(rename), m) for c, m in spec.regime)
@@ -191,7 +191,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     if second is not None and kind != "diagonal":
         raise d.solution.refuse("a second-order evaluator of coupled modes")
     what = ("First-order approximation" if second is None else
-            "Approximation to O(eps^2) (order=2, the default; order=1: first order)")
+            "Second-order approximation (the default; the keyword order set to 1 gives the first order)")
     field = ModalFieldBlock("u", f"{what} of u at positions x (0 <= x <= l(t)) and times t.",
                             args=(("x", X), ("t", t)), k=k, tau_expr=eps * t, length=length, phase=phase,
                             rate=rate if closed else None, source="amplitudes",

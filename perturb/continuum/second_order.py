@@ -141,13 +141,13 @@ def steps(so: SecondOrder) -> Steps:
     xi, tau, k, T0 = oe.xi, oe.scales.tau, mo.k, oe.scales.T0
     W = sp.Function("W_1")(xi)
     w = StepWriter()
-    w.add("The O(eps) problem",
+    w.add(r"The $O(\varepsilon)$ problem",
           r"With $w_0 = A_k(\tau)\sin(k\pi\xi) e^{ik\pi T_0}$ and $dA_k/d\tau = g_k A_k$ (first order), "
           r"the part $W_1(\xi)e^{ik\pi T_0}$ of $w_1$ solves a two-point problem whose forcing is "
           r"polynomial times trigonometric in $\xi$:",
           sp.Eq(W.diff(xi, 2) + md.frequency(k) ** 2 * W, mo.A * mo.forcing[0]),
           sp.Eq(sp.Symbol("g_k"), mo.growth))
-    w.add("The O(eps) field",
+    w.add(r"The $O(\varepsilon)$ field",
           r"Its particular solution (undetermined coefficients for symbolic $k$, $W_1(0) = W_1(1) = 0$, no "
           r"$\sin k\pi\xi$ term) and the free waves of all modes fixed by the initial data, a d'Alembert "
           r"solution in the shifted fast time $\theta$; $\Phi$ is 2-periodic, built from $G = w_1^{free}(\xi, 0)$ "
@@ -161,9 +161,9 @@ def steps(so: SecondOrder) -> Steps:
           sp.Eq(sp.Function("H_k")(xi), fw.velocity.subs(fw.A0, 1)))
     B = mo.B
     w.add("Second-order secular terms and amplitude equations",
-          r"The projection of the O(eps^2) forcing at $e^{ik\pi T_0}$ on $\sin k\pi\xi$ vanishes when "
+          r"The projection of the $O(\varepsilon^2)$ forcing at $e^{ik\pi T_0}$ on $\sin k\pi\xi$ vanishes when "
           r"$dB_k/d\tau = g_k B_k + c_2 A_k$; reconstituted, $\hat A_k = A_k + \varepsilon B_k$ obeys the "
-          r"amplitude equation to O(eps^2), integrated in closed form:",
+          r"amplitude equation to $O(\varepsilon^2)$, integrated in closed form:",
           sp.Eq(sp.Derivative(B, tau), mo.growth * B + mo.secular2 * mo.A),
           sp.Eq(sp.Derivative(sp.Function(r"\hat{A}_k")(tau), tau),
                 (mo.growth + sp.Symbol("epsilon") * mo.secular2) * sp.Function(r"\hat{A}_k")(tau)),
@@ -172,9 +172,9 @@ def steps(so: SecondOrder) -> Steps:
     e = sp.Symbol("epsilon")
     im2 = sp.factor(sp.cancel(sp.im(sp.expand(mo.secular2))))
     omega_t = md.frequency(k) * oe.scales.rate + e * sp.im(mo.growth) + e ** 2 * im2
-    w.add("The fast time to O(eps^2)",
+    w.add(r"The fast time to $O(\varepsilon^2)$",
           r"The phase of mode $k$ advances at $d\varphi_k/dt$ (the stretched fast time, the first-order drift "
-          r"and the O(eps^2) term: the next term of the stretched fast time); its amplitude changes at the "
+          r"and the $O(\varepsilon^2)$ term: the next term of the stretched fast time); its amplitude changes at the "
           r"rate $\varepsilon^2\,\mathrm{Re}\,c_2$:",
           sp.Eq(sp.Symbol(r"\frac{d\varphi_k}{dt}"), omega_t),
           sp.Eq(sp.Symbol(r"\mathrm{Re}\,c_2"), sp.simplify(sp.re(sp.expand(mo.secular2)))))
