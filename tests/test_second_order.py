@@ -109,9 +109,9 @@ def test_eps_sweep_retracting_multimode(linear):
 def test_appendix_steps_show_w1_and_the_order_two_equations(linear):
     _, so = linear
     st = steps(so)
-    assert [s.title for s in st] == ["The O(eps) problem", "The O(eps) field",
+    assert [s.title for s in st] == [r"The $O(\varepsilon)$ problem", r"The $O(\varepsilon)$ field",
                                      "Second-order secular terms and amplitude equations",
-                                     "The fast time to O(eps^2)"]
+                                     r"The fast time to $O(\varepsilon^2)$"]
     assert any(e.has(so.orders.secular2) or e.rhs == so.orders.w1 for s in st for e in s.equations)
     for s in st:
         assert s.latex_lines()
