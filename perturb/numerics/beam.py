@@ -65,6 +65,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import SpecError
 from . import ConvergenceError
+from .inputs import derivative_mismatch
 
 Array = NDArray[np.float64]
 Fn = Callable[[Array], Array]
@@ -219,16 +220,12 @@ def _check(
             "the beam has no domain there",
             f"end the run before t = {ts[bad]:.4g} (or make the retraction slower)",
         )
-    d = 1e-5
     for name, f, g in (("length_rate", rate, length), ("length_accel", accel, rate)):
-        v = _f(f, ts)
-        fd = (_f(g, ts + d) - _f(g, ts - d)) / (2 * d)
-        if not np.all(np.isfinite(v)) or np.max(np.abs(v - fd)) > 1e-6 * max(
-            1.0, float(np.max(np.abs(v)))
-        ):
-            k = int(np.argmax(np.where(np.isfinite(v), np.abs(v - fd), np.inf)))
+        bad = derivative_mismatch(lambda s, g=g: _f(g, s), lambda s, f=f: _f(f, s), ts)
+        if bad is not None:
+            k, v, fd = bad
             raise _err(
-                f"{name}({ts[k]:.4g}) = {v[k]:.6g} but the derivative there is {fd[k]:.6g}",
+                f"{name}({ts[k]:.4g}) = {v:.6g} but the derivative there is {fd:.6g}",
                 "pass length_rate = dl/dt and length_accel = d2l/dt2 of the same length function",
             )
     frac = np.linspace(0.0, 1.0, 17)

@@ -57,6 +57,7 @@ from scipy.integrate import solve_ivp
 from ..errors import SpecError
 from . import ConvergenceError
 from .cheb import Piecewise
+from .inputs import derivative_mismatch
 
 Array = NDArray[np.float64]
 Fn = Callable[[Array], Array]
@@ -141,15 +142,11 @@ def _check_data(
             where,
         )
     if dV is not None:
-        dv = _vec(dV, ts)
-        d = 1e-5
-        fd = (_vec(V, ts + d) - _vec(V, ts - d)) / (2 * d)
-        if not np.all(np.isfinite(dv)) or np.max(np.abs(dv - fd)) > 1e-6 * max(
-            1.0, float(np.max(np.abs(dv)))
-        ):
-            k = int(np.argmax(np.where(np.isfinite(dv), np.abs(dv - fd), np.inf)))
+        bad = derivative_mismatch(lambda s: _vec(V, s), lambda s: _vec(dV, s), ts)
+        if bad is not None:
+            k, dv, fd = bad
             raise _err(
-                f"dV({ts[k]:.4g}) = {dv[k]:.6g} but the derivative of V there is {fd[k]:.6g}",
+                f"dV({ts[k]:.4g}) = {dv:.6g} but the derivative of V there is {fd:.6g}",
                 "pass dV = dV/dt of the same speed function",
                 where,
             )
