@@ -17,7 +17,7 @@ import sympy as sp
 
 from ..bases.finite import FiniteBasis, finite_basis
 from ..core.frozen import freeze
-from ..core.solvability import solve_for
+from ..core.loop import Secular, Unknown, order_loop
 from ..core.steps import StepWriter
 from ..log import Derivation
 from . import laurent as L
@@ -59,59 +59,76 @@ def laurent_expr(term: dict, T0: sp.Symbol, cc: bool = True) -> sp.Expr:
     return out
 
 
-def solve_orders(ex: Expansion, log: StepWriter | Derivation, basis: FiniteBasis | None = None
-                 ) -> tuple[OrderResult, ...]:
-    """Run orders 1..N: secular terms, solvability, particular solutions; the steps go to ``log``.
+class MultipleScalesOrders:
+    """The oscillators' pieces of the shared order loop (:func:`perturb.core.loop.order_loop`).
 
-    ``ex`` is filled order by order and frozen at the end (:meth:`.expand.Expansion.freeze`); the leading
-    frequencies come from ``basis`` (the trivial finite basis of the O(1) oscillators).
+    Forcing: ``R_jn`` of :meth:`.expand.Expansion.rhs`, a Laurent polynomial in ``e^{ikT0}`` with the
+    unknown ``D_n A_j``; resonant part of mode ``j``: the terms with ``k -> omega_j`` at eps = 0 of the
+    detuning (the harmonic split; the finite basis' "projection" is the component ``j``); particular
+    solution: the Laurent division ``c/(omega_j^2 - k^2)``; record: an :class:`OrderResult` and the
+    order's steps in ``log``.  ``ex`` is the working state, filled order by order.
     """
-    nm = ex.nm
-    basis = basis if basis is not None else finite_basis(nm.omegas)
-    N = nm.order
-    T0 = nm.T[0]
-    results = []
-    for n in range(1, N + 1):
+
+    def __init__(self, ex: Expansion, log: StepWriter | Derivation, basis: FiniteBasis) -> None:
+        self.ex, self.log, self.basis, self.nm = ex, log, basis, ex.nm
+
+    def modes(self, n: int) -> range:
+        return range(self.nm.n)
+
+    def forcing(self, n: int, lower: tuple) -> dict:
+        nm = self.nm
         d = [sp.Symbol(f"dA{n}_{j}") for j in range(nm.n)]
         db = [sp.Symbol(f"dAb{n}_{j}") for j in range(nm.n)]
-        R = ex.rhs(n, d, db)
-        dsym = [sp.Symbol(f"D_{{{n}}}A_{{{j + 1}}}" if nm.n > 1 else f"D_{{{n}}}A") for j in range(nm.n)]
-        dbsym = [sp.Symbol(f"D_{{{n}}}" + (rf"\bar{{A}}_{{{j + 1}}}" if nm.n > 1 else r"\bar{A}")) for j in range(nm.n)]
-        shown = dict(zip(d, dsym)) | dict(zip(db, dbsym))
-        R_shown = [{k: ex.restore(c.xreplace(shown)) for k, c in Rj.items()} for Rj in R]
-        secular, DA = [], []
-        for j in range(nm.n):
-            w = basis.frequency(j)
-            wr = nm.reduce(w)
-            S = sp.Integer(0)
-            for k in L.sorted_keys(R[j]):
-                if sp.expand(nm.reduce(k) - wr) == 0:
-                    S += R[j][k] * sp.exp(sp.I * nm.detuned_phase(k - w))
-            S = sp.expand(S)
-            DA.append(solve_for(S, d[j], others=(*d, *db), what=f"solvability condition at order {n}",
-                                label=f"D_{n}A_{j + 1}", where="equations"))
-            secular.append(S)
-        ex.DA[n] = DA
+        return {"R": self.ex.rhs(n, d, db), "d": d, "db": db}
+
+    def resonant(self, n: int, F: dict, j: int) -> Secular:
+        nm, R, d, db = self.nm, F["R"], F["d"], F["db"]
+        w = self.basis.frequency(j)
+        wr = nm.reduce(w)
+        S = sp.Integer(0)
+        for k in L.sorted_keys(R[j]):
+            if sp.expand(nm.reduce(k) - wr) == 0:
+                S += R[j][k] * sp.exp(sp.I * nm.detuned_phase(k - w))
+        return Secular(sp.expand(S), Unknown(d[j], f"D_{n}A_{j + 1}", f"solvability condition at order {n}",
+                                            others=(*d, *db), where="equations"))
+
+    def slow(self, n: int, j: int, a: sp.Expr, rest: sp.Expr, secular: Secular) -> sp.Expr:
+        return sp.expand(-rest / a)
+
+    def particular(self, n: int, F: dict, secular: tuple, DA: tuple, last: bool):
+        ex, nm = self.ex, self.nm
+        ex.DA[n] = list(DA)
         ex.DAb[n] = [L.conjugate(e, ex.swap) for e in DA]
-        sub = dict(zip(d, DA)) | dict(zip(db, ex.DAb[n]))
-        R = [{k: sp.expand(c.xreplace(sub)) for k, c in Rj.items()} for Rj in R]
+        sub = dict(zip(F["d"], DA)) | dict(zip(F["db"], ex.DAb[n]))
+        R = [{k: sp.expand(c.xreplace(sub)) for k, c in Rj.items()} for Rj in F["R"]]
         R = [{k: c for k, c in Rj.items() if c != 0} for Rj in R]
-        xn = None
-        if n < N:
-            xn = []
-            for j in range(nm.n):
-                w = basis.frequency(j)
-                wr = nm.reduce(w)
-                part: dict = {}
-                for k, c in R[j].items():
-                    kr = nm.reduce(k)
-                    if sp.expand(kr - wr) == 0 or sp.expand(kr + wr) == 0:
-                        continue
-                    L.add_into(part, k, c * ex.inverse(w**2 - k**2))
-                xn.append(part)
-                ex.x[j].append(part)
-        results.append(OrderResult(n, freeze(R), tuple(secular), tuple(DA), freeze(xn)))
-        # the log
+        if last:
+            return R, None
+        xn = []
+        for j in range(nm.n):
+            w = self.basis.frequency(j)
+            wr = nm.reduce(w)
+            part: dict = {}
+            for k, c in R[j].items():
+                kr = nm.reduce(k)
+                if sp.expand(kr - wr) == 0 or sp.expand(kr + wr) == 0:
+                    continue
+                L.add_into(part, k, c * ex.inverse(w**2 - k**2))
+            xn.append(part)
+            ex.x[j].append(part)
+        return R, xn
+
+    def record(self, n: int, F: dict, secular: tuple, DA: tuple, particular) -> OrderResult:
+        ex, nm, basis, log = self.ex, self.nm, self.basis, self.log
+        R, xn = particular
+        T0 = nm.T[0]
+        d, db = F["d"], F["db"]
+        dsym = [sp.Symbol(f"D_{{{n}}}A_{{{j + 1}}}" if nm.n > 1 else f"D_{{{n}}}A") for j in range(nm.n)]
+        dbsym = [sp.Symbol(f"D_{{{n}}}" + (rf"\bar{{A}}_{{{j + 1}}}" if nm.n > 1 else r"\bar{A}"))
+                 for j in range(nm.n)]
+        shown = dict(zip(d, dsym)) | dict(zip(db, dbsym))
+        R_shown = [{k: ex.restore(c.xreplace(shown)) for k, c in Rj.items()} for Rj in F["R"]]
+        S = tuple(s.condition for s in secular)
         eqs = []
         for j in range(nm.n):
             xn_f = sp.Function(f"x_{{{j + 1}{n}}}" if nm.n > 1 else f"x_{n}")(*nm.T[: n + 1])
@@ -119,12 +136,10 @@ def solve_orders(ex: Expansion, log: StepWriter | Derivation, basis: FiniteBasis
             eqs.append(_Eq(lhs, laurent_expr(R_shown[j], T0)))
         log.add(f"Order $\\varepsilon^{{{n}}}$", "The right-hand side, with the lower-order solutions "
                 "substituted, as a sum of fast exponentials ($cc$: the complex conjugate of all terms shown).", *eqs)
-        sec_eqs = []
-        for j in range(nm.n):
-            sec_eqs.append(_Eq(ex.restore(secular[j].xreplace(shown)), 0))
         log.add(f"Secular terms at order $\\varepsilon^{{{n}}}$",
                 "Terms whose fast frequency equals the natural frequency (at $\\varepsilon=0$ of the detuning) "
-                "produce secular growth; their coefficient must vanish (solvability).", *sec_eqs)
+                "produce secular growth; their coefficient must vanish (solvability).",
+                *[_Eq(ex.restore(S[j].xreplace(shown)), 0) for j in range(nm.n)])
         log.add(f"Solvability at order $\\varepsilon^{{{n}}}$", "",
                 *[_Eq(dsym[j], ex.restore(DA[j])) for j in range(nm.n)])
         if xn is not None:
@@ -132,6 +147,20 @@ def solve_orders(ex: Expansion, log: StepWriter | Derivation, basis: FiniteBasis
                     "Nonresonant terms $c\\,e^{ikT_0}$ give $c/(\\omega^2-k^2)\\,e^{ikT_0}$; no homogeneous part is "
                     "added (the amplitude $A$ is that of the first harmonic).",
                     *[_Eq(sp.Function(f"x_{{{j + 1}{n}}}" if nm.n > 1 else f"x_{n}")(*nm.T[: n + 1]),
-                            ex.restore(laurent_expr(xn[j], T0))) for j in range(nm.n)])
+                          ex.restore(laurent_expr(xn[j], T0))) for j in range(nm.n)])
+        return OrderResult(n, freeze(R), S, tuple(DA), freeze(xn))
+
+
+def solve_orders(ex: Expansion, log: StepWriter | Derivation, basis: FiniteBasis | None = None
+                 ) -> tuple[OrderResult, ...]:
+    """Run orders 1..N through the shared order loop (:func:`perturb.core.loop.order_loop` with
+    :class:`MultipleScalesOrders`): secular terms, solvability, particular solutions; the steps go to
+    ``log``.
+
+    ``ex`` is filled order by order and frozen at the end (:meth:`.expand.Expansion.freeze`); the leading
+    frequencies come from ``basis`` (the trivial finite basis of the O(1) oscillators).
+    """
+    basis = basis if basis is not None else finite_basis(ex.nm.omegas)
+    results = order_loop(MultipleScalesOrders(ex, log, basis), ex.nm.order)
     ex.freeze()
-    return tuple(results)
+    return results
