@@ -25,7 +25,7 @@ import sympy as sp
 from ..amplitude import Chain, ClosedForm, Solution, SubChain, UnsolvedAmplitudes
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
 from ..core.steps import Steps, StepWriter
-from ..errors import NoClosedFormError
+from ..errors import NoClosedFormError, UnsupportedError
 from ..log import Derivation
 from ..methods.base import Records
 from .domain import FixedDomain, to_fixed_domain
@@ -39,7 +39,7 @@ from .resonance import (
     split_harmonics,
 )
 from .scaling import Scaled
-from .secular import AmplitudeEquation, amplitude_equations, bounded, projections
+from .secular import AmplitudeEquation, amplitude_equations, bounded, display_factor, projections
 from .timescales import OrderEquations, introduce_timescales
 
 __all__ = ["CLAIMED_TAU", "AmplitudeSystem", "InitialData", "StringDerivation", "run"]
@@ -332,7 +332,7 @@ def _by_amplitude(expr: sp.Expr) -> sp.Expr:
             else:
                 rest *= f
         groups[amp] = groups.get(amp, 0) + rest
-    return sp.Add(*[bounded(sp.factor, c) * a
+    return sp.Add(*[bounded(display_factor, c) * a
                     for a, c in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
 
 
@@ -368,7 +368,13 @@ def _solve(generic: AmplitudeEquation, special, res: Resonances, k, tau, log: De
                             generic.coefficient("A", 0), k, tau, derivation=log)
         return Chain(chain)
     if set(offsets) - {0} == {-offsets[-1], offsets[-1]} and offsets[-1] > 1:   # +-p, any diagonal
-        return _subchain(generic, special, res, offsets[-1], k, tau, log)
+        from .chain import line_solution
+        try:   # every mode: the residue classes continued to k in Z by A_(-n) = -conj(A_n)
+            return line_solution(generic, special, offsets[-1], k, tau, log)
+        except (NoClosedFormError, UnsupportedError) as exc:
+            line_reason = str(exc)
+        sub = _subchain(generic, special, res, offsets[-1], k, tau, log)
+        return dataclasses.replace(sub, unsolved=f"{sub.unsolved} (not on the whole line: {line_reason})")
     reason = (f"amplitude equations with offsets {offsets}" + (" and conjugate couplings" if conj else "")
               + " are derived but not solved in closed form")
     raise UnsolvedAmplitudes(reason + " (" + res.describe() + ")",

@@ -94,6 +94,26 @@ def bounded(fn, expr: sp.Expr, limit: int = DISPLAY_OPS) -> sp.Expr:
     return fn(expr) if sp.count_ops(expr) <= limit else expr
 
 
+def display_factor(expr: sp.Expr) -> sp.Expr:
+    """``factor`` for display, with the real and imaginary parts (the terms with a literal factor ``i``)
+    factored apart: ``factor(re) + i factor(im)``.
+
+    Factoring the whole expression makes SymPy work over the Gaussian rationals QQ<i>, whose algebraic
+    factorisation (``dmp_ext_factor``) took 13 s on one projection of the linear string, against 0.1 s
+    for the two parts; the split form is also the one a reader wants.
+    """
+    re_part, im_part = [], []
+    for term in sp.Add.make_args(sp.expand(expr)):
+        factors = sp.Mul.make_args(term)
+        if sp.I in factors:
+            im_part.append(sp.Mul(*[f for f in factors if f != sp.I]))
+        else:
+            re_part.append(term)
+    if not im_part:
+        return sp.factor(expr)
+    return sp.factor(sp.Add(*re_part)) + sp.I * sp.factor(sp.Add(*im_part))
+
+
 def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
                 k_min: int) -> list[tuple[int, sp.Expr, sp.Expr]]:
     """``(q, integrand, closed form)`` of each resonant projection for the generic mode ``k`` (for the log)."""
@@ -108,7 +128,7 @@ def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
         amps = sorted({f for f in value.atoms(sp.Function, sp.Derivative)
                        if getattr(f, "func", None) in (A,) or isinstance(f, sp.Derivative)},
                       key=sp.default_sort_key)
-        value = sp.collect(value, amps, func=lambda c: bounded(sp.factor, c))
+        value = sp.collect(value, amps, func=lambda c: bounded(display_factor, c))
         out.append((int(h.q), sp.collect(sp.expand(integrand), amps), value))
     return out
 
@@ -127,7 +147,7 @@ def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) ->
         amp = amps[0]
         key = ("A", int(sp.expand(amp.args[0] - k))) if amp.func == A else ("Abar", int(amp.args[0]))
         terms[key] = terms.get(key, 0) + term / amp
-    out = tuple(sorted(((key, bounded(sp.factor, bounded(sp.simplify, -c / a))) for key, c in terms.items()),
+    out = tuple(sorted(((key, bounded(display_factor, bounded(sp.simplify, -c / a))) for key, c in terms.items()),
                        key=lambda kv: kv[0]))
     return AmplitudeEquation(k, tuple((key, c) for key, c in out if c != 0), k_min)
 
