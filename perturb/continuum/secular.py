@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..core.solvability import linear_part
-from ..errors import NoClosedFormError
+from ..core.loop import Secular, Unknown, order_loop
+from ..errors import NoClosedFormError, UnsupportedError
 from .modes import A, Abar
 from .projection import SpecialIndex, integrate_poly_trig
 from .resonance import Harmonic, Resonances
@@ -133,10 +133,14 @@ def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
     return out
 
 
-def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) -> AmplitudeEquation:
-    dA = sp.Derivative(A(k, tau), tau)
-    a, rest = linear_part(S, dA, error=NoClosedFormError, what=f"the secular condition of mode {k}",
-                          label="dA/dtau")
+def _unknown(k: sp.Expr, tau: sp.Symbol) -> Unknown:
+    """``dA_k/dtau``, the unknown of mode ``k``'s secular condition."""
+    return Unknown(sp.Derivative(A(k, tau), tau), "dA/dtau", f"the secular condition of mode {k}",
+                   error=NoClosedFormError)
+
+
+def _equation(a: sp.Expr, rest: sp.Expr, k: sp.Expr, k_min: int) -> AmplitudeEquation:
+    """``dA_k/dtau = -rest/a`` as an :class:`AmplitudeEquation` (one term per coupled amplitude)."""
     terms: dict[tuple[str, int], sp.Expr] = {}
     for term in sp.Add.make_args(rest):
         if term == 0:    # no coupling at all (dA/dtau = 0)
@@ -152,13 +156,50 @@ def _solve_for_derivative(S: sp.Expr, k: sp.Expr, tau: sp.Symbol, k_min: int) ->
     return AmplitudeEquation(k, tuple((key, c) for key, c in out if c != 0), k_min)
 
 
+class FirstOrderModes:
+    """The string's first order as pieces of the shared order loop (:func:`perturb.core.loop.order_loop`).
+
+    Forcing: the harmonics of a generic mode ``n`` (:mod:`.resonance`, made by the resonance pass);
+    modes: the symbolic ``k >= k_min`` and the low modes ``1 .. k_min - 1``; resonant part: the resonant
+    harmonics at ``n* = k - q`` (or the conjugate ``q - k``) projected on mode ``k`` by the basis
+    (:func:`secular_equation`); unknown ``dA_k/dtau``; slow equation: an :class:`AmplitudeEquation`.
+    The first order has no particular solution here (``w_1`` is derived by the O(eps^2) loop,
+    :func:`perturb.core.orders.modal_orders`); the record is ``(generic, special)``.
+    """
+
+    def __init__(self, harmonics: tuple[Harmonic, ...], res: Resonances, basis, k: sp.Symbol,
+                 tau: sp.Symbol) -> None:
+        self.harmonics, self.res, self.basis, self.k, self.tau = harmonics, res, basis, k, tau
+        self.k_min = max([km for _, km in res.offsets] + [1 + max((c[0] for c in res.conjugate), default=0)])
+
+    def forcing(self, n: int, lower: tuple) -> tuple[Harmonic, ...]:
+        if n != 1:
+            raise UnsupportedError(f"order {n}: the string's secular pass derives the first order",
+                                   where="secular", hint="order 2 is the second_order pass (core/orders.py)")
+        return self.harmonics
+
+    def modes(self, n: int) -> tuple[tuple[sp.Expr, int], ...]:
+        return ((self.k, self.k_min),) + tuple((sp.Integer(kk), kk) for kk in range(1, self.k_min))
+
+    def resonant(self, n: int, harmonics: tuple[Harmonic, ...], mode: tuple[sp.Expr, int]) -> Secular:
+        kk, k_min = mode
+        return Secular(secular_equation(harmonics, self.res, self.basis, kk, k_min), _unknown(kk, self.tau))
+
+    def slow(self, n: int, mode: tuple[sp.Expr, int], a: sp.Expr, rest: sp.Expr, secular: Secular
+             ) -> AmplitudeEquation:
+        return _equation(a, rest, *mode)
+
+    def particular(self, n: int, forcing, secular, slow, last: bool) -> None:
+        return None
+
+    def record(self, n: int, forcing, secular, slow: tuple[AmplitudeEquation, ...], particular
+               ) -> tuple[AmplitudeEquation, tuple[AmplitudeEquation, ...]]:
+        return slow[0], tuple(slow[1:])
+
+
 def amplitude_equations(harmonics: tuple[Harmonic, ...], res: Resonances, basis, k: sp.Symbol,
                         tau: sp.Symbol) -> tuple[AmplitudeEquation, tuple[AmplitudeEquation, ...]]:
-    """Generic (symbolic ``k >= k_min``) amplitude equation and the special low-``k`` ones."""
-    k_min = max([km for _, km in res.offsets] + [1 + max((c[0] for c in res.conjugate), default=0)])
-    generic = _solve_for_derivative(secular_equation(harmonics, res, basis, k, k_min), k, tau, k_min)
-    special = tuple(
-        _solve_for_derivative(secular_equation(harmonics, res, basis, sp.Integer(kk), kk),
-                              sp.Integer(kk), tau, kk)
-        for kk in range(1, k_min))
-    return generic, special
+    """Generic (symbolic ``k >= k_min``) amplitude equation and the special low-``k`` ones: the first
+    order of the shared order loop with :class:`FirstOrderModes`."""
+    (out,) = order_loop(FirstOrderModes(harmonics, res, basis, k, tau), 1)
+    return out
