@@ -330,6 +330,9 @@ def _mode_blocks(c: _Ctx) -> None:
                 f"${sp.latex(sm.gamma)} = {sp.latex(sm.gamma_def)}$.", _Eq(s1.response, 0),
                 *[_Eq(s1.detuning, b) for b in s1.branches],
                 _Eq(sp.Symbol(r"\operatorname{tr} J"), s1.trace), _Eq(sp.Symbol(r"\det J"), s1.det))
+    from .transverse import transverse_blocks
+
+    transverse_blocks(c)
     for cb in getattr(st, "coupled_branches", ()):
         names = tuple(f"{cb.other}_squared_{i + 1}" for i in range(len(cb.other_squared)))
         c.add("expr", "coupled_branch", f"Steady states with both amplitudes nonzero: {cb.fixed} (saturated, "

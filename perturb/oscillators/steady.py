@@ -74,6 +74,7 @@ class SteadyStates:
     single_modes: tuple = ()          # n >= 2: SingleMode per oscillator with the others at zero
     coupled_modes: tuple = ()         # n >= 2: CoupledMode per phase lock gamma_0
     coupled_branches: tuple = ()      # n = 2 forced: CoupledBranch (e.g. the 1:2 saturation branch)
+    transverse: tuple = ()            # n >= 2: Transverse per single mode (stability off the zero oscillators)
     notes: tuple = ()
 
 
@@ -138,12 +139,20 @@ def analyse(nm: Normal, mod: Modulation) -> SteadyStates:
         out.update(_forced(nm, mod, out["notes"]))
     if nm.n >= 2 and mod.autonomous and not mod.linear:
         out["single_modes"] = _single_modes(nm, mod, out["notes"])
+        out["transverse"] = _transverse(nm, mod, out["single_modes"], out["notes"])
         out["coupled_modes"] = _coupled_modes(nm, mod, out["notes"])
         out["coupled_branches"] = _coupled_branches(nm, mod, out["notes"])
     if mod.linear and not any(f.has(mod.tau) for f in mod.F):
         out.update(_transition(nm, mod))
     out["notes"] = tuple(out["notes"])
     return SteadyStates(**out)
+
+
+def _transverse(nm: Normal, mod: Modulation, single_modes: tuple, notes: list) -> tuple:
+    """Cartesian stability transverse to the zero oscillators of each single mode (:mod:`.transverse`)."""
+    from .transverse import analyse as transverse
+
+    return transverse(nm, mod, single_modes, notes)
 
 
 def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:

@@ -1,0 +1,297 @@
+"""Stability transverse to the oscillators at zero amplitude, in Cartesian variables, and its onset.
+
+On a single-oscillator steady state (oscillator j responding alone, A_k = 0 for every k in the zero
+set Z, an invariant subspace: :func:`.steady._single_modes`) the polar Jacobian in (a_k, beta_k) is
+singular at a_k = 0.  In Cartesian variables the linearisation is regular.  Since F_k (k in Z) vanishes
+identically on A_Z = 0, the Jacobian of the slow flow there is block triangular,
+
+    d(F_j, F_Z)/d(A_j, A_Z) = [[J_jj, J_jZ], [0, J_ZZ]],
+
+so its spectrum is that of the in-subspace block J_jj (the one-oscillator stability, ``stability_J``)
+together with that of the *transverse* block J_ZZ: for k, m in Z
+
+    A_k' = sum_m C_km A_m + D_km conj(A_m),   C_km = dF_k/dA_m,  D_km = dF_k/d conj(A_m)  at A_Z = 0,
+
+with coefficients in A_j = (a/2) e^{i beta_j} and tau.  Each term of C_km, D_km carries a phase
+n beta_j + w tau.  The rotating frame A_k = B_k e^{i theta_k}, theta_k = kappa_k beta_j + phi_k tau, makes
+the transverse system constant when
+
+    n + kappa_m - kappa_k = 0,  w + phi_m - phi_k = 0     (each term of C_km),
+    n - kappa_m - kappa_k = 0,  w - phi_m - phi_k = 0     (each term of D_km),
+
+a linear system for (kappa, phi) (unknowns it leaves free are set to 0; with no solution the transverse
+flow is periodic, not constant, and the analysis is refused with a note).  On the steady state
+beta_j' = nu is constant (nu = -s/c when the state's phase gamma = c beta_j + s tau is locked, forced;
+nu = g_j(a), the backbone correction, free), and
+
+    B_k' = sum_m C_km e^{i(theta_m - theta_k)} B_m + D_km e^{-i(theta_m + theta_k)} conj(B_m)
+           - i theta_k' B_k,    theta_k' = kappa_k nu + phi_k.
+
+In Cartesian form B_k = (P_k + i Q_k)/2, i.e. P_k + i Q_k = (p_k + i q_k) e^{-i theta_k} with
+p_k + i q_k = a_k e^{i beta_k},
+
+    P_k' = sum_m Re(C + D)_km P_m - Im(C - D)_km Q_m,   Q_k' = sum_m Im(C + D)_km P_m + Re(C - D)_km Q_m,
+
+a constant real matrix M(a).  |B_k| = |A_k|, so the real parts of its eigenvalues are the growth rates
+transverse to the branch (the frame shifts only their imaginary parts).  With one oscillator at zero
+(or a block-diagonal M) each 2x2 block has eigenvalues lambda = tr/2 +- sqrt(tr^2/4 - det): stable
+transverse to the branch when tr < 0 and det > 0; det < 0 a saddle (the zero oscillator grows and a
+coupled branch bifurcates); tr = 0 < det neutral (a centre) at this order.  The *onset* is where det
+changes sign along the branch, the positive roots a of det(a) = 0 (det polynomial in a^2 of degree 1 or
+2: by formula at first order, as eps-series a^2 = u_0 + eps u_1 + ... above; otherwise none is given).
+For two oscillators in 1:2 resonance with the second forced (Nayfeh & Mook sec. 6.5) the single-mode
+response a_2 loses stability there, at the amplitude where the saturated branch starts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from . import laurent as L
+
+
+@dataclass(frozen=True)
+class Transverse:
+    """Stability transverse to the zero oscillators on the single mode of oscillator ``dof`` (0-based)."""
+
+    dof: int
+    a: sp.Symbol                      # the amplitude on the branch
+    zero: tuple                       # the oscillators at zero (0-based)
+    phase_rate: sp.Expr               # nu = beta_j' on the branch
+    frame: tuple                      # theta_k per zero oscillator (in beta_j and tau)
+    states: tuple                     # (P_k..., Q_k...) rotating-frame Cartesian states
+    matrix: sp.Matrix                 # M(a): (P, Q)' = M (P, Q)
+    blocks: tuple                     # per zero oscillator k (when M is block diagonal): (k, trace, det)
+    eigenvalues: tuple                # per block, (lambda_-, lambda_+)
+    onset: tuple                      # per block, the positive amplitudes a where det = 0
+
+
+def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
+    """A :class:`Transverse` per single mode with oscillators at zero (module docstring)."""
+    from .steady import _eps_truncate, _natural_dep
+
+    out = []
+    eps, N = nm.spec.eps, nm.order
+    dep = _natural_dep(nm)
+    for sm in single_modes:
+        j, a = sm.dof, sm.a
+        Z = tuple(k for k in range(nm.n) if k != j)
+        nu = _phase_rate(nm, mod, sm, dep)
+        if nu is None:
+            notes.append(f"oscillator {j + 1} alone: no constant phase rate, no transverse stability")
+            continue
+        beta = mod.beta[j]
+        zero = {s: sp.Integer(0) for k in Z for s in (mod.A[k], mod.Ab[k])}
+        polar = {mod.A[j]: a / 2 * sp.exp(sp.I * beta), mod.Ab[j]: a / 2 * sp.exp(-sp.I * beta)}
+        terms: dict = {}                         # (k, m, conj) -> [(coefficient, n, w)]
+        for k in Z:
+            Fk = sp.expand(mod.F[k].xreplace(dep))
+            for m in Z:
+                for conj, var in ((False, mod.A[m]), (True, mod.Ab[m])):
+                    cf = _eps_truncate(sp.expand(sp.diff(Fk, var).xreplace(zero)), eps, N - 1)
+                    cf = sp.expand(cf.xreplace(polar))
+                    split = _phases(cf, beta, mod.tau)
+                    if split is None:
+                        break
+                    terms[(k, m, conj)] = split
+        if len(terms) != 2 * len(Z) ** 2:
+            notes.append(f"oscillator {j + 1} alone: transverse coefficients are not sums of phases in "
+                         f"{beta} and {mod.tau}; no transverse stability")
+            continue
+        frame = _frame(terms, Z)
+        if frame is None:
+            notes.append(f"oscillator {j + 1} alone: the transverse linearisation is periodic in every "
+                         "rotating frame (a Floquet problem); no transverse stability")
+            continue
+        kap, phi = frame
+        theta = tuple(sp.expand(kap[k] * beta + phi[k] * mod.tau) for k in Z)
+        rate = {k: sp.expand(kap[k] * nu + phi[k]) for k in Z}
+        C = {(k, m): sp.Add(*[c for c, _n, _w in terms[(k, m, False)]]) for k in Z for m in Z}
+        D = {(k, m): sp.Add(*[c for c, _n, _w in terms[(k, m, True)]]) for k in Z for m in Z}
+        for k in Z:
+            C[(k, k)] = sp.expand(C[(k, k)] - sp.I * rate[k])
+        mz = len(Z)
+        M = sp.zeros(2 * mz, 2 * mz)
+        for r, k in enumerate(Z):
+            for s, m in enumerate(Z):
+                re_p, im_p = L.real_imag(sp.expand(C[(k, m)] + D[(k, m)]))
+                re_m, im_m = L.real_imag(sp.expand(C[(k, m)] - D[(k, m)]))
+                M[r, s], M[r, mz + s] = re_p, -im_m
+                M[mz + r, s], M[mz + r, mz + s] = im_p, re_m
+        M = M.applyfunc(sp.expand)
+        states = tuple(nm.fresh(f"P_{k + 1}", real=True) for k in Z) + \
+            tuple(nm.fresh(f"Q_{k + 1}", real=True) for k in Z)
+        blocks, eigs, onsets = [], [], []
+        if all(M[r, s] == 0 for r in range(2 * mz) for s in range(2 * mz) if r % mz != s % mz):
+            for r, k in enumerate(Z):
+                b = M.extract([r, mz + r], [r, mz + r])
+                tr = sp.expand(b.trace())
+                det = sp.expand(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0])
+                blocks.append((k, tr, det))
+                disc = sp.expand(tr**2 / 4 - det)
+                root = sp.sqrt(_tidy(sp.together(disc) if sp.count_ops(disc) <= 400 else disc))
+                eigs.append((tr / 2 - root, tr / 2 + root))
+                onsets.append(_onset(det, a, eps, N - 1, notes))
+        else:
+            notes.append(f"oscillator {j + 1} alone: the transverse block couples several zero oscillators; "
+                         "only its matrix is given")
+        out.append(Transverse(j, a, Z, nu, theta, states, M, tuple(blocks), tuple(eigs), tuple(onsets)))
+    return tuple(out)
+
+
+def _phase_rate(nm, mod, sm, dep: dict) -> sp.Expr | None:
+    """beta_j' on the single-mode steady state: -s/c from the locked phase gamma = c beta_j + s tau, or the
+    free backbone's correction (omega_j(a) - omega_j)/eps."""
+    beta, tau, eps = mod.beta[sm.dof], mod.tau, nm.spec.eps
+    if sm.gamma_def is not None:
+        c, s = sp.diff(sm.gamma_def, beta), sp.diff(sm.gamma_def, tau)
+        if c == 0 or c.has(beta, tau) or s.has(beta, tau) or \
+                sp.expand(sm.gamma_def - c * beta - s * tau) != 0:
+            return None
+        return sp.expand(-s / c)
+    if not sm.steady.backbone:
+        return None
+    return sp.expand((sm.steady.backbone[0] - nm.omegas[sm.dof].xreplace(dep)) / eps)
+
+
+def _phases(expr: sp.Expr, beta: sp.Symbol, tau: sp.Symbol) -> list | None:
+    """The terms of ``expr`` as (coefficient, n, w), phase n beta + w tau; None if another phase occurs."""
+    out = []
+    for term in sp.Add.make_args(expr):
+        if term == 0:
+            continue
+        c, theta = L._phase_split(term)
+        n, w = sp.diff(theta, beta), sp.diff(theta, tau)
+        if n.has(beta, tau) or w.has(beta, tau) or sp.expand(theta - n * beta - w * tau) != 0:
+            return None
+        out.append((c, n, w))
+    return out
+
+
+def _frame(terms: dict, Z: tuple) -> tuple | None:
+    """(kappa, phi) per zero oscillator making every transverse term constant (module docstring)."""
+    kap = {k: sp.Dummy(f"kappa{k}") for k in Z}
+    phi = {k: sp.Dummy(f"phi{k}") for k in Z}
+    eqs = []
+    for (k, m, conj), split in sorted(terms.items()):
+        sgn = -1 if conj else 1
+        for _c, n, w in split:
+            eqs.append(n + sgn * kap[m] - kap[k])
+            eqs.append(w + sgn * phi[m] - phi[k])
+    unknowns = [kap[k] for k in Z] + [phi[k] for k in Z]
+    if not eqs:
+        return {k: sp.Integer(0) for k in Z}, {k: sp.Integer(0) for k in Z}
+    sols = list(sp.linsolve(eqs, unknowns))
+    if not sols:
+        return None
+    free = {u: sp.Integer(0) for u in unknowns}
+    sol = [sp.expand(sp.sympify(v).xreplace(free)) for v in sols[0]]
+    return ({k: sol[i] for i, k in enumerate(Z)}, {k: sol[len(Z) + i] for i, k in enumerate(Z)})
+
+
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    """Common factors pulled out (bounded: no factor() of a large expression)."""
+    return sp.factor_terms(expr) if sp.count_ops(expr) <= 400 else expr
+
+
+def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -> tuple:
+    """The positive amplitudes a with det(a) = 0, det polynomial in a^2 of degree 1 or 2 (module docstring)."""
+    from .steady import _quadratic_roots, _series_roots
+
+    num = sp.expand(sp.numer(sp.together(det)))
+    if not num.has(a) or not num.is_polynomial(a):
+        return ()
+    if any(int(t.as_powers_dict().get(a, 0)) % 2 for t in sp.Add.make_args(num)):
+        notes.append(f"transverse determinant has odd powers of {a}: no onset solved")
+        return ()
+    u = sp.Dummy("u")
+    q = sp.expand(num.xreplace({a: sp.sqrt(u)}))
+    low = min(int(t.as_powers_dict().get(u, 0)) for t in sp.Add.make_args(q))
+    q = sp.expand(q / u**low) if low else q
+    if not q.has(u) or sp.degree(q, u) > 2 and kmax == 0:
+        return ()
+    if kmax == 0 or not q.has(eps):
+        roots = [sp.expand(sp.cancel(r)) if sp.count_ops(r) <= 200 else r for r in _quadratic_roots(q, u)]
+    else:
+        roots = [sp.Add(*[eps**k * s for k, s in enumerate(ser)]) for ser in _series_roots(q, u, eps, kmax, notes)]
+    out = []
+    for r in roots:
+        r = _tidy(r)
+        if r == 0 or r.could_extract_minus_sign() or r.is_negative:
+            continue
+        out.append(sp.sqrt(r))
+    return tuple(sorted(out, key=sp.default_sort_key))
+
+
+def _Eq(lhs, rhs):
+    """An unevaluated equation for display."""
+    return sp.Eq(lhs, rhs, evaluate=False)
+
+
+def _vec(states: tuple) -> str:
+    """(P_1, Q_1) in LaTeX."""
+    return "(" + ", ".join(sp.latex(s) for s in states) + ")"
+
+
+def transverse_blocks(c) -> None:
+    """Evaluator blocks and appendix steps of every :class:`Transverse` (``c``: the IR builder's context,
+    :class:`.ir._Ctx`): ``transverse_matrix_J(a_J)`` (M), ``transverse_stability_J(a_J)`` (trace and
+    determinant of each 2x2 block) and ``transverse_onset_J()`` (the amplitudes where det = 0)."""
+    st, fix, log = c.res.steady, c.fix, c.res.log
+    mod = c.res.modulation
+    for tv in getattr(st, "transverse", ()):
+        J, a = tv.dof + 1, tv.a
+        args = ((str(a), a),)
+        zeros = ("oscillator " if len(tv.zero) == 1 else "oscillators ") + ", ".join(str(k + 1) for k in tv.zero)
+        zl = ", ".join(f"${sp.latex(mod.a[k])} = 0$" for k in tv.zero)
+        beta = mod.beta[tv.dof]
+        head = [_Eq(sp.Symbol(f"{sp.latex(beta)}'"), tv.phase_rate)]
+        head += [_Eq(sp.Symbol(f"theta_{k + 1}"), th) for k, th in zip(tv.zero, tv.frame)]
+        if tv.matrix.is_zero_matrix:
+            log.add(f"Oscillator {J} alone: transverse stability", f"With {zl} the Cartesian linearisation "
+                    "vanishes at this order: the stability of the zero oscillators is decided by nonlinear "
+                    "terms, which are not derived.", *head)
+            continue
+        c.add("expr", f"transverse_matrix_{J}", f"Oscillator {J} alone (amplitude {a}; {zeros} at "
+              "zero): the constant matrix M of the linearised slow flow of the zero oscillators in rotating "
+              f"Cartesian variables {tv.states}; the real parts of its eigenvalues are the growth rates "
+              "transverse to the branch (the polar form is singular there).", args=args,
+              outputs=(tv.matrix.applyfunc(fix),), output_names=("M",))
+        steps = head + [_Eq(sp.Symbol("M"), tv.matrix)]
+        if tv.blocks:
+            one = len(tv.blocks) == 1
+            names: tuple = ()
+            outs: tuple = ()
+            for r, ((k, tr, det), (lm, lp)) in enumerate(zip(tv.blocks, tv.eigenvalues)):
+                names += ("trace", "det") if one else (f"trace_{k + 1}", f"det_{k + 1}")
+                outs += (fix(tr), fix(det))
+                sub = "" if one else f"_{{{k + 1}}}"
+                lam = (f"lambda_{2 * r + 1}", f"lambda_{2 * r + 2}")
+                steps += [_Eq(sp.Symbol(rf"\operatorname{{tr}} M{sub}"), tr), _Eq(sp.Symbol(rf"\det M{sub}"), det),
+                          _Eq(sp.Symbol(lam[0]), lm), _Eq(sp.Symbol(lam[1]), lp)]
+            c.add("expr", f"transverse_stability_{J}", f"Oscillator {J} alone (amplitude {a}): trace and "
+                  f"determinant of the transverse block of each oscillator at zero ({zeros}); stable transverse "
+                  "to the branch when trace < 0 and det > 0, unstable (a saddle: a coupled branch "
+                  "bifurcates) when det < 0.", args=args, outputs=outs, output_names=names)
+        onsets = [(k, r) for (k, _tr, _d), roots in zip(tv.blocks, tv.onset) for r in roots]
+        if onsets:
+            star = [sp.Symbol(f"{a.name}^*" if len(onsets) == 1 else f"{a.name}^*_{i + 1}")
+                    for i in range(len(onsets))]
+            steps += [_Eq(s, r) for s, (_k, r) in zip(star, onsets)]
+            c.add("expr", f"transverse_onset_{J}", f"Oscillator {J} alone: the amplitudes {a} at which the "
+                  "determinant of the transverse block changes sign (the branch gains or loses stability "
+                  "transverse to the zero oscillators; a coupled branch starts there).", args=(),
+                  outputs=tuple(fix(r) for _k, r in onsets),
+                  output_names=tuple(f"{a.name}_onset" if len(onsets) == 1 else f"{a.name}_onset_{i + 1}"
+                                     for i in range(len(onsets))))
+        log.add(f"Oscillator {J} alone: transverse stability",
+                f"The polar form is singular at {zl}.  In the rotating frame "
+                + ", ".join(f"$A_{{{k + 1}}} = B_{{{k + 1}}} e^{{i\\theta_{{{k + 1}}}}}$" for k in tv.zero)
+                + " with $B_k = (P_k + i Q_k)/2$ the linearised slow flow of the zero oscillators, "
+                f"$y' = M y$ with $y = {_vec(tv.states)}$, is constant on the branch "
+                f"(${sp.latex(beta)}' = \\nu$ there); the real parts of its eigenvalues "
+                "$\\lambda$ are the growth rates transverse to the branch: stable when "
+                "$\\operatorname{tr} M < 0$ and $\\det M > 0$.  Where $\\det M = 0$ the branch changes "
+                "stability and a coupled branch starts.", *steps)

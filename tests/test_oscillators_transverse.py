@@ -1,0 +1,187 @@
+"""Stability transverse to the oscillators at zero amplitude (perturb/oscillators/transverse.py).
+
+Forced 1:2 internal resonance (Nayfeh & Mook, Nonlinear Oscillations, sec. 6.5), in the engine's
+notation
+
+    x1'' + x1 + eps(2 mu1 x1' + alpha1 x1 x2) = 0,
+    x2'' + omega2^2 x2 + eps(2 mu2 x2' + alpha2 x1^2 - F cos Omega t) = 0,
+    omega2 = 2 + eps sigma,  Omega = 2 + eps sigma2.
+
+The single-mode response (a1 = 0, x2 a damped linear oscillator) is stable transverse to x1 until
+
+    a2 = 2 sqrt(4 mu1^2 + sigma2^2) / |alpha1|,
+
+the textbook saturation threshold: N&M write Omega = omega2 + eps sigma_2 and omega2 = 2 omega1 + eps
+sigma_1, so with omega1 = 1 the engine's sigma2 (Omega against 2 omega1) is their sigma_1 + sigma_2, and
+their a2 = 2 omega1 sqrt(4 mu1^2 + (sigma_1 + sigma_2)^2)/alpha1.  There the saturated branch
+(a2 fixed at that value, whatever F) starts, with a1 = 0.  The free 1:2 pair (the shipped
+internal_resonance_12) has its second mode alone unstable above a2 = 2 omega1 |sigma| / |alpha1|.
+"""
+
+from __future__ import annotations
+
+import runpy
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from perturb.oscillators import Oscillators
+from perturb.oscillators.reference import evaluator, load
+
+ROOT = Path(__file__).resolve().parents[1]
+t, eps = sp.symbols("t epsilon", positive=True)
+x1, x2 = sp.Function("x1"), sp.Function("x2")
+alpha, c, sigma, mu1, mu2, al1, al2, F, sigma2 = sp.symbols(
+    "alpha c sigma mu1 mu2 alpha1 alpha2 F sigma2", real=True)
+w2, Om = sp.symbols("omega2 Omega", positive=True)
+VALS = {"mu1": 0.1, "mu2": 0.1, "alpha1": 1.0, "alpha2": 1.0, "sigma": 0.0, "sigma2": 0.1}
+
+
+def forced_one_to_two():
+    return Oscillators(
+        equations=[x1(t).diff(t, 2) + x1(t) + eps * (2 * mu1 * x1(t).diff(t) + al1 * x1(t) * x2(t)),
+                   x2(t).diff(t, 2) + w2**2 * x2(t) + eps * (2 * mu2 * x2(t).diff(t) + al2 * x1(t) ** 2
+                                                            - F * sp.cos(Om * t))],
+        unknowns=[x1(t), x2(t)], time=t, eps=eps, name="forced_one_to_two",
+        parameters={mu1: ("damping 1", 0.1), mu2: ("damping 2", 0.1), al1: ("coupling 1", 1.0),
+                    al2: ("coupling 2", 1.0), F: ("forcing", 1.0), sigma: ("internal detuning", 0.0),
+                    sigma2: ("external detuning", 0.1)},
+        detuning={w2: 2 + eps * sigma, Om: 2 + eps * sigma2})
+
+
+def one_to_three():
+    return Oscillators(
+        equations=[x1(t).diff(t, 2) + x1(t) + eps * (alpha * x1(t) ** 3 + c * x1(t) ** 2 * x2(t)),
+                   x2(t).diff(t, 2) + w2**2 * x2(t) + eps * (alpha * x2(t) ** 3 + c * x1(t) ** 3 / 3)],
+        unknowns=[x1(t), x2(t)], time=t, eps=eps, name="one_to_three",
+        parameters={alpha: ("cubic stiffness", 1.0), c: ("coupling", 1.0), sigma: ("detuning", 0.0)},
+        detuning={w2: 3 + eps * sigma})
+
+
+@cache
+def forced():
+    p = forced_one_to_two()
+    res = p.run()
+    return p, res, load(p, ir=p.derive())
+
+
+@cache
+def shipped():
+    p = runpy.run_path(str(ROOT / "derivations" / "internal_resonance_12.py"))["problem"]
+    return p, p.run(), evaluator(p)
+
+
+def _on_single_mode(res, a2: float, vals: dict) -> tuple[float, float]:
+    """(F, gamma) of the single-mode steady state of amplitude a2: sin, cos of gamma are the engine's
+    (proportional to 1/F), so F = |(sin, cos)| at F = 1."""
+    (sm,) = res.steady.single_modes
+    point = {sp.Symbol(k, real=True): v for k, v in vals.items()} | {F: 1.0, res.modulation.a[1]: a2}
+    s1, c1 = (float(e.xreplace(point)) for e in sm.steady.sin_cos)
+    f = float(np.hypot(s1, c1))
+    return f, float(np.arctan2(s1 / f, c1 / f))
+
+
+def test_saturation_threshold_is_the_textbook_one():
+    _p, res, mod = forced()
+    _a1, a2 = res.modulation.a
+    (tv,) = res.steady.transverse
+    assert tv.dof == 1 and tv.zero == (0,) and tv.a == a2
+    ((k, tr, det),) = tv.blocks
+    assert k == 0 and sp.expand(tr + 2 * mu1) == 0
+    assert sp.expand(det - (mu1**2 + sigma2**2 / 4 - al1**2 * a2**2 / 16)) == 0
+    lm, lp = tv.eigenvalues[0]
+    assert sp.expand((lp - lm) ** 2 - (al1**2 * a2**2 / 4 - sigma2**2)) == 0
+    (onset,) = tv.onset[0]
+    assert sp.simplify(onset - 2 * sp.sqrt(4 * mu1**2 + sigma2**2) / sp.Abs(al1)) == 0
+    # the generated evaluators
+    assert abs(mod.transverse_onset_2(eps=0.05, **VALS) - 2 * np.sqrt(0.04 + 0.01)) < 1e-14
+    trace, d = mod.transverse_stability_2(0.3, eps=0.05, **VALS)
+    assert abs(trace + 0.2) < 1e-14 and abs(d - (0.01 + 0.0025 - 0.09 / 16)) < 1e-14
+
+
+def test_onset_is_where_the_saturated_branch_starts():
+    """At a2* the coupled branch's saturated amplitude is a2*, and with the forcing F* that puts the
+    single-mode response at a2*, one of its a1^2 roots is zero: the branch starts there.  Below a2* the
+    single mode is stable transverse to x1 (det > 0) and no a1^2 is positive; above, det < 0 and a1^2 > 0."""
+    _p, res, mod = forced()
+    astar = float(mod.transverse_onset_2(eps=0.05, **VALS))
+    fixed, *sq = mod.coupled_branch(eps=0.05, F=1.0, **VALS)
+    assert abs(fixed - astar) < 1e-14
+    fstar, _g = _on_single_mode(res, astar, VALS)
+    _fixed, *sq = mod.coupled_branch(eps=0.05, F=fstar, **VALS)
+    assert min(abs(np.asarray(sq))) < 1e-12
+    for fac, stable in ((0.9, True), (1.1, False)):
+        f, _g = _on_single_mode(res, fac * astar, VALS)
+        _tr, d = mod.transverse_stability_2(fac * astar, eps=0.05, **VALS)
+        with np.errstate(invalid="ignore"):             # nan where a branch has no real a1^2
+            _fixed, *sq = mod.coupled_branch(eps=0.05, F=f, **VALS)
+        positive = any(np.isfinite(s) and s > 0 for s in sq)
+        assert (d > 0) == stable and positive == (not stable), (fac, d, sq)
+
+
+def _growth(mod, a2: float, gamma: float, f: dict, tau_end: float = 60.0) -> float:
+    """Fitted growth rate of a1(tau) of the generated slow flow from a1(0) = 1e-6 on the single mode."""
+    tau = np.linspace(0.0, tau_end, 601)
+    out = mod.amplitudes(tau, eps=0.05, a1_0=1e-6, beta1_0=0.0, a2_0=a2, beta2_0=gamma, **f)
+    late = tau >= tau_end / 2
+    return float(np.polyfit(tau[late], np.log(out[0][late]), 1)[0])
+
+
+def test_transverse_growth_rate_is_the_slow_flow_one():
+    """The generated slow flow (Cartesian, integrated) started on the single mode with a tiny a1: a1
+    grows or decays at the largest real part of the eigenvalues of transverse_matrix_2."""
+    _p, res, mod = forced()
+    astar = float(mod.transverse_onset_2(eps=0.05, **VALS))
+    for fac in (0.8, 1.25):
+        a2 = fac * astar
+        f, g = _on_single_mode(res, a2, VALS)
+        lam = max(np.linalg.eigvals(mod.transverse_matrix_2(a2, eps=0.05, **VALS)).real)
+        rate = _growth(mod, a2, g, VALS | {"F": f})
+        assert (lam > 0) == (fac > 1)
+        assert abs(rate - lam) < 1e-3, (fac, rate, lam)
+
+
+def test_free_one_to_two_second_mode_alone():
+    """internal_resonance_12: x2 alone is neutral (a centre) transverse to x1 below
+    a2* = 2 omega1 |sigma| / |alpha1| and a saddle above it, growing at sqrt(-det)."""
+    p, res, mod = shipped()
+    (tv,) = res.steady.transverse
+    a2 = res.modulation.a[1]
+    om1 = next(s for s in p.parameters if s.name == "omega_1")
+    al = next(s for s in p.parameters if s.name == "alpha_1")
+    sig = next(s for s in p.parameters if s.name == "sigma")
+    ((_k, tr, det),) = tv.blocks
+    assert tr == 0 and sp.expand(det - (sig**2 / 4 - al**2 * a2**2 / (16 * om1**2))) == 0
+    assert tv.onset == ((2 * om1 * sp.Abs(sig) / sp.Abs(al),),)
+    vals = {"omega_1": 1.0, "alpha_1": 1.0, "alpha_2": 1.0, "sigma": 0.5}
+    astar = float(mod.transverse_onset_2(eps=0.05, **vals))
+    assert abs(astar - 1.0) < 1e-14
+    tau = np.linspace(0.0, 60.0, 601)
+    below = mod.amplitudes(tau, eps=0.05, a1_0=1e-6, beta1_0=0.0, a2_0=0.8, beta2_0=0.0, **vals)[0]
+    assert below.max() < 1e-5                             # a centre: bounded, no growth
+    d = mod.transverse_stability_2(1.3, eps=0.05, **vals)[1]
+    assert d < 0
+    rate = _growth(mod, 1.3, 0.0, vals, tau_end=30.0)
+    assert abs(rate - np.sqrt(-d)) < 1e-3, (rate, np.sqrt(-d))
+
+
+def test_appendix_step_and_blocks():
+    _p, res, mod = shipped()
+    steps = [s for s in res.log if "transverse" in s.title]
+    assert len(steps) == 1 and "singular" in steps[0].prose
+    assert {"transverse_matrix_2", "transverse_stability_2", "transverse_onset_2"} <= set(dir(mod))
+
+
+def test_one_to_three_transverse_linearisation_vanishes():
+    """x2 alone in 1:3 resonance: x1 enters its own equation at least quadratically, so the transverse
+    block is zero at first order; no stability is claimed (no evaluator), and the appendix says why."""
+    p = one_to_three()
+    res = p.run()
+    (tv,) = res.steady.transverse
+    assert tv.matrix.is_zero_matrix
+    ir = p.derive()
+    assert not any(b.name.startswith("transverse") for b in ir.blocks)
+    (step,) = [s for s in res.log if "transverse" in s.title]
+    assert "nonlinear terms" in step.prose
