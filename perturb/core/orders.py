@@ -6,7 +6,8 @@ The order equations (:mod:`perturb.continuum.timescales`) read ``r^2 (w_n,T0T0 -
     w_0 = A_k(tau) phi_k(xi) e^{i omega_k T0},
     w_1 = (A_k P_1(xi, tau) + B_k(tau) phi_k(xi)) e^{i omega_k T0},
 
-the loop :func:`modal_orders` runs ``n = 1 .. N`` (``N <= 2``):
+the loop :func:`modal_orders` runs ``n = 1 .. N`` (``N <= 2``) through the shared skeleton
+:func:`perturb.core.loop.order_loop` (its stages as :class:`~perturb.core.loop.Hooks`):
 
 1. forcing ``R_n / r^2`` with ``w_0 .. w_{n-1}`` substituted; its part at the fast harmonic
    ``e^{i omega_k T0}`` (found from ``basis.frequency``) is ``f_n(xi)``: ``w_n = W e^{i omega_k T0}``
@@ -37,8 +38,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..errors import UnsupportedError
+from .loop import Hooks, Secular, Unknown, order_loop
 from .particular import particular_solution
-from .solvability import linear_part
 
 __all__ = ["FreeWaveData", "ModalOrders", "free_wave_data", "modal_orders"]
 
@@ -88,11 +89,14 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
     E = sp.exp(sp.I * omega * T0)
     Dp = sp.Symbol("D")            # the unknown slow derivative of the order's solvability condition
     forcing, W1, g, c2, phase2 = [], sp.Integer(0), None, None, None
-    for n in range(1, N + 1):
+
+    def forcing_n(n: int, lower: tuple) -> sp.Expr:       # loop stage 1: R_n / r^2 from w_0 .. w_{n-1}
         known = {w[0]: Af * phi * E}
         if n >= 2:
             known[w[1]] = (Af * W1 + Bf * phi) * E
-        R = orders[n].subs(w[n], 0).subs(known).doit() / rate ** 2
+        return orders[n].subs(w[n], 0).subs(known).doit() / rate ** 2
+
+    def resonant(n: int, R: sp.Expr, mode: sp.Symbol) -> Secular:   # stage 2: e^{i omega_k T0} part on phi_k
         part = _harmonic_part(R, T0, E)
         unknown = Af if n == 1 else Bf
         if n >= 2:   # slow derivatives of A from order 1 (g may depend on tau)
@@ -100,9 +104,12 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
             part = part.subs(sp.Derivative(Af, tau), g * Af)
         part = sp.expand(part.subs(sp.Derivative(unknown, tau), Dp))
         S = sp.expand(basis.project(part, k))
-        a, rest = linear_part(S, Dp, what=f"the O(eps^{n}) solvability condition", label=f"d{unknown}/dtau",
-                              where="order loop")
-        D = sp.expand(-rest / a)
+        return Secular(S, Unknown(Dp, f"d{unknown}/dtau", f"the O(eps^{n}) solvability condition",
+                                  where="order loop"), part)
+
+    def particular(n: int, R: sp.Expr, secular: tuple, slow: tuple, last: bool) -> None:   # stage 4
+        nonlocal W1, g, c2, phase2
+        part, (D,) = secular[0].extra, slow     # stage 3 (the loop): D = -rest/a of S = a D + rest
         if n == 1:
             g = sp.cancel(D / Af)
             if g.has(Af):
@@ -121,6 +128,8 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
             f = sp.expand(part.subs(Dp, g * Bf + c2 * Af))
             phase2 = sp.integrate(sp.apart(sp.expand(c2), tau), (tau, 0, tau), conds="none")
         forcing.append(f)
+
+    order_loop(Hooks(forcing_n, lambda n: (k,), resonant, particular=particular), N)
     return ModalOrders(k, xi, tau, Af, Bf, tuple(forcing), g, sp.expand(W1), c2, phase2)
 
 
