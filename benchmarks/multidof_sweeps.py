@@ -1,0 +1,144 @@
+"""eps-sweeps of multi-dof steady states against the full ODE, beyond the fast cases of
+tests/test_oscillators_sweeps_multidof.py: more eps values, longer intervals t in [0, T/eps], other
+parameter points, and the 1:3 modes at second order.
+
+* order 1 (perturb/oscillators/locked.py): the first-order motion built from the steady-state outputs
+  alone (the 1:2 saturation branch; the 1:3 in-phase/anti-phase modes at the detuning on the mode,
+  with the mode frequency), against the full ODE from the prediction's x(0), x'(0);
+* order 2 (1:3 modes): the generated x(t) (x_0 + eps x_1, slow flow integrated) started on the mode at
+  the order-2 detuning sigma(a1, a2, eps) of mode_<tag>; the slow flow stays locked there (printed:
+  its amplitude drift and its phase rate against (omega - 1)/eps from mode_<tag>), and the error falls
+  like eps^2.
+
+Run:  python benchmarks/multidof_sweeps.py [--no-order2]      (order 2 derives in about 20 s)
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import sympy as sp
+
+from perturb.oscillators import Oscillators, locked
+from perturb.oscillators.reference import load
+from perturb.verify import run_sweep
+
+t, eps = sp.symbols("t epsilon", positive=True)
+x1, x2 = sp.Function("x1"), sp.Function("x2")
+alpha, c, sigma, mu1, mu2, al1, al2, F, sigma2 = sp.symbols(
+    "alpha c sigma mu1 mu2 alpha1 alpha2 F sigma2", real=True)
+w2, Om = sp.symbols("omega2 Omega", positive=True)
+EPS = (0.1, 0.05, 0.025, 0.0125, 0.00625)
+
+
+def forced():
+    return Oscillators(
+        equations=[x1(t).diff(t, 2) + x1(t) + eps * (2 * mu1 * x1(t).diff(t) + al1 * x1(t) * x2(t)),
+                   x2(t).diff(t, 2) + w2**2 * x2(t) + eps * (2 * mu2 * x2(t).diff(t) + al2 * x1(t) ** 2
+                                                            - F * sp.cos(Om * t))],
+        unknowns=[x1(t), x2(t)], time=t, eps=eps, name="forced_one_to_two",
+        parameters={mu1: ("damping 1", 0.1), mu2: ("damping 2", 0.1), al1: ("coupling 1", 1.0),
+                    al2: ("coupling 2", 1.0), F: ("forcing", 1.0), sigma: ("internal detuning", 0.0),
+                    sigma2: ("external detuning", 0.1)},
+        detuning={w2: 2 + eps * sigma, Om: 2 + eps * sigma2})
+
+
+def one_to_three():
+    return Oscillators(
+        equations=[x1(t).diff(t, 2) + x1(t) + eps * (alpha * x1(t) ** 3 + c * x1(t) ** 2 * x2(t)),
+                   x2(t).diff(t, 2) + w2**2 * x2(t) + eps * (alpha * x2(t) ** 3 + c * x1(t) ** 3 / 3)],
+        unknowns=[x1(t), x2(t)], time=t, eps=eps, name="one_to_three",
+        parameters={alpha: ("cubic stiffness", 1.0), c: ("coupling", 1.0), sigma: ("detuning", 0.0)},
+        detuning={w2: 3 + eps * sigma})
+
+
+def _row(label: str, sweep, seconds: float) -> None:
+    errs = " ".join(f"{s.error:.2e}" for s in sweep.samples)
+    conv = all(s.converged for s in sweep.samples)
+    print(f"{label:<52} slope {sweep.slope:6.3f}  converged {conv}  errors {errs}  ({seconds:.1f} s)")
+
+
+def saturation(tmax: float, vals: dict) -> None:
+    p = forced()
+    res = p.run()
+    mod = load(p, ir=p.derive())
+    m = res.modulation
+    a1, a2 = m.a
+    (cb,) = res.steady.coupled_branches
+    kw = {str(k): v for k, v in vals.items()}
+    with np.errstate(invalid="ignore"):
+        fixed, *sq = mod.coupled_branch(eps=0.05, **kw)
+    (g1, s1, c1), (g2, s2, c2) = cb.phase_sin_cos
+    for r in sorted((float(s) for s in sq if np.isfinite(s) and s > 0), reverse=True):
+        point = vals | {a1: np.sqrt(r), a2: float(fixed)}
+        gv1 = float(np.arctan2(float(s1.xreplace(point)), float(c1.xreplace(point))))
+        first = {sp.sin(g1): np.sin(gv1), sp.cos(g1): np.cos(gv1)}
+        gv2 = float(np.arctan2(float(s2.xreplace(point).xreplace(first)), float(c2.xreplace(point).xreplace(first))))
+        gam = {g1: gv1, g2: gv2}
+        J = np.asarray(mod.jacobian(np.sqrt(r), float(fixed), *[gam[g] for g in m.gammas], eps=0.05, **kw))
+        stable = max(np.linalg.eigvals(J).real) < 0
+        t0 = time.perf_counter()
+        amps = {a1: np.sqrt(r), a2: float(fixed)}
+        sw = run_sweep(lambda e, amps=amps, gam=gam: locked.sample(res, amps, gam, vals, e, tmax=tmax),
+                       EPS, expected=1.0)
+        _row(f"1:2 saturation a1={np.sqrt(r):.3f} a2={float(fixed):.3f} "
+             f"{'stable' if stable else 'unstable'} T={tmax:g}", sw, time.perf_counter() - t0)
+
+
+def modes_order1(tmax: float) -> None:
+    p = one_to_three()
+    res = p.run()
+    mod = load(p, ir=p.derive())
+    m = res.modulation
+    for cm in res.steady.coupled_modes:
+        tag = "in_phase" if cm.gamma0 == 0 else "anti_phase"
+
+        def one(e, tag=tag, cm=cm):
+            s_mode, omega = getattr(mod, f"mode_{tag}")(0.9, 0.4, eps=e, alpha=1.0, c=1.0)
+            return locked.sample(res, {m.a[0]: 0.9, m.a[1]: 0.4}, {m.gammas[0]: float(cm.gamma0)},
+                                 {alpha: 1.0, c: 1.0, sigma: float(s_mode)}, e,
+                                 rates={m.beta[0]: (float(omega) - 1.0) / e}, tmax=tmax)
+        t0 = time.perf_counter()
+        sw = run_sweep(one, EPS, expected=1.0)
+        _row(f"1:3 {tag} a1=0.9 a2=0.4 order 1 T={tmax:g}", sw, time.perf_counter() - t0)
+
+
+def modes_order2() -> None:
+    t0 = time.perf_counter()
+    p = one_to_three()
+    res = p.run(2)
+    mod = load(p, 2, ir=p.derive(2))
+    print(f"1:3 at order 2 derived and loaded in {time.perf_counter() - t0:.1f} s")
+    A1, A2 = 0.9, 0.4
+    for cm in res.steady.coupled_modes:
+        tag = "in_phase" if cm.gamma0 == 0 else "anti_phase"
+        drift = []
+
+        def one(e, tag=tag, cm=cm, drift=drift):
+            s_mode, omega = getattr(mod, f"mode_{tag}")(A1, A2, eps=e, alpha=1.0, c=1.0)
+            kw = {"alpha": 1.0, "c": 1.0, "sigma": float(s_mode), "a1_0": A1, "a2_0": A2, "beta1_0": 0.0,
+                  "beta2_0": float(cm.gamma0)}
+            a1, a2, b1, _b2 = mod.amplitudes([0.0, 1.0], eps=e, **kw)
+            drift.append((max(abs(a1[1] - A1), abs(a2[1] - A2)), abs(b1[1] - (float(omega) - 1.0) / e)))
+            return p.sample(mod, e, order=2, **kw)
+        t1 = time.perf_counter()
+        sw = run_sweep(one, EPS, expected=2.0)
+        _row(f"1:3 {tag} a1=0.9 a2=0.4 order 2 T=1", sw, time.perf_counter() - t1)
+        print(f"    slow flow on the mode over tau in [0, 1]: max amplitude drift {max(d[0] for d in drift):.1e}, "
+              f"max |beta1(1) - (omega - 1)/eps| {max(d[1] for d in drift):.1e}")
+
+
+def main(argv: list[str]) -> None:
+    for tmax in (1.0, 3.0):
+        saturation(tmax, {mu1: 0.1, mu2: 0.1, al1: 1.0, al2: 1.0, F: 1.0, sigma: 0.0, sigma2: 0.1})
+    saturation(1.0, {mu1: 0.05, mu2: 0.2, al1: 1.0, al2: 0.5, F: 2.0, sigma: 0.3, sigma2: -0.2})
+    for tmax in (1.0, 3.0):
+        modes_order1(tmax)
+    if "--no-order2" not in argv:
+        modes_order2()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
