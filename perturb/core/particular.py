@@ -82,7 +82,7 @@ def particular_solution(f: sp.Expr, xi: sp.Symbol, omega: sp.Expr) -> tuple[sp.E
         top = J + 1 if resonant else J
         p = sp.symbols(f"p0:{top + 1}")
         q = sp.symbols(f"q0:{top + 1}")
-        c, s = sp.cos(M * xi), sp.sin(M * xi)
+        c, s = sp.cos(sp.expand(M * xi)), sp.sin(sp.expand(M * xi))   # the form expand() keeps
         ansatz = sum((p[m] * c + q[m] * s) * xi ** m for m in range(top + 1))
         unknowns = list(p) + list(q)
         if resonant:
