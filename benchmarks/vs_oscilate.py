@@ -18,10 +18,14 @@ Problems (w0 the natural frequency, eps the small parameter; every parameter O(1
 * ``ir11``, ``ir12``, ``ir13``: two oscillators in 1:1 (cubic coupling), 1:2 (quadratic coupling) and 1:3
   (cubic coupling) internal resonance (agreement: max over the phase of |a_j'| at given amplitudes).
 
-Each worker process imports its package, then times the derivation alone (perf_counter: "in-process");
-the parent also times the whole worker process (interpreter start, imports and derivation: "process").
-Each is measured as wall time and as CPU time (``cpu`` rows: process_time in the worker, getrusage of the
-child in the parent; less sensitive to a loaded machine).  "stages" is perturb without the derivation
+Each worker process imports its package (for perturb: the modules a derivation loads, and the SymPy
+module that SymPy itself loads at its first sum, which OSCILATE's import has loaded), then times the
+derivation alone (perf_counter: "in-process").  "process" is the whole worker up to the end of the
+derivation: interpreter start, imports and derivation (wall time from the parent's spawn; CPU time
+``process_time`` of the worker, which counts from its start); the agreement checks that follow (value
+extraction, lambdify) are the benchmark's, not the tools', and are excluded for both alike ("worker":
+the whole worker process including them, kept in the JSON).  Each is measured as wall time and as CPU
+time (``cpu`` rows; less sensitive to a loaded machine).  "stages" is perturb without the derivation
 log and the evaluators' IR (the scope of OSCILATE's MMS + Steady_state).  The parent takes the best of
 ``--repeat`` runs of each and prints the ratios OSCILATE/perturb (speed-ups) and whether the results
 agree at a test point (rtol 1e-10).
@@ -40,13 +44,17 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-
 PROBLEMS = ("duffing1", "duffing2", "forced", "forced3", "odd3", "vdp_param", "rayleigh_param", "sub", "super",
             "ir11", "ir12", "ir13")
 POINT = {"w0": 1.3, "g": 0.7, "g5": 0.3, "g7": 0.2, "c": 0.2, "F": 0.5, "a": 0.8, "eps": 0.1, "al0": 0.9,
          "al1": 1.1, "a1": 0.6, "m": 0.3}
-GRID = np.linspace(0, 2 * np.pi, 721)
+PRELOAD = ("sympy.tensor.tensor", "sympy.assumptions.wrapper", "sympy.sets.setexpr", "perturb.compiler",
+           "perturb.methods.multiple_scales", "perturb.oscillators.ir", "perturb.oscillators.logsteps",
+           "perturb.oscillators.transverse")
+"""Imported by the perturb worker before its timer starts: the modules a derivation loads, and those SymPy
+loads at its first use (OSCILATE's import has loaded them), so that neither in-process time counts a
+module import.  (The process time counts everything.)"""
+GRID_POINTS = 721          # the phase grid of _max_over_phase, [0, 2 pi]
 
 
 def _branch_values(branches, sub) -> list:
@@ -57,10 +65,12 @@ def _branch_values(branches, sub) -> list:
 
 
 def _max_over_phase(expr, phase, sub) -> float:
+    import numpy as np
     import sympy as sp
 
-    f = sp.lambdify(phase, expr.subs(sub))
-    return float(np.max(np.abs(np.broadcast_to(f(GRID), GRID.shape))))
+    grid = np.linspace(0, 2 * np.pi, GRID_POINTS)
+    f = sp.lambdify(phase, expr.subs(sub), modules="numpy")
+    return float(np.max(np.abs(np.broadcast_to(f(grid), grid.shape))))
 
 
 # -- perturb ---------------------------------------------------------------------------------------
@@ -86,10 +96,22 @@ def _derive(spec, stages: bool):
     return SimpleNamespace(modulation=mod, steady=analyse(nm, mod))
 
 
+def _process_times() -> tuple[float, float]:
+    """(wall seconds since the parent spawned this worker, CPU seconds of this process so far)."""
+    return time.time() - float(os.environ.get("VS_OSCILATE_SPAWN", time.time())), time.process_time()
+
+
 def perturb_worker(problem: str, stages: bool = False) -> dict:
+    import importlib
+    import importlib.util
+
     import sympy as sp
 
     from perturb.oscillators import Oscillators
+
+    for module in PRELOAD:      # the package imported as OSCILATE's is (PRELOAD)
+        if importlib.util.find_spec(module) is not None:
+            importlib.import_module(module)
 
     t, eps = sp.symbols("t epsilon", positive=True)
     w0, w1, w2 = sp.symbols("omega_0 omega_1 omega_2", positive=True)
@@ -117,7 +139,7 @@ def perturb_worker(problem: str, stages: bool = False) -> dict:
     num = {w0: P["w0"], g: P["g"], g5: P["g5"], g7: P["g7"], c: P["c"], F: P["F"], m_: P["m"], eps: P["eps"]}
     if problem in ("duffing1", "duffing2"):
         res = one(X.diff(t, 2) + w0**2 * X + eps * g * X**3, order=int(problem[-1]))
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+        seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
         values = [float(res.steady.backbone[0].subs({**num, res.modulation.a[0]: P["a"]}))]
     elif problem in ("forced", "forced3", "odd3"):
         eq = X.diff(t, 2) + w0**2 * X + eps * (c * V + g * X**3) - eps * F * sp.cos(Om * t)
@@ -126,7 +148,7 @@ def perturb_worker(problem: str, stages: bool = False) -> dict:
         if problem == "odd3":
             eq += eps**2 * g5 * X**5 + eps**3 * g7 * X**7
         res = one(eq, order=1 if problem == "forced" else 3, detuning={Om: w0 + eps * sigma})
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+        seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
         a = res.modulation.a[0]
         if problem == "forced":
             values = _branch_values(res.steady.branches, {**num, a: P["a"]})
@@ -137,14 +159,14 @@ def perturb_worker(problem: str, stages: bool = False) -> dict:
         damp = -m_ * (1 - X**2) * V if problem == "vdp_param" else -m_ * (V - V**3)
         eq = X.diff(t, 2) + w0**2 * X + eps * damp + eps * F * X * sp.cos(Om * t)
         res = one(eq, detuning={Om: 2 * w0 + eps * sigma})
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+        seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
         a = res.modulation.a[0]
         values = _branch_values(res.steady.branches, {**num, a: P["a"]})
     elif problem in ("sub", "super"):
         ratio = 3 if problem == "sub" else sp.Rational(1, 3)
         eq = X.diff(t, 2) + w0**2 * X + eps * (c * V + g * X**3) - F * sp.cos(Om * t)
         res = one(eq, detuning={Om: ratio * w0 + eps * sigma})
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+        seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
         a = res.modulation.a[0]
         values = _branch_values(res.steady.branches, {**num, a: P["a"]})
     else:
@@ -161,14 +183,14 @@ def perturb_worker(problem: str, stages: bool = False) -> dict:
                    y1.diff(t, 2) + w2**2 * y1 + eps * (g * y1**3 + al1 * y0**3)]
             ratio = 3
         res = two(eqs, {w2: ratio * w1 + eps * sigma})
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+        seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
         mo = res.modulation
         sub = {w1: P["w0"], w2: ratio * P["w0"], al0: P["al0"], al1: P["al1"], mo.a[0]: P["a"],
                mo.a[1]: P["a1"], sigma: 0}
         if problem != "ir12":          # (in ir12 the engine's own phase is called gamma)
             sub[g] = P["g"]
         values = [_max_over_phase(rhs, mo.gammas[0], sub) for rhs in mo.auto_rhs[:2]]
-    return {"seconds": seconds, "cpu": cpu, "values": values}
+    return {"seconds": seconds, "cpu": cpu, "values": values, "proc": proc}
 
 
 # -- OSCILATE --------------------------------------------------------------------------------------
@@ -193,7 +215,7 @@ def oscilate_worker(problem: str) -> dict:
             mms.apply_MMS()
             ss = MMS.Steady_state(mms)
             ss.solve_bbc(solve_dof=0)
-            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+            seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
             values = [float(ss.sol_bbc.omega.subs({w0: P["w0"], ps[0]: P["g"], ss.coord.a[0]: P["a"], eps: P["eps"]}))]
         elif problem in ("forced", "forced3", "odd3"):
             x = sp.Function("x", real=True)(t)
@@ -215,7 +237,7 @@ def oscilate_worker(problem: str) -> dict:
                 ss.stability_analysis_forced(coord="polar")
             if problem != "forced":
                 ss.solve_bbc(c=[ps[2]], solve_dof=0)
-            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+            seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
             s = {w0: P["w0"], ps[0]: P["g"], ps[1]: P["F"], ps[2]: P["c"], ss.coord.a[0]: P["a"], eps: P["eps"]}
             if problem == "odd3":
                 s.update({ps[3]: P["g5"], ps[4]: P["g7"]})
@@ -232,7 +254,7 @@ def oscilate_worker(problem: str) -> dict:
             mms.apply_MMS()
             ss = MMS.Steady_state(mms)
             ss.solve_forced(solve_dof=0)
-            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+            seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
             s = {w0: P["w0"], ps[0]: P["m"], ps[1]: P["F"], ss.coord.a[0]: P["a"]}
             values = _branch_values(ss.sol_forced.sigma or [], s)
         elif problem in ("sub", "super"):
@@ -244,7 +266,7 @@ def oscilate_worker(problem: str) -> dict:
             mms.apply_MMS()
             ss = MMS.Steady_state(mms)
             ss.solve_forced(solve_dof=0)
-            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+            seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
             s = {w0: P["w0"], ps[0]: P["g"], ps[1]: P["F"], ps[2]: P["c"], ss.coord.a[0]: P["a"]}
             values = _branch_values(ss.sol_forced.sigma or [], s)
         else:
@@ -269,13 +291,13 @@ def oscilate_worker(problem: str) -> dict:
                                                  ratio_omega_osc=[1, ratio], detunings=[0, s1])
             mms.apply_MMS()
             ss = MMS.Steady_state(mms)
-            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
+            seconds, cpu, proc = time.perf_counter() - start, time.process_time() - cpu0, _process_times()
             a, beta = ss.coord.a, ss.coord.beta
             vals = {w0: P["w0"], ps[1]: P["al0"], ps[2]: P["al1"], a[0]: P["a"], a[1]: P["a1"], beta[1]: 0}
             if len(ps) > 3:
                 vals[ps[3]] = P["g"]
             values = [_max_over_phase(fa.subs(vals) / eps, beta[0], {}) for fa in ss.sol.fa]
-    return {"seconds": seconds, "cpu": cpu, "values": values}
+    return {"seconds": seconds, "cpu": cpu, "values": values, "proc": proc}
 
 
 def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
@@ -286,24 +308,29 @@ def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
+    env["VS_OSCILATE_SPAWN"] = repr(time.time())
     try:
         out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", tool, problem], env=env,
                              capture_output=True, text=True, timeout=timeout, check=False)
     except subprocess.TimeoutExpired:     # a lower bound: the time it was given
         return {"seconds": timeout, "cpu": timeout, "values": [], "process": timeout, "process_cpu": timeout,
+                "worker": timeout, "worker_cpu": timeout,
                 "error": [f"timed out after {timeout:g} s (times are lower bounds)"]}
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if out.returncode != 0:
         return {"seconds": float("nan"), "values": [], "process": wall, "process_cpu": cpu, "cpu": float("nan"),
-                "error": out.stderr.strip().splitlines()[-1:]}
+                "worker": wall, "worker_cpu": cpu, "error": out.stderr.strip().splitlines()[-1:]}
     res = json.loads(out.stdout.strip().splitlines()[-1])
-    res["process"], res["process_cpu"] = wall, cpu
+    res["process"], res["process_cpu"] = res.pop("proc")
+    res["worker"], res["worker_cpu"] = wall, cpu
     return res
 
 
 def main(argv=None) -> int:
+    import numpy as np
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=PROBLEMS)
@@ -317,8 +344,8 @@ def main(argv=None) -> int:
                perturb_worker(problem, stages=tool == "perturb-stages"))
         print(json.dumps(res))
         return 0
-    print("in-process: derivation alone; process: the whole worker (interpreter, imports, derivation); "
-          "stages: perturb without the log and the evaluators' IR")
+    print("in-process: derivation alone; process: the worker up to the end of the derivation (interpreter, "
+          "imports, derivation); stages: perturb without the log and the evaluators' IR")
     print(f"{'problem':15s} {'perturb':>8s} {'stages':>7s} {'oscilate':>8s} {'speed-up':>8s} {'(stages)':>8s} "
           f"{'proc p':>7s} {'proc o':>7s} {'speed-up':>8s}  agree")
     ok, rows = True, []
@@ -342,6 +369,8 @@ def main(argv=None) -> int:
         rows.append({"problem": problem, "perturb": tp, "perturb_stages": ts, "oscilate": to, "perturb_process": pp,
                      "oscilate_process": po, "perturb_cpu": cp, "perturb_stages_cpu": cs, "oscilate_cpu": co,
                      "perturb_process_cpu": qp, "oscilate_process_cpu": qo, "agree": agree,
+                     "perturb_worker_cpu": min(r["worker_cpu"] for r in runs["perturb"]),
+                     "oscilate_worker_cpu": min(r["worker_cpu"] for r in runs["oscilate"]),
                      "perturb_values": vp, "oscilate_values": vo})
     if args.json:
         with open(args.json, "w") as fh:

@@ -52,11 +52,11 @@ and the assembled :class:`~perturb.log.Derivation`.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-import numpy as np
 import sympy as sp
 
 from .core.frozen import FrozenDict
@@ -166,7 +166,8 @@ def _freeze_view(value: Any, depth: int = 0) -> Any:
     """
     if isinstance(value, sp.MatrixBase) and not isinstance(value, sp.Basic):
         return (type(value), sp.ImmutableMatrix(value))      # a mutable Matrix: copied, not by reference
-    if isinstance(value, np.ndarray):
+    np = sys.modules.get("numpy")         # no array can exist before numpy is imported (kept lazy)
+    if np is not None and isinstance(value, np.ndarray):
         return (np.ndarray, value.dtype.str, value.shape, value.tobytes())
     if depth > 60 or isinstance(value, (sp.Basic, str, int, float, complex, bool, type(None))):
         return value

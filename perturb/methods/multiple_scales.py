@@ -12,10 +12,33 @@ stages (Lindstedt--Poincaré: the ``expansion`` and ``secular`` passes) is
 
 from __future__ import annotations
 
-from ..continuum import pipeline as field
-from ..continuum.second_order import second_order_pass
 from ..oscillators import pipeline as osc
 from .base import Method, Pass
+
+
+class _LazyPasses:
+    """The passes of a module imported at their first call, so that an oscillator derivation never loads
+    the field stages (``field.scale_pass`` is a function that imports :mod:`perturb.continuum.pipeline`
+    and calls its ``scale_pass``)."""
+
+    def __init__(self, module: str) -> None:
+        self._module = module
+
+    def __getattr__(self, name: str):
+        module = self._module
+
+        def run(records):
+            import importlib
+
+            return getattr(importlib.import_module(module), name)(records)
+
+        run.__name__ = run.__qualname__ = name
+        run.__doc__ = f"{module}.{name} (imported at the first call)"
+        return run
+
+
+field = _LazyPasses("perturb.continuum.pipeline")
+second_order_pass = _LazyPasses("perturb.continuum.second_order").second_order_pass
 
 __all__ = ["FIELD_PASSES", "MULTIPLE_SCALES", "OSCILLATOR_PASSES"]
 

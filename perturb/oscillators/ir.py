@@ -20,8 +20,10 @@ from typing import Any
 
 import sympy as sp
 
+from ..core.linear import constant_matrix
 from ..ir import Block, CompositeBlock, Condition, ExprBlock, ModuleIR, OdeBlock, Param
 from . import laurent as L
+from .polar import cartesian_power, monomials
 from .solve import closed_form
 
 
@@ -121,30 +123,41 @@ def _closed_form_blocks(c: _Ctx, cf: dict, xs: list) -> list:
     return xr
 
 
-def _constant_linear(rhs: tuple, states: list, tau: sp.Symbol) -> sp.Matrix | None:
-    """``M`` when ``rhs = M states`` with ``M`` free of the states and of ``tau`` and two states (the 2x2
-    exponential is then elementary, :func:`_slow_flow_blocks`); otherwise ``None``."""
-    if len(states) != 2:
-        return None
-    y = sp.Matrix(states)
-    M = sp.Matrix(rhs).jacobian(y).applyfunc(sp.expand)
-    if M.free_symbols & (set(states) | {tau}):
-        return None
-    if any(sp.expand(r - (M.row(i) * y)[0]) != 0 for i, r in enumerate(rhs)):
-        return None
-    assert sp.expand((M - M.trace() / 2 * sp.eye(2)) ** 2
-                     - (M.trace() ** 2 / 4 - M.det()) * sp.eye(2)) == sp.zeros(2, 2)   # Cayley-Hamilton
-    return M
+def _linear_terms(rhs: tuple, states: list, tau: sp.Symbol) -> bool:
+    """Whether every term of the (expanded) right-hand sides is free of ``tau`` and of degree 1 in the
+    states: a cheap necessary condition for ``constant_matrix`` (a term free of the states, one of higher
+    degree or one holding tau makes it return ``None``)."""
+    st = set(states)
+    for r in rhs:
+        for term in sp.Add.make_args(r):
+            if term.has(tau):
+                return False
+            deg = 0
+            for fac in sp.Mul.make_args(term):
+                base, expo = fac.as_base_exp()
+                if base in st and expo.is_Integer:
+                    deg += int(expo)
+                elif fac.has(*st):
+                    return True          # not a plain monomial: leave the decision to constant_matrix
+            if deg != 1:
+                return False
+    return True
 
 
-def _rotating_frame(mod, rhs: tuple, tau: sp.Symbol) -> tuple[tuple, tuple] | None:
+def _rotating_frame(mod, fix: Callable[[sp.Expr], sp.Expr], tau: sp.Symbol) -> tuple[tuple, tuple] | None:
     """``(omegas, frame_rhs)``: rotation rates ``omega_j`` of the amplitudes, ``A_j = B_j e^{i omega_j tau}``,
     chosen so that every autonomous phase ``gamma = c.beta + s tau`` of the modulation equations has
     ``c.omega + s = 0``, and the Cartesian right-hand side of ``B_j = (P_j + i Q_j)/2`` in the same state
     symbols, which is then free of ``tau``; ``None`` when the flow is autonomous already or no such frame
     makes it so.  (In that frame a damped forced flow settles to a fixed point, so its integration
-    takes intervals growing with tau.)"""
-    if not mod.gamma_defs or not any(tau in e.free_symbols for e in rhs):
+    takes intervals growing with tau.)
+
+    The rotation is done in complex form: with ``A_j = (P_j + i Q_j) e^{i omega_j tau}/2`` in the complex
+    modulation equations ``A_j' = F_j`` (a Laurent polynomial in the slow exponentials),
+    ``P_j' + i Q_j' = 2 e^{-i omega_j tau} F_j - i omega_j (P_j + i Q_j)``; the exponents of each term add
+    up (no trigonometric rewriting, no cancellation), and the real and imaginary parts are read off
+    term by term (:func:`.laurent.real_imag_terms`)."""
+    if not mod.gamma_defs or not any(tau in e.free_symbols for e in mod.dp + mod.dq):
         return None
     n = len(mod.A)
     w = sp.symbols(f"_w0:{n}")
@@ -154,21 +167,20 @@ def _rotating_frame(mod, rhs: tuple, tau: sp.Symbol) -> tuple[tuple, tuple] | No
         return None
     omegas = tuple(sp.sympify(o).xreplace({x: sp.Integer(0) for x in w}) for o in sols[0])
     p, q = list(mod.p), list(mod.q)
-    cos = [sp.cos(o * tau) for o in omegas]
-    sin = [sp.sin(o * tau) for o in omegas]
-    sub = {}
+    dp, dq = [], []
+    cache: dict = {}
     for j in range(n):
-        sub[p[j]] = p[j] * cos[j] - q[j] * sin[j]
-        sub[q[j]] = p[j] * sin[j] + q[j] * cos[j]
-    dp = [r.xreplace(sub) for r in rhs[:n]]
-    dq = [r.xreplace(sub) for r in rhs[n:]]
-    new = [cos[j] * dp[j] + sin[j] * dq[j] + omegas[j] * q[j] for j in range(n)]
-    new += [-sin[j] * dp[j] + cos[j] * dq[j] - omegas[j] * p[j] for j in range(n)]
+        terms = []
+        for cf, e, f, theta in monomials(mod.F[j], mod.A, mod.Ab):
+            phase = sp.expand(theta + tau * (sum(((e[k] - f[k]) * omegas[k] for k in range(n)), sp.Integer(0))
+                                             - omegas[j]))
+            terms += [(2 * cf * m, phase) for m in cartesian_power(e, f, mod.p, mod.q, cache)]
+        re, im = L.real_imag_terms(terms)
+        dp.append(fix(re + omegas[j] * q[j]))
+        dq.append(fix(im - omegas[j] * p[j]))
     out = []
-    for e in new:
-        e = sp.expand(e.rewrite(sp.exp))
-        if tau in e.free_symbols:
-            e = sp.expand(sp.cancel(sp.together(e)))
+    for e in dp + dq:
+        e = sp.expand(e)
         if tau in e.free_symbols or e.has(sp.I):
             return None
         out.append(e)
@@ -188,8 +200,9 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
     rates = mod.dp + mod.dq
     init = tuple(c.a0[j] * sp.cos(c.b0[j]) for j in range(n)) + tuple(c.a0[j] * sp.sin(c.b0[j]) for j in range(n))
     rhs = tuple(fix(e) for e in rates)
-    matrix = _constant_linear(rhs, states, tau)
-    frame = _rotating_frame(mod, rhs, tau) if matrix is None else None
+    matrix = (constant_matrix(rhs, states, tau) if len(states) == 2 and _linear_terms(rhs, states, tau)
+              else None)      # core/linear.py: exp(tau M)
+    frame = _rotating_frame(mod, fix, tau) if matrix is None else None
     if matrix is None:
         c.add("ode", "slow_flow", "The modulation equations in Cartesian form, A_j = (p_j + i q_j)/2, integrated "
               "numerically (no closed form found).", states=states, rhs=rhs, tau=tau, initial=init,
@@ -251,7 +264,7 @@ def _modulation_blocks(c: _Ctx) -> None:
     c.add("expr", "modulation_autonomous", "Autonomous polar modulation equations "
           + ", ".join(f"{g} = {d}" for g, d in zip(mod.gammas, mod.gamma_defs)) + ".", args=sargs,
           outputs=tuple(fix(e) for e in mod.auto_rhs), output_names=tuple(f"d{s}/dtau" for s in mod.auto_states))
-    J = sp.Matrix(mod.auto_rhs).jacobian(sp.Matrix(mod.auto_states)).applyfunc(lambda e: fix(sp.expand(e)))
+    J = L.jacobian(mod.auto_rhs, mod.auto_states).applyfunc(fix)
     c.add("expr", "jacobian", "Jacobian d(rhs)/d(states) of the autonomous modulation equations, states ("
           + ", ".join(map(str, mod.auto_states)) + "); at a steady state its eigenvalues decide stability.",
           args=sargs, outputs=(J,), output_names=("J",))

@@ -50,7 +50,8 @@ def distribute(left: sp.Expr, right: sp.Expr) -> sp.Expr:
 
 def diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
     """d expr / d sym of a sum of monomials, term by term: a power sym^k gives k sym^(k-1), an exponential
-    exp(g) gives g' exp(g); any other factor holding ``sym`` falls back to ``sp.diff`` of that term."""
+    exp(g) gives g' exp(g), sin(g) and cos(g) give g' cos(g) and -g' sin(g); any other factor holding
+    ``sym`` falls back to ``sp.diff`` of that term."""
     out = []
     for term in sp.Add.make_args(expr):
         if not term.has(sym):
@@ -69,9 +70,17 @@ def diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
             out.append(sp.Mul(f.exp, sym ** (f.exp - 1), *rest))
         elif isinstance(f, sp.exp):
             out.append(distribute(expanded(sp.diff(f.args[0], sym)), term))
+        elif isinstance(f, (sp.sin, sp.cos)):
+            d = sp.cos(f.args[0]) if isinstance(f, sp.sin) else -sp.sin(f.args[0])
+            out.append(distribute(expanded(sp.diff(f.args[0], sym)), sp.Mul(d, *rest)))
         else:
             out.append(sp.diff(term, sym))
     return sp.Add(*out)
+
+
+def jacobian(rows, cols) -> sp.Matrix:
+    """d rows_i / d cols_j of sums of monomials, term by term (:func:`diff`)."""
+    return sp.Matrix([[diff(expanded(r), c) for c in cols] for r in rows])
 
 
 def add_into(target: Laurent, key: sp.Expr, coeff: sp.Expr) -> None:
@@ -153,13 +162,14 @@ def _phase_split(term: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
 
 
 def _re_im_monomial(c: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
-    """(Re c, Im c) of a coefficient whose symbols are real: a monomial with a rational or imaginary
-    rational factor directly, anything else by conjugation (I -> -I) and expansion."""
+    """(Re c, Im c) of a coefficient whose symbols are real: a product of factors free of i and at most
+    one factor i directly (a factor free of i is real: the same rule as conjugation I -> -I), anything
+    else by conjugation and expansion."""
     if c.is_Mul or c.is_Atom or c.is_Pow:
         facs = sp.Mul.make_args(c)
         n_i = sum(1 for f in facs if f is sp.I)
-        if all(f is sp.I or f.is_Rational or (f.is_Symbol or f.is_Pow and f.base.is_Symbol) for f in facs) \
-                and n_i <= 1:
+        if all(f is sp.I or f.is_Rational or (f.is_Symbol or f.is_Pow and f.base.is_Symbol)
+               or not f.has(sp.I) for f in facs) and n_i <= 1:      # a factor free of i is real
             if n_i == 0:
                 return c, sp.Integer(0)
             return sp.Integer(0), sp.Mul(*[f for f in facs if f is not sp.I])
@@ -204,6 +214,46 @@ def real_imag(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
             re_part += g[0] * sp.cos(theta) + g[1] * sp.sin(theta)
             im_part += g[2] * sp.cos(theta) + g[3] * sp.sin(theta)
     return re_part, im_part
+
+
+def _times(x: sp.Expr, y: sp.Expr) -> list[sp.Expr]:
+    """The terms of x*y, x a sum of monomials and y one factor."""
+    return [t * y for t in sp.Add.make_args(x)] if x != 0 else []
+
+
+def real_imag_terms(terms: Iterable[tuple[sp.Expr, sp.Expr]], real: bool = True,
+                    imag: bool = True) -> tuple[sp.Expr, sp.Expr]:
+    """Real and imaginary parts of sum_m c_m exp(i theta_m), given as the pairs ``(c_m, theta_m)`` (c_m a
+    monomial whose symbols are real, possibly with a factor i; theta_m real and expanded), as expanded
+    sums of monomials times cos/sin of the sign-normalised phase: with theta = s theta', c = r + i u,
+    Re = r cos theta' - s u sin theta', Im = u cos theta' + s r sin theta'.  The same expressions as
+    ``expand`` of :func:`real_imag` of the sum, built term by term (no expansion of products).
+    ``real``/``imag`` = False skips that part (returned as 0)."""
+    phases: dict = {}
+    trig: dict = {}
+    re_out: list = []
+    im_out: list = []
+    for c, theta in terms:
+        if c == 0:
+            continue
+        if theta not in phases:
+            phases[theta] = _sign_normal(theta)
+        th, s = phases[theta]
+        r, u = _re_im_monomial(c)
+        if th == 0:
+            if real:
+                re_out += _times(r, sp.Integer(1))
+            if imag:
+                im_out += _times(u, sp.Integer(1))
+            continue
+        if th not in trig:
+            trig[th] = (sp.cos(th), sp.sin(th))
+        cs, sn = trig[th]
+        if real:
+            re_out += _times(r, cs) + _times(-s * u, sn)
+        if imag:
+            im_out += _times(u, cs) + _times(s * r, sn)
+    return sp.Add(*re_out), sp.Add(*im_out)
 
 
 def trig_phases(expr: sp.Expr, variables: Iterable[sp.Symbol]) -> list[sp.Expr]:

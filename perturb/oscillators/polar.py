@@ -62,38 +62,74 @@ class Modulation:
         return True
 
 
+def monomials(F: sp.Expr, A: tuple, Ab: tuple) -> list[tuple[sp.Expr, tuple, tuple, sp.Expr]]:
+    """The terms of ``F`` (a sum of monomials) as ``(c, e, f, theta)``: ``c prod_k A_k^e_k conj(A_k)^f_k
+    e^{i theta}`` with ``c`` free of the amplitudes and of exponentials (one pass over the factors)."""
+    where = {s: (0, k) for k, s in enumerate(A)} | {s: (1, k) for k, s in enumerate(Ab)}
+    n = len(A)
+    out = []
+    for term in sp.Add.make_args(F):
+        e, f, coeff, theta = [0] * n, [0] * n, [], []
+        for fac in sp.Mul.make_args(term):
+            base, expo = (fac.base, fac.exp) if fac.is_Pow else (fac, sp.Integer(1))
+            hit = where.get(base)
+            if hit is not None and expo.is_Integer and expo > 0:
+                (e if hit[0] == 0 else f)[hit[1]] += int(expo)
+            elif isinstance(fac, sp.exp):
+                theta.append(fac.args[0] / sp.I)
+            elif fac.has(*A, *Ab) or fac.is_Pow and isinstance(base, sp.exp):
+                raise AssertionError(f"modulation term {term} is not a monomial in the amplitudes")
+            else:
+                coeff.append(fac)
+        out.append((sp.Mul(*coeff), tuple(e), tuple(f), sp.expand(sp.Add(*theta))))
+    return out
+
+
+def cartesian_power(e: tuple, f: tuple, p: tuple, q: tuple, cache: dict) -> list[sp.Expr]:
+    """The monomials of prod_k ((p_k + i q_k)/2)^e_k ((p_k - i q_k)/2)^f_k (expanded once per exponents)."""
+    key = (e, f)
+    if key not in cache:
+        prod = sp.Mul(*[((p[k] + sp.I * q[k]) / 2) ** e[k] * ((p[k] - sp.I * q[k]) / 2) ** f[k]
+                        for k in range(len(p))])
+        cache[key] = list(sp.Add.make_args(sp.expand(prod)))
+    return cache[key]
+
+
 def modulation(ex: Expansion) -> Modulation:
-    """Build every form of the modulation equations from the solvability conditions."""
+    """Build every form of the modulation equations from the solvability conditions.
+
+    Every form is computed term by term from the complex form F_j = sum c A^e conj(A)^f e^{i theta}
+    (kept with the denominators of :meth:`.expand.Expansion.inverse` as symbols, so that each ``c`` is a
+    monomial): in polar form a term gives 2 c (a/2)^{|e|+|f|} e^{i((e - f).beta - beta_j + theta)}, whose
+    real and imaginary parts are read off directly (:func:`.laurent.real_imag_terms`); in Cartesian form
+    c times the expanded product of ((p_k +- i q_k)/2) powers.  The denominators are restored last."""
     nm = ex.nm
     eps, n, N = nm.spec.eps, nm.n, nm.order
     single = n == 1
     tau = nm.fresh("tau", real=True)
     slow = {nm.T[m]: eps ** (m - 1) * tau for m in range(1, N + 1)}
-    F = tuple(sp.expand(sum((eps ** (m - 1) * ex.DA[m][j] for m in range(1, N + 1)), sp.Integer(0)).xreplace(slow))
+    F = tuple(sp.expand(sp.expand(sum((eps ** (m - 1) * ex.DA[m][j] for m in range(1, N + 1)),
+                                      sp.Integer(0))).xreplace(slow))
               for j in range(n))
     a = tuple(nm.fresh("a" if single else f"a_{j + 1}", nonnegative=True) for j in range(n))
     beta = tuple(nm.fresh("beta" if single else f"beta_{j + 1}", real=True) for j in range(n))
     p = tuple(nm.fresh("p" if single else f"p_{j + 1}", real=True) for j in range(n))
     q = tuple(nm.fresh("q" if single else f"q_{j + 1}", real=True) for j in range(n))
-    polar = {}
+    da, dbeta, dp, dq = [], [], [], []
+    cache: dict = {}
     for j in range(n):
-        polar[ex.A[j]] = a[j] / 2 * sp.exp(sp.I * beta[j])
-        polar[ex.Ab[j]] = a[j] / 2 * sp.exp(-sp.I * beta[j])
-    da, dbeta = [], []
-    for j in range(n):
-        G = sp.expand(2 * sp.exp(-sp.I * beta[j]) * F[j].xreplace(polar))
-        re, im = L.real_imag(G)
-        da.append(sp.expand(re))
-        dbeta.append(sp.expand(im / a[j]))
-    cart = {}
-    for j in range(n):
-        cart[ex.A[j]] = (p[j] + sp.I * q[j]) / 2
-        cart[ex.Ab[j]] = (p[j] - sp.I * q[j]) / 2
-    dp, dq = [], []
-    for j in range(n):
-        re, im = L.real_imag(sp.expand(F[j].xreplace(cart)))
-        dp.append(sp.expand(2 * re))
-        dq.append(sp.expand(2 * im))
+        polar, cart = [], []
+        for c, e, f, theta in monomials(F[j], ex.A, ex.Ab):
+            deg = sum(e) + sum(f)
+            phase = sp.expand(theta + sum(((e[k] - f[k]) * beta[k] for k in range(n)), sp.Integer(0)) - beta[j])
+            amp = sp.Mul(*[(a[k] / 2) ** (e[k] + f[k]) for k in range(n)]) if deg else sp.Integer(1)
+            polar.append((2 * c * amp, phase))
+            cart += [(2 * c * m, theta) for m in cartesian_power(e, f, p, q, cache)]
+        da.append(L.real_imag_terms(polar, imag=False)[0])
+        dbeta.append(L.real_imag_terms([(cf / a[j], th) for cf, th in polar], real=False)[1])
+        re, im = L.real_imag_terms(cart)
+        dp.append(re)
+        dq.append(im)
     r = ex.restore
     F, da, dbeta, dp, dq = (tuple(sp.expand(r(e)) for e in group) for group in (F, da, dbeta, dp, dq))
     return Modulation(tau, ex.A, ex.Ab, F, a, beta, da, dbeta, p, q, dp, dq,

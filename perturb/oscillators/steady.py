@@ -204,7 +204,7 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
                 center = (branches[0] + branches[1]) / 2
                 center = sp.expand(sp.cancel(center) if _small(center, 400) else center)
             out["backbone"] = (d0 + eps * center if series else sp.expand(d0 + eps * center),)
-    J = sp.Matrix(mod.auto_rhs).jacobian(sp.Matrix(mod.auto_states))
+    J = L.jacobian(mod.auto_rhs, mod.auto_states)          # term by term (the same expressions)
     J = J.xreplace({sp.sin(g): S, sp.cos(g): C})
     out["trace"] = _compact(J[0, 0] + J[1, 1])
     out["det"] = _compact(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
