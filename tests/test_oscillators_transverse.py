@@ -121,12 +121,20 @@ def test_onset_is_where_the_saturated_branch_starts():
         assert (d > 0) == stable and positive == (not stable), (fac, d, sq)
 
 
-def _growth(mod, a2: float, gamma: float, f: dict, tau_end: float = 60.0) -> float:
-    """Fitted growth rate of a1(tau) of the generated slow flow from a1(0) = 1e-6 on the single mode."""
-    tau = np.linspace(0.0, tau_end, 601)
-    out = mod.amplitudes(tau, eps=0.05, a1_0=1e-6, beta1_0=0.0, a2_0=a2, beta2_0=gamma, **f)
-    late = tau >= tau_end / 2
-    return float(np.polyfit(tau[late], np.log(out[0][late]), 1)[0])
+def _growth(mod, res, a2: float, gamma: float, f: dict, tau_end: float = 30.0) -> tuple[float, float]:
+    """(fitted growth rate of a1(tau), largest eigenvalue of transverse_matrix_2): the generated slow
+    flow started on the single mode with a1 = 1e-6 along the eigenvector of that (real) eigenvalue,
+    (p1 + i q1) = (P1 + i Q1) e^{i theta_1} with the frame theta_1 of the engine's record at tau = 0."""
+    (tv,) = res.steady.transverse
+    m = res.modulation
+    w, v = np.linalg.eig(mod.transverse_matrix_2(a2, eps=0.05, **f))
+    i = int(np.argmax(w.real))
+    assert abs(w[i].imag) < 1e-14
+    theta0 = float(tv.frame[0].xreplace({m.beta[1]: gamma, m.tau: 0}))
+    z = complex(v[0, i].real, v[1, i].real) * np.exp(1j * theta0)
+    tau = np.linspace(0.0, tau_end, 301)
+    out = mod.amplitudes(tau, eps=0.05, a1_0=1e-6, beta1_0=float(np.angle(z)), a2_0=a2, beta2_0=gamma, **f)
+    return float(np.polyfit(tau, np.log(out[0]), 1)[0]), float(w[i].real)
 
 
 def test_transverse_growth_rate_is_the_slow_flow_one():
@@ -137,10 +145,9 @@ def test_transverse_growth_rate_is_the_slow_flow_one():
     for fac in (0.8, 1.25):
         a2 = fac * astar
         f, g = _on_single_mode(res, a2, VALS)
-        lam = max(np.linalg.eigvals(mod.transverse_matrix_2(a2, eps=0.05, **VALS)).real)
-        rate = _growth(mod, a2, g, VALS | {"F": f})
+        rate, lam = _growth(mod, res, a2, g, VALS | {"F": f})
         assert (lam > 0) == (fac > 1)
-        assert abs(rate - lam) < 1e-3, (fac, rate, lam)
+        assert abs(rate - lam) < 1e-4, (fac, rate, lam)
 
 
 def test_free_one_to_two_second_mode_alone():
@@ -163,8 +170,8 @@ def test_free_one_to_two_second_mode_alone():
     assert below.max() < 1e-5                             # a centre: bounded, no growth
     d = mod.transverse_stability_2(1.3, eps=0.05, **vals)[1]
     assert d < 0
-    rate = _growth(mod, 1.3, 0.0, vals, tau_end=30.0)
-    assert abs(rate - np.sqrt(-d)) < 1e-3, (rate, np.sqrt(-d))
+    rate, lam = _growth(mod, res, 1.3, 0.0, vals)
+    assert abs(lam - np.sqrt(-d)) < 1e-14 and abs(rate - lam) < 1e-4, (rate, lam)
 
 
 def test_appendix_step_and_blocks():
@@ -185,3 +192,34 @@ def test_one_to_three_transverse_linearisation_vanishes():
     assert not any(b.name.startswith("transverse") for b in ir.blocks)
     (step,) = [s for s in res.log if "transverse" in s.title]
     assert "nonlinear terms" in step.prose
+
+
+def test_parametric_excitation_of_the_zero_oscillator():
+    """x1 also excited parametrically by the forcing, eps h x1 cos(Omega t): its transverse entry holds
+    two terms whose phases differ by the branch phase gamma, so no frame removes it; gamma is constant on
+    the branch and its sin, cos are substituted.  The matrix then depends on F (no onset amplitude), and
+    its largest real eigenvalue is still the growth rate of a1 in the generated slow flow."""
+    h = sp.Symbol("h", real=True)
+    p = Oscillators(
+        equations=[x1(t).diff(t, 2) + x1(t) + eps * (2 * mu1 * x1(t).diff(t) + al1 * x1(t) * x2(t)
+                                                    + h * x1(t) * sp.cos(Om * t)),
+                   x2(t).diff(t, 2) + w2**2 * x2(t) + eps * (2 * mu2 * x2(t).diff(t) + al2 * x1(t) ** 2
+                                                            - F * sp.cos(Om * t))],
+        unknowns=[x1(t), x2(t)], time=t, eps=eps, name="parametric_one_to_two",
+        parameters={mu1: ("damping 1", 0.1), mu2: ("damping 2", 0.1), al1: ("coupling 1", 1.0),
+                    al2: ("coupling 2", 1.0), F: ("forcing", 1.0), sigma: ("internal detuning", 0.0),
+                    sigma2: ("external detuning", 0.1), h: ("parametric", 0.3)},
+        detuning={w2: 2 + eps * sigma, Om: 2 + eps * sigma2})
+    res = p.run()
+    (tv,) = res.steady.transverse
+    assert tv.onset == ((),) and tv.matrix.has(F)
+    assert any("depends on the branch's phase" in n for n in res.steady.notes)
+    mod = load(p, ir=p.derive())
+    vals = VALS | {"h": 0.3}
+    rates = []
+    for a2 in (0.3, 0.9):
+        f, g = _on_single_mode(res, a2, vals)
+        rate, lam = _growth(mod, res, a2, g, vals | {"F": f})
+        rates.append(lam)
+        assert abs(rate - lam) < 1e-4, (a2, rate, lam)
+    assert rates[0] < 0 < rates[1]

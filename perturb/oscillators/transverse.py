@@ -12,20 +12,25 @@ together with that of the *transverse* block J_ZZ: for k, m in Z
 
     A_k' = sum_m C_km A_m + D_km conj(A_m),   C_km = dF_k/dA_m,  D_km = dF_k/d conj(A_m)  at A_Z = 0,
 
-with coefficients in A_j = (a/2) e^{i beta_j} and tau.  Each term of C_km, D_km carries a phase
-n beta_j + w tau.  The rotating frame A_k = B_k e^{i theta_k}, theta_k = kappa_k beta_j + phi_k tau, makes
-the transverse system constant when
+with coefficients in A_j = (a/2) e^{i beta_j} and tau.  On the steady state beta_j = beta_0 + nu tau
+with nu constant (nu = -s/c when the state's phase gamma = c beta_j + s tau is locked, forced; nu = g_j(a),
+the backbone correction, free), so each term of C_km, D_km, of phase n beta_j + w tau, carries
+n beta_0 + (n nu + w) tau.  The rotating frame A_k = B_k e^{i theta_k}, theta_k = kappa_k beta_0 + phi_k tau,
+makes the transverse system constant when
 
-    n + kappa_m - kappa_k = 0,  w + phi_m - phi_k = 0     (each term of C_km),
-    n - kappa_m - kappa_k = 0,  w - phi_m - phi_k = 0     (each term of D_km),
+    n nu + w + phi_m - phi_k = 0,  n + kappa_m - kappa_k = 0     (each term of C_km),
+    n nu + w - phi_m - phi_k = 0,  n - kappa_m - kappa_k = 0     (each term of D_km),
 
-a linear system for (kappa, phi) (unknowns it leaves free are set to 0; with no solution the transverse
-flow is periodic, not constant, and the analysis is refused with a note).  On the steady state
-beta_j' = nu is constant (nu = -s/c when the state's phase gamma = c beta_j + s tau is locked, forced;
-nu = g_j(a), the backbone correction, free), and
+two linear systems (unknowns left free are set to 0).  With no phi the transverse flow is periodic in
+every frame (a Floquet problem): refused with a note.  With no kappa (one entry holding terms of
+different n, e.g. a parametric excitation of the zero oscillator by the forcing besides its coupling to
+the branch), kappa = 0 and the coefficients keep e^{i n beta_0}, beta_0 = gamma/c on a forced branch:
+with every n/c an integer, sin and cos of gamma from the branch's steady state are substituted, so M
+depends on the forcing too and no onset amplitude is solved; otherwise refused with a note.  Then
 
-    B_k' = sum_m C_km e^{i(theta_m - theta_k)} B_m + D_km e^{-i(theta_m + theta_k)} conj(B_m)
-           - i theta_k' B_k,    theta_k' = kappa_k nu + phi_k.
+    B_k' = sum_m C_km e^{i(theta_m - theta_k)} B_m + D_km e^{-i(theta_m + theta_k)} conj(B_m) - i phi_k B_k,
+
+with theta_k = kappa_k (beta_j - nu tau) + phi_k tau in the appendix.
 
 In Cartesian form B_k = (P_k + i Q_k)/2, i.e. P_k + i Q_k = (p_k + i q_k) e^{-i theta_k} with
 p_k + i q_k = a_k e^{i beta_k},
@@ -100,18 +105,29 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
             notes.append(f"oscillator {j + 1} alone: transverse coefficients are not sums of phases in "
                          f"{beta} and {mod.tau}; no transverse stability")
             continue
-        frame = _frame(terms, Z)
+        frame = _frame(terms, Z, nu)
         if frame is None:
             notes.append(f"oscillator {j + 1} alone: the transverse linearisation is periodic in every "
                          "rotating frame (a Floquet problem); no transverse stability")
             continue
         kap, phi = frame
-        theta = tuple(sp.expand(kap[k] * beta + phi[k] * mod.tau) for k in Z)
-        rate = {k: sp.expand(kap[k] * nu + phi[k]) for k in Z}
-        C = {(k, m): sp.Add(*[c for c, _n, _w in terms[(k, m, False)]]) for k in Z for m in Z}
-        D = {(k, m): sp.Add(*[c for c, _n, _w in terms[(k, m, True)]]) for k in Z for m in Z}
+        b0 = sp.Integer(0)                      # beta_j - nu tau, constant on the branch
+        if kap is None:                         # the branch phase stays in the coefficients
+            cg = sp.diff(sm.gamma_def, beta) if sm.gamma_def is not None else None
+            ns = {n for split in terms.values() for _c, n, _w in split}
+            if cg is None or not sm.steady.sin_cos or any(not (n / cg).is_integer for n in ns):
+                notes.append(f"oscillator {j + 1} alone: the transverse coefficients depend on the phase of "
+                             "the branch in a way its steady state does not fix; no transverse stability")
+                continue
+            kap = {k: sp.Integer(0) for k in Z}
+            b0 = sm.gamma / cg                  # gamma = c beta_j + s tau = c (beta_j - nu tau)
+        theta = tuple(sp.expand(kap[k] * (beta - nu * mod.tau) + phi[k] * mod.tau) for k in Z)
+        C = {(k, m): sp.Add(*[c * sp.exp(sp.I * (n + kap[m] - kap[k]) * b0) for c, n, _w in terms[(k, m, False)]])
+             for k in Z for m in Z}
+        D = {(k, m): sp.Add(*[c * sp.exp(sp.I * (n - kap[m] - kap[k]) * b0) for c, n, _w in terms[(k, m, True)]])
+             for k in Z for m in Z}
         for k in Z:
-            C[(k, k)] = sp.expand(C[(k, k)] - sp.I * rate[k])
+            C[(k, k)] = sp.expand(C[(k, k)] - sp.I * phi[k])
         mz = len(Z)
         M = sp.zeros(2 * mz, 2 * mz)
         for r, k in enumerate(Z):
@@ -120,6 +136,9 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                 re_m, im_m = L.real_imag(sp.expand(C[(k, m)] - D[(k, m)]))
                 M[r, s], M[r, mz + s] = re_p, -im_m
                 M[mz + r, s], M[mz + r, mz + s] = im_p, re_m
+        if b0 != 0:                             # sin, cos of the branch phase from its steady state
+            sc = {sp.sin(sm.gamma): sm.steady.sin_cos[0], sp.cos(sm.gamma): sm.steady.sin_cos[1]}
+            M = M.applyfunc(lambda e, sc=sc: sp.expand(sp.expand_trig(e).xreplace(sc)))
         M = M.applyfunc(sp.expand)
         states = tuple(nm.fresh(f"P_{k + 1}", real=True) for k in Z) + \
             tuple(nm.fresh(f"Q_{k + 1}", real=True) for k in Z)
@@ -133,7 +152,12 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                 disc = sp.expand(tr**2 / 4 - det)
                 root = sp.sqrt(_tidy(sp.together(disc) if sp.count_ops(disc) <= 400 else disc))
                 eigs.append((tr / 2 - root, tr / 2 + root))
-                onsets.append(_onset(det, a, eps, N - 1, notes))
+                if b0 == 0:
+                    onsets.append(_onset(det, a, eps, N - 1, notes))
+                else:
+                    onsets.append(())
+                    notes.append(f"oscillator {j + 1} alone: the transverse determinant depends on the "
+                                 "branch's phase (its forcing), so no onset amplitude is solved")
         else:
             notes.append(f"oscillator {j + 1} alone: the transverse block couples several zero oscillators; "
                          "only its matrix is given")
@@ -170,25 +194,30 @@ def _phases(expr: sp.Expr, beta: sp.Symbol, tau: sp.Symbol) -> list | None:
     return out
 
 
-def _frame(terms: dict, Z: tuple) -> tuple | None:
-    """(kappa, phi) per zero oscillator making every transverse term constant (module docstring)."""
+def _frame(terms: dict, Z: tuple, nu: sp.Expr) -> tuple | None:
+    """(kappa, phi) per zero oscillator (module docstring): phi from the tau-rates n nu + w of the terms
+    on the branch (None when they admit no frame: a Floquet problem); kappa from the beta-coefficients
+    n, or None when they admit none (the branch phase then stays in the coefficients)."""
     kap = {k: sp.Dummy(f"kappa{k}") for k in Z}
     phi = {k: sp.Dummy(f"phi{k}") for k in Z}
-    eqs = []
+    ek, ep = [], []
     for (k, m, conj), split in sorted(terms.items()):
         sgn = -1 if conj else 1
         for _c, n, w in split:
-            eqs.append(n + sgn * kap[m] - kap[k])
-            eqs.append(w + sgn * phi[m] - phi[k])
-    unknowns = [kap[k] for k in Z] + [phi[k] for k in Z]
-    if not eqs:
-        return {k: sp.Integer(0) for k in Z}, {k: sp.Integer(0) for k in Z}
-    sols = list(sp.linsolve(eqs, unknowns))
-    if not sols:
-        return None
-    free = {u: sp.Integer(0) for u in unknowns}
-    sol = [sp.expand(sp.sympify(v).xreplace(free)) for v in sols[0]]
-    return ({k: sol[i] for i, k in enumerate(Z)}, {k: sol[len(Z) + i] for i, k in enumerate(Z)})
+            ek.append(n + sgn * kap[m] - kap[k])
+            ep.append(sp.expand(n * nu + w) + sgn * phi[m] - phi[k])
+
+    def solve(eqs: list, unknowns: dict) -> dict | None:
+        if not eqs:
+            return {k: sp.Integer(0) for k in Z}
+        sols = list(sp.linsolve(eqs, [unknowns[k] for k in Z]))
+        if not sols:
+            return None
+        free = {u: sp.Integer(0) for u in unknowns.values()}
+        return {k: sp.expand(sp.sympify(v).xreplace(free)) for k, v in zip(Z, sols[0])}
+
+    phis = solve(ep, phi)
+    return None if phis is None else (solve(ek, kap), phis)
 
 
 def _tidy(expr: sp.Expr) -> sp.Expr:
