@@ -196,3 +196,32 @@ def test_large_and_nested_outputs_give_an_importable_module(tmp_path):
     x = np.array([0.3, 1.7])
     np.testing.assert_allclose(module.wide(x, eps=0.1), sp.lambdify((tt, a, eps), wide)(x, 0.5, 0.1), rtol=1e-12)
     np.testing.assert_allclose(module.deep(x, eps=0.1), sp.lambdify((tt, a), deep)(x, 0.5), rtol=1e-12)
+
+
+def test_difference_of_logs_is_one_log1p_and_its_quotient_a_log1p_ratio():
+    """``c log(X) - c log(Y)`` loses the digits of ``X/Y - 1`` as ``X -> Y``; printed as ``log1p`` it
+    does not, and divided by the vanishing parameter it is the removable ``log1p_ratio``."""
+    from sympy.codegen.cfunctions import log1p
+
+    from perturb.codegen.printing import print_numpy
+    from perturb.codegen.stable import log1p_ratio, stable_forms
+
+    l0, v, tau, k = sp.symbols("l0 v tau k", positive=True)
+    phase = sp.I * sp.pi * k * v * (sp.log(l0) - sp.log(l0 + tau * v)) / 3 + tau
+    stable = stable_forms(sp.expand(phase))
+    assert stable == -sp.I * sp.pi * k * v * log1p(tau * v / l0) / 3 + tau
+    assert print_numpy(stable, {l0: "l0", v: "v", tau: "tau", k: "k"}) == (
+        "-1/3*1j*numpy.pi*k*v*numpy.log1p(tau*v/l0) + tau")
+    assert stable_forms((sp.log(l0 + tau * v) - sp.log(l0)) / v) == tau / l0 * log1p_ratio(tau * v / l0)
+    assert stable_forms(sp.log(l0) + sp.log(v)) == sp.log(l0) + sp.log(v)          # no pair: unchanged
+    assert stable_forms(2 * sp.log(l0) - sp.log(v)) == 2 * sp.log(l0) - sp.log(v)  # coefficients differ
+    import mpmath
+
+    new = sp.lambdify((l0, v, tau, k), sp.im(stable), "numpy")
+    old = sp.lambdify((l0, v, tau, k), sp.im(phase), "numpy")
+    exact = sp.lambdify((l0, v, tau, k), sp.im(phase), "mpmath")
+    with mpmath.workdps(40):
+        for vv in (1e-3, 1e-7, 1e-11):
+            ref = float(exact(mpmath.mpf(0.5), mpmath.mpf(vv), mpmath.mpf(2), 3))
+            assert abs(new(0.5, vv, 2.0, 3) - ref) <= 1e-14 * abs(ref)
+        assert abs(old(0.5, 1e-11, 2.0, 3) - ref) > 1e-8 * abs(ref)      # the unstable form loses digits

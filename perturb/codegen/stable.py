@@ -6,7 +6,10 @@ r"""Rewrites applied to every expression before it is printed as numpy code.
   ``log1p_ratio(z) = log(1 + z)/z`` and ``expm1_ratio(z) = (e^z - 1)/z`` are evaluated by the runtime
   (``perturb/runtime/stable.py``) without cancellation and with their limit 1 at ``z = 0``.  A
   ``Piecewise((limit, Eq(s, 0)), (e, True))`` whose ``e`` becomes regular at ``s = 0`` (its stable form
-  takes the value ``limit`` there) is replaced by that stable form.  The pattern is found by algebra
+  takes the value ``limit`` there) is replaced by that stable form.  A difference of logarithms
+  ``c log(X) - c log(Y)`` in a sum is one logarithm ``c log1p(z)``, ``z = (X - Y)/Y`` cancelled
+  (``numpy.log1p``: no loss when ``X -> Y``), and ``log1p(z)/D`` with ``z = c D`` is
+  ``c log1p_ratio(z)`` as above.  The pattern is found by algebra
   (``cancel``), never by matching printed text, so every module and every engine gets it.
 * :func:`bounded` — split expressions of any size into flat statements: sums and products with many
   terms are summed in chunks, and any subexpression larger than a budget becomes a temporary, so that
@@ -19,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import sympy as sp
+from sympy.codegen.cfunctions import log1p
 
 
 class log1p_ratio(sp.Function):  # lower case: printed as the runtime function of the same name
@@ -78,8 +82,8 @@ def _rewrite_mul(expr: sp.Mul) -> sp.Expr:
     factors = list(sp.Mul.make_args(num))
     for i, f in enumerate(factors):
         rest = sp.Mul(*(factors[:i] + factors[i + 1:]))
-        if isinstance(f, sp.log):
-            z = sp.cancel(f.args[0] - 1)
+        if isinstance(f, (sp.log, log1p)):
+            z = sp.cancel(f.args[0] - 1) if isinstance(f, sp.log) else f.args[0]
             c = _regular_ratio(z, den)
             if c is not None:
                 return rest * c * log1p_ratio(z)
@@ -91,6 +95,47 @@ def _rewrite_mul(expr: sp.Mul) -> sp.Expr:
                 if c is not None:
                     return rest * c * expm1_ratio(z)
     return expr
+
+
+def _log_term(term: sp.Expr) -> tuple[sp.Expr, sp.Expr] | None:
+    """``(c, X)`` when ``term = c log(X)`` with exactly one logarithm factor and ``c`` free of logs."""
+    logs = [f for f in sp.Mul.make_args(term) if isinstance(f, sp.log)]
+    if len(logs) != 1:
+        return None
+    c = sp.Mul(*[f for f in sp.Mul.make_args(term) if f is not logs[0]])
+    return None if c.has(sp.log) else (c, logs[0].args[0])
+
+
+def _rewrite_add(expr: sp.Add) -> sp.Expr:
+    """Pairs ``c log(X) - c log(Y)`` of a sum as ``c log1p(z)``, ``z = (X - Y)/Y`` (or ``(Y - X)/X``
+    with ``-c``, whichever is smaller), in a deterministic order."""
+    terms = list(sp.Add.make_args(expr))
+    logs = {i: lt for i, t in enumerate(terms) if (lt := _log_term(t)) is not None}
+    if len(logs) < 2:
+        return expr
+    used: set[int] = set()
+    out = []
+    for i in sorted(logs):
+        if i in used:
+            continue
+        c, X = logs[i]
+        for j in sorted(logs):
+            if j <= i or j in used or sp.expand(logs[j][0] + c) != 0:
+                continue
+            Y = logs[j][1]
+            try:
+                z1, z2 = sp.cancel((X - Y) / Y), sp.cancel((Y - X) / X)
+            except (sp.PolynomialError, NotImplementedError):
+                continue
+            if z1.is_zero or z1.has(sp.zoo, sp.nan) or z2.has(sp.zoo, sp.nan):
+                continue
+            first = sp.count_ops(z1) <= sp.count_ops(z2)
+            out.append(c * log1p(z1) if first else -c * log1p(z2))
+            used |= {i, j}
+            break
+    if not used:
+        return expr
+    return sp.Add(*[t for i, t in enumerate(terms) if i not in used], *out)
 
 
 def _rewrite_piecewise(expr: sp.Piecewise) -> sp.Expr:
@@ -119,6 +164,8 @@ def stable_forms(expr):
     args = [stable_forms(a) for a in expr.args]
     if args != list(expr.args):
         expr = expr.func(*args)
+    if isinstance(expr, sp.Add):
+        expr = _rewrite_add(expr)
     if isinstance(expr, sp.Mul):
         return _rewrite_mul(expr)
     if isinstance(expr, sp.Piecewise):
