@@ -1,0 +1,94 @@
+"""The order-2 evaluator of the linear string against the full PDE solve, same grid, one run (issue 10).
+
+Grid (the README's benchmark grid, as ``benchmarks/evaluator_speed.py``): 256 positions x = ξ l(t) ×
+2,000 times on t ∈ [0, 1/ε], ε = 0.02, data a_k = 1/k² in 32 modes, b = 0; case (i) with v = μ = 1,
+l0 = 0.5.
+
+* ``generated.vertical_string_linear.u(..., order=2)`` (the module's default: the O(ε) field w1 with its
+  free waves and the O(ε²) amplitude equations) and ``order=1`` (the first-order values), best of 7
+  (a single call when one takes more than a second);
+* the reference: ``perturb.numerics.string.solve_string`` on the full PDE (``paper_case_i``), at the
+  README's tolerance 1e-6 and at 1e-7, the tolerance ``perturb check`` uses for an order-2 sample
+  (the reference must be well below the O(ε²) error), each timed once.
+
+Prints a table: evaluator time, reference time, their ratio (goal: order 2 at least 100× faster than
+the full solve) and the approximation error max|u_gen − u_ref| on the grid (order 2 must be the smaller).
+A second, smaller table repeats the ratio for a retracting cable (v = −0.5, μ = 0.7, l0 = 0.8) with
+multi-mode data and b ≠ 0 (the issue's second case-(i) setting).
+
+Run: ``python benchmarks/evaluator_speed_order2.py`` (about a minute on a quiet machine).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # generated/ from the repo
+
+from perturb.numerics.string import paper_case_i, solve_string
+
+NX, NT, K = 256, 2000, 32
+
+
+def best_of(fn, repeat: int = 7) -> tuple[float, object]:
+    """Best of ``repeat`` calls (a single call when the first takes more than a second)."""
+    best, out = np.inf, None
+    for i in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+        if i == 0 and best > 1.0:
+            break
+    return best, out
+
+
+def table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: float,
+          tols: tuple[float, ...]) -> None:
+    import generated.vertical_string_linear as linear
+
+    assert linear.ORDER == 2, "generated/vertical_string_linear.py is not of order 2: run perturb regen"
+    xi = np.linspace(0.0, 1.0, NX)
+    t = np.linspace(0.0, 1 / eps, NT)
+    ell = p["l0"] + eps * p["v"] * t
+    X, T = xi[None, :] * ell[:, None], t[:, None]
+    gen = {}
+    for order in (2, 1):
+        gen[order] = best_of(lambda o=order: linear.u(X, T, eps=eps, a=a, b=b, order=o, **p))
+    refs = []
+    for tol in tols:
+        t0 = time.perf_counter()
+        ref = solve_string(*paper_case_i(eps, **p), a, b, t, xi, tol=tol)
+        refs.append((tol, time.perf_counter() - t0, ref))
+    print(f"\n{title}: {NX} positions x {NT} times, t in [0, 1/eps], eps = {eps}, "
+          f"{np.count_nonzero(a)} + {np.count_nonzero(b)} nonzero a_k, b_k; "
+          + ", ".join(f"{k} = {v:g}" for k, v in p.items()))
+    print(f"{'evaluator':<14} {'time':>9} {'reference tol':>14} {'ref time':>9} {'ratio':>8} "
+          f"{'max|u-u_ref|':>13}  reference N, change")
+    for order in (2, 1):
+        t_gen, u_gen = gen[order]
+        for tol, t_ref, ref in refs:
+            print(f"{'u, order=' + str(order):<14} {t_gen * 1e3:7.1f}ms {tol:>14.0e} {t_ref:8.2f}s "
+                  f"{t_ref / t_gen:7.0f}x {np.max(np.abs(u_gen - ref.u)):13.2e}  N={ref.n}, "
+                  f"{ref.change:.1e}")
+    ratio = min(t_ref for _, t_ref, _ in refs) / gen[2][0]
+    print(f"order 2 vs the fastest reference solve: {ratio:.0f}x (goal >= 100x): "
+          + ("OK" if ratio >= 100 else "BELOW GOAL"))
+
+
+def main() -> None:
+    warnings.simplefilter("ignore")   # times up to the validity time 1/eps
+    eps = 0.02
+    a = 1.0 / np.arange(1, K + 1) ** 2
+    table("extending cable, the README's grid", {"v": 1.0, "mu": 1.0, "l0": 0.5}, a, np.zeros(1), eps,
+          (1e-6, 1e-7))
+    table("retracting cable, multi-mode data with b != 0", {"v": -0.5, "mu": 0.7, "l0": 0.8},
+          np.array([0.3, 0.5]), np.array([0.2, 0.0, 0.1]), eps, (1e-7,))
+
+
+if __name__ == "__main__":
+    main()
