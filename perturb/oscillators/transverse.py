@@ -150,7 +150,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                 det = sp.expand(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0])
                 blocks.append((k, tr, det))
                 disc = sp.expand(tr**2 / 4 - det)
-                root = sp.sqrt(_tidy(sp.together(disc) if sp.count_ops(disc) <= 400 else disc))
+                root = sp.sqrt(_tidy(sp.together(disc), 60) if sp.count_ops(disc) <= 30 else disc)
                 eigs.append((tr / 2 - root, tr / 2 + root))
                 if b0 == 0:
                     onsets.append(_onset(det, a, eps, N - 1, notes))
@@ -220,16 +220,16 @@ def _frame(terms: dict, Z: tuple, nu: sp.Expr) -> tuple | None:
     return None if phis is None else (solve(ek, kap), phis)
 
 
-def _tidy(expr: sp.Expr) -> sp.Expr:
+def _tidy(expr: sp.Expr, limit: int = 400) -> sp.Expr:
     """Common factors pulled out (bounded: no factor() of a large expression)."""
-    return sp.factor_terms(expr) if sp.count_ops(expr) <= 400 else expr
+    return sp.factor_terms(expr) if sp.count_ops(expr) <= limit else expr
 
 
 def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -> tuple:
     """The positive amplitudes a with det(a) = 0, det polynomial in a^2 of degree 1 or 2 (module docstring)."""
-    from .steady import _quadratic_roots, _series_roots
+    from .steady import _series_roots
 
-    num = sp.expand(sp.numer(sp.together(det)))
+    num = sp.expand(det)                          # a polynomial in a (rational in the parameters)
     if not num.has(a) or not num.is_polynomial(a):
         return ()
     if any(int(t.as_powers_dict().get(a, 0)) % 2 for t in sp.Add.make_args(num)):
@@ -242,13 +242,17 @@ def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -
     if not q.has(u) or sp.degree(q, u) > 2 and kmax == 0:
         return ()
     if kmax == 0 or not q.has(eps):
-        roots = [sp.expand(sp.cancel(r)) if sp.count_ops(r) <= 200 else r for r in _quadratic_roots(q, u)]
+        cs = [q.coeff(u, k) for k in (2, 1, 0)]
+        if cs[0] == 0:                         # degree 1: one rational root, common factors out
+            roots = [_tidy(sp.cancel(-cs[2] / cs[1]), 200)]
+        else:                                  # the formula, the discriminant tidied only when small
+            disc = sp.expand(cs[1] ** 2 - 4 * cs[0] * cs[2])
+            roots = [(-cs[1] + sgn * sp.sqrt(_tidy(disc, 100))) / (2 * cs[0]) for sgn in (-1, 1)]
     else:
         roots = [sp.Add(*[eps**k * s for k, s in enumerate(ser)]) for ser in _series_roots(q, u, eps, kmax, notes)]
     out = []
     for r in roots:
-        r = _tidy(r)
-        if r == 0 or r.could_extract_minus_sign() or r.is_negative:
+        if r == 0 or r.could_extract_minus_sign() or r.is_Number and r.is_negative:
             continue
         out.append(sp.sqrt(r))
     return tuple(sorted(out, key=sp.default_sort_key))
