@@ -6,8 +6,9 @@ Blocks:
 * ``amplitudes`` (:class:`~perturb.ir.field.ModalAmplitudesBlock`): the slow amplitudes ``A_k(tau)`` —
   closed form for a diagonal system, otherwise the exact solution of the infinite chain
   (:class:`~perturb.ir.field.ChainNumbers`);
-* ``u`` (:class:`~perturb.ir.field.ModalFieldBlock`): ``u(x, t) = sum_k 2 Re(A_k(eps t) e^{i k pi T0(t)})
-  sin(k pi x / l(t))`` with the engine's fast time ``T0(t)`` (stretched when the frequencies drift), the
+* ``u`` (:class:`~perturb.ir.field.ModalFieldBlock`): ``u(x, t) = sum_k 2 Re(A_k(eps t) e^{i omega_k T0(t)})
+  phi_k(x / l(t))`` (``omega_k``, ``phi_k`` asked of the basis: ``k pi``, ``sin(k pi xi)`` for the string)
+  with the engine's fast time ``T0(t)`` (stretched when the frequencies drift), the
   parameter domain and the spec's regime checks; ``rate`` = ``psi(t)`` when the chain's mode sum is
   closed (``ChainSolution.mode_sum``);
 * ``alpha`` (:class:`~perturb.ir.field.ScalarBlock`, chains only): the parameter deciding spreading vs
@@ -160,9 +161,11 @@ def build_ir(spec, d, so=None) -> ModuleIR:
         # a removable singularity (e.g. log(1 + v tau/l0)/v at v = 0): evaluate its limit there
         lim = sp.limit(fast, sym, 0)
         fast = sp.Piecewise((lim, sp.Eq(sym, 0)), (fast, True))
-    phase = k * sp.pi * fast
+    basis = d.modes                         # frequencies and shapes come from the modal basis, never retyped
+    phase = basis.frequency(k) * fast
     length = d.scaled.length
-    approx = sp.Sum(2 * sp.re(Ak * sp.exp(sp.I * phase)) * sp.sin(k * sp.pi * X / length), (k, 1, sp.oo))
+    shape = basis.shape(k).subs(basis.xi, X / length)
+    approx = sp.Sum(2 * sp.re(Ak * sp.exp(sp.I * phase)) * shape, (k, 1, sp.oo))
     log.add("The approximation",
             r"Back in the physical variables ($\xi = x/l(t)$, $\tau = \varepsilon t$) the first-order "
             r"approximation is the leading term with its slowly varying amplitudes; its error is "

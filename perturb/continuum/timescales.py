@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.series import eps_series
 from ..core.timescales import detuned_frequency, fast_time
 from ..errors import SpecError, UnsupportedError
 from .domain import FixedDomain
@@ -77,17 +78,13 @@ def _split_phases(expr: sp.Expr, t: sp.Symbol, eps: sp.Symbol, T0: sp.Symbol, ta
 
 
 def _to_slow(expr: sp.Expr, t: sp.Symbol, eps: sp.Symbol, tau: sp.Symbol, order: int) -> sp.Expr:
-    """``eps t -> tau`` then Taylor-expand in ``eps`` to ``order``; refuse non-slow explicit ``t``."""
-    e = sp.expand(expr.subs(t, tau / eps))
-    ser = sp.Integer(0)
-    for m in range(order + 1):
-        term = sp.diff(e, eps, m).subs(eps, 0) / sp.factorial(m)
-        if term.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or (m == 0 and term.has(tau / eps)):
-            raise SpecError(f"explicit time in coefficient {expr} is neither slow (eps*t) nor a harmonic",
-                            hint="order the parameters so that time enters as eps*t or sin(Omega t)",
-                            where="ordering")
-        ser += eps ** m * term
-    return sp.expand(ser)
+    """``eps t -> tau`` then the eps-series to ``order`` (:func:`perturb.core.series.eps_series`, shared
+    with the oscillators); refuse non-slow explicit ``t`` (``t`` alone becomes ``tau/eps``: no series)."""
+    refusal = SpecError(f"explicit time in coefficient {expr} is neither slow (eps*t) nor a harmonic",
+                        hint="order the parameters so that time enters as eps*t or sin(Omega t)",
+                        where="ordering")
+    coeffs = eps_series(expr.subs(t, tau / eps), eps, order, error=refusal)
+    return sp.expand(sum((eps ** m * c for m, c in enumerate(coeffs)), sp.Integer(0)))
 
 
 def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEquations:
@@ -107,7 +104,14 @@ def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEq
     length = _to_slow(_split_phases(fd.length, t, eps, S, tau), t, eps, tau, order)
     lead = {key: sp.simplify(c.subs(eps, 0).subs(S, T0)) for key, c in coeffs.items()}
     lead = {key: c for key, c in lead.items() if c != 0}
-    if set(lead) != {(0, 2), (2, 0)}:
+    if (4, 0) in lead and any(c.has(tau) for c in lead.values()):
+        raise UnsupportedError(
+            f"the leading operator is a beam's (terms {sorted(lead)}) with coefficients that drift with the slow "
+            "time: its mode frequencies omega_k(tau) drift at k-dependent rates, so no single fast time T0 "
+            "exists (each mode would need its own phase)", where="ordering",
+            hint="give the beam with O(1) stiffness a fixed length, or order the stiffness small "
+                 "(EI/(m g L^2) = eps*eta)")
+    if set(lead) - {(4, 0)} != {(0, 2), (2, 0)}:   # the wave operator, or a beam's (+ c_4 w_xixixixi)
         raise UnsupportedError(
             f"the leading-order operator has terms {sorted(lead)}; only the wave operator "
             "w_tt - kappa w_xixi is supported", where="ordering",

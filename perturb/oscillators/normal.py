@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..core.series import eps_series, truncate
 from ..errors import SpecError, UnsupportedError
 from .spec import Oscillators
 
@@ -86,22 +87,6 @@ def _fresh(name: str, taken: set[str], **assumptions) -> sp.Symbol:
     return sp.Symbol(name, **assumptions)
 
 
-def _eps_series(expr: sp.Expr, eps: sp.Symbol, n: int) -> list[sp.Expr]:
-    """Coefficients c_0..c_n of expr = sum eps^p c_p + O(eps^{n+1})."""
-    expr = sp.expand(expr)
-    if expr.is_polynomial(eps):
-        poly = sp.Poly(expr, eps)
-        return [sp.expand(poly.coeff_monomial(eps**p)) for p in range(n + 1)]
-    ser = sp.series(expr, eps, 0, n + 1).removeO()
-    ser = sp.expand(ser)
-    if not ser.is_polynomial(eps):
-        raise SpecError(f"{expr} has no power series in {eps} (fractional or negative powers)",
-                        hint="scale the unknowns and parameters so that the equation is a power series in eps",
-                        where="ordering")
-    poly = sp.Poly(ser, eps)
-    return [sp.expand(poly.coeff_monomial(eps**p)) for p in range(n + 1)]
-
-
 def _divide_inertia(Es, cw, j, names, X, V, W, eps, order, spec, zkeys) -> sp.Expr:
     """Es / cw expanded in eps, for a coefficient cw = c_0 + eps c_1(x, x', x'') + ... of x_j'' whose state
     dependence is O(eps) (nonlinear inertia: x'' (1 + eps x^2), eps x_i x_k x_k'' couplings):
@@ -110,7 +95,7 @@ def _divide_inertia(Es, cw, j, names, X, V, W, eps, order, spec, zkeys) -> sp.Ex
         raise UnsupportedError(f"equation {j + 1} is not linear in {names[j]}'' (it contains a power or a "
                                f"function of {names[j]}'')", hint="write the inertia term as "
                                "(coefficient) * x''", where="equations")
-    ser = _eps_series(cw, eps, order)
+    ser = eps_series(cw, eps, order)
     c0 = ser[0]
     if c0.has(*X, *V, *W):
         shown = _display(c0, spec, X, V, W, zkeys)
@@ -124,16 +109,9 @@ def _divide_inertia(Es, cw, j, names, X, V, W, eps, order, spec, zkeys) -> sp.Ex
     q = sp.expand(sum((eps**p * c for p, c in enumerate(ser) if p), sp.Integer(0)) / c0)
     inv, power = sp.Integer(1), sp.Integer(1)
     for _ in range(order):
-        power = _truncate(sp.expand(-power * q), eps, order)
+        power = truncate(sp.expand(-power * q), eps, order)
         inv += power
-    return _truncate(sp.expand(Es * inv / c0), eps, order)
-
-
-def _truncate(expr: sp.Expr, eps: sp.Symbol, order: int) -> sp.Expr:
-    """expr (a polynomial in eps) without its terms of degree above ``order`` (unchanged otherwise)."""
-    if not expr.is_polynomial(eps):
-        return expr
-    return sp.Add(*[t for t in sp.Add.make_args(expr) if sp.degree(t, eps) <= order])
+    return truncate(sp.expand(Es * inv / c0), eps, order)
 
 
 def _forcing_detunings(spec: Oscillators, detuned: dict) -> dict:
@@ -183,7 +161,7 @@ def normalize(spec: Oscillators, order: int) -> Normal:
         if bad:
             raise SpecError(f"unknown symbol(s) {sorted(map(str, bad))} in the detuning of {d}",
                             hint="declare them in parameters= or fix the spelling", where="detuning")
-        ser = _eps_series(rel, eps, order)
+        ser = eps_series(rel, eps, order)
         if any(c.has(*spec.detuning) for c in ser[1:]) or ser[0].has(d):
             raise SpecError(f"detuning of {d} must be Omega_0 + eps*sigma + ... with the corrections free of "
                             "detuned frequencies", where="detuning")
@@ -240,7 +218,7 @@ def normalize(spec: Oscillators, order: int) -> Normal:
                 raise UnsupportedError(f"explicit time enters through exp({arg}), not linear in {t}",
                                        hint="explicit time must appear as sin/cos/exp of (frequency)*t",
                                        where="equations")
-            ser = _eps_series(c / sp.I, eps, order)
+            ser = eps_series(c / sp.I, eps, order)
             k0 = sp.expand(ser[0])
             if k0 not in zsym:
                 zsym[k0] = sp.Symbol(f"_z{len(zsym)}")
@@ -264,7 +242,7 @@ def normalize(spec: Oscillators, order: int) -> Normal:
         else:
             Es = sp.expand(Es / cw)
         had_fun = any(f.has(*X, *V, *W) for f in Es.atoms(sp.Function))
-        coeffs = _eps_series(Es, eps, order)
+        coeffs = eps_series(Es, eps, order)
         if had_fun:
             notes.append(f"Equation {j + 1}: the non-polynomial terms were Taylor-expanded in $\\varepsilon$ "
                          f"to $O(\\varepsilon^{{{order}}})$.")
