@@ -16,6 +16,9 @@ sigma_1, so with omega1 = 1 the engine's sigma2 (Omega against 2 omega1) is thei
 their a2 = 2 omega1 sqrt(4 mu1^2 + (sigma_1 + sigma_2)^2)/alpha1.  There the saturated branch
 (a2 fixed at that value, whatever F) starts, with a1 = 0.  The free 1:2 pair (the shipped
 internal_resonance_12) has its second mode alone unstable above a2 = 2 omega1 |sigma| / |alpha1|.
+
+The saturated branch itself (both amplitudes nonzero) has a regular polar Jacobian; its stability comes
+from the characteristic polynomial and Routh-Hurwitz (perturb/oscillators/branch_stability.py).
 """
 
 from __future__ import annotations
@@ -223,3 +226,52 @@ def test_parametric_excitation_of_the_zero_oscillator():
         rates.append(lam)
         assert abs(rate - lam) < 1e-4, (a2, rate, lam)
     assert rates[0] < 0 < rates[1]
+
+
+def _branch_point(res, mod, kw: dict) -> list:
+    """(a1, a2, gamma_1, gamma_2) on each positive a1^2 root of the saturated branch (the engine's
+    (sin, cos) of the phases on the branch)."""
+    (cb,) = res.steady.coupled_branches
+    a1, a2 = res.modulation.a
+    with np.errstate(invalid="ignore"):
+        fixed, *sq = mod.coupled_branch(eps=0.05, **kw)
+    (g1, s1, c1), (g2, s2, c2) = cb.phase_sin_cos
+    out = []
+    for r in (float(x) for x in sq if np.isfinite(x) and x > 0):
+        point = {sp.Symbol(k, real=True): v for k, v in kw.items()} | {a1: np.sqrt(r), a2: float(fixed)}
+        v1 = float(np.arctan2(float(s1.xreplace(point)), float(c1.xreplace(point))))
+        first = {sp.sin(g1): np.sin(v1), sp.cos(g1): np.cos(v1)}
+        v2 = float(np.arctan2(float(s2.xreplace(point).xreplace(first)), float(c2.xreplace(point).xreplace(first))))
+        vals = {g1: v1, g2: v2}
+        out.append([np.sqrt(r), float(fixed)] + [vals[g] for g in res.modulation.gammas])
+    return out
+
+
+def test_saturated_branch_stability_against_a_numerical_jacobian():
+    """On the saturated branch: c_1 = 2 (mu1 + mu2) (minus the trace); the eigenvalues of
+    coupled_branch_jacobian(a1) are those of a central-difference Jacobian of the generated
+    modulation_autonomous at the branch point (at eps -> 0: the branch is derived at first order, and the
+    autonomous equations keep omega2 = 2 + eps sigma in their coefficients), and every Hurwitz minor is positive exactly where they all
+    have negative real parts (a stable and an unstable point)."""
+    _p, res, mod = forced()
+    (bs,) = res.steady.branch_stability
+    assert sp.expand(bs.charpoly[0] - 2 * (mu1 + mu2)) == 0 and len(bs.hurwitz) == 4
+    verdicts = []
+    for kw in (VALS | {"F": 1.0},
+               {"mu1": 0.02, "mu2": 0.1, "alpha1": 1.0, "alpha2": 1.0, "F": 0.5, "sigma": -1.0, "sigma2": 0.1}):
+        for x in _branch_point(res, mod, kw):
+            h, num = 1e-6, np.zeros((4, 4))
+            for i in range(4):
+                up, dn = list(x), list(x)
+                up[i] += h
+                dn[i] -= h
+                num[:, i] = (np.array(mod.modulation_autonomous(*up, eps=1e-12, **kw), dtype=float)
+                             - np.array(mod.modulation_autonomous(*dn, eps=1e-12, **kw), dtype=float)) / (2 * h)
+            lam_num = np.sort_complex(np.linalg.eigvals(num))
+            lam = np.sort_complex(np.linalg.eigvals(mod.coupled_branch_jacobian(x[0], eps=0.05, **kw)))
+            assert np.allclose(lam, lam_num, atol=1e-7), (lam, lam_num)
+            minors = mod.coupled_branch_stability(x[0], eps=0.05, **kw)[4:]
+            stable = max(lam.real) < 0
+            assert all(m > 0 for m in minors) == stable, (kw, minors, lam)
+            verdicts.append(stable)
+    assert True in verdicts and False in verdicts

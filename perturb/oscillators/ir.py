@@ -355,6 +355,9 @@ def _mode_blocks(c: _Ctx) -> None:
         log.add("Coupled branch (saturation)", f"With both amplitudes nonzero, ${sp.latex(cb.fixed)}$ follows "
                 "from a sub-system in one amplitude and one phase; the other amplitude from the remaining "
                 "equations.", _Eq(cb.fixed, cb.fixed_value), *[_Eq(cb.other**2, r) for r in cb.other_squared])
+    from .branch_stability import branch_stability_blocks
+
+    branch_stability_blocks(c)
     for cm in st.coupled_modes:
         tag = "in_phase" if cm.gamma0 == 0 else "anti_phase"
         args = tuple((str(a), a) for a in cm.amplitudes)

@@ -75,6 +75,7 @@ class SteadyStates:
     coupled_modes: tuple = ()         # n >= 2: CoupledMode per phase lock gamma_0
     coupled_branches: tuple = ()      # n = 2 forced: CoupledBranch (e.g. the 1:2 saturation branch)
     transverse: tuple = ()            # n >= 2: Transverse per single mode (stability off the zero oscillators)
+    branch_stability: tuple = ()      # BranchStability per coupled branch (polar Jacobian, Routh-Hurwitz)
     notes: tuple = ()
 
 
@@ -142,6 +143,7 @@ def analyse(nm: Normal, mod: Modulation) -> SteadyStates:
         out["transverse"] = _transverse(nm, mod, out["single_modes"], out["notes"])
         out["coupled_modes"] = _coupled_modes(nm, mod, out["notes"])
         out["coupled_branches"] = _coupled_branches(nm, mod, out["notes"])
+        out["branch_stability"] = _branch_stability(nm, mod, out["coupled_branches"], out["notes"])
     if mod.linear and not any(f.has(mod.tau) for f in mod.F):
         out.update(_transition(nm, mod))
     out["notes"] = tuple(out["notes"])
@@ -153,6 +155,13 @@ def _transverse(nm: Normal, mod: Modulation, single_modes: tuple, notes: list) -
     from .transverse import analyse as transverse
 
     return transverse(nm, mod, single_modes, notes)
+
+
+def _branch_stability(nm: Normal, mod: Modulation, branches: tuple, notes: list) -> tuple:
+    """Polar Jacobian and Routh-Hurwitz minors on each coupled branch (:mod:`.branch_stability`)."""
+    from .branch_stability import analyse as branch_stability
+
+    return branch_stability(nm, mod, branches, notes) if branches else ()
 
 
 def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
