@@ -7,7 +7,11 @@ Fields (the string): ``problem`` -> ``scale`` -> ``fix_domain`` -> ``timescales`
 
 What each pass reads and makes is listed in :mod:`perturb.compiler`.  A method that differs in a few
 stages (Lindstedt--Poincaré: the ``expansion`` and ``secular`` passes) is
-``MULTIPLE_SCALES.replace("lindstedt", kind, expansion=..., ...)``.
+``MULTIPLE_SCALES.replace("lindstedt", kind, expansion=..., ...)``.  Both passes run the shared order
+loop (:func:`perturb.core.loop.order_loop`) with a class strategy (``MultipleScalesOrders``,
+``FirstOrderModes``); a Lindstedt strategy changes only its forcing (the strained time ``s = omega t``,
+``omega = sum eps^n omega_n``) and the :class:`~perturb.core.loop.Unknown` of each secular condition
+(``omega_n`` instead of ``D_n A``).
 """
 
 from __future__ import annotations
