@@ -57,6 +57,24 @@ def _restored_real(res, expr: sp.Expr) -> sp.Expr:
     return res.expansion.restore(_real(expr))
 
 
+def _real_of(res, expr: sp.Expr, polar: bool) -> sp.Expr:
+    """The real part of a sum of monomials in A, conj(A) (:func:`_approx_laurent`) with A_j = a_j e^{i beta_j}/2
+    (``polar``) or A_j = (p_j + i q_j)/2, term by term (:func:`.polar.monomials`; the same expression
+    as ``_restored_real`` of the substituted sum), denominators restored."""
+    mod = res.modulation
+    n = len(mod.A)
+    terms: list = []
+    cache: dict = {}
+    for cf, e, f, theta in monomials(expr, mod.A, mod.Ab):
+        if polar:
+            amp = sp.Mul(*[(mod.a[k] / 2) ** (e[k] + f[k]) for k in range(n)])
+            terms.append((cf * amp, sp.expand(theta + sum(((e[k] - f[k]) * mod.beta[k] for k in range(n)),
+                                                          sp.Integer(0)))))
+        else:
+            terms += [(cf * m, theta) for m in cartesian_power(e, f, mod.p, mod.q, cache)]
+    return res.expansion.restore(L.real_part_grouped(terms))
+
+
 def _real(expr: sp.Expr) -> sp.Expr:
     re, _ = L.real_imag(expr)
     return re
@@ -113,13 +131,13 @@ def _closed_form_blocks(c: _Ctx, cf: dict, xs: list) -> list:
     for j in range(len(mod.A)):
         polar[mod.A[j]] = mod.a[j] / 2 * sp.exp(sp.I * mod.beta[j])
         polar[mod.Ab[j]] = mod.a[j] / 2 * sp.exp(-sp.I * mod.beta[j])
-    xr = [_restored_real(res, x.xreplace(polar)) for x in xs]
-    sub = {s: cf[s] for s in amps}
-    xt = [sp.expand(fix(x.xreplace(sub).xreplace({tau: eps * t}))) for x in xr]
+    xr = [_real_of(res, x, polar=True) for x in xs]
+    sub = {s: cf[s].xreplace({tau: eps * t}) for s in amps} | {tau: eps * t}
+    xt = [L.expand_subs(x, sub, fix) for x in xr]
     c.add("expr", "x", "The approximation x(t) = x_0 + eps x_1 + ... with the amplitudes in closed form.",
           args=(("t", t),), outputs=tuple(xt), output_names=c.names)
     c.add("expr", "xdot", "Time derivative of x(t) (differentiated exactly).", args=(("t", t),),
-          outputs=tuple(sp.diff(x, t) for x in xt), output_names=tuple(f"{n}dot" for n in c.names))
+          outputs=tuple(L.diff(x, t) for x in xt), output_names=tuple(f"{n}dot" for n in c.names))
     return xr
 
 
@@ -236,13 +254,14 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
                     _Eq(sp.Symbol("M"), matrix), _Eq(sp.Symbol("h"), h), _Eq(sp.Symbol("lambda^2"), lam2),
                     _Eq(y, sp.exp(h * tau) * (sp.cosh(lam * tau) * y0
                                                + sp.sinh(lam * tau) / lam * (matrix - h * sp.eye(2)) * y0)))
-    xr = [_restored_real(res, x.xreplace(cart)) for x in xs]
-    xt = [sp.expand(fix(x.xreplace({tau: eps * t}))) for x in xr]
+    xr = [_real_of(res, x, polar=False) for x in xs]
+    xt = [L.expand_subs(x, {tau: eps * t}, fix) for x in xr]
     xd = []
-    for x in xr:   # total derivative along the slow flow
-        d = sp.diff(x, t) + eps * sp.diff(x, tau)
-        d += eps * sum((sp.diff(x, s) * r for s, r in zip(states, rates)), sp.Integer(0))
-        xd.append(sp.expand(fix(d.xreplace({tau: eps * t}))))
+    for x in xr:   # total derivative along the slow flow: sum_s (dx/ds) s' kept as products (not expanded)
+        ex = L.expanded(x)
+        d = L.diff(ex, t) + eps * L.diff(ex, tau)
+        d += eps * sp.Add(*[sp.Mul(L.diff(ex, s), r) for s, r in zip(states, rates)])
+        xd.append(fix(d.xreplace({tau: eps * t})))
     common = {"args": (("t", t),), "states": states, "source": "slow_flow", "tau_expr": eps * t}
     c.add("composite", "x", "The approximation x(t) = x_0 + eps x_1 + ..., amplitudes from the slow flow.",
           outputs=tuple(xt), output_names=c.names, **common)

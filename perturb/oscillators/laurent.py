@@ -16,10 +16,19 @@ import sympy as sp
 Laurent = dict  # {fast frequency (sympy Expr): coefficient (sympy Expr)}
 
 
+def _linear_term(t: sp.Expr) -> bool:
+    """A number, a symbol or a number times a symbol (a term of an expanded linear form)."""
+    return t.is_Number or t.is_Symbol or (t.is_Mul and len(t.args) == 2 and t.args[0].is_Number
+                                          and t.args[1].is_Symbol)
+
+
 def canon(key: sp.Expr) -> sp.Expr:
-    """Canonical form of a fast frequency (an expanded linear form)."""
+    """Canonical form of a fast frequency (an expanded linear form; one already in that form, a sum of
+    numbers times symbols, is returned as it is: Add collects like terms)."""
     key = sp.sympify(key)
-    return key if key.is_Number else sp.expand(key)
+    if key.is_Number or all(_linear_term(t) for t in sp.Add.make_args(key)):
+        return key
+    return sp.expand(key)
 
 
 def _is_monomial(term: sp.Expr) -> bool:
@@ -221,6 +230,29 @@ def _times(x: sp.Expr, y: sp.Expr) -> list[sp.Expr]:
     return [t * y for t in sp.Add.make_args(x)] if x != 0 else []
 
 
+def real_part_grouped(terms: Iterable[tuple[sp.Expr, sp.Expr]]) -> sp.Expr:
+    """Re sum_m c_m exp(i theta_m) from the pairs ``(c_m, theta_m)`` (as :func:`real_imag_terms`), grouped by
+    phase as :func:`real_imag` groups it: sum_theta (C_theta cos theta + S_theta sin theta), phases in
+    ``default_sort_key`` order (the same expression as ``real_imag(sum)[0]``)."""
+    phases: dict = {}
+    groups: dict = {}
+    for c, theta in terms:
+        if c == 0:
+            continue
+        if theta not in phases:
+            phases[theta] = _sign_normal(theta)
+        th, s = phases[theta]
+        r, u = _re_im_monomial(c)
+        g = groups.setdefault(th, ([], []))
+        g[0].append(r)
+        g[1].append(-s * u)
+    out = sp.Integer(0)
+    for th in sorted(groups, key=sp.default_sort_key):
+        cs, sn = (expanded(sp.Add(*v)) for v in groups[th])
+        out += cs if th == 0 else cs * sp.cos(th) + sn * sp.sin(th)
+    return out
+
+
 def real_imag_terms(terms: Iterable[tuple[sp.Expr, sp.Expr]], real: bool = True,
                     imag: bool = True) -> tuple[sp.Expr, sp.Expr]:
     """Real and imaginary parts of sum_m c_m exp(i theta_m), given as the pairs ``(c_m, theta_m)`` (c_m a
@@ -254,6 +286,32 @@ def real_imag_terms(terms: Iterable[tuple[sp.Expr, sp.Expr]], real: bool = True,
         if imag:
             im_out += _times(u, cs) + _times(s * r, sn)
     return sp.Add(*re_out), sp.Add(*im_out)
+
+
+def expand_subs(x: sp.Expr, sub: Mapping, fix=None) -> sp.Expr:
+    """``expand(fix(x.xreplace(sub)))`` for a sum of terms (coefficient) * cos/sin(phase) ..., computed per
+    term: the coefficient and each phase are substituted and expanded once (phases cached), then
+    distributed; the same expression as the expansion of the whole (expand does not combine trig
+    factors).  ``fix``: a further substitution applied after ``sub`` (default none)."""
+    fix = fix or (lambda e: e)
+    phases: dict = {}
+    coeffs: dict = {}
+    out: list = []
+    for term in sp.Add.make_args(x):
+        trig, rest = [], []
+        for fac in sp.Mul.make_args(term):
+            (trig if isinstance(fac, (sp.sin, sp.cos)) else rest).append(fac)
+        new = []
+        for fac in trig:
+            arg = fac.args[0]
+            if arg not in phases:
+                phases[arg] = sp.expand(fix(arg.xreplace(sub)))
+            new.append(fac.func(phases[arg]))
+        c = sp.Mul(*rest)
+        if c not in coeffs:
+            coeffs[c] = sp.expand(fix(c.xreplace(sub)))
+        out.append(distribute(coeffs[c], sp.Mul(*new)) if new else coeffs[c])
+    return sp.Add(*out)
 
 
 def trig_phases(expr: sp.Expr, variables: Iterable[sp.Symbol]) -> list[sp.Expr]:

@@ -56,8 +56,8 @@ class Modulation:
         syms = self.A + self.Ab
         for f in self.F:
             for term in sp.Add.make_args(sp.expand(f)):
-                deg = sum(sp.degree(term, s) for s in syms if term.has(s))
-                if deg != 1:
+                powers = term.as_powers_dict()           # a monomial: its degree in each amplitude
+                if sum(powers.get(s, 0) for s in syms) != 1:
                     return False
         return True
 
@@ -86,13 +86,42 @@ def monomials(F: sp.Expr, A: tuple, Ab: tuple) -> list[tuple[sp.Expr, tuple, tup
 
 
 def cartesian_power(e: tuple, f: tuple, p: tuple, q: tuple, cache: dict) -> list[sp.Expr]:
-    """The monomials of prod_k ((p_k + i q_k)/2)^e_k ((p_k - i q_k)/2)^f_k (expanded once per exponents)."""
+    """The monomials of prod_k ((p_k + i q_k)/2)^e_k ((p_k - i q_k)/2)^f_k, by the binomial theorem in
+    integers (once per exponents): (p + i q)^e (p - i q)^f = sum_m i^m c_m p^{e+f-m} q^m with
+    c_m = sum_{a+b=m} C(e,a) C(f,b) (-1)^b."""
     key = (e, f)
-    if key not in cache:
-        prod = sp.Mul(*[((p[k] + sp.I * q[k]) / 2) ** e[k] * ((p[k] - sp.I * q[k]) / 2) ** f[k]
-                        for k in range(len(p))])
-        cache[key] = list(sp.Add.make_args(sp.expand(prod)))
-    return cache[key]
+    if key in cache:
+        return cache[key]
+    from math import comb
+
+    terms: dict = {(): 1}         # ((k, power of p_k, power of q_k), ...) -> integer coefficient
+    for k in range(len(p)):
+        ek, fk = e[k], f[k]
+        if ek == 0 and fk == 0:
+            continue
+        one: dict = {}
+        for a in range(ek + 1):
+            for b in range(fk + 1):
+                m = a + b
+                one[m] = one.get(m, 0) + comb(ek, a) * comb(fk, b) * (-1) ** b
+        new: dict = {}
+        for mono, c in terms.items():
+            for m, cm in one.items():
+                if cm:
+                    key2 = mono + ((k, ek + fk - m, m),)
+                    new[key2] = new.get(key2, 0) + c * cm
+        terms = new
+    den = 2 ** (sum(e) + sum(f))
+    out = []
+    for mono, c in terms.items():
+        if c == 0:
+            continue
+        m_total = sum(m for _, _, m in mono)
+        unit = (sp.Integer(1), sp.I, sp.Integer(-1), -sp.I)[m_total % 4]
+        facs = [p[k] ** a * q[k] ** m for k, a, m in mono]
+        out.append(sp.Mul(sp.Rational(c, den), unit, *facs))
+    cache[key] = out
+    return out
 
 
 def modulation(ex: Expansion) -> Modulation:
@@ -130,8 +159,9 @@ def modulation(ex: Expansion) -> Modulation:
         re, im = L.real_imag_terms(cart)
         dp.append(re)
         dq.append(im)
-    r = ex.restore
-    F, da, dbeta, dp, dq = (tuple(sp.expand(r(e)) for e in group) for group in (F, da, dbeta, dp, dq))
+    r = ex.restore           # (without denominators to restore, every form is already expanded)
+    F, da, dbeta, dp, dq = (tuple(sp.expand(r(e)) if ex.inv else e for e in group)
+                            for group in (F, da, dbeta, dp, dq))
     return Modulation(tau, ex.A, ex.Ab, F, a, beta, da, dbeta, p, q, dp, dq,
                       **_autonomous(tau, a, beta, da, dbeta, nm))
 
@@ -178,9 +208,18 @@ def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
         cands = [j for j, c in enumerate(nvec) if c != 0 and j not in pivots]
         cands.sort(key=lambda j: (abs(nvec[j]) != 1, -j))
         pivots.append(cands[0])
-    sol = sp.solve([sp.Eq(g, b[0]) for g, b in zip(gammas, basis)], [beta[j] for j in pivots], dict=True)[0]
-    da = tuple(sp.expand(e.xreplace(sol)) for e in da_)
-    db = tuple(sp.expand(e.xreplace(sol)) for e in dbeta)
+    # gamma_r = N_r . beta + w_r tau solved for the pivot phases: N_P beta_P = gamma - w tau - N_rest beta_rest
+    NP = sp.Matrix([[nvec[j] for j in pivots] for _, nvec, _ in basis])
+    if NP.det() != 0:
+        inv = NP.inv()
+        rhs = [g - sp.expand(th - sum((nvec[j] * beta[j] for j in pivots), sp.Integer(0)))
+               for g, (th, nvec, _) in zip(gammas, basis)]
+        sol = {beta[j]: sp.expand(sum((inv[i, r] * rhs[r] for r in range(len(rhs))), sp.Integer(0)))
+               for i, j in enumerate(pivots)}
+    else:
+        sol = sp.solve([sp.Eq(g, b[0]) for g, b in zip(gammas, basis)], [beta[j] for j in pivots], dict=True)[0]
+    da = tuple(L.expand_subs(e, sol) for e in da_)       # only the phases hold beta
+    db = tuple(L.expand_subs(e, sol) for e in dbeta)
     if any(e.has(*beta, tau) for e in da + db):
         return not_autonomous
     dg = tuple(sp.expand(sum((c * db[j] for j, c in enumerate(nvec)), sp.Integer(0)) + w) for _, nvec, w in basis)

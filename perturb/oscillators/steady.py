@@ -124,6 +124,28 @@ def _degree(expr: sp.Expr, x: sp.Symbol) -> int:
     return max((int(t.as_powers_dict().get(x, 0)) for t in sp.Add.make_args(expr)), default=0)
 
 
+def _numer(expr: sp.Expr) -> sp.Expr:
+    """``expand(numer(together(expr)))`` of an expanded sum: the sum times the lcm of its terms'
+    denominators (together puts the terms over that lcm and keeps any common factor in the numerator),
+    expanded; by together itself when a denominator has a fractional power."""
+    dens: dict = {}
+    q = 1
+    for t in sp.Add.make_args(expr):
+        c, rest = t.as_coeff_Mul()
+        if not c.is_Rational:
+            return sp.expand(sp.numer(sp.together(expr)))
+        q = sp.ilcm(q, c.q)
+        for f in sp.Mul.make_args(rest):
+            b, x = f.as_base_exp()
+            if x.is_negative:
+                if not x.is_Integer:
+                    return sp.expand(sp.numer(sp.together(expr)))
+                dens[b] = max(dens.get(b, 0), -int(x))
+    if q == 1 and not dens:
+        return expr
+    return sp.expand(expr * sp.Mul(sp.Integer(q), *[b**k for b, k in dens.items()]))
+
+
 def _small(expr: sp.Expr, limit: int = MAX_OPS) -> bool:
     return sp.count_ops(expr) <= limit
 
@@ -170,7 +192,7 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     s, c = sp.Symbol("S"), sp.Symbol("C")
     eqs = []
     for e in mod.auto_rhs:
-        num = sp.expand(sp.numer(sp.together(e)).xreplace({sp.sin(g): s, sp.cos(g): c}))
+        num = sp.expand(_numer(e).xreplace({sp.sin(g): s, sp.cos(g): c}))
         if num.has(g) or _degree(num, s) > 1 or _degree(num, c) > 1 or num.coeff(s).has(c):
             notes.append("steady state not linear in sin(gamma), cos(gamma): no frequency-response relation")
             return {}
@@ -198,7 +220,7 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
         sig = dets[0]
         out["detuning"] = sig
         eps = nm.spec.eps
-        if _small(response) and response.is_polynomial(sig) and sp.degree(response, sig) <= 2:
+        if _small(response) and response.is_polynomial(sig) and _degree(response, sig) <= 2:
             branches = _quadratic_roots(response, sig)
             series: tuple = ()
         else:
@@ -228,7 +250,7 @@ def _limit_cycles(nm: Normal, mod: Modulation, backbone: sp.Expr) -> dict:
     frequency there, truncated consistently."""
     eps, kmax = nm.spec.eps, nm.order - 1
     a = mod.a[0]
-    num = sp.expand(sp.numer(sp.together(mod.da[0])))
+    num = _numer(sp.expand(mod.da[0]))
     if not num.is_polynomial(a, eps):
         return {}
     f0 = sp.expand(num.subs(eps, 0))
@@ -350,7 +372,7 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
         lock = {sp.sin(g): 0, sp.cos(g): cs}
         if any(sp.expand(e.xreplace(lock)) != 0 for e in rhs[:2]) or rhs[2].xreplace(lock).has(g):
             continue
-        rel = sp.expand(sp.numer(sp.together(rhs[2].xreplace(lock))))
+        rel = _numer(sp.expand(rhs[2].xreplace(lock)))
         if not rel.is_polynomial(sig) or sp.degree(rel, sig) != 1:
             continue
         s_of_a = sp.expand(-rel.coeff(sig, 0) / rel.coeff(sig, 1))
@@ -389,13 +411,13 @@ def _coupled_branches(nm: Normal, mod: Modulation, notes: list) -> tuple:
     auto = [_eps_truncate(sp.expand(e.xreplace(dep)), nm.spec.eps, 0) for e in mod.auto_rhs]
     amp_eqs, rate_eqs = [], []
     for j in range(2):          # a_j' = 0 with a_j != 0: a_j divided out where it is a factor
-        e = sp.expand(sp.numer(sp.together(auto[j])))
+        e = _numer(sp.expand(auto[j]))
         low = min(_degree_low(t, a[j]) for t in sp.Add.make_args(e))
         amp_eqs.append(sp.expand(e / a[j] ** low) if low else e)
     for r in range(2):
         rate_eqs.append(sp.expand(auto[2 + r]))
-    cands = amp_eqs + [sp.expand(sp.numer(sp.together(rate_eqs[0] - rate_eqs[1])))]
-    cands += [sp.expand(sp.numer(sp.together(e))) for e in rate_eqs]
+    cands = amp_eqs + [_numer(sp.expand(rate_eqs[0] - rate_eqs[1]))]
+    cands += [_numer(e) for e in rate_eqs]
     for k in range(2):
         for m in range(2):
             other_g, other_a = g[1 - m], a[1 - k]
@@ -413,7 +435,7 @@ def _coupled_branches(nm: Normal, mod: Modulation, notes: list) -> tuple:
             if sp.degree(rel, a[k]) != 2 or rel.coeff(a[k], 1) != 0:
                 continue
             fixed = sp.sqrt(sp.factor_terms(sp.expand(-rel.coeff(a[k], 0) / rel.coeff(a[k], 2))))
-            rest = [e for e in amp_eqs + [sp.expand(sp.numer(sp.together(x))) for x in rate_eqs]
+            rest = [e for e in amp_eqs + [_numer(x) for x in rate_eqs]
                     if e.has(other_g)]
             fix = {sp.sin(g[m]): sc[0], sp.cos(g[m]): sc[1]}
             rest = [sp.expand(sp.numer(sp.together(e.xreplace(fix)))) for e in rest]
