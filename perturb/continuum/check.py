@@ -121,6 +121,10 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     from ..verify import Sample
 
     start = time.perf_counter()
+    if (4, 0) in dict(spec.scaled().coeffs):   # a beam: perturb.continuum.beam_reference
+        from .beam_reference import sample_beam
+        return sample_beam(spec, module, eps, params=params, a=a, b=b, nt=nt, nxi=nxi, tmax=tmax, tol=tol,
+                           modes=modes, start=start)
     belt = reference_belt(spec, params, eps)
     if belt is not None:   # the axially moving string: perturb.numerics.belt
         return _sample_belt(spec, module, eps, belt, params=params, a=a, b=b, nt=nt, nxi=nxi, tmax=tmax,

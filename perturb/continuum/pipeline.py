@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..amplitude import Chain, ClosedForm, Solution, SubChain, UnsolvedAmplitudes
-from ..bases.dirichlet import DirichletBasis, dirichlet_basis
+from ..bases.beam import modal_basis
+from ..bases.dirichlet import DirichletBasis
 from ..core.steps import Steps, StepWriter
 from ..errors import NoClosedFormError, UnsupportedError
 from ..log import Derivation
@@ -158,9 +159,9 @@ def timescales_pass(r: Records) -> tuple[dict, Steps]:
 def basis_pass(r: Records) -> tuple[dict, Steps]:
     """orders -> ``basis``: the modes of the leading operator with the boundary conditions."""
     oe, w = r["orders"], StepWriter()
-    md = dirichlet_basis(oe.xi, oe.scales.T0, oe.scales.tau)
+    md = modal_basis(oe, r["problem"])
     w.add("Modes of the leading problem",
-          r"The leading problem is the wave equation on $0<\xi<1$ with fixed ends:",
+          getattr(md, "prose", r"The leading problem is the wave equation on $0<\xi<1$ with fixed ends:"),
           _eq(oe.w[0], sp.Sum(md.term, (md.n, 1, sp.oo))), _eq(sp.Symbol(r"\omega_n"), md.omega))
     return {"basis": md}, w.steps
 
@@ -171,6 +172,11 @@ def resonance_pass(r: Records) -> tuple[dict, Steps]:
     ts = oe.scales
     R = oe.orders[1].subs(oe.w[1], 0).doit()
     R = sp.expand(R.subs(oe.w[0], md.term).doit() / ts.rate ** 2)
+    if md.dispersive:   # a beam: s omega_n + nu = omega_k over finite sets (.dispersive)
+        from .dispersive import dispersive_resonances
+        harmonics, res, text = dispersive_resonances(R, md, ts.T0)
+        w.add("Resonance analysis", "The basis is dispersive: " + text + ".")
+        return {"harmonics": harmonics, "resonances": res}, w.steps
     drifting = None
     if ts.t_fast is not None and R.has(ts.t_fast):
         drifting = drifting_harmonics(R, ts.t_fast, ts.rate, md.frequency_unit(), ts.tau, CLAIMED_TAU,

@@ -78,15 +78,45 @@ class StringProblem:
             raise SpecError(f"the equation is not linear in {u}", where="equation",
                             hint="the string class accepts linear PDEs for u(x, t); nonlinear terms are "
                                  "not supported")
-        high = [d for d in ders if d.derivative_count > 2]
+        high = [d for d in ders if d.derivative_count > 2 and d.variable_count != ((x, 4),)]
         if high:
             raise SpecError(f"the equation contains {high[0]}, a derivative of order {high[0].derivative_count}",
-                            where="equation", hint="the string class accepts second-order (wave) operators; "
-                            "a beam needs a beam basis (pinned or clamped ends), not available yet")
+                            where="equation", hint="the string class accepts second-order (wave) operators "
+                            "and the beam's bending term u_xxxx")
+        self._check_ends(4 if any(d.variable_count == ((x, 4),) for d in ders) else 2)
         for var in (t, x):
             if not any(d.variable_count == ((var, 2),) for d in ders):
                 raise SpecError(f"the equation has no second derivative of u in {var}", where="equation",
                                 hint="the leading operator must be the wave operator u_tt - c^2 u_xx")
+
+    def _check_ends(self, order: int) -> None:
+        """The boundary rows fit the spatial order: one (u = 0) per end for a string, two per end for a
+        beam, pinned (u = u_xx = 0); clamped ends are refused with the derived reason
+        (:mod:`perturb.bases.beam`: a boundary layer for a small stiffness, a transcendental frequency
+        condition for an O(1) one)."""
+        from ..bases.beam import END_NAMES, frequency_condition
+        rows = self.boundary_rows()
+        want = ((0,),) if order == 2 else ((0, 2), (0, 1))
+        for end, r in zip((0, self.length), rows):
+            if r not in want:
+                raise SpecError(f"the boundary conditions at x = {end} (orders {r} of d^d u/dx^d = 0) do not fit "
+                                f"an equation of order {order} in x", where="boundary",
+                                hint="a string end is 0 (u = 0); a beam end is (u, u.diff(x, 2)) (pinned) -- "
+                                     "two conditions per end for u_xxxx")
+        if order == 4 and (0, 1) in rows:
+            stiff = dict(self.scaled().coeffs).get((4, 0), sp.Integer(0))
+            names = " and ".join(f"{END_NAMES[r]} at x = {e}" for e, r in zip((0, self.length), rows))
+            if sp.sympify(stiff).subs(self.eps, 0) == 0:
+                why = ("with a small stiffness the leading modes are the string's sin(n pi xi), which do not meet "
+                       "u_x = 0: the solution turns in a boundary layer of width sqrt(eps*eta) at a clamped end, "
+                       "whose O(sqrt(eps)) frequency shift the engine does not derive")
+            else:
+                why = (f"their frequency condition det M = {frequency_condition(rows)} = 0 (the four boundary "
+                       "rows on cos, sin (alpha xi), cosh, sinh (beta xi)) has no closed-form roots: the modes are "
+                       "not sines and have no projection for a symbolic index")
+            raise SpecError(f"clamped beam ends are not supported ({names}): {why}", where="boundary",
+                            hint="state pinned ends, boundary={0: (u, u.diff(x, 2)), l: (u, u.diff(x, 2))}; the "
+                                 "clamped reference solver is perturb.numerics.beam.solve_beam(bc='clamped')")
 
     def resolve_order(self, order: int | None) -> int:
         """The order to derive (the spec's by default): 1, or 2 where :func:`.second_order.derive`
@@ -139,10 +169,7 @@ class StringProblem:
             raise SpecError(f"boundary conditions are given at {sorted(map(str, ends))}; both ends 0 and "
                             f"l(t) = {self.length} are required", where="boundary",
                             hint="give boundary={0: 0, length: 0}")
-        for end, value in self.boundary.items():
-            if sp.sympify(value) != 0:
-                raise SpecError(f"unsupported boundary condition u = {value} at x = {end}", where="boundary",
-                                hint="only fixed ends (homogeneous Dirichlet, u = 0) are supported")
+        self.boundary_rows()
         if not self.ordering:
             raise SpecError("no ordering given", where="ordering",
                             hint="map every dimensionless group to eps*parameter or an O(1) parameter")
@@ -150,6 +177,31 @@ class StringProblem:
             if not sp.sympify(value).has(self.eps) and not sp.sympify(value).free_symbols:
                 raise SpecError(f"group {group} is ordered as the pure number {value}", where="ordering",
                                 hint="give it a parameter (O(1)) or eps*parameter")
+
+    def boundary_rows(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """The boundary rows at ``x = 0`` and ``x = l(t)``: the orders ``d`` of the conditions
+        ``d^d u/dx^d = 0`` stated there.  An end is given as ``0`` (``u = 0``: a fixed string end) or as a
+        tuple of the expressions that vanish there, each ``u`` or an x-derivative of it: ``(u, u_xx)``
+        pinned, ``(u, u_x)`` clamped (a beam, :mod:`perturb.bases.beam`)."""
+        rows = {}
+        for end, value in self.boundary.items():
+            items = tuple(value) if isinstance(value, (tuple, list)) else (value,)
+            orders = []
+            for item in items:
+                e = sp.sympify(item)
+                if (e == 0 and not isinstance(value, (tuple, list))) or e == self.unknown:
+                    orders.append(0)
+                elif (isinstance(e, sp.Derivative) and e.expr == self.unknown
+                      and {v for v, _ in e.variable_count} == {self.x}):
+                    orders.append(int(e.derivative_count))
+                else:
+                    raise SpecError(f"unsupported boundary condition {item} = 0 at x = {end}", where="boundary",
+                                    hint="an end is 0 (u = 0, fixed) or a tuple of u and its x-derivatives that "
+                                         "vanish there, e.g. (u, u.diff(x, 2)) for a pinned beam end")
+            if len(set(orders)) != len(orders):
+                raise SpecError(f"repeated boundary condition at x = {end}", where="boundary")
+            rows[sp.sympify(end)] = tuple(sorted(orders))
+        return rows[sp.Integer(0)], rows[sp.sympify(self.length)]
 
     def with_ordering(self, **changes: Any) -> StringProblem:
         """A copy with fields replaced (e.g. another resonance ``ordering``)."""

@@ -61,7 +61,7 @@ FIELD_PASSES = (
     Pass("scale", field.scale_pass, ("problem",), ("scaled",)),
     Pass("fix_domain", field.fix_domain_pass, ("scaled",), ("fixed",)),
     Pass("timescales", field.timescales_pass, ("problem", "order", "fixed"), ("orders",)),
-    Pass("basis", field.basis_pass, ("orders",), ("basis",)),
+    Pass("basis", field.basis_pass, ("problem", "orders"), ("basis",)),
     Pass("resonance", field.resonance_pass, ("orders", "basis"), ("harmonics", "resonances")),
     Pass("secular", field.secular_pass, ("orders", "basis", "harmonics", "resonances"), ("amplitude",)),
     Pass("initial", field.initial_pass, ("orders", "amplitude"), ("initial",)),

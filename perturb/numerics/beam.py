@@ -295,11 +295,13 @@ def _integrate(
     k4 = eta * ops.k4
     d1t = ops.d1.T * ops.wq[None, :]
 
+    zeta = 1 - ops.xq
+
     def rhs(tt: float, y: Array) -> Array:
-        tt_a = np.asarray(tt, dtype=float)
-        ell, lp, lpp = (float(_f(g, tt_a)) for g in (length, rate, accel))
+        # scalar calls (no broadcasting helpers: this runs ~1e5 times per solve); P broadcasts itself
+        ell, lp, lpp = (float(np.asarray(g(tt), dtype=float)) for g in (length, rate, accel))
         f = lp / ell
-        P = _f(tension, ell * (1 - ops.xq), np.full(ops.xq.shape, float(tt)))
+        P = np.asarray(tension(ell * zeta, tt), dtype=float)
         q, p = y[:n], y[n:]
         acc = (
             ops.c1 @ ((lpp / ell - 2 * f * f + kappa * f) * q + 2 * f * p)
@@ -417,6 +419,149 @@ def solve_beam(
     )
 
 
+class SineBasis:
+    """The L²(0, 1)-orthonormal sines φ_j = √2 sin(jπξ), j = 1..N: every one meets the pinned end
+    conditions (φ = φ'' = 0 at ξ = 0, 1), and they are the exact modes of the pinned beam with constant
+    tension, so no spurious stiff modes arise (no restriction as in :func:`_modal_operators`)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.k = np.pi * np.arange(1, n + 1)
+
+    def values(self, xi: Array, d: int = 0) -> Array:
+        """φ_j^{(d)}(ξ): shape (len(xi), N)."""
+        arg = np.multiply.outer(np.atleast_1d(np.asarray(xi, dtype=float)), self.k)
+        f = (np.sin, np.cos, lambda z: -np.sin(z), lambda z: -np.cos(z))[d % 4]
+        return np.sqrt(2.0) * self.k**d * f(arg)
+
+
+def _sine_operators(n: int) -> _Operators:
+    """:class:`_Operators` on the sine basis, Gauss-Legendre quadrature on 4N + 40 nodes (the integrands
+    are trigonometric of frequency <= 2Nπ times polynomials of degree <= 2: resolved to round-off)."""
+    basis = SineBasis(n)
+    z, w = L.leggauss(4 * n + 40)
+    xq, wq = (z + 1) / 2, w / 2
+    phi, d1, d2 = (basis.values(xq, d) for d in (0, 1, 2))
+    pw = phi * wq[:, None]
+    return _Operators(basis, xq, wq, phi, d1, pw.T @ ((1 - xq)[:, None] * d1),
+                      pw.T @ (((1 - xq) ** 2)[:, None] * d2), np.diag(basis.k**4), np.eye(n))
+
+
+def _fixed_coefficients(length: Fn, rate: Fn, tension: Callable, t_end: float) -> float:
+    """The length ``l0`` if the problem has constant coefficients on ``[0, t_end]`` (``l' = 0`` and a
+    tension independent of ``t``, on a grid of 201 times x 17 positions), else ``0.0``."""
+    ts = np.linspace(0.0, t_end, 201)
+    ell, lp = _f(length, ts), _f(rate, ts)
+    if np.any(lp != 0) or np.any(ell != ell[0]):
+        return 0.0
+    z = np.linspace(0.0, float(ell[0]), 17)
+    P = _f(tension, z[None, :], ts[:, None])
+    return float(ell[0]) if np.all(P == P[:1]) else 0.0
+
+
+def _modal_solution(ops: _Operators, ell: float, tension: Callable, eta: float, kappa: float, y0: Array,
+                    t: Array) -> Array:
+    """q(t) of ``q'' + kappa q' + K q = 0`` with the constant symmetric ``K`` (:func:`_stiffness`), exactly:
+    ``K = Q diag(lambda) Q^T`` decouples it into damped oscillators ``r'' + kappa r' + lambda r = 0``,
+    solved in closed form (``e^{-kappa t/2}(r0 cos(w t) + (r0' + kappa r0/2) sin(w t)/w)``,
+    ``w = sqrt(lambda - kappa^2/4)``; the over-damped case through complex ``w``)."""
+    n = ops.c1.shape[0]
+    P = _f(tension, ell * (1 - ops.xq), np.zeros_like(ops.xq))
+    lam, Q = np.linalg.eigh(0.5 * (_stiffness(ops, P, ell, eta) + _stiffness(ops, P, ell, eta).T))
+    r0, v0 = Q.T @ y0[:n], Q.T @ y0[n:]
+    w = np.sqrt((lam - kappa**2 / 4).astype(complex))
+    tt = t[:, None]
+    sinc = np.where(np.abs(w) > 0, np.sin(w * tt) / np.where(np.abs(w) > 0, w, 1), tt)
+    r = np.exp(-kappa * tt / 2) * (r0 * np.cos(w * tt) + (v0 + kappa * r0 / 2) * sinc)
+    return np.real(r) @ Q.T
+
+
+def solve_beam_sine(
+    length: Fn,
+    length_rate: Fn,
+    length_accel: Fn,
+    tension: Callable[[Array, Array], Array],
+    eta: float,
+    a: ArrayLike,
+    b: ArrayLike,
+    t: ArrayLike,
+    xi: ArrayLike,
+    *,
+    damping: float = 0.0,
+    modes: int = 8,
+    tol: float = 1e-6,
+    rtol: float = 1e-10,
+    max_modes: int = 96,
+) -> BeamSolution:
+    """The full pinned beam problem (module docstring) by sine-Galerkin in ξ: the cheap reference for
+    pinned ends.
+
+    Same equation and fixed-domain form as :func:`solve_beam`, on the orthonormal sines
+    :class:`SineBasis` (exact modes of the constant-tension pinned beam: the Galerkin matrices are
+    ``C1``, ``C2``, ``K_P`` by quadrature and ``K4 = diag((jπ)⁴)``), integrated by DOP853; the same proof
+    of convergence (N grown ×1.5 from ``modes`` until two solutions differ by <= ``tol``·max|u|, then
+    the finest repeated at rtol/10).  The data are **sine coefficients of the fixed-domain field**:
+    ``w(ξ, 0) = Σ a_k sin kπξ`` and ``∂_t w(ξ, 0)|_ξ = Σ b_k sin kπξ`` (the time derivative at fixed
+    ξ = x/l(t), the multiple-scales derivation's convention); they meet the pinned ends at t = 0
+    (``u_t`` at fixed ``x`` would not on a moving domain: ``u_t + l' u_x = 0`` at ``x = l``).  For sine
+    data the coefficients of the solution decay fast (measured in benchmarks/beam_sine.py).
+    """
+    t = np.asarray(t, dtype=float).ravel()
+    if t.size < 2 or not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
+        raise _err("output times t must be finite, strictly increasing and start at t = 0",
+                   "e.g. np.linspace(0, 1/eps, 2001)", "solve_beam_sine")
+    xi = np.asarray(xi, dtype=float).ravel()
+    if xi.size == 0 or not np.all(np.isfinite(xi)) or np.min(xi) < 0 or np.max(xi) > 1:
+        raise _err("output positions xi = x/l(t) must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)",
+                   "solve_beam_sine")
+    if not tol > 0 or not 0 < rtol <= 1e-8:
+        raise _err(f"need tol > 0 and 0 < rtol <= 1e-8 (got tol={tol:g}, rtol={rtol:g})",
+                   "defaults: tol = 1e-6, rtol = 1e-10", "solve_beam_sine")
+    eta, damping = float(eta), float(damping)
+    _check(length, length_rate, length_accel, tension, eta, damping, float(t[-1]))
+    coef = []
+    for c, name in ((a, "a"), (b, "b")):
+        c = np.atleast_1d(np.asarray(c, dtype=float))
+        if c.ndim != 1 or not np.all(np.isfinite(c)):
+            raise _err(f"{name} must be a 1-D array of finite sine coefficients",
+                       f"{name}[k-1] multiplies sin(k pi xi)", "solve_beam_sine")
+        coef.append(c)
+    if not (np.any(coef[0]) or np.any(coef[1])):
+        raise _err("the initial data are identically zero", "give nonzero a or b", "solve_beam_sine")
+    N = max(int(modes), len(coef[0]), len(coef[1]), 4)
+    prev: Array | None = None
+    history: list[tuple[int, float]] = []
+    fixed = _fixed_coefficients(length, length_rate, tension, float(t[-1]))
+    while N <= max_modes:
+        ops = _sine_operators(N)
+        y0 = np.concatenate([np.pad(c, (0, N - c.size)) / np.sqrt(2.0) for c in coef])
+        out = ops.values(xi)
+        args = (ops, length, length_rate, length_accel, tension, eta, damping, y0, t)
+        q = _modal_solution(ops, fixed, tension, eta, damping, y0, t) if fixed else _integrate(*args, rtol)
+        u = q @ out.T
+        if prev is not None:
+            sc = max(float(np.max(np.abs(u))), 1e-300)
+            ch = float(np.max(np.abs(u - prev))) / sc
+            history.append((N, ch))
+            if ch <= tol and fixed:            # exact in time: the N change is the whole estimate
+                return BeamSolution(t, xi, u, q, N, ch, tuple(history))
+            if ch <= tol:
+                q2 = _integrate(*args, rtol / 10)
+                u2 = q2 @ out.T
+                total = ch + float(np.max(np.abs(u2 - u))) / sc
+                history.append((N, total))
+                if total > tol:
+                    raise ConvergenceError(
+                        f"the sine-Galerkin beam solve changed by {total - ch:.3g} when rtol was cut to "
+                        f"{rtol / 10:g}: the time integration is not converged (tighten rtol)")
+                return BeamSolution(t, xi, u2, q2, N, total, tuple(history))
+        prev = u
+        N = (3 * N) // 2 + (3 * N) % 2
+    raise ConvergenceError(
+        f"the sine-Galerkin beam solver did not reach a relative change <= {tol:g} by {max_modes} modes "
+        f"(history {history}); raise max_modes or tol, or shorten the run")
+
+
 def beam_modes(
     eta: float,
     *,
@@ -453,4 +598,4 @@ def beam_modes(
     return np.sqrt(np.maximum(lam, 0.0)), shapes
 
 
-__all__ = ["BeamSolution", "beam_modes", "solve_beam"]
+__all__ = ["BeamSolution", "SineBasis", "beam_modes", "solve_beam", "solve_beam_sine"]

@@ -1,0 +1,91 @@
+"""Verification of a beam derivation (the string with a bending term ``c_xxxx u_xxxx``) against the full PDE.
+
+The reference problem is read off the engine's own *scaled* equation (before any eps-truncation):
+
+    D^2u/Dt^2 + kappa Du/Dt - d/dx(P du/dx) + eta_s d^4u/dx^4 = 0,   D/Dt = d/dt + l'(t) d/dx,
+
+i.e. the string's coefficients (checked by :func:`perturb.continuum.check.reference_problem`, which also
+gives ``l``, ``l'`` and the tension ``P`` in the material coordinate ``zeta = l - x``) plus a constant
+``eta_s = c_40`` (``eps*eta`` for a small stiffness, ``eta`` for an O(1) one).  Pinned ends are solved by
+the sine-Galerkin reference :func:`perturb.numerics.beam.solve_beam_sine`, whose data are the sine
+coefficients of ``w(xi, 0)`` and of ``d_t w(xi, 0)`` at fixed ``xi = x/l(t)``: exactly the data of the
+derivation's initial conditions (``A_k(0)`` from ``w0`` and ``d_t w0``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from ..errors import SpecError, UnsupportedError
+
+__all__ = ["reference_beam", "sample_beam"]
+
+
+def reference_beam(spec, values: dict[str, float], eps: float) -> dict[str, Any] | None:
+    """The numeric full problem of a beam spec (``None`` if the scaled equation has no ``u_xxxx``):
+    ``length``, ``length_rate``, ``length_accel``, ``tension(zeta, t)``, ``eta`` (the constant
+    coefficient of ``u_xxxx``) and ``damping``; refused by name for ends other than pinned."""
+    from .check import reference_damping, reference_problem
+
+    sc = spec.scaled()
+    c = dict(sc.coeffs)
+    if (4, 0) not in c:
+        return None
+    if spec.boundary_rows() != ((0, 2), (0, 2)):
+        raise UnsupportedError(f"the beam reference of a spec check is the pinned sine-Galerkin solver; the spec "
+                               f"states the rows {spec.boundary_rows()}", where="sample",
+                               hint="use perturb.numerics.beam.solve_beam(bc='clamped') directly")
+    subs = {spec.eps: eps} | {p.symbol: values.get(p.symbol.name, p.default) for p in spec.parameters}
+    stiff = sp.sympify(c[(4, 0)])
+    if stiff.has(sc.X) or stiff.has(sc.s):
+        raise SpecError(f"the bending coefficient {stiff} is not constant", where="equation",
+                        hint="the beam reference solver takes a constant eta")
+    string = SimpleNamespace(scaled=lambda: dataclasses.replace(
+        sc, coeffs=tuple(kv for kv in sc.coeffs if kv[0] != (4, 0))), eps=spec.eps, parameters=spec.parameters)
+    length, rate, tension = reference_problem(string, values, eps)
+    f_acc = sp.lambdify(sc.s, sc.length.diff(sc.s, 2).subs(subs), "numpy")
+
+    def accel(tt):
+        return np.asarray(f_acc(tt), dtype=float) + 0 * np.asarray(tt, dtype=float)
+
+    return {"length": length, "length_rate": rate, "length_accel": accel, "tension": tension,
+            "eta": float(stiff.subs(subs)), "damping": reference_damping(string, values, eps)}
+
+
+def sample_beam(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int = 241, nxi: int = 17,
+                tmax: float = 1.0, tol: float | None = None, modes: Any = None, start: float | None = None,
+                **_ignored):
+    """Max error of ``module.u`` against the full beam PDE on ``0 <= t <= tmax/eps`` (a ``verify.Sample``).
+
+    The reference tolerance ``tol`` defaults to 1e-5 on a fixed domain (solved exactly in time) and to
+    1e-4 on a moving one (DOP853 at rtol 1e-8, the finest repeated at 1e-9): the first-order errors there
+    are 1e-2 to 1e-1, so the reference contributes below 1% of them, and a moving sweep takes minutes,
+    not tens of minutes (a boundary layer of width sqrt(eps*eta) makes N grow at tighter tol)."""
+    from ..numerics.beam import solve_beam_sine
+    from ..verify import Sample
+
+    start = time.perf_counter() if start is None else start
+    ref_problem = reference_beam(spec, params, eps)
+    t = np.linspace(0.0, tmax / eps, nt)
+    xi = np.linspace(0.0, 1.0, nxi)
+    if tol is None:   # a moving domain is integrated in time (DOP853): 1e-4 is <1% of its O(eps) errors
+        tol = 1e-4 if spec.scaled().length.has(spec.scaled().s) else 1e-5
+    ref = solve_beam_sine(ref_problem["length"], ref_problem["length_rate"], ref_problem["length_accel"],
+                          ref_problem["tension"], ref_problem["eta"], a, b, t, xi,
+                          damping=ref_problem["damping"], tol=tol, rtol=1e-8)
+    length = ref_problem["length"]
+    x = xi[None, :] * length(t)[:, None]
+    approx = module.u(x, t[:, None], eps=eps, a=a, b=b, modes=modes, **params)
+    mid = nxi // 2
+    return Sample(eps=eps, error=float(np.max(np.abs(approx - ref.u))), ref_change=float(ref.change),
+                  resolution=f"N={ref.n}", seconds=time.perf_counter() - start,
+                  traces={"t": t, "approx": approx[:, mid], "reference": ref.u[:, mid],
+                          "x": np.array([xi[mid]]), "quantity": "u", "params": {**params, "a": a, "b": b},
+                          "approx_fn": lambda tt: module.u(xi[mid] * length(tt), tt, eps=eps, a=a, b=b,
+                                                           modes=modes, **params)})
