@@ -138,16 +138,17 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                 M[mz + r, s], M[mz + r, mz + s] = im_p, re_m
         if b0 != 0:                             # sin, cos of the branch phase from its steady state
             sc = {sp.sin(sm.gamma): sm.steady.sin_cos[0], sp.cos(sm.gamma): sm.steady.sin_cos[1]}
-            M = M.applyfunc(lambda e, sc=sc: sp.expand(sp.expand_trig(e).xreplace(sc)))
-        M = M.applyfunc(sp.expand)
+            M = M.applyfunc(lambda e, sc=sc: sp.expand_trig(e).xreplace(sc))
+        # to the order of the modulation equations (the branch's sin, cos are rational in eps above first order)
+        M = M.applyfunc(lambda e: _eps_truncate(sp.expand(e), eps, N - 1))
         states = tuple(nm.fresh(f"P_{k + 1}", real=True) for k in Z) + \
             tuple(nm.fresh(f"Q_{k + 1}", real=True) for k in Z)
         blocks, eigs, onsets = [], [], []
         if all(M[r, s] == 0 for r in range(2 * mz) for s in range(2 * mz) if r % mz != s % mz):
             for r, k in enumerate(Z):
                 b = M.extract([r, mz + r], [r, mz + r])
-                tr = sp.expand(b.trace())
-                det = sp.expand(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0])
+                tr = _eps_truncate(sp.expand(b.trace()), eps, N - 1)
+                det = _eps_truncate(sp.expand(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]), eps, N - 1)
                 blocks.append((k, tr, det))
                 disc = sp.expand(tr**2 / 4 - det)
                 root = sp.sqrt(_tidy(sp.together(disc), 60) if sp.count_ops(disc) <= 30 else disc)
