@@ -3,7 +3,10 @@
 Blocks: ``amplitudes``, ``x``, ``xdot`` ("expr" with closed-form amplitudes, or "composite" over the
 "ode" block ``slow_flow``), ``modulation`` (polar right-hand side), ``modulation_autonomous`` and
 ``jacobian`` (when phase variables make the system autonomous), and, where derived, ``backbone``,
-``steady_states``, ``frequency_response``, ``detuning_branches``, ``stability``, ``transition_curves``.
+``steady_states``, ``frequency_response``, ``detuning_branches``, ``stability``, ``transition_curves``;
+for several oscillators the single-mode, transverse (``transverse_matrix_J``, ``transverse_stability_J``,
+``transverse_onset_J``: :mod:`.transverse`), coupled-branch (``coupled_branch``,
+``coupled_branch_jacobian``, ``coupled_branch_stability``: :mod:`.branch_stability`) and mode blocks.
 
 The approximation x_j = sum_{n<N} eps^n x_jn is a Laurent polynomial in e^{it}; with the amplitudes in
 polar form (closed-form solutions) or Cartesian form (A = (p + i q)/2, integrated by an "ode" block) its

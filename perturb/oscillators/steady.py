@@ -30,6 +30,9 @@
   amplitude and one phase alone gives, by sin^2 + cos^2 = 1, that amplitude (the saturated one, independent
   of the forcing); the remaining two equations, linear in the other phase, give the other amplitude
   squared as the roots of a quadratic.
+  *Stability*: of a single mode transverse to the oscillators at zero, in rotating Cartesian variables
+  (the polar form is singular there), with the onset where it changes (:mod:`.transverse`); of a coupled
+  branch from its polar Jacobian by Routh-Hurwitz (:mod:`.branch_stability`).
 * Linear parametric problems (modulation equations linear and homogeneous in A, conj A, autonomous):
   the Cartesian system (p, q)' = M (p, q); a periodic solution of the full problem (transition between
   bounded and growing solutions) needs a zero eigenvalue, det M = 0.  With a parameter ordered as
