@@ -185,3 +185,52 @@ def test_refusals() -> None:
             tol=1e-12,
             max_modes=20,
         )
+
+
+# -- the sine-Galerkin reference for pinned ends (solve_beam_sine) ------------------------------------
+def test_sine_reference_pinned_mode_is_exact_on_a_fixed_domain() -> None:
+    """l = 1, P = 1: u = cos(ω₂t) sin 2πx, ω₂ = 2π√(1 + 4ηπ²), solved exactly in time (eigenmodes)."""
+    from perturb.numerics.beam import solve_beam_sine
+    eta = 0.01
+    t = np.linspace(0.0, 3.0, 61)
+    sol = solve_beam_sine(const(1.0), const(0.0), const(0.0), lambda z, t: 1 + 0 * z, eta, [0, 1.0], [0.0], t, XI)
+    om = 2 * np.pi * np.sqrt(1 + eta * 4 * np.pi**2)
+    assert np.max(np.abs(sol.u - np.outer(np.cos(om * t), np.sin(2 * np.pi * XI)))) < 1e-10
+
+
+def test_sine_reference_exact_time_path_matches_dop853() -> None:
+    """Fixed length, tension 1 + 0.3ζ, damping 0.2: the closed-form modal solution equals the DOP853
+    integration of the same Galerkin system."""
+    from perturb.numerics.beam import _integrate, _modal_solution, _sine_operators
+    ops = _sine_operators(12)
+    P = lambda z, t: 1 + 0.3 * z + 0 * np.asarray(t)
+    y0 = np.concatenate([np.eye(12)[0] + 0.4 * np.eye(12)[2], 0.5 * np.eye(12)[1]])
+    t = np.linspace(0.0, 2.0, 21)
+    exact = _modal_solution(ops, 1.0, P, 0.005, 0.2, y0, t)
+    dop = _integrate(ops, const(1.0), const(0.0), const(0.0), P, 0.005, 0.2, y0, t, 1e-11)
+    assert np.max(np.abs(exact - dop)) < 1e-8
+
+
+def test_sine_reference_agrees_with_the_legendre_solver_on_a_moving_domain() -> None:
+    """l = 1 + 0.05t, P = 1 + 0.05ζ, η = 1e-3, velocity data only (the two solvers' data conventions
+    then coincide): both converged to 1e-5, they agree to 2e-5 on t <= 0.5."""
+    from perturb.numerics.beam import solve_beam_sine
+    ep = 0.05
+    L = lambda t: 1.0 + ep * np.asarray(t, dtype=float)
+    P = lambda z, t: 1 + ep * z + 0 * np.asarray(t)
+    t = np.linspace(0.0, 0.5, 11)
+    s = solve_beam_sine(L, const(ep), const(0.0), P, 1e-3, [0.0], [1.0, 0.0, 0.5], t, XI, tol=1e-5)
+    r = solve_beam(L, const(ep), const(0.0), P, 1e-3, [0.0], [1.0, 0.0, 0.5], t, XI, tol=1e-5)
+    assert s.change <= 1e-5 and np.max(np.abs(s.u - r.u)) < 2e-5 * np.max(np.abs(r.u))
+
+
+def test_sine_reference_refuses_bad_input() -> None:
+    from perturb.numerics.beam import solve_beam_sine
+    args = (const(1.0), const(0.0), const(0.0), lambda z, t: 1 + 0 * z, 0.01)
+    t = np.linspace(0.0, 1.0, 5)
+    with pytest.raises(SpecError, match="identically zero"):
+        solve_beam_sine(*args, [0.0], [0.0], t, XI)
+    with pytest.raises(SpecError, match="finite sine coefficients"):
+        solve_beam_sine(*args, [np.nan], [0.0], t, XI)
+    with pytest.raises(SpecError, match="rtol"):
+        solve_beam_sine(*args, [1.0], [0.0], t, XI, rtol=1e-3)
