@@ -113,6 +113,10 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     ``order``: passed to ``module.u`` when the module derives more than first order (its ``ORDER``);
     the reference tolerance ``tol`` defaults to 1e-5, and to 1e-7 for an order-2 sample (the O(eps^2)
     error at eps = 0.005 is ~1e-5: the reference must be well below it)."""
+    if (4, 0) in dict(spec.scaled().coeffs):   # a beam (its own tolerance default): .beam_reference
+        from .beam_reference import sample_beam
+        return sample_beam(spec, module, eps, params=params, a=a, b=b, nt=nt, nxi=nxi, tmax=tmax, tol=tol,
+                           modes=modes)
     use = int(getattr(module, "ORDER", 1)) if order is None else order
     if tol is None:
         tol = 1e-7 if use >= 2 else 1e-5
@@ -121,10 +125,6 @@ def sample(spec, module, eps: float, *, params: dict[str, float], a, b, nt: int 
     from ..verify import Sample
 
     start = time.perf_counter()
-    if (4, 0) in dict(spec.scaled().coeffs):   # a beam: perturb.continuum.beam_reference
-        from .beam_reference import sample_beam
-        return sample_beam(spec, module, eps, params=params, a=a, b=b, nt=nt, nxi=nxi, tmax=tmax, tol=tol,
-                           modes=modes, start=start)
     belt = reference_belt(spec, params, eps)
     if belt is not None:   # the axially moving string: perturb.numerics.belt
         return _sample_belt(spec, module, eps, belt, params=params, a=a, b=b, nt=nt, nxi=nxi, tmax=tmax,
