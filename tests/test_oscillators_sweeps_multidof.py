@@ -124,3 +124,46 @@ def test_the_sweep_rejects_a_wrong_mode_frequency():
     """Without the O(eps) frequency correction the phase drifts by O(1) over t ~ 1/eps: no convergence."""
     sweep = run_sweep(lambda e: _mode_sample("in_phase", e, drop_shift=True), (0.05, 0.0125), expected=1.0)
     assert sweep.slope < 0.3 and min(s.error for s in sweep.samples) > 0.1, sweep.slope
+
+
+def _full_ode_growth(p, mod, vals: dict, a2: float, e: float, tau_end: float, rtol: float) -> float:
+    """Growth rate in tau of the x1 envelope sqrt(x1^2 + x1'^2) of the full ODE started on the single
+    mode x2 = a2 (at rest) with x1 = 1e-6 along the unstable eigenvector (P, Q) of transverse_matrix_2
+    (x1 = P cos t - Q sin t: the frame phase is 0 at t = 0 with beta_2(0) = 0)."""
+    from scipy.integrate import solve_ivp
+
+    from perturb.oscillators.reference import full_rhs
+
+    syms = {s.name: s for s in p.parameters}
+    f = full_rhs(p, {syms[k]: v for k, v in vals.items()} | {p.eps: e})
+    w, v = np.linalg.eig(mod.transverse_matrix_2(a2, eps=e, **vals))
+    P, Q = 1e-6 * v[:, int(np.argmax(w.real))].real / np.hypot(*v[:, int(np.argmax(w.real))].real)
+    tt = np.linspace(0.0, tau_end / e, 2001)
+    s = solve_ivp(f, (0.0, tt[-1]), [P, a2, -Q, 0.0], method="DOP853", rtol=rtol, atol=rtol * 1e-5, t_eval=tt)
+    return float(np.polyfit(e * tt, np.log(np.hypot(s.y[0], s.y[2])), 1)[0])
+
+
+def test_transverse_instability_against_full_ode():
+    """internal_resonance_12 above the onset a2* = 2 omega1 |sigma|/|alpha1|: in the full ODE x1 grows
+    out of the single mode x2 = a2 at the transverse eigenvalue sqrt(-det) (in tau = eps t), with an
+    error that falls like eps (the derivation is first order); the reference rate is converged (rtol
+    1e-10 against 1e-11 changes it far less than the error)."""
+    import runpy
+    from pathlib import Path
+
+    from perturb.oscillators.reference import evaluator
+
+    p = runpy.run_path(str(Path(__file__).resolve().parents[1] / "derivations" / "internal_resonance_12.py"))["problem"]
+    mod = evaluator(p)
+    vals = {"omega_1": 1.0, "alpha_1": 1.0, "alpha_2": 1.0, "sigma": 0.5}
+    a2 = 1.3
+    assert a2 > mod.transverse_onset_2(eps=0.05, **vals)
+    lam = float(np.sqrt(-mod.transverse_stability_2(a2, eps=0.05, **vals)[1]))
+    es, errs = (0.04, 0.02), []
+    for e in es:
+        rate = _full_ode_growth(p, mod, vals, a2, e, 10.0, 1e-10)
+        finer = _full_ode_growth(p, mod, vals, a2, e, 10.0, 1e-11)
+        errs.append(abs(rate - lam))
+        assert abs(finer - rate) < 0.1 * errs[-1], (e, rate, finer)
+    slope = np.polyfit(np.log(es), np.log(errs), 1)[0]
+    assert 0.8 <= slope <= 1.2 and errs[-1] < 1e-3, (slope, errs, lam)
