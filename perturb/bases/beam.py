@@ -197,8 +197,8 @@ def leading_basis(op: dict[int, sp.Expr], rows: tuple[tuple[int, ...], tuple[int
                                where="basis")
     term = (A(n, tau) * sp.exp(sp.I * omega * T0) + Abar(n, tau) * sp.exp(-sp.I * omega * T0)) * phi
     ends = _describe(rows).replace("xi", r"$\xi$")
-    prose = (rf"The leading problem is the beam equation $w_{{T_0T_0}} {sp.latex(c2)}\,w_{{\xi\xi}} + "
-             rf"{sp.latex(c4)}\,w_{{\xi\xi\xi\xi}} = 0$ with {ends}.  "
+    lhs = sp.Symbol("w_{T_0T_0}") + c2 * sp.Symbol(r"w_{\xi\xi}") + c4 * sp.Symbol(r"w_{\xi\xi\xi\xi}")
+    prose = (rf"The leading problem is the beam equation ${sp.latex(lhs)} = 0$ with {ends}.  "
              r"On $\cos\alpha\xi, \sin\alpha\xi, \cosh\beta\xi, \sinh\beta\xi$ ($\pm i\alpha$, $\pm\beta$ the "
              r"roots of the characteristic polynomial) the boundary rows have the determinant "
              rf"${sp.latex(det)}$, which vanishes for $\alpha, \beta > 0$ only at $\sin\alpha = 0$, "
