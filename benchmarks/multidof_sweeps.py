@@ -5,6 +5,8 @@ parameter points, and the 1:3 modes at second order.
 * order 1 (perturb/oscillators/locked.py): the first-order motion built from the steady-state outputs
   alone (the 1:2 saturation branch; the 1:3 in-phase/anti-phase modes at the detuning on the mode,
   with the mode frequency), against the full ODE from the prediction's x(0), x'(0);
+* the transverse instability of internal_resonance_12's single mode x2 above its onset: the growth rate
+  of x1 in the full ODE against sqrt(-det) of transverse_stability_2 (error O(eps));
 * order 2 (1:3 modes): the generated x(t) (x_0 + eps x_1, slow flow integrated) started on the mode at
   the order-2 detuning sigma(a1, a2, eps) of mode_<tag>; the slow flow stays locked there (printed:
   its amplitude drift and its phase rate against (omega - 1)/eps from mode_<tag>), and the error falls
@@ -130,12 +132,50 @@ def modes_order2() -> None:
               f"max |beta1(1) - (omega - 1)/eps| {max(d[1] for d in drift):.1e}")
 
 
+def transverse_growth() -> None:
+    """internal_resonance_12, x2 alone at a2 = 1.3 above the onset: the x1 growth rate of the full ODE
+    (started along the unstable eigenvector of transverse_matrix_2, tau in [0, 20]) against sqrt(-det)."""
+    import runpy
+    from pathlib import Path
+
+    from scipy.integrate import solve_ivp
+
+    from perturb.oscillators.reference import evaluator, full_rhs
+
+    p = runpy.run_path(str(Path(__file__).resolve().parents[1] / "derivations" / "internal_resonance_12.py"))["problem"]
+    mod = evaluator(p)
+    vals = {"omega_1": 1.0, "alpha_1": 1.0, "alpha_2": 1.0, "sigma": 0.5}
+    syms = {s.name: s for s in p.parameters}
+    a2 = 1.3
+    lam = float(np.sqrt(-mod.transverse_stability_2(a2, eps=0.05, **vals)[1]))
+    es, errs = (0.04, 0.02, 0.01, 0.005), []
+    t0 = time.perf_counter()
+    for e in es:
+        f = full_rhs(p, {syms[k]: v for k, v in vals.items()} | {p.eps: e})
+        w, v = np.linalg.eig(mod.transverse_matrix_2(a2, eps=e, **vals))
+        vec = v[:, int(np.argmax(w.real))].real
+        P, Q = 1e-6 * vec / np.hypot(*vec)
+        tt = np.linspace(0.0, 20.0 / e, 4001)
+        rates = []
+        for rtol in (1e-10, 1e-11):
+            s = solve_ivp(f, (0.0, tt[-1]), [P, a2, -Q, 0.0], method="DOP853", rtol=rtol, atol=rtol * 1e-5,
+                          t_eval=tt)
+            rates.append(np.polyfit(e * tt, np.log(np.hypot(s.y[0], s.y[2])), 1)[0])
+        errs.append(abs(rates[0] - lam))
+        print(f"    eps={e:<6g} rate {rates[0]:.6f} (rtol/10: change {abs(rates[1] - rates[0]):.1e}) "
+              f"lambda {lam:.6f} error {errs[-1]:.2e}")
+    slope = np.polyfit(np.log(es), np.log(errs), 1)[0]
+    print(f"{'1:2 free, x2 alone a2=1.3, x1 growth rate vs sqrt(-det)':<52} slope {slope:6.3f}  "
+          f"({time.perf_counter() - t0:.1f} s)")
+
+
 def main(argv: list[str]) -> None:
     for tmax in (1.0, 3.0):
         saturation(tmax, {mu1: 0.1, mu2: 0.1, al1: 1.0, al2: 1.0, F: 1.0, sigma: 0.0, sigma2: 0.1})
     saturation(1.0, {mu1: 0.05, mu2: 0.2, al1: 1.0, al2: 0.5, F: 2.0, sigma: 0.3, sigma2: -0.2})
     for tmax in (1.0, 3.0):
         modes_order1(tmax)
+    transverse_growth()
     if "--no-order2" not in argv:
         modes_order2()
 
