@@ -35,12 +35,10 @@ Usage:  python benchmarks/vs_oscilate.py [--repeat 3] [--problems duffing1 force
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import json
 import os
-import subprocess
 import sys
 import time
 
@@ -301,6 +299,8 @@ def oscilate_worker(problem: str) -> dict:
 
 
 def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
+    import subprocess  # the parent's modules: a worker imports only what it times
+
     env = dict(os.environ)
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
@@ -329,6 +329,15 @@ def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["--worker"]:       # a worker: TOOL PROBLEM (no argparse, numpy or subprocess imported)
+        tool, problem = argv[1:3]
+        res = (oscilate_worker(problem) if tool == "oscilate" else
+               perturb_worker(problem, stages=tool == "perturb-stages"))
+        print(json.dumps(res))
+        return 0
+    import argparse
+
     import numpy as np
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -336,14 +345,7 @@ def main(argv=None) -> int:
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=PROBLEMS)
     ap.add_argument("--json", help="write the measured numbers to this file")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per worker process (then a lower bound)")
-    ap.add_argument("--worker", nargs=2, metavar=("TOOL", "PROBLEM"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.worker:
-        tool, problem = args.worker
-        res = (oscilate_worker(problem) if tool == "oscilate" else
-               perturb_worker(problem, stages=tool == "perturb-stages"))
-        print(json.dumps(res))
-        return 0
     print("in-process: derivation alone; process: the worker up to the end of the derivation (interpreter, "
           "imports, derivation); stages: perturb without the log and the evaluators' IR")
     print(f"{'problem':15s} {'perturb':>8s} {'stages':>7s} {'oscilate':>8s} {'speed-up':>8s} {'(stages)':>8s} "

@@ -188,7 +188,7 @@ def _rotating_frame(mod, fix: Callable[[sp.Expr], sp.Expr], tau: sp.Symbol) -> t
         return None
     omegas = tuple(sp.sympify(o).xreplace({x: sp.Integer(0) for x in w}) for o in sols[0])
     p, q = list(mod.p), list(mod.q)
-    dp, dq = [], []
+    raw_p, raw_q = [], []
     cache: dict = {}
     for j in range(n):
         terms = []
@@ -197,11 +197,14 @@ def _rotating_frame(mod, fix: Callable[[sp.Expr], sp.Expr], tau: sp.Symbol) -> t
                                              - omegas[j]))
             terms += [(2 * cf * m, phase) for m in cartesian_power(e, f, mod.p, mod.q, cache)]
         re, im = L.real_imag_terms(terms)
-        dp.append(fix(re + omegas[j] * q[j]))
-        dq.append(fix(im - omegas[j] * p[j]))
+        raw_p.append(re + omegas[j] * q[j])
+        raw_q.append(im - omegas[j] * p[j])
+    raw_rates = raw_p + raw_q
+    dp, dq = [fix(e) for e in raw_p], [fix(e) for e in raw_q]
     out = []
-    for e in dp + dq:
-        e = sp.expand(e)
+    for e, raw in zip(dp + dq, raw_rates):
+        if e is not raw or any(x.exp.is_negative and x.base.is_Add for x in e.atoms(sp.Pow)):
+            e = sp.expand(e)     # (expanded already unless fix changed it or denominators are to multiply)
         if tau in e.free_symbols or e.has(sp.I):
             return None
         out.append(e)
@@ -440,7 +443,7 @@ def _conditions(nm, params: list[Param], a0: tuple, fix: Callable[[sp.Expr], sp.
                     continue
                 seen.add(measure)
                 text = sp.sstr(measure.xreplace(rename))
-                out.append(Condition(measure > sp.Rational(3, 10),
+                out.append(Condition(sp.StrictGreaterThan(measure, sp.Rational(3, 10), evaluate=False),
                                      f"{text} = {{value}} is not small (> 0.3): the expansion treats the "
                                      f"degree-{degree} terms of order eps^{order} as small against the linear ones "
                                      f"at the initial amplitude ({amp_text}); lower the amplitude or eps",

@@ -31,16 +31,23 @@ def canon(key: sp.Expr) -> sp.Expr:
     return sp.expand(key)
 
 
+def _trig_of_expanded(f: sp.Expr) -> bool:
+    """sin or cos of an expanded sum of monomials (as expand would leave it)."""
+    return isinstance(f, (sp.sin, sp.cos)) and all(_is_monomial(t) and not isinstance(t, (sp.sin, sp.cos))
+                                                   for t in sp.Add.make_args(f.args[0]))
+
+
 def _is_monomial(term: sp.Expr) -> bool:
-    """A product of numbers, symbols, powers of symbols and exponentials (no sum inside)."""
+    """A product of numbers, symbols, powers of symbols, exponentials and sin/cos of expanded sums (no
+    sum inside otherwise)."""
     if term.is_Atom:
         return True
     if term.is_Pow:
         return term.base.is_Atom and term.exp.is_Integer
     if term.is_Mul:
         return all(f.is_Atom or (f.is_Pow and f.base.is_Atom and f.exp.is_Integer) or isinstance(f, sp.exp)
-                   for f in term.args)
-    return isinstance(term, sp.exp)
+                   or _trig_of_expanded(f) for f in term.args)
+    return isinstance(term, sp.exp) or _trig_of_expanded(term)
 
 
 def expanded(expr: sp.Expr) -> sp.Expr:

@@ -124,6 +124,16 @@ def cartesian_power(e: tuple, f: tuple, p: tuple, q: tuple, cache: dict) -> list
     return out
 
 
+def _expand_exp(F: sp.Expr) -> sp.Expr:
+    """``F`` (a sum of monomials) expanded: as it is unless an exponential of a sum appears (expand writes
+    exp(a + b) as exp(a) exp(b))."""
+    for term in sp.Add.make_args(F):
+        for fac in sp.Mul.make_args(term):
+            if isinstance(fac, sp.exp) and fac.args[0].is_Add:
+                return sp.expand(F)
+    return F
+
+
 def modulation(ex: Expansion) -> Modulation:
     """Build every form of the modulation equations from the solvability conditions.
 
@@ -137,8 +147,8 @@ def modulation(ex: Expansion) -> Modulation:
     single = n == 1
     tau = nm.fresh("tau", real=True)
     slow = {nm.T[m]: eps ** (m - 1) * tau for m in range(1, N + 1)}
-    F = tuple(sp.expand(sp.expand(sum((eps ** (m - 1) * ex.DA[m][j] for m in range(1, N + 1)),
-                                      sp.Integer(0))).xreplace(slow))
+    F = tuple(_expand_exp(sp.Add(*[L.distribute(eps ** (m - 1), L.expanded(ex.DA[m][j]))
+                                   for m in range(1, N + 1)]).xreplace(slow))
               for j in range(n))
     a = tuple(nm.fresh("a" if single else f"a_{j + 1}", nonnegative=True) for j in range(n))
     beta = tuple(nm.fresh("beta" if single else f"beta_{j + 1}", real=True) for j in range(n))
@@ -210,8 +220,9 @@ def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
         pivots.append(cands[0])
     # gamma_r = N_r . beta + w_r tau solved for the pivot phases: N_P beta_P = gamma - w tau - N_rest beta_rest
     NP = sp.Matrix([[nvec[j] for j in pivots] for _, nvec, _ in basis])
-    if NP.det() != 0:
-        inv = NP.inv()
+    det = NP.det()
+    if det != 0:
+        inv = sp.Matrix([[1 / det]]) if NP.shape == (1, 1) else NP.inv()
         rhs = [g - sp.expand(th - sum((nvec[j] * beta[j] for j in pivots), sp.Integer(0)))
                for g, (th, nvec, _) in zip(gammas, basis)]
         sol = {beta[j]: sp.expand(sum((inv[i, r] * rhs[r] for r in range(len(rhs))), sp.Integer(0)))

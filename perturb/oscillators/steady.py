@@ -376,7 +376,7 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
         if any(sp.expand(e.xreplace(lock)) != 0 for e in rhs[:2]) or rhs[2].xreplace(lock).has(g):
             continue
         rel = _numer(sp.expand(rhs[2].xreplace(lock)))
-        if not rel.is_polynomial(sig) or sp.degree(rel, sig) != 1:
+        if not rel.is_polynomial(sig) or _degree(rel, sig) != 1:
             continue
         s_of_a = sp.expand(-rel.coeff(sig, 0) / rel.coeff(sig, 1))
         omega = sp.expand(w1 + eps * beta1_rate.xreplace(lock))
@@ -386,9 +386,9 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
             for fac, _m in sorted(sp.factor_list(tuned)[1], key=lambda fm: sp.default_sort_key(fm[0])):
                 if not fac.has(a2) or not fac.is_polynomial(a2):
                     continue
-                if sp.degree(fac, a2) == 1:
+                if _degree(fac, a2) == 1:
                     cand = [sp.expand(-fac.coeff(a2, 0) / fac.coeff(a2, 1))]
-                elif sp.degree(fac, a2) == 2 and fac.coeff(a2, 1) == 0:
+                elif _degree(fac, a2) == 2 and fac.coeff(a2, 1) == 0:
                     cand = [sp.sqrt(sp.expand(-fac.coeff(a2, 0) / fac.coeff(a2, 2)))]
                 else:
                     continue
