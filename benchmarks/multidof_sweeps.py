@@ -7,12 +7,15 @@ parameter points, and the 1:3 modes at second order.
   with the mode frequency), against the full ODE from the prediction's x(0), x'(0);
 * the transverse instability of internal_resonance_12's single mode x2 above its onset: the growth rate
   of x1 in the full ODE against sqrt(-det) of transverse_stability_2 (error O(eps));
+* the saturation phenomenon of the forced 1:2 pair in long full-ODE runs from rest: x2 saturates at
+  a2* = transverse_onset_2 above the onset forcing, and follows the single mode below it;
 * order 2 (1:3 modes): the generated x(t) (x_0 + eps x_1, slow flow integrated) started on the mode at
   the order-2 detuning sigma(a1, a2, eps) of mode_<tag>; the slow flow stays locked there (printed:
   its amplitude drift and its phase rate against (omega - 1)/eps from mode_<tag>), and the error falls
   like eps^2.
 
-Run:  python benchmarks/multidof_sweeps.py [--no-order2]      (order 2 derives in about 20 s)
+Run:  python benchmarks/multidof_sweeps.py [--no-order2] [--no-long]
+(about 4 CPU minutes; --no-long skips the long saturation runs, --no-order2 the order-2 derivation)
 """
 
 from __future__ import annotations
@@ -169,6 +172,45 @@ def transverse_growth() -> None:
           f"({time.perf_counter() - t0:.1f} s)")
 
 
+def saturation_phenomenon() -> None:
+    """The forced 1:2 pair in the full ODE from rest, long run (tau in [0, 150]): above the onset forcing
+    F* (the single-mode response reaching a2* = transverse_onset_2) x2 saturates at a2* and x1 takes
+    the energy; below it x1 dies out and x2 follows the single-mode response.  The long-time max |x2|
+    against a2* (above) and the single-mode amplitude (below), as eps -> 0."""
+    from scipy.integrate import solve_ivp
+
+    from perturb.oscillators.reference import full_rhs
+
+    p = forced()
+    res = p.run()
+    mod = load(p, ir=p.derive())
+    vals = {"mu1": 0.1, "mu2": 0.1, "alpha1": 1.0, "alpha2": 1.0, "sigma": 0.0, "sigma2": 0.1}
+    astar = float(mod.transverse_onset_2(eps=0.05, **vals))
+    (sm,) = res.steady.single_modes
+    a2s = res.modulation.a[1]
+    point = {sp.Symbol(k, real=True): v for k, v in vals.items()} | {F: 1.0, a2s: astar}
+    fstar = float(np.hypot(*(float(e.xreplace(point)) for e in sm.steady.sin_cos)))
+    print(f"    onset: a2* = {astar:.6f}, F* = {fstar:.6f}")
+    for fac in (0.8, 2.0):
+        f_ = fac * fstar
+        want = astar if fac > 1 else fac * astar           # the single-mode response is linear in F
+        errs, es, a1s = [], (0.04, 0.02, 0.01), []
+        t0 = time.perf_counter()
+        for e in es:
+            fun = full_rhs(p, {sp.Symbol(k, real=True): v for k, v in vals.items()} | {F: f_, eps: e})
+            T = 150.0 / e
+            tt = np.linspace(T - 10.0, T, 2001)
+            sol = solve_ivp(fun, (0.0, T), [0.01, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
+                            dense_output=True)
+            y = sol.sol(tt)
+            errs.append(abs(np.max(np.abs(y[1])) - want))
+            a1s.append(np.max(np.abs(y[0])))
+        slope = np.polyfit(np.log(es), np.log(errs), 1)[0]
+        print(f"{f'1:2 forced F = {fac:g} F*: max|x2| vs ' + ('a2*' if fac > 1 else 'single mode'):<52} "
+              f"slope {slope:6.3f}  errors {' '.join(f'{x:.2e}' for x in errs)}  max|x1| "
+              f"{' '.join(f'{x:.2e}' for x in a1s)}  ({time.perf_counter() - t0:.1f} s)")
+
+
 def main(argv: list[str]) -> None:
     for tmax in (1.0, 3.0):
         saturation(tmax, {mu1: 0.1, mu2: 0.1, al1: 1.0, al2: 1.0, F: 1.0, sigma: 0.0, sigma2: 0.1})
@@ -176,6 +218,8 @@ def main(argv: list[str]) -> None:
     for tmax in (1.0, 3.0):
         modes_order1(tmax)
     transverse_growth()
+    if "--no-long" not in argv:
+        saturation_phenomenon()
     if "--no-order2" not in argv:
         modes_order2()
 
