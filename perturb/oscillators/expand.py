@@ -132,11 +132,12 @@ class Expansion:
             if not any(rest):
                 out = self.coef(first, m)
             else:
-                out = {}
+                prods = []
                 for i in range(m + 1):
                     a, b = self.coef(first, i), self.mono(rest, m - i)
                     if a and b:
-                        out = L.add(out, L.mul(a, b))
+                        prods.append(L.mul(a, b))
+                out = L.add(*prods)
         self._cache[key] = out
         return out
 
@@ -145,18 +146,18 @@ class Expansion:
         self.DA[n], self.DAb[n] = list(unknowns), list(unknowns_b)
         out = []
         for j in range(self.nm.n):
-            acc: dict = {}
+            parts = []
             for a in range(n + 1):
                 for b in range(n + 1 - a):
                     c = n - a - b
                     if c < n:
-                        acc = L.add(acc, self.D(a, self.D(b, self.x[j][c])))
+                        parts.append(self.D(a, self.D(b, self.x[j][c])))
             for p, terms in self.nm.pert[j].items():
                 if p > n:
                     continue
                 for coefL, exps in terms:
                     prod = self.mono(exps, n - p)
                     if prod:
-                        acc = L.add(acc, L.mul(coefL, prod))
-            out.append(L.scale(acc, -1))
+                        parts.append(L.mul(coefL, prod))
+            out.append(L.scale(L.add(*parts), -1))
         return out

@@ -113,13 +113,25 @@ def add_into(target: Laurent, key: sp.Expr, coeff: sp.Expr) -> None:
         target[key] = new
 
 
+def _collect(acc: dict) -> Laurent:
+    """{key: [terms]} -> {key: their sum} (one Add per key, far cheaper than adding term by term, which
+    re-flattens the growing sum each time), dropping keys whose sum vanishes."""
+    out: Laurent = {}
+    for k, terms in acc.items():
+        c = expanded(sp.Add(*terms))
+        if c != 0:
+            out[k] = c
+    return out
+
+
 def add(*terms: Laurent) -> Laurent:
     """Sum of Laurent polynomials."""
-    out: Laurent = {}
+    acc: dict = {}
     for term in terms:
         for k, c in term.items():
-            add_into(out, k, c)
-    return out
+            if c != 0:
+                acc.setdefault(canon(k), []).extend(sp.Add.make_args(c))
+    return _collect(acc)
 
 
 def scale(term: Laurent, factor: sp.Expr) -> Laurent:
@@ -132,12 +144,15 @@ def scale(term: Laurent, factor: sp.Expr) -> Laurent:
 
 
 def mul(left: Laurent, right: Laurent) -> Laurent:
-    """Product of two Laurent polynomials: e^{ikT0} e^{ilT0} = e^{i(k+l)T0}."""
-    out: Laurent = {}
+    """Product of two Laurent polynomials: e^{ikT0} e^{ilT0} = e^{i(k+l)T0}; the products of the terms
+    of each coefficient pair are collected per frequency and summed once."""
+    acc: dict = {}
     for k1, c1 in left.items():
+        t1 = sp.Add.make_args(expanded(sp.sympify(c1)))
         for k2, c2 in right.items():
-            add_into(out, k1 + k2, distribute(c1, c2))
-    return out
+            t2 = sp.Add.make_args(expanded(sp.sympify(c2)))
+            acc.setdefault(canon(k1 + k2), []).extend(a * b for a in t1 for b in t2)
+    return _collect(acc)
 
 
 def d0(term: Laurent) -> Laurent:
