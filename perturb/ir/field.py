@@ -93,6 +93,52 @@ class ChainNumbers:
         return self.N + (self.lam2, self.kappa, self.nu, self.gauge) + (() if self.shift is None else (self.shift,))
 
 
+TrigParts = tuple[tuple[tuple[int, str], sp.Expr], ...]
+
+
+def trig_parts(expr: sp.Expr, xi: sp.Symbol, k: sp.Symbol) -> tuple[TrigParts, sp.Expr] | None:
+    r"""``expr = sum c_{j,f}(k, ...) xi^j f(w k xi)``, ``f`` in ``{1, sin, cos}``, as
+    ``(((j, f), c_{j,f}), ...), w)`` (sorted by ``(j, f)``; ``w`` a number, e.g. ``pi``), or ``None``
+    when ``expr`` is not of that form (another trigonometric argument, a power of a trigonometric
+    factor, a non-polynomial dependence on ``xi``).
+
+    This is the form of the string's ``P_1`` and free-wave data on the Dirichlet basis (particular
+    solutions of ``W'' + omega^2 W = poly(xi) trig``); the runtime sums each part as a sine or
+    cosine series in ``w k xi`` with ``xi^j`` outside the sum, so no trigonometric function is
+    evaluated per mode.  The recombined sum is checked equal to ``expr``.
+    """
+    e = sp.expand(expr)
+    atoms = {a for a in e.atoms(sp.sin, sp.cos) if a.has(xi)}
+    args = {a.args[0] for a in atoms}
+    if len(args) > 1:
+        return None
+    w = sp.Integer(1)
+    if args:
+        w = sp.cancel(args.pop() / (k * xi))
+        if not w.is_number or w.is_zero:
+            return None
+    parts: dict[tuple[int, str], sp.Expr] = {}
+    for term in sp.Add.make_args(e):
+        if term == 0:
+            continue
+        factors = sp.Mul.make_args(term)
+        trig = [f for f in factors if f in atoms]
+        if len(trig) > 1:
+            return None
+        kind = "1" if not trig else ("sin" if isinstance(trig[0], sp.sin) else "cos")
+        rest = sp.Mul(*[f for f in factors if f not in atoms])
+        c, j = rest.as_coeff_exponent(xi)
+        if c.has(xi) or not (j.is_Integer and j >= 0):
+            return None
+        parts[(int(j), kind)] = parts.get((int(j), kind), sp.Integer(0)) + c
+    out = tuple(sorted(((key, c) for key, c in parts.items() if c != 0), key=lambda kv: kv[0]))
+    trig = {"1": lambda a: 1, "sin": sp.sin, "cos": sp.cos}
+    back = sp.Add(*[c * xi ** j * trig[f](w * k * xi) for (j, f), c in out])
+    if sp.expand(back - e) != 0:
+        return None
+    return out, w
+
+
 @dataclass(frozen=True)
 class SecondOrderTerms:
     r"""The string to O(eps^2) for modes that do not couple, per mode ``k`` (symbolic), ``xi = x/l(t)``:
@@ -141,6 +187,19 @@ class SecondOrderTerms:
     def exprs(self) -> tuple:
         """Every expression (for the parameter detection of code generation)."""
         return (self.initial, self.exponent, self.p1, self.displacement, self.antiderivative, self.shift)
+
+    @property
+    def parts(self) -> tuple[TrigParts, TrigParts, TrigParts, sp.Expr] | None:
+        """``(p1, displacement, antiderivative, w)`` split by :func:`trig_parts` on one common
+        argument ``w k xi``, or ``None`` (the runtime then evaluates the expressions point by point)."""
+        split = [trig_parts(e, self.xi, self.k) for e in (self.p1, self.displacement, self.antiderivative)]
+        if any(s is None for s in split):
+            return None
+        ws = {w for parts, w in split if any(f != "1" for (_, f), _ in parts)}
+        if len(ws) > 1:
+            return None
+        w = ws.pop() if ws else sp.Integer(1)
+        return split[0][0], split[1][0], split[2][0], w
 
     def bound(self) -> frozenset:
         return frozenset({self.xi, self.tau, self.k, self.ak, self.bk})

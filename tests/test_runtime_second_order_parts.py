@@ -1,0 +1,55 @@
+"""The order-2 string field summed by parts (runtime ``SecondOrderField._by_parts``) equals the
+point-by-point sum of the printed ``P_1`` and free-wave expressions, on tensor grids and scattered
+points, and the IR's split (``perturb.ir.field.trig_parts``) is exact or refused."""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from perturb.ir.field import trig_parts
+
+
+def test_trig_parts_splits_polynomial_times_trig_and_refuses_other_forms():
+    xi, k, tau, mu = sp.symbols("xi k tau mu")
+    e = sp.pi * k * mu * xi**2 * sp.cos(sp.pi * k * xi) / 4 - sp.I * mu / 2 + tau * sp.sin(sp.pi * k * xi) / k
+    parts, w = trig_parts(e, xi, k)
+    assert w == sp.pi
+    assert dict(parts) == {(0, "1"): -sp.I * mu / 2, (0, "sin"): tau / k, (2, "cos"): sp.pi * k * mu / 4}
+    assert trig_parts(sp.sin(sp.pi * k * xi) ** 2, xi, k) is None                   # a power of a sine
+    assert trig_parts(sp.sin(sp.pi * k * xi) + sp.cos(2 * sp.pi * k * xi), xi, k) is None  # two arguments
+    assert trig_parts(sp.exp(xi) * sp.sin(sp.pi * k * xi), xi, k) is None          # not polynomial in xi
+    assert trig_parts(sp.sin(sp.pi * k * xi) / xi, xi, k) is None                  # negative power
+
+
+@pytest.fixture(scope="module")
+def second():
+    import generated.vertical_string_linear as m
+
+    assert m._u_second.parts is not None, "the linear string's w_1 is not split by parts: run perturb regen"
+    return m._u_second
+
+
+DATA = [(1 / np.arange(1, 33) ** 2, np.zeros(32)), ([1.0, 0.0, 0.4], [0.0, 1.0]), ([0, 0, 0, 0.3], [0.2])]
+
+
+@pytest.mark.parametrize("a, b", DATA)
+@pytest.mark.parametrize("v", [1.0, -0.25])
+def test_by_parts_equals_the_pointwise_sum(second, a, b, v):
+    eps, p = 0.02, {"v": v, "mu": 0.8, "l0": 0.5}
+    xi = np.linspace(0.0, 1.0, 97)
+    t = np.linspace(0.0, 1 / eps, 61)
+    X = xi[None, :] * (0.5 + eps * v * t)[:, None]
+    T = np.broadcast_to(t[:, None], X.shape)
+    rng = np.random.default_rng(3)
+    ts = rng.uniform(0, 1 / eps, 500)
+    xs = rng.uniform(0, 1, 500) * (0.5 + eps * v * ts)
+    parts = second.parts
+    try:
+        fast = [second(X, T, eps, p, a, b, None, X.shape), second(xs, ts, eps, p, a, b, None, xs.shape)]
+        second.parts = None
+        slow = [second(X, T, eps, p, a, b, None, X.shape), second(xs, ts, eps, p, a, b, None, xs.shape)]
+    finally:
+        second.parts = parts
+    for f, s in zip(fast, slow):
+        assert np.max(np.abs(s)) > 1e-3                       # a field that is not trivially zero
+        assert np.max(np.abs(f - s)) <= 1e-12 * np.max(np.abs(s))
