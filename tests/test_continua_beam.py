@@ -145,3 +145,50 @@ def test_fixed_beam_sweep_against_the_full_pde():
     slope = np.polyfit(np.log(eps_), np.log(errs), 1)[0]
     assert 0.8 <= slope <= 1.2, (errs, slope)
     assert all(s.ref_change < 1e-5 for s in samples)
+
+
+def test_lengthening_beam_against_the_cached_full_pde():
+    """generated.beam_pinned_linear against the full lengthening beam at eps = 0.04, 0.02: the references
+    (sine-Galerkin + DOP853, a minute each) are cached in tests/data by ``python benchmarks/beam_sweeps.py
+    fixture``; the full sweep to eps = 0.005 is ``python benchmarks/beam_sweeps.py linear``."""
+    from pathlib import Path
+
+    import generated.beam_pinned_linear as mod
+    from derivations import beam_pinned_linear as d
+    data = np.load(Path(__file__).parent / "data" / "beam_pinned_linear_reference.npz")
+    opts = d.problem._split_opts({})
+    params = dict(zip(data["names"].tolist(), data["values"].tolist(), strict=True))
+    assert params == opts["params"] and data["a"].tolist() == opts["a"] and data["b"].tolist() == opts["b"], \
+        "stale fixture: run python benchmarks/beam_sweeps.py fixture"
+    errs = []
+    for e in data["eps"]:
+        t, xi = np.linspace(0.0, 1.0 / e, 241), np.linspace(0.0, 1.0, 17)
+        x_ = xi[None, :] * (params["l0"] + e * params["v"] * t)[:, None]
+        approx = mod.u(x_, t[:, None], eps=e, a=opts["a"], b=opts["b"], **params)
+        errs.append(float(np.max(np.abs(approx - data[f"u_{e}"]))))
+        assert float(data[f"change_{e}"]) < 1e-4
+    slope = np.polyfit(np.log(data["eps"]), np.log(errs), 1)[0]
+    assert 0.8 <= slope <= 1.2, (errs, slope)
+    # without the O(eps) stiffness correction the phase error over t = 1/eps would be O(1)
+    assert max(errs) < 0.2
+
+
+def test_harmonic_tension_at_twice_omega_1_is_found_and_refused_by_name():
+    """O(1) stiffness, tension (1 + eps gamma sin Omega t) at Omega = 2 omega_1 + eps delta (omega_1 typed as
+    the resonance the user studies): the engine finds the finite set omega_1 = -omega_1 + Omega
+    (parametric resonance of mode 1) itself and refuses its coupled amplitude system by name."""
+    w, gd = sp.symbols("omega gamma_d", positive=True)
+    gamma, delta = sp.symbols("gamma delta", real=True)
+    e = sp.Symbol("eta", positive=True)
+    P = (m + rho * (l0 - x)) * g * (1 + gd * sp.sin(w * t))
+    T = l0 * sp.sqrt(rho / ((m + rho * l0) * g))
+    spec = StringProblem(name="beam_h", title="beam, harmonic tension",
+                         equation=rho * u.diff(t, 2) - (P * u.diff(x)).diff(x) + EI * u.diff(x, 4),
+                         unknown=u, x=x, t=t, length=l0, boundary={0: PINNED, l0: PINNED},
+                         units={"length": l0, "time": T},
+                         ordering={rho * l0 / (m + rho * l0): eps * mu, EI / ((m + rho * l0) * g * l0**2): e,
+                                   gd: eps * gamma, w * T: 2 * sp.pi * sp.sqrt(1 + sp.pi**2 * e) + eps * delta},
+                         eps=eps, parameters=(Parameter(mu, "mass ratio"), Parameter(e, "stiffness"),
+                                              Parameter(gamma, "tension amplitude"), Parameter(delta, "detuning")))
+    with pytest.raises(UnsupportedError, match=r"finite solutions omega_1 = -omega_1 \+ \(2\*pi\*sqrt"):
+        spec.analyse()

@@ -54,7 +54,8 @@ def test_a_beam_operator_is_refused_by_the_string_class():
     u = base.unknown
     with pytest.raises(SpecError, match="order 4") as info:
         _string(equation=base.equation + u.diff(base.x, 4)).check_form()
-    assert "beam" in info.value.hint and info.value.where == "equation"
+    # beams are accepted with two rows per end (pinned); the string's u = 0 alone does not fit order 4
+    assert "beam" in info.value.hint and info.value.where == "boundary"
 
 
 def test_a_nonlinear_string_is_refused():
