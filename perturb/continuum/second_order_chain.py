@@ -32,8 +32,10 @@ O(eps) velocity condition ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` with ``
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
@@ -42,7 +44,7 @@ from ..errors import UnsupportedError
 from .domain import to_fixed_domain
 from .timescales import OrderEquations, introduce_timescales
 
-__all__ = ["HarmonicSecondOrder", "derive", "harmonic_parts"]
+__all__ = ["HarmonicSecondOrder", "derive", "evaluator", "harmonic_parts"]
 
 _A = sp.Function("A")
 _Abar = sp.Function("Abar")
@@ -120,15 +122,40 @@ class HarmonicSecondOrder:
     velocity: sp.Expr
 
 
+def _rational_sum(terms: list[sp.Expr]) -> sp.Expr:
+    """``sum(terms)`` over one common denominator, cancelled: the numerators are grouped by denominator
+    first (a plain ``cancel`` of the sum expands every denominator product and takes minutes)."""
+    groups: dict = {}
+    for t in terms:
+        n, d = sp.fraction(sp.powsimp(t))
+        groups[d] = groups.get(d, 0) + n
+    dens = sorted(groups, key=sp.default_sort_key)
+    L = sp.Integer(1)
+    for d in dens:
+        L = sp.lcm(L, sp.factor(d))
+    num = sp.Add(*[sp.expand(groups[d] * sp.cancel(L / d)) for d in dens])
+    return sp.factor(sp.cancel(num / L))
+
+
 def _coefficients(expr: sp.Expr, atoms: list, what: str = "the chain") -> list[sp.Expr]:
     """Coefficients of ``expr`` (linear) in the function atoms; refuse a remainder by name."""
     syms = [sp.Dummy(f"a{i}") for i in range(len(atoms))]
-    e = sp.expand(expr).xreplace(dict(zip(atoms, syms)))
-    cs = [sp.cancel(sp.expand(e.diff(y))) for y in syms]
-    rest = sp.cancel(sp.expand(e - sum(c * y for c, y in zip(cs, syms))))
-    if rest != 0 or any(c.has(*syms) for c in cs):
-        raise UnsupportedError(f"{what} is not linear in {atoms}: remainder {rest}", where="second-order chain")
-    return cs
+    e = sp.expand(expr, power_exp=False).xreplace(dict(zip(atoms, syms)))
+    parts: dict = {y: [] for y in syms}
+    rest = []
+    for term in sp.Add.make_args(e):
+        hit = [y for y in syms if term.has(y)]
+        if len(hit) != 1:
+            rest.append(term)
+            continue
+        c = sp.cancel(term / hit[0])
+        if c.has(hit[0]):
+            raise UnsupportedError(f"{what} is not linear in {atoms}", where="second-order chain")
+        parts[hit[0]].append(c)
+    if rest and _rational_sum(rest) != 0:
+        raise UnsupportedError(f"{what} is not linear in {atoms}: remainder {sp.Add(*rest)}",
+                               where="second-order chain")
+    return [_rational_sum(parts[y]) if parts[y] else sp.Integer(0) for y in syms]
 
 
 def _phase_symbol(oe: OrderEquations) -> sp.Symbol:
@@ -148,6 +175,70 @@ def _phase_symbol(oe: OrderEquations) -> sp.Symbol:
     return rates.pop()
 
 
+def operator_table(expr: sp.Expr, wf: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol
+                   ) -> tuple[tuple[int, int, int, sp.Expr, sp.Expr], ...]:
+    """The part of ``expr`` linear in ``wf`` as ``((a, b, c, h, C), ...)``: the coefficient ``C(xi, tau)``
+    of ``z^h d_xi^a d_T0^b d_tau^c wf`` (``z = e^{i pi T0}``; ``C`` carries the slow phase ``e^{i h delta tau}``).
+
+    Applying it to ``X(tau) F(xi) z^m`` keeps only the harmonics wanted (:func:`apply_table`): the forcing is
+    never expanded as a whole.
+    """
+    derivs = sorted({d for d in expr.atoms(sp.Derivative) if d.expr == wf}, key=sp.default_sort_key)
+    atoms = derivs + ([wf] if expr.has(wf) else [])
+    syms = [sp.Dummy(f"d{i}") for i in range(len(atoms))]
+    e = sp.expand(expr.xreplace(dict(zip(derivs, syms[:len(derivs)]))).xreplace({wf: syms[-1]} if expr.has(wf) else {}))
+    xi, out = None, []
+    for d, y in zip(atoms, syms):
+        C = sp.expand(e.diff(y))
+        if C == 0:
+            continue
+        if C.has(*syms) or C.has(wf):
+            raise UnsupportedError("the order equation is not linear in the unknown", where="second-order chain")
+        counts = dict(d.variable_count) if isinstance(d, sp.Derivative) else {}
+        ab = [0, 0, 0]
+        for v, n in counts.items():
+            if v == T0:
+                ab[1] = int(n)
+            elif v == tau:
+                ab[2] = int(n)
+            else:
+                xi = v
+                ab[0] = int(n)
+        for h, Ch in harmonic_parts(C, T0, tau, delta).items():
+            if not h.is_Integer:
+                raise UnsupportedError(f"coefficient harmonic {h} is not an integer multiple of pi",
+                                       where="second-order chain")
+            out.append((ab[0], ab[1], ab[2], h, Ch))
+    del xi
+    return tuple(out)
+
+
+def apply_table(table, X: sp.Expr, F: sp.Expr, m: sp.Expr, target: sp.Expr, xi: sp.Symbol, tau: sp.Symbol
+                ) -> sp.Expr:
+    """The coefficient of ``z^target`` of the operator ``table`` applied to ``X(tau) F(xi) z^m``."""
+    tot = sp.Integer(0)
+    for a, b, c, h, C in table:
+        if sp.expand(m + h - target) != 0:
+            continue
+        tot += C * (sp.I * sp.pi * m) ** b * X.diff(tau, c) * F.diff(xi, a)
+    return sp.expand(tot, power_exp=False)
+
+
+def project_grouped(expr: sp.Expr, basis, k: sp.Expr, xi: sp.Symbol, k_min: int) -> sp.Expr:
+    """``basis.project(expr, k)`` term-grouped: every distinct ``xi^m trig`` is integrated once."""
+    groups: dict = {}
+    for term in sp.Add.make_args(sp.expand(expr, power_exp=False)):
+        xs, rest = [], []
+        for f in sp.Mul.make_args(term):
+            (xs if f.has(xi) else rest).append(f)
+        key = sp.Mul(*xs)
+        groups[key] = groups.get(key, 0) + sp.Mul(*rest)
+    tot = sp.Integer(0)
+    for key in sorted(groups, key=sp.default_sort_key):
+        tot += groups[key] * basis.project(key, k, k_min=k_min)
+    return sp.expand(tot, power_exp=False)
+
+
 def derive(spec) -> HarmonicSecondOrder:
     """The harmonic string's O(eps^2) records (module docstring)."""
     fd = to_fixed_domain(spec.scaled())
@@ -162,18 +253,11 @@ def derive(spec) -> HarmonicSecondOrder:
     delta = _phase_symbol(oe)
     w0f, w1f, w2f = oe.w
 
-    def R(n: int, w0=0, w1=0) -> sp.Expr:
-        e = oe.orders[n].subs(w2f, 0) if n == 2 else oe.orders[n].subs(w1f, 0)
-        e = e.subs({w0f: w0, w1f: w1} if n == 2 else {w0f: w0})
-        return sp.expand(e.doit(), power_exp=False)
-
-    E = lambda n: sp.exp(sp.I * sp.pi * n * T0)
+    T1 = operator_table(oe.orders[1], w0f, T0, tau, delta)
+    if {h for *_, h, _ in T1} - set(SHIFTS):
+        raise UnsupportedError("the O(eps) operator couples fast harmonics beyond +-1", where="second-order chain")
     # 1. order one per source mode j = k
-    R1 = harmonic_parts(R(1, _A(k, tau) * md.shape(k) * E(k)), T0, tau, delta)
-    f1 = {s: R1.get(sp.expand(k + s), sp.Integer(0)) for s in SHIFTS}
-    if set(R1) - {sp.expand(k + s) for s in SHIFTS}:
-        raise UnsupportedError(f"order-one harmonics {sorted(R1, key=str)} beyond k-1..k+1",
-                               where="second-order chain")
+    f1 = {s: apply_table(T1, _A(k, tau), md.shape(k), k, sp.expand(k + s), xi, tau) for s in SHIFTS}
     Dp = sp.Symbol("D")
     proj = {s: sp.expand(md.project(f1[s].subs(sp.Derivative(_A(k, tau), tau), Dp), k + s,
                                     k_min=1 if s >= 0 else 2)) for s in SHIFTS}
@@ -210,50 +294,45 @@ def derive(spec) -> HarmonicSecondOrder:
                                    where="second-order chain")
         P[s] = W
     # the harmonic z^0 of source 1 (frequency 0: its own case)
-    f_edge = harmonic_parts(R(1, _A(1, tau) * md.shape(1) * E(1)), T0, tau, delta).get(sp.Integer(0), sp.Integer(0))
+    f_edge = apply_table(T1, _A(1, tau), md.shape(1), sp.Integer(1), sp.Integer(0), xi, tau)
     f_edge = sp.expand(f_edge / (_A(1, tau) * sp.exp(-sp.I * delta * tau)))
     P_edge, W1e = particular_solution(f_edge, xi, sp.Integer(0))
     # frequency 0 is no eigenfrequency: the homogeneous solution xi fixes W(1) = 0
     P_edge = sp.expand(P_edge - W1e * xi)
 
     # 2. order two at harmonic z^k (rows k >= 2, symbolic) and z^1 (row 1)
-    def w1_terms(j: sp.Expr, edge: bool):
-        """w_1 parts of source j (all three shifts), the conjugate harmonic-0 part for j = 1."""
-        out = []
-        for s in SHIFTS:
-            Pj = P_edge if (edge and s == -1) else P[s].subs(k, j)
-            out.append(_A(j, tau) * sp.exp(sp.I * s * delta * tau) * Pj * E(j + s))
-        if edge:
-            conj = sp.expand(P_edge).xreplace({sp.I: -sp.I})
-            out.append(_Abar(1, tau) * sp.exp(sp.I * delta * tau) * conj)
-        return out
+    T2w0 = operator_table(oe.orders[2], w0f, T0, tau, delta)
+    T2w1 = operator_table(oe.orders[2], w1f, T0, tau, delta)
 
     def secular(target: sp.Expr, sources, bsources) -> sp.Expr:
         tot = sp.Integer(0)
         for j in sources:
             edge = j == 1
-            tot += harmonic_parts(R(2, w0=_A(j, tau) * md.shape(j) * E(j)), T0, tau, delta).get(target, 0)
+            tot += apply_table(T2w0, _A(j, tau), md.shape(j), j, target, xi, tau)
             if edge:   # the conjugate of mode 1 reaches z^1 through the O(eps^2) operator's sin^2
-                tot += harmonic_parts(R(2, w0=_Abar(1, tau) * md.shape(1) * E(-1)), T0, tau, delta).get(target, 0)
-            for term in w1_terms(j, edge):
-                tot += harmonic_parts(R(2, w1=term), T0, tau, delta).get(target, 0)
+                tot += apply_table(T2w0, _Abar(1, tau), md.shape(1), sp.Integer(-1), target, xi, tau)
+            for s in SHIFTS:
+                if edge and s == -1:
+                    tot += apply_table(T2w1, _A(1, tau) * sp.exp(-sp.I * delta * tau), P_edge, sp.Integer(0),
+                                       target, xi, tau)
+                    tot += apply_table(T2w1, _Abar(1, tau) * sp.exp(sp.I * delta * tau),
+                                       P_edge.xreplace({sp.I: -sp.I}), sp.Integer(0), target, xi, tau)
+                else:
+                    tot += apply_table(T2w1, _A(j, tau) * sp.exp(sp.I * s * delta * tau), P[s].subs(k, j),
+                                       sp.expand(j + s), target, xi, tau)
         for n in bsources:
-            tot += harmonic_parts(R(2, w1=_B(n, tau) * md.shape(n) * E(n)), T0, tau, delta).get(target, 0)
-        return sp.expand(tot)
+            tot += apply_table(T2w1, _B(n, tau), md.shape(n), n, target, xi, tau)
+        return sp.expand(tot, power_exp=False)
 
     def reduce(expr: sp.Expr, js) -> sp.Expr:
         """Replace A'' and A' by the first-order chain (A_j, j <= 0, vanish)."""
-        for j in js:
-            c1 = chain(j)
-            expr = expr.subs(sp.Derivative(_A(j, tau), (tau, 2)), sp.expand(c1.diff(tau)))
-        for j in list(js) + [js[0] - 1, js[-1] + 1]:
-            expr = expr.subs(sp.Derivative(_A(j, tau), tau), chain(j))
-        for j in list(js) + [js[0] - 1, js[-1] + 1]:
-            expr = expr.subs(sp.Derivative(_A(j, tau), tau), chain(j))
-        return sp.expand(expr)
+        second = {sp.Derivative(_A(j, tau), (tau, 2)): sp.expand(chain(j).diff(tau)) for j in js}
+        expr = expr.xreplace(second)
+        first = {sp.Derivative(_A(j, tau), tau): chain(j) for j in list(js) + [js[0] - 1, js[-1] + 1]}
+        return sp.expand(expr.xreplace(first), power_exp=False)
 
     def solve_row(f2: sp.Expr, kk: sp.Expr, k_min: int) -> sp.Expr:
-        S2 = sp.expand(md.project(f2.subs(sp.Derivative(_B(kk, tau), tau), Dp), kk, k_min=k_min))
+        S2 = project_grouped(f2.subs(sp.Derivative(_B(kk, tau), tau), Dp), md, kk, xi, k_min)
         a2 = S2.coeff(Dp)
         return sp.expand(-(S2 - a2 * Dp) / a2)
 
@@ -298,3 +377,128 @@ def derive(spec) -> HarmonicSecondOrder:
     wph = sp.Function("w")(xi)
     return HarmonicSecondOrder(oe, md, k, delta, (p, q, r), P, sp.expand(P_edge), c2, c2_row1, c2_conj,
                                sp.expand(V * wph.diff(xi)))
+
+
+def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequence[float], b: Sequence[float],
+              *, modes: int) -> Callable[..., np.ndarray]:
+    r"""``u(x, t, eps, order=2)`` on ``modes`` modes (numpy via lambdify; a verification tool).
+
+    The reconstituted chain ``dAhat/dtau = M_1 Ahat + eps M_2 Ahat`` (gauge ``Ahat_k = e^{i k delta tau} C_k``:
+    constant coefficients, row 1 with ``conj(C_1)``) is solved by ``exp(tau G)`` of its real form on
+    ``k <= modes``; ``C(0) = A(0) + eps B(0)`` with ``B_n(0)`` the free waves of ``w_1`` (projections of the
+    data of ``w_1`` by Gauss quadrature).  ``order=1``: the first-order chain on the same modes,
+    ``C(0) = A(0)``, no ``w_1``.  Meaningful where the truncated chain is accurate (outside the band).
+    """
+    oe, md, k, tau, xi = h.orders_eq, h.basis, h.k, h.orders_eq.scales.tau, h.orders_eq.xi
+    syms = {p.symbol: float(values.get(p.symbol.name, p.default if p.default is not None else 0.0))
+            for p in spec.parameters}
+    dval = float(syms[h.delta])
+    N = int(modes)
+    K = max(len(a), len(b))
+    a = np.array([float(x) for x in a] + [0.0] * (N - len(a)))
+    b = np.array([float(x) for x in b] + [0.0] * (N - len(b)))
+    if K > N:
+        raise UnsupportedError(f"data in {K} modes, more than modes = {N}", where="evaluator")
+    n = np.arange(1, N + 1)
+    num = lambda e: sp.lambdify(k, e.subs(syms), "numpy")
+    vec = lambda f: np.broadcast_to(np.asarray(f(n.astype(float)), complex), (N,)).copy()
+    p, q, r = (vec(num(c)) for c in h.chain1)
+    M1 = np.diag(r - 1j * n * dval) + np.diag(p[:-1], 1) + np.diag(q[1:], -1)
+    M2 = np.zeros((N, N), complex)
+    c2 = {s: vec(num(c)) for s, c in h.c2.items()}
+    for s, c in c2.items():
+        rows = np.arange(N)
+        cols = rows + s
+        ok = (cols >= 0) & (cols < N)
+        M2[rows[ok], cols[ok]] = c[ok]
+    for s, c in h.c2_row1.items():
+        if s < N:
+            M2[0, s] = complex(c.subs(syms))
+    K2 = np.zeros((N, N), complex)
+    for s, c in h.c2_conj.items():
+        if s < N:
+            K2[0, s] = complex(c.subs(syms))
+    A0 = a / 2 - 1j * b / (2 * n * np.pi)
+    # the free waves of w_1: B_n(0) from w_1(xi, 0) = 0 and the O(eps) velocity condition
+    fP = {s: sp.lambdify((k, xi), P.subs(syms), "numpy") for s, P in h.P.items()}
+    fE = sp.lambdify(xi, h.P_edge.subs(syms), "numpy")
+    wph = sp.Function("w")(xi)
+    nq = max(8 * N, 400)
+    X, Wq = _gauss(nq)
+    kk = n[:, None].astype(float)
+    Xr = X[None, :]
+    phi = np.sin(np.pi * kk * Xr)
+    dphi = np.pi * kk * np.cos(np.pi * kk * Xr)
+    live = np.nonzero(A0)[0]
+    Ps = {s: np.zeros((N, nq), complex) for s in SHIFTS}
+    for s in SHIFTS:
+        Ps[s][live] = np.broadcast_to(fP[s](kk[live], Xr), (len(live), nq))
+    if 0 in live:
+        Ps[-1][0] = np.broadcast_to(fE(X), (nq,))
+    G = 2 * np.real(sum(A0[:, None] * Ps[s] for s in SHIFTS)).sum(axis=0)
+    dA0 = M1 @ A0 + 1j * n * dval * A0              # dA/dtau at tau = 0 (first-order chain, ungauged)
+    Vcoef = sp.lambdify(xi, h.velocity.subs(syms).subs(wph.diff(xi), 1), "numpy")
+    Vw0 = np.broadcast_to(Vcoef(X), (nq,)) * (2 * np.real(A0[:, None] * dphi)).sum(axis=0)
+    dw0 = (2 * np.real(dA0[:, None] * phi)).sum(axis=0)
+    dT = 2 * np.real(sum(A0[:, None] * 1j * np.pi * (kk + s) * Ps[s] for s in SHIFTS)).sum(axis=0)
+    H = Vw0 - dw0 - dT
+    projG = 2 * (phi * Wq) @ G
+    projH = 2 * (phi * Wq) @ H
+    B0 = -projG / 2 - 1j * projH / (2 * n * np.pi)
+
+    def real_form(M, Kc):
+        return np.block([[M.real + Kc.real, -M.imag + Kc.imag], [M.imag + Kc.imag, M.real - Kc.real]])
+
+    ell = oe.length.subs(syms)
+    f_ell = sp.lambdify((oe.scales.T0, tau, spec.eps), ell, "numpy")
+    cache: dict = {}
+
+    def flow(eps_value: float, order: int):
+        key = (eps_value, order)
+        if key not in cache:
+            e2 = eps_value if order == 2 else 0.0
+            Gm = real_form(M1 + e2 * M2, e2 * K2)
+            lam, V = np.linalg.eig(Gm)
+            Vi = np.linalg.inv(V)
+            C0 = A0 + e2 * B0
+            y0 = np.concatenate([C0.real, C0.imag])
+            cache[key] = (lam, V, Vi @ y0)
+        return cache[key]
+
+    def u(x, t, eps_value: float, order: int = 2) -> np.ndarray:
+        if order not in (1, 2):
+            raise UnsupportedError(f"order {order}: orders 1 and 2 are derived", where="evaluator")
+        x, t = np.asarray(x, float), np.asarray(t, float)
+        x, t = np.broadcast_arrays(x, t)
+        T = eps_value * t
+        X = x / f_ell(t, T, eps_value)
+        lam, V, c0 = flow(eps_value, order)
+        tt = np.unique(t)
+        Y = np.real(V @ (np.exp(np.outer(lam, eps_value * tt)) * c0[:, None]))   # (2N, len(tt))
+        C = Y[:N] + 1j * Y[N:]
+        idx = np.searchsorted(tt, t)
+        Ah = (C[:, idx.ravel()] * np.exp(1j * np.outer(n, dval * T.ravel()))).reshape((N,) + t.shape)
+        out = np.zeros(t.shape)
+        for j in range(N):
+            kj = j + 1
+            term = np.sin(np.pi * kj * X)
+            z = np.exp(1j * np.pi * kj * t)
+            out = out + 2 * np.real(Ah[j] * z * term)
+            if order == 2 and (j in live or np.max(np.abs(Ah[j])) > 0):
+                for s in SHIFTS:
+                    if kj == 1 and s == -1:
+                        Pv = fE(X)
+                    else:
+                        Pv = fP[s](float(kj), X)
+                    out = out + eps_value * 2 * np.real(Ah[j] * np.exp(1j * s * dval * T)
+                                                        * np.exp(1j * np.pi * (kj + s) * t) * Pv)
+        return out
+
+    u.B0 = B0
+    u.A0 = A0
+    return u
