@@ -32,8 +32,9 @@ Fields on a moving domain (``kind = "field"``, the string)
 3. ``fix_domain``: scaled -> ``fixed`` (:class:`~perturb.continuum.domain.FixedDomain`, xi = x/l(t)).
 4. ``timescales``: fixed -> ``orders`` (:class:`~perturb.continuum.timescales.OrderEquations`: T0 with
    dT0/dt = r(tau), tau = eps t, the order equations).
-5. ``basis``: orders -> ``basis`` (:class:`~perturb.bases.dirichlet.DirichletBasis`: modes, frequencies,
-   projection for a symbolic index).
+5. ``basis``: problem, orders -> ``basis`` (:class:`~perturb.bases.dirichlet.DirichletBasis`: modes,
+   frequencies, projection for a symbolic index; :func:`perturb.bases.beam.modal_basis` derives it from the
+   leading operator and the spec's boundary rows: the string's, or the pinned beam's dispersive one).
 6. ``resonance``: orders, basis -> ``harmonics``, ``resonances`` (integer equations)
    — :mod:`perturb.continuum.resonance`.
 7. ``secular``: -> ``amplitude`` (:class:`~perturb.continuum.pipeline.AmplitudeSystem`: the generic

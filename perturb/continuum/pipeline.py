@@ -157,7 +157,8 @@ def timescales_pass(r: Records) -> tuple[dict, Steps]:
 
 
 def basis_pass(r: Records) -> tuple[dict, Steps]:
-    """orders -> ``basis``: the modes of the leading operator with the boundary conditions."""
+    """problem, orders -> ``basis``: the modes of the leading operator with the spec's boundary rows
+    (:func:`perturb.bases.beam.modal_basis`: the string's sines, or the pinned beam's dispersive basis)."""
     oe, w = r["orders"], StepWriter()
     md = modal_basis(oe, r["problem"])
     w.add("Modes of the leading problem",
