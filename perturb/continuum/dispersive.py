@@ -118,7 +118,11 @@ def dispersive_resonances(R: sp.Expr, basis, T0: sp.Symbol) -> tuple[tuple[Harmo
                                     "stiffness (EI/(m g L^2) = eps*eta), whose resonances are integer equations")
     others = sorted({str(nu) for (s, nu) in groups if nu != 0})
     text = ("the forcing of mode n carries the fast frequencies +-omega_n"
-            + (f" shifted by {', '.join(others)}" if others else "")
-            + "; omega_n increases strictly with n, so omega_n = omega_k only for n = k, and -omega_n + nu, "
-              "omega_n + nu meet no omega_k: mode k is forced secularly by itself")
+            + (f" and +-omega_n + nu with nu in {{{', '.join(others)}}}" if others else "")
+            + "; omega_n increases strictly with n, so omega_n = omega_k only for n = k, and -omega_n meets no "
+              "omega_k (all are positive)"
+            + ("; s omega_n + nu = omega_k has no solution in the finite box where one could lie (omega_k - "
+               "omega_(k-1) and omega_k grow past |nu|) identically in the parameters, so those terms are not "
+               "secular (isolated parameter values where one holds are not excluded)" if others else "")
+            + ": mode k is forced secularly by itself")
     return tuple(harmonics), Resonances(((0, 1),), ()), text
