@@ -1,0 +1,108 @@
+"""The term-by-term algebra of the oscillator stages (issue 12) gives what the general SymPy routines give.
+
+Each fast routine is compared with the routine it replaces, on expressions of the shapes the stages build
+(sums of monomials in real symbols times exponentials or sin/cos of linear phases), and the rotating
+frame is checked against its definition at random points.  No timings here (benchmarks/vs_oscilate.py).
+"""
+
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import sympy as sp
+
+from perturb.oscillators import Oscillators
+from perturb.oscillators import laurent as L
+from perturb.oscillators.ir import _rotating_frame
+from perturb.oscillators.polar import cartesian_power, monomials
+from perturb.oscillators.steady import _numer
+
+ROOT = Path(__file__).resolve().parents[1]
+A1, A2, B1, B2 = sp.symbols("A_1 A_2 Abar_1 Abar_2")
+p1, p2, q1, q2, a, g, c, w, tau, beta = sp.symbols("p_1 p_2 q_1 q_2 a gamma c omega tau beta", real=True)
+
+
+def _random_sum(rng: random.Random, n_terms: int = 8) -> sp.Expr:
+    """A sum of monomials c A^e conj(A)^f e^{i theta} with rational or imaginary coefficients."""
+    out = sp.Integer(0)
+    for _ in range(n_terms):
+        coeff = sp.Rational(rng.randint(-9, 9) or 1, rng.randint(1, 7)) * rng.choice([1, sp.I]) * g ** rng.randint(0, 2)
+        mono = A1 ** rng.randint(0, 3) * B1 ** rng.randint(0, 2) * A2 ** rng.randint(0, 2) * B2 ** rng.randint(0, 1)
+        theta = rng.randint(-2, 2) * beta + rng.randint(-1, 1) * w * tau
+        out += coeff * mono * sp.exp(sp.I * theta) / w ** rng.randint(0, 1)
+    return sp.expand(out)
+
+
+def test_cartesian_powers_match_expand():
+    for e, f in [((3,), (2,)), ((0, 2), (1, 1)), ((4, 0), (3, 2)), ((1,), (0,))]:
+        ps, qs = (p1, p2)[: len(e)], (q1, q2)[: len(e)]
+        prod = sp.Mul(*[((ps[k] + sp.I * qs[k]) / 2) ** e[k] * ((ps[k] - sp.I * qs[k]) / 2) ** f[k]
+                        for k in range(len(e))])
+        assert set(cartesian_power(e, f, ps, qs, {})) == set(sp.Add.make_args(sp.expand(prod)))
+
+
+def test_monomials_and_real_parts_match_real_imag():
+    rng = random.Random(3)
+    for _ in range(5):
+        F = _random_sum(rng)
+        terms = [(cf * A1 ** e[0] * A2 ** e[1] * B1 ** f[0] * B2 ** f[1], th)
+                 for cf, e, f, th in monomials(F, (A1, A2), (B1, B2))]
+        assert sp.expand(sum(cf * sp.exp(sp.I * th) for cf, th in terms) - F) == 0
+        pairs = [(cf, th) for cf, _, _, th in monomials(F, (A1, A2), (B1, B2))]
+        ref = sp.Add(*[cf * sp.exp(sp.I * th) for cf, th in pairs])
+        re, im = L.real_imag(ref)
+        fast_re, fast_im = L.real_imag_terms(pairs)
+        assert fast_re == sp.expand(re) and fast_im == sp.expand(im)
+        assert L.real_part_grouped(pairs) == re
+
+
+def test_termwise_jacobian_numerators_and_substitution():
+    rhs = [sp.expand(-c * a / 2 + g * a**3 * sp.sin(gamma_ := sp.Symbol("gamma", real=True)) / (8 * w)),
+           sp.expand(w * tau - 3 * g * a**2 / (8 * w) + c * sp.cos(gamma_) / (2 * a))]
+    states = [a, gamma_]
+    assert L.jacobian(rhs, states) == sp.Matrix(rhs).jacobian(sp.Matrix(states))
+    for e in rhs + [sp.expand(rhs[0] * rhs[1])]:
+        assert _numer(e) == sp.expand(sp.numer(sp.together(e)))
+    sub = {gamma_: 3 * beta - w * tau, a: 2 * c}
+    for e in rhs:
+        assert L.expand_subs(e, sub) == sp.expand(e.xreplace(sub))
+
+
+def test_rotating_frame_is_the_rotated_cartesian_flow():
+    """P' + i Q' = e^{-i omega tau} (p' + i q') - i omega (P + i Q), with p + i q = (P + i Q) e^{i omega tau}."""
+    t, eps = sp.symbols("t epsilon", positive=True)
+    w0 = sp.Symbol("omega_0", positive=True)
+    gam, cc, F, sig = sp.symbols("gamma c F sigma", real=True)
+    Om = sp.Symbol("Omega", positive=True)
+    x = sp.Function("x")
+    eq = x(t).diff(t, 2) + w0**2 * x(t) + eps * (cc * x(t).diff(t) + gam * x(t) ** 3) - eps * F * sp.cos(Om * t)
+    pars = {w0: ("w0", 1.0), gam: ("g", 1.0), cc: ("c", 0.1), F: ("F", 1.0), sig: ("sigma", 0.0)}
+    res = Oscillators(equations=[eq], unknowns=[x(t)], time=t, eps=eps, order=1, name="frame_check",
+                      parameters=pars, detuning={Om: w0 + eps * sig}).run()
+    mod = res.modulation
+    omegas, frame = _rotating_frame(mod, lambda e: e, mod.tau)
+    (om,) = omegas
+    P, Q = mod.p[0], mod.q[0]
+    rng = random.Random(5)
+    for _ in range(3):
+        vals = {s: sp.Rational(rng.randint(1, 40), 17) for s in (w0, gam, cc, F, sig, P, Q, mod.tau)}
+        rot = sp.exp(sp.I * om * mod.tau).xreplace(vals)
+        pq = sp.expand((vals[P] + sp.I * vals[Q]) * rot)
+        state = {P: sp.re(pq), Q: sp.im(pq)}
+        rates = [r.xreplace(vals | state) for r in (mod.dp[0], mod.dq[0])]
+        expect = sp.N((rates[0] + sp.I * rates[1]) / rot - sp.I * om.xreplace(vals) * (vals[P] + sp.I * vals[Q]), 30)
+        got = sp.N((frame[0] + sp.I * frame[1]).xreplace(vals), 30)
+        assert abs(complex(expect) - complex(got)) < 1e-20
+
+
+def test_an_oscillator_derivation_loads_no_numpy_and_no_field_stages():
+    code = ("import sys, sympy as sp\n"
+            "from perturb.oscillators import Oscillators\n"
+            "t, eps = sp.symbols('t epsilon', positive=True); x = sp.Function('x')\n"
+            "Oscillators(equations=[x(t).diff(t, 2) + x(t) + eps*x(t)**3], unknowns=[x(t)], time=t, eps=eps,"
+            " order=2, name='lazy').run()\n"
+            "print(sorted(m for m in ('numpy', 'scipy', 'matplotlib', 'jinja2', 'dask', 'perturb.numerics',"
+            " 'perturb.continuum.pipeline') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
