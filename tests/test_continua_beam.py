@@ -81,6 +81,8 @@ def test_boundary_rows_must_fit_the_equation():
         fixed_beam(eta, (u, u.diff(t))).check_form()
     assert fixed_beam(eta, PINNED).boundary_rows() == ((0, 2), (0, 2))
     fixed_beam(eta, PINNED).check_form()                    # accepted
+    with pytest.raises(UnsupportedError, match="order 2 requested for a beam"):
+        fixed_beam(eta, PINNED).resolve_order(2)            # w1 is derived for the string's operator only
 
 
 def test_dispersive_resonances_are_found_over_finite_sets():

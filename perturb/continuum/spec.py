@@ -122,6 +122,9 @@ class StringProblem:
         """The order to derive (the spec's by default): 1, or 2 where :func:`.second_order.derive`
         succeeds (a diagonal string: w_1, its free waves and the O(eps^2) secular terms derived)."""
         order = self.order if order is None else order
+        if order == 2 and any(d.variable_count == ((self.x, 4),) for d in sp.sympify(self.equation).atoms(sp.Derivative)):
+            raise UnsupportedError("order 2 requested for a beam (u_xxxx): the second-order pass derives the O(eps) "
+                                   "field w1 of the string's operator only", hint="use order=1", where="order")
         if order == 2:
             from .second_order import derive
             try:
