@@ -88,14 +88,13 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
             notes.append(f"oscillator {j + 1} alone: no constant phase rate, no transverse stability")
             continue
         beta = mod.beta[j]
-        zero = {s: sp.Integer(0) for k in Z for s in (mod.A[k], mod.Ab[k])}
         polar = {mod.A[j]: a / 2 * sp.exp(sp.I * beta), mod.Ab[j]: a / 2 * sp.exp(-sp.I * beta)}
         terms: dict = {}                         # (k, m, conj) -> [(coefficient, n, w)]
         for k in Z:
-            Fk = sp.expand(mod.F[k].xreplace(dep))
+            lin = _linear_part(mod.F[k], [s for m in Z for s in (mod.A[m], mod.Ab[m])])
             for m in Z:
                 for conj, var in ((False, mod.A[m]), (True, mod.Ab[m])):
-                    cf = _eps_truncate(sp.expand(sp.diff(Fk, var).xreplace(zero)), eps, N - 1)
+                    cf = _eps_truncate(sp.expand(lin.get(var, sp.Integer(0)).xreplace(dep)), eps, N - 1)
                     cf = sp.expand(cf.xreplace(polar))
                     split = _phases(cf, beta, mod.tau)
                     if split is None:
@@ -151,7 +150,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                 det = _eps_truncate(sp.expand(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]), eps, N - 1)
                 blocks.append((k, tr, det))
                 disc = sp.expand(tr**2 / 4 - det)
-                root = sp.sqrt(_tidy(sp.together(disc), 60) if sp.count_ops(disc) <= 30 else disc)
+                root = _sqrt(_tidy(sp.together(disc), 60) if _small_tree(disc, 40) else disc)
                 eigs.append((tr / 2 - root, tr / 2 + root))
                 if b0 == 0:
                     onsets.append(_onset(det, a, eps, N - 1, notes))
@@ -164,6 +163,20 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                          "only its matrix is given")
         out.append(Transverse(j, a, Z, nu, theta, states, M, tuple(blocks), tuple(eigs), tuple(onsets)))
     return tuple(out)
+
+
+def _linear_part(F: sp.Expr, zvars: list) -> dict:
+    """{z: dF/dz at z = 0 for every z in zvars}: the terms of the expanded F of degree exactly one in the
+    zero oscillators' amplitudes, divided by that amplitude (term by term: no diff of the whole F)."""
+    out: dict = {}
+    zs = set(zvars)
+    for term in sp.Add.make_args(sp.expand(F)):
+        pw = term.as_powers_dict()
+        hit = [(z, e) for z, e in pw.items() if z in zs]
+        if len(hit) == 1 and hit[0][1] == 1:
+            z = hit[0][0]
+            out.setdefault(z, []).append(term / z)
+    return {z: sp.Add(*ts) for z, ts in out.items()}
 
 
 def _phase_rate(nm, mod, sm, dep: dict) -> sp.Expr | None:
@@ -209,16 +222,40 @@ def _frame(terms: dict, Z: tuple, nu: sp.Expr) -> tuple | None:
             ep.append(sp.expand(n * nu + w) + sgn * phi[m] - phi[k])
 
     def solve(eqs: list, unknowns: dict) -> dict | None:
-        if not eqs:
-            return {k: sp.Integer(0) for k in Z}
-        sols = list(sp.linsolve(eqs, [unknowns[k] for k in Z]))
-        if not sols:
-            return None
-        free = {u: sp.Integer(0) for u in unknowns.values()}
-        return {k: sp.expand(sp.sympify(v).xreplace(free)) for k, v in zip(Z, sols[0])}
+        rows = [([int(sp.expand(e).coeff(unknowns[k])) for k in Z],
+                 -sp.expand(e).xreplace({u: 0 for u in unknowns.values()})) for e in eqs]
+        sol = _integer_solve(rows, len(Z))
+        return None if sol is None else dict(zip(Z, sol))
 
     phis = solve(ep, phi)
     return None if phis is None else (solve(ek, kap), phis)
+
+
+def _integer_solve(rows: list, n: int) -> list | None:
+    """x with sum_i c_i x_i = r for every row (c_i integers, r an expression), by Gaussian elimination
+    (free unknowns 0); None when inconsistent."""
+    rows = [([sp.Integer(c) for c in cs], sp.sympify(r)) for cs, r in rows]
+    pivots: list = []
+    for col in range(n):
+        piv = next((i for i in range(len(pivots), len(rows)) if rows[i][0][col] != 0), None)
+        if piv is None:
+            continue
+        r0 = len(pivots)
+        rows[r0], rows[piv] = rows[piv], rows[r0]
+        cs, r = rows[r0]
+        cs, r = [c / cs[col] for c in cs], sp.expand(r / cs[col])
+        rows[r0] = (cs, r)
+        for i in range(len(rows)):
+            if i != r0 and rows[i][0][col] != 0:
+                f = rows[i][0][col]
+                rows[i] = ([c - f * d for c, d in zip(rows[i][0], cs)], sp.expand(rows[i][1] - f * r))
+        pivots.append(col)
+    if any(sp.expand(r) != 0 for cs, r in rows[len(pivots):]):
+        return None
+    x = [sp.Integer(0)] * n
+    for i, col in enumerate(pivots):
+        x[col] = rows[i][1]
+    return x
 
 
 def _tidy(expr: sp.Expr, limit: int = 400) -> sp.Expr:
@@ -230,33 +267,54 @@ def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -
     """The positive amplitudes a with det(a) = 0, det polynomial in a^2 of degree 1 or 2 (module docstring)."""
     from .steady import _series_roots
 
-    num = sp.expand(det)                          # a polynomial in a (rational in the parameters)
-    if not num.has(a) or not num.is_polynomial(a):
+    groups: dict = {}                             # det = sum_k q_k u^k, u = a^2 (term by term, no Poly)
+    for term in sp.Add.make_args(det):             # det is expanded
+        k = term.as_powers_dict().get(a, 0)
+        rest = term / a**k if k else term
+        if not isinstance(k, (sp.Integer, int)) or k < 0 or rest.has(a):
+            return ()
+        if k % 2:
+            notes.append(f"transverse determinant has odd powers of {a}: no onset solved")
+            return ()
+        groups.setdefault(int(k) // 2, []).append(rest)
+    if set(groups) <= {0}:
         return ()
-    if any(int(t.as_powers_dict().get(a, 0)) % 2 for t in sp.Add.make_args(num)):
-        notes.append(f"transverse determinant has odd powers of {a}: no onset solved")
+    low = min(groups)
+    qk = {k - low: sp.Add(*ts) for k, ts in groups.items()}
+    if max(qk) > 2 and kmax == 0:
         return ()
     u = sp.Dummy("u")
-    q = sp.expand(num.xreplace({a: sp.sqrt(u)}))
-    low = min(int(t.as_powers_dict().get(u, 0)) for t in sp.Add.make_args(q))
-    q = sp.expand(q / u**low) if low else q
-    if not q.has(u) or sp.degree(q, u) > 2 and kmax == 0:
-        return ()
+    q = sp.Add(*[c * u**k for k, c in qk.items()])
     if kmax == 0 or not q.has(eps):
-        cs = [q.coeff(u, k) for k in (2, 1, 0)]
+        cs = [qk.get(k, sp.Integer(0)) for k in (2, 1, 0)]
         if cs[0] == 0:                         # degree 1: one rational root, common factors out
             roots = [_tidy(sp.cancel(-cs[2] / cs[1]), 200)]
         else:                                  # the formula, the discriminant tidied only when small
-            disc = sp.expand(cs[1] ** 2 - 4 * cs[0] * cs[2])
-            roots = [(-cs[1] + sgn * sp.sqrt(_tidy(disc, 100))) / (2 * cs[0]) for sgn in (-1, 1)]
+            disc = cs[1] ** 2 - 4 * cs[0] * cs[2]      # left as it is: no expansion, no evaluated root
+            roots = [(-cs[1] + sgn * sp.Pow(disc, sp.S.Half, evaluate=False)) / (2 * cs[0]) for sgn in (-1, 1)]
     else:
         roots = [sp.Add(*[eps**k * s for k, s in enumerate(ser)]) for ser in _series_roots(q, u, eps, kmax, notes)]
     out = []
     for r in roots:
         if r == 0 or r.could_extract_minus_sign() or r.is_Number and r.is_negative:
             continue
-        out.append(sp.sqrt(r))
+        out.append(_sqrt(r) if len(roots) == 1 else sp.Pow(r, sp.S.Half, evaluate=False))
     return tuple(sorted(out, key=sp.default_sort_key))
+
+
+def _small_tree(expr: sp.Expr, limit: int) -> bool:
+    """At most ``limit`` nodes in the expression tree (a traversal stopped at the limit)."""
+    for i, _node in enumerate(sp.preorder_traversal(expr)):
+        if i >= limit:
+            return False
+    return True
+
+
+def _sqrt(expr: sp.Expr) -> sp.Expr:
+    """sqrt(expr), evaluated (squares and signs extracted) only when the expression is small: SymPy's
+    evaluation queries the assumptions of every factor, which costs more than the whole analysis on a
+    large radicand."""
+    return sp.sqrt(expr) if _small_tree(expr, 60) else sp.Pow(expr, sp.S.Half, evaluate=False)
 
 
 def _Eq(lhs, rhs):
