@@ -312,10 +312,12 @@ def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
     try:
         out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", tool, problem], env=env,
                              capture_output=True, text=True, timeout=timeout, check=False)
-    except subprocess.TimeoutExpired:     # a lower bound: the time it was given
-        return {"seconds": timeout, "cpu": timeout, "values": [], "process": timeout, "process_cpu": timeout,
-                "worker": timeout, "worker_cpu": timeout,
-                "error": [f"timed out after {timeout:g} s (times are lower bounds)"]}
+    except subprocess.TimeoutExpired:     # lower bounds: the wall time it was given, the CPU time it used
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)       # (the killed child has been reaped)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        return {"seconds": timeout, "cpu": cpu, "values": [], "process": timeout, "process_cpu": cpu,
+                "worker": timeout, "worker_cpu": cpu,
+                "error": [f"timed out after {timeout:g} s wall, {cpu:.1f} s CPU (times are lower bounds)"]}
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
