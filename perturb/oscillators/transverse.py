@@ -374,7 +374,7 @@ def transverse_blocks(c) -> None:
             steps += [_Eq(s, r) for s, (_k, r) in zip(star, onsets)]
             c.add("expr", f"transverse_onset_{J}", f"Oscillator {J} alone: the amplitudes {a} at which the "
                   "determinant of the transverse block changes sign (the branch gains or loses stability "
-                  "transverse to the zero oscillators; a coupled branch starts there).", args=(),
+                  "transverse to the zero oscillators; a coupled branch starts there; nan where there is none).", args=(),
                   outputs=tuple(fix(r) for _k, r in onsets),
                   output_names=tuple(f"{a.name}_onset" if len(onsets) == 1 else f"{a.name}_onset_{i + 1}"
                                      for i in range(len(onsets))))
