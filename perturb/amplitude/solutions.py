@@ -10,6 +10,9 @@ Every amplitude system the engine derives is solved by exactly one of these, or 
   (wraps :class:`perturb.continuum.chain.ChainSolution`);
 * :class:`SubChain` — offsets ``+-p``: the modes ``k = p j`` form a closed chain, solved exactly, while
   the other residue classes stay coupled to conjugate amplitudes (``unsolved`` says which);
+* :class:`LineChain` — offsets ``+-p`` with the conjugate couplings of the low modes: every mode, as one
+  chain on the whole line ``k in Z`` (``A_{-n} = -conj(A_n)``), solved exactly
+  (wraps :class:`perturb.continuum.chain.LineChainSolution`);
 * :class:`Numeric` — a slow flow without closed form, integrated numerically by the evaluator.
 
 A system that none of them solves raises :class:`UnsolvedAmplitudes` (an
@@ -30,7 +33,7 @@ import sympy as sp
 
 from ..errors import UnsupportedError
 
-__all__ = ["Chain", "ClosedForm", "LinearConstant", "Numeric", "Solution", "SubChain",
+__all__ = ["Chain", "ClosedForm", "LineChain", "LinearConstant", "Numeric", "Solution", "SubChain",
            "UnsolvedAmplitudes"]
 
 
@@ -170,6 +173,30 @@ class SubChain(Solution):
             "solution", where="ordering",
             hint=f"use this ordering as a variant (variants=...) of a spec whose resonance couples every "
                  f"mode (e.g. Omega = pi + eps*delta), or derive the modes k = {self.step}j alone")
+
+
+@dataclass(frozen=True)
+class LineChain(Solution):
+    """Offsets ``+-step`` with conjugate couplings of the low modes: every residue class continued to
+    ``k in Z`` by ``A_{-n} = -conj(A_n)`` is one bi-infinite chain, solved exactly by the transport of its
+    generating function (``chain``: a ``LineChainSolution``; its ``defects`` are solved by Duhamel's
+    principle)."""
+
+    step: int
+    chain: Any
+    kind: ClassVar[str] = "line"
+
+    def legacy(self) -> tuple:
+        return ("line", self.step, self.chain)
+
+    def describe(self) -> str:
+        text = (f"every mode is solved: with A_(-n) = -conj(A_n) the residue classes modulo {self.step} form "
+                "chains on the whole line (bi-infinite), solved exactly by transporting their generating "
+                "function (a Fourier series) with a circle map")
+        if self.chain.defects:
+            text += (f"; the {len(self.chain.defects)} coupling(s) of the low modes outside the stencil are solved "
+                     "by Duhamel's principle (a Volterra equation for their source amplitudes)")
+        return text
 
 
 @dataclass(frozen=True)

@@ -480,3 +480,260 @@ def solve_stepped_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: s
         out[rho] = solve_chain(*(sp.expand(sp.sympify(e).subs(sub)) for e in (p, q, r)), k, tau,
                                derivation=log)
     return out
+
+
+# ------------------------------------------------------------------------------ chains on the whole line
+@dataclass(frozen=True)
+class LineDefect:
+    """A coupling of the extended chain that the stencil does not give: ``dB_site/dtau += coefficient *
+    B_source`` (gauged and autonomous; indices on the whole line, ``B_{-n} = -conj(B_n)``)."""
+
+    site: int
+    source: int
+    coefficient: sp.Expr
+
+
+@dataclass(frozen=True)
+class LineChainSolution:
+    r"""Exact solution of ``dA_k/dtau = p A_{k+s} + q A_{k-s} + r A_k`` on the whole line ``k in Z`` with
+    the reflection ``A_{-n} = -conj(A_n)`` (see :func:`solve_line_chain`).
+
+    ``step`` = ``s``; ``gauge`` ``phi`` (``A_k = e^{phi k tau} B_k``); ``p0, q0, r0`` the autonomous
+    coefficients of ``B``; ``zeta`` and the generating-function PDE ``S_tau = V(zeta) zeta S_zeta +
+    W(zeta) S`` (``velocity`` = V, ``weight`` = W, a constant ``kappa`` when solved); ``z = zeta^s`` and
+    the Riccati right-hand side ``a(z)``; ``N`` its traceless generator, ``lam2``, ``mobius`` =
+    ``e^{tau N}``; ``alpha`` (as for the half-chain); ``defects``: the low-mode couplings outside the
+    stencil (:class:`LineDefect`), each solved by Duhamel's principle at run time.
+    """
+
+    k: sp.Symbol
+    tau: sp.Symbol
+    step: int
+    p: sp.Expr
+    q: sp.Expr
+    r: sp.Expr
+    gauge: sp.Expr
+    p0: sp.Expr
+    q0: sp.Expr
+    r0: sp.Expr
+    zeta: sp.Symbol
+    z: sp.Symbol
+    velocity: sp.Expr
+    weight: sp.Expr
+    a: sp.Expr
+    N: sp.Matrix
+    lam2: sp.Expr
+    mobius: sp.Matrix
+    kappa: sp.Expr
+    alpha: sp.Expr
+    alpha_squared: sp.Expr
+    defects: tuple[LineDefect, ...]
+    derivation: Derivation = field(compare=False)
+
+    @property
+    def params(self) -> list[sp.Symbol]:
+        free = set().union(*(sp.sympify(e).free_symbols for e in (self.p, self.q, self.r)))
+        free |= set().union(set(), *(sp.sympify(d.coefficient).free_symbols for d in self.defects))
+        return sorted(free - {self.k, self.tau}, key=sp.default_sort_key)
+
+    def verify(self) -> bool:
+        """Re-check the derivation: (i) the generating function's PDE term by term on ``zeta^m`` for
+        symbolic ``m``; (ii) the reflection ``B_{-n} = -conj(B_n)`` maps the equation for ``k`` to that of
+        ``-k``; (iii) ``e^{tau N}`` solves ``M' = N M``; (iv) ``z = zeta^s`` turns ``zeta V(zeta)`` into
+        ``a(z)/(s z^{s-1})``."""
+        k, tau, s, zeta = self.k, self.tau, self.step, self.zeta
+        m = sp.Symbol("m", integer=True)
+        lhs = self.velocity * zeta * sp.diff(zeta**m, zeta) + self.weight * zeta**m
+        rhs = (self.p0.subs(k, m - s) * zeta ** (m - s) + self.q0.subs(k, m + s) * zeta ** (m + s)
+               + self.r0.subs(k, m) * zeta**m)
+        assert sp.simplify(sp.powsimp(sp.expand((lhs - rhs) / zeta**m), force=True)) == 0
+        assert _reflection_residue(self.p0, self.q0, self.r0, k) == []
+        M = self.mobius
+        assert sp.simplify(sp.diff(M, tau) - self.N * M) == sp.zeros(2, 2)
+        z = self.z
+        assert sp.simplify(sp.expand(s * zeta**s * self.velocity - self.a.subs(z, zeta**s))) == 0
+        return True
+
+
+def _reflection_residue(p0: sp.Expr, q0: sp.Expr, r0: sp.Expr, k: sp.Symbol) -> list[str]:
+    """What fails of ``p(-k) = conj q(k)``, ``q(-k) = conj p(k)``, ``r(-k) = conj r(k)`` (real
+    parameters): the conditions under which ``B_{-n} = -conj(B_n)`` is kept by the chain on the line."""
+    (pr, qr, rr), back = _realify_params([p0, q0, r0], k)
+    kr = sp.Dummy("k", integer=True)
+    pr, qr, rr = (e.subs(k, kr) for e in (pr, qr, rr))
+    bad = []
+    for name, lhs, rhs in (("p(-k) - conj(q(k))", pr.subs(kr, -kr), sp.conjugate(qr)),
+                           ("q(-k) - conj(p(k))", qr.subs(kr, -kr), sp.conjugate(pr)),
+                           ("r(-k) - conj(r(k))", rr.subs(kr, -kr), sp.conjugate(rr))):
+        d = sp.simplify(sp.expand(lhs - rhs))
+        if d != 0:
+            bad.append(f"{name} = {d.xreplace(back).subs(kr, k)}")
+    return bad
+
+
+def line_defects(generic_rhs: sp.Expr, low: tuple[tuple[int, sp.Expr], ...], k: sp.Symbol, tau: sp.Symbol,
+                 gauge: sp.Expr) -> tuple[LineDefect, ...]:
+    r"""Compare each low mode's derived equation ``(kk, rhs)`` with the generic stencil continued to the
+    whole line (``A_0 = 0``, ``A_{-n} = -conj(A_n)``).  Whatever differs is a :class:`LineDefect` on the
+    extended index (a term ``c conj(A_n)`` is ``-c A_{-n}``), gauged by ``A_k = e^{phi k tau} B_k``; a
+    difference that is not linear in single amplitudes or keeps a slow-time dependence is refused."""
+    from .modes import A as Af
+    from .modes import Abar as Abf
+
+    out = []
+    for kk, rhs in low:
+        gen = generic_rhs.subs(k, kk)
+        gen = gen.replace(lambda e: isinstance(e, sp.Function) and e.func == Af and e.args[0].is_Integer
+                          and e.args[0] <= 0,
+                          lambda e: -Abf(-e.args[0], tau) if e.args[0] != 0 else sp.Integer(0))
+        diff = sp.expand(rhs - gen)
+        if diff == 0:
+            continue
+        amps = sorted(diff.atoms(Af, Abf), key=sp.default_sort_key)
+        rest = sp.expand(diff - sum(diff.coeff(x) * x for x in amps))
+        if rest != 0 or any(sp.diff(diff, x).has(Af, Abf) for x in amps):
+            raise NoClosedFormError(f"mode {kk}: the difference {diff} from the continued stencil is not linear "
+                                    "in single amplitudes", where="chain")
+        for x in amps:
+            c = diff.coeff(x)
+            n = int(x.args[0])
+            src, cA = (n, c) if x.func == Af else (-n, -c)
+            cB = sp.simplify(sp.powsimp(sp.expand(cA * sp.exp(gauge * (src - kk) * tau)), force=True))
+            if cB.has(tau):
+                raise NoClosedFormError(f"mode {kk}: the coupling {c}*{x} keeps a slow-time phase after the "
+                                        "gauge (no autonomous chain on the line)", where="chain")
+            if sp.simplify(cB) != 0:
+                # and its mirror: dB_(-k) = -conj(dB_k) holds c-bar B_(-n) (parameters real)
+                (cr,), back = _realify_params([cB], k)
+                out += [LineDefect(int(kk), int(src), cB),
+                        LineDefect(-int(kk), -int(src), sp.simplify(sp.conjugate(cr)).xreplace(back))]
+    return tuple(sorted(out, key=lambda d: (d.site, d.source)))
+
+
+def solve_line_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol, step: int, *,
+                     low: tuple[tuple[int, sp.Expr], ...] = (),
+                     derivation: Derivation | None = None) -> LineChainSolution:
+    r"""Solve ``dA_k/dtau = p A_{k+s} + q A_{k-s} + r A_k`` for every mode, ``s = step``, on the whole line.
+
+    With offsets ``+-s`` the low modes ``k < s`` couple to conjugate amplitudes (``k + k' = s``).  Since
+    ``sin(-n pi xi) = -sin(n pi xi)``, ``A_{-n} = -conj(A_n)`` continues the amplitudes to ``k in Z``; when
+    the chain keeps that reflection (``p(-k) = conj q(k)``, ``q(-k) = conj p(k)``, ``r(-k) = conj r(k)``,
+    checked) and the low modes' equations ``low`` are the stencil continued (differences become
+    :class:`LineDefect` s), every residue class is one chain on ``Z`` for free complex unknowns.  After
+    the gauge ``A_k = e^{phi k tau} B_k`` its generating function ``S(zeta, tau) = sum_{k in Z} B_k zeta^k``
+    (a Fourier series on ``|zeta| = 1``: no boundary, no closure condition) obeys
+
+        S_tau = V(zeta) zeta S_zeta + W(zeta) S,   V = p_1 zeta^{-s} + r_1 + q_1 zeta^s,
+        W = (p_c - s p_1) zeta^{-s} + r_c + (q_c + s q_1) zeta^s
+
+    (``p = p_1 k + p_c`` etc.).  When ``W = kappa`` is constant it is a transport: ``S(zeta, tau) =
+    e^{kappa tau} S(Psi_tau(zeta), 0)`` with ``Psi_tau`` the flow of ``zeta' = zeta V``; in ``z = zeta^s`` that
+    flow is the Riccati equation ``z' = a(z) = s (p_1 + r_1 z + q_1 z^2)``, the Möbius map of ``e^{tau N}``,
+    and ``Psi_tau(zeta) = Phi_tau(zeta^s)^{1/s}`` on the branch continuous from the identity.  Otherwise
+    refused by name.  ``q(s) = 0`` is required (the site ``k = 0`` feeds no mode).
+    """
+    log = derivation if derivation is not None else Derivation("Chain on the line")
+    s = int(step)
+    if s != step or s < 1:
+        raise UnsupportedError(f"chain step must be a positive integer (got {step})", where="chain")
+    p, q, r = (sp.sympify(e) for e in (p, q, r))
+    p0, lp = _exp_rate(p, tau, k, "p")
+    q0, lq = _exp_rate(q, tau, k, "q")
+    r0e, lr = _exp_rate(r, tau, k, "r")
+    if lr != 0:
+        raise NoClosedFormError(f"diagonal chain coefficient r = {r} depends on tau", where="chain")
+    if sp.simplify(lp + lq) != 0:
+        raise NoClosedFormError(f"the phases of p (rate {lp}) and q (rate {lq}) are not opposite: no gauge "
+                                "makes the chain autonomous", where="chain")
+    phi = sp.simplify(-lp / s)
+    rt = sp.expand(r0e - phi * k)
+    p1, pc = _linear(p0, k, "p")
+    q1, qc = _linear(q0, k, "q")
+    r1, rc = _linear(rt, k, "r")
+    if sp.simplify(q0.subs(k, s)) != 0:
+        raise NoClosedFormError(f"q(k) = {q0} does not vanish at k = {s}: the site k = 0 of the line would "
+                                f"feed mode {s}, which the physical modes (k >= 1) do not have", where="chain")
+    bad = _reflection_residue(p0, q0, rt, k)
+    if bad:
+        raise NoClosedFormError("the chain does not keep the reflection A_(-n) = -conj(A_n) on the line ("
+                                + "; ".join(bad) + ")", where="chain")
+    defects = line_defects(sp.expand(p * _A(k + s, tau) + q * _A(k - s, tau) + r * _A(k, tau)), low, k, tau, phi)
+    zeta, z = sp.Symbol("zeta"), sp.Symbol("z")
+    V = sp.expand(p1 * zeta ** (-s) + r1 + q1 * zeta**s)
+    W = sp.expand((pc - s * p1) * zeta ** (-s) + rc + (qc + s * q1) * zeta**s)
+    Sf = sp.Function("S")
+    log.add("The chain on the whole line",
+            rf"Offsets $\pm {s}$ couple the low modes $k < {s}$ to conjugate amplitudes.  Since "
+            r"$\sin(-n\pi\xi) = -\sin(n\pi\xi)$, the continuation $A_{-n} = -\bar A_n$ (and $A_0 = 0$ for the "
+            r"physical modes) writes those couplings as the same stencil at negative indices; the chain "
+            r"keeps the reflection ($p(-k) = \overline{q(k)}$, $q(-k) = \overline{p(k)}$, "
+            r"$r(-k) = \overline{r(k)}$, checked), so every residue class is one chain on $k \in \mathbb{Z}$ "
+            r"for free complex unknowns, a bi-infinite chain, not a finite system.  With the gauge "
+            r"$A_k = e^{\phi k\tau} B_k$:",
+            sp.Eq(_A(k, tau), sp.exp(phi * k * tau) * _B(k, tau)),
+            sp.Eq(sp.Derivative(_B(k, tau), tau),
+                  p0 * _B(k + s, tau) + q0 * _B(k - s, tau) + rt * _B(k, tau)))
+    if defects:
+        log.add("Couplings outside the stencil",
+                r"The low modes' equations differ from the continued stencil by these couplings (in $B$, on "
+                r"the extended index); they are solved exactly by Duhamel's principle: the transported "
+                r"solution plus the transported history of these sources, a Volterra equation for the few "
+                r"source amplitudes (solved at run time).",
+                *[sp.Eq(sp.Symbol(rf"\Delta\dot B_{{{d.site}}}"), d.coefficient * _B(d.source, tau))
+                  for d in defects], labels=tuple("mirror" if d.site < 0 else "" for d in defects))
+    if sp.simplify(W.diff(zeta)) != 0:
+        raise NoClosedFormError(f"the generating function on the line carries the weight W(zeta) = {W}, not a "
+                                "constant: not implemented", where="chain",
+                                hint="the transport solution needs p(k - s) = p_1 k and q(k + s) = q_1 k")
+    kappa = sp.simplify(W)
+    a = sp.expand(s * (p1 + r1 * z + q1 * z**2))
+    N = sp.Matrix([[s * r1 / 2, s * p1], [-s * q1, -s * r1 / 2]])
+    lam2 = sp.simplify(s**2 * (r1**2 / 4 - p1 * q1))
+    M = exp_flow(N, tau, lam2=lam2).matrix.applyfunc(sp.together)
+    Psi = sp.Function(r"\Psi_\tau")
+    log.add("Generating function on the line",
+            r"With $S(\zeta,\tau) = \sum_{k\in\mathbb{Z}} B_k(\tau)\zeta^k$ (a Fourier series on $|\zeta| = 1$: "
+            r"no boundary term, no closure condition) the chain is one first-order PDE; its weight is the "
+            r"constant $\kappa$, so it is a transport along $d\zeta/d\tau = \zeta V(\zeta)$, which in "
+            rf"$z = \zeta^{{{s}}}$ is a Riccati equation, the Möbius flow of $e^{{\tau N}}$:",
+            sp.Eq(sp.Derivative(Sf(zeta, tau), tau),
+                  V * zeta * sp.Derivative(Sf(zeta, tau), zeta) + kappa * Sf(zeta, tau)),
+            sp.Eq(sp.Derivative(z, tau), a), sp.Eq(sp.Symbol("N"), N, evaluate=False),
+            sp.Eq(sp.Symbol(r"\lambda^{2}"), lam2),
+            sp.Eq(Sf(zeta, tau), sp.exp(kappa * tau) * Sf(Psi(zeta), 0)),
+            sp.Eq(Psi(zeta) ** s, (sp.Symbol("A") * zeta**s + sp.Symbol("B"))
+                  / (sp.Symbol("C") * zeta**s + sp.Symbol("D"))))
+    if p1 != 0 and q1 != 0:
+        alpha = sp.simplify(sp.I * r1 / sp.sqrt(-p1 * q1))
+        alpha2 = sp.simplify(r1**2 / (p1 * q1))
+    else:
+        alpha, alpha2 = sp.zoo, sp.zoo
+    theta = sp.Symbol("theta", real=True)
+    rate = sp.simplify(sp.expand(V.subs(zeta, sp.exp(sp.I * theta)).rewrite(sp.cos) / sp.I))
+    log.add("The band",
+            r"On $|\zeta| = 1$, $\zeta = e^{i\theta}$, the flow is real when the chain is conservative: the "
+            r"initial Fourier series is composed with a circle map.  Its fixed points exist, and the "
+            r"composition steepens without bound (energy spreads to modes $k \sim e^{2\lambda\tau}$), exactly "
+            r"when $|\alpha| \le 2$, with $\alpha = i r_1/\sqrt{-p_1 q_1}$ as for the half-chain; for "
+            r"$|\alpha| > 2$ the circle map is periodic in $\tau$ and the energy stays bounded.",
+            sp.Eq(sp.Derivative(theta, tau), rate), sp.Eq(sp.Symbol(rf"\alpha_{{{s}}}"), alpha))
+    return LineChainSolution(k=k, tau=tau, step=s, p=p, q=q, r=r, gauge=phi, p0=p0, q0=q0, r0=rt, zeta=zeta,
+                             z=z, velocity=V, weight=W, a=a, N=N, lam2=lam2, mobius=M, kappa=kappa,
+                             alpha=alpha, alpha_squared=alpha2, defects=defects, derivation=log)
+
+
+
+def line_solution(generic, special, step: int, k: sp.Symbol, tau: sp.Symbol, log):
+    """The :class:`~perturb.amplitude.solutions.LineChain` of an amplitude system with offsets ``+-step``
+    (``generic``/``special``: :class:`~.secular.AmplitudeEquation` s); its steps go to ``log`` (a
+    ``StepWriter`` or ``Derivation``) only when it succeeds.  Raises what :func:`solve_line_chain` raises."""
+    from ..amplitude.solutions import LineChain
+    from ..core.steps import StepWriter
+
+    scratch = StepWriter()
+    sol = solve_line_chain(generic.coefficient("A", step), generic.coefficient("A", -step),
+                           generic.coefficient("A", 0), k, tau, step,
+                           low=tuple((int(s.k), s.rhs(tau)) for s in special), derivation=scratch)
+    for st in scratch.steps:
+        log.add(st.title, st.prose, *st.equations, labels=st.labels)
+    return LineChain(step, sol)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..amplitude import Chain, ClosedForm
+from ..amplitude.solutions import LineChain
 from ..ir import ModuleIR, Param
 from ..ir.field import (
     ChainNumbers,
@@ -31,6 +32,7 @@ from ..ir.field import (
     ScalarBlock,
     SecondOrderTerms,
 )
+from ..ir.line import LineAmplitudesBlock
 from ..log import Derivation
 from .modes import A
 
@@ -127,7 +129,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     tau, k = ts.tau, d.k
     X, t = d.scaled.X, d.scaled.s
     params = tuple(Param(p.symbol.name, p.symbol, p.meaning, p.default) for p in spec.parameters)
-    if not isinstance(d.solution, (ClosedForm, Chain)):   # e.g. a SubChain: refused by name
+    if not isinstance(d.solution, (ClosedForm, Chain, LineChain)):   # e.g. a SubChain: refused by name
         raise d.solution.refuse("an evaluator of u")
     kind = d.solution.kind
     sol = d.solution.growth if isinstance(d.solution, ClosedForm) else d.solution.chain
@@ -136,7 +138,8 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     resonances = resonance_text(d.solution, d.resonances)
     constants = [("AMPLITUDE_EQUATION", str(d.generic.equation(tau))),
                  ("RESONANCES", resonances)]
-    own = (d.initial, sol) if kind == "diagonal" else (d.initial, *ChainNumbers.of(sol).exprs(), sol.weights)
+    own = (d.initial, sol) if kind == "diagonal" else (d.initial, *ChainNumbers.of(sol).exprs(), sol.weights) \
+        if kind == "chain" else (d.initial, *LineAmplitudesBlock.of(sol, "amplitudes", "", **common).numbers())
     own = set().union(*(sp.sympify(e).free_symbols for e in own))
     amp_domain = tuple((c, m) for c, m in domain if c.free_symbols <= own)   # amplitudes' own parameters
     if kind == "diagonal":
@@ -153,6 +156,13 @@ def build_ir(spec, d, so=None) -> ModuleIR:
         Ak = A(k, tau)
         constants += [("CHAIN_P", str(sol.p)), ("CHAIN_Q", str(sol.q)), ("CHAIN_R", str(sol.r)),
                       ("ALPHA", str(sol.alpha)), ("CONSERVED_WEIGHT", str(sol.weights))]
+    elif kind == "line":   # every mode: the chain on the whole line (chain.solve_line_chain)
+        amp = LineAmplitudesBlock.of(sol, "amplitudes", "Slow mode amplitudes A_k(tau): exact solution of the "
+                                     "chain on the whole line (every mode, no truncation).", refuse=amp_domain,
+                                     **common)
+        Ak = A(k, tau)
+        constants += [("CHAIN_P", str(sol.p)), ("CHAIN_Q", str(sol.q)), ("CHAIN_R", str(sol.r)),
+                      ("CHAIN_STEP", sol.step), ("ALPHA", str(sol.alpha))]
     else:
         raise NotImplementedError(d.solution[1])
     fast = sp.simplify(ts.fast_time.subs(tau, eps * t) / eps)
@@ -202,7 +212,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
                                                            for c in d.resonances.passage),
                             warn=warns, second=second)
     blocks = [amp, field]
-    if kind == "chain":
+    if kind in ("chain", "line"):
         syms = sorted(sol.alpha.free_symbols, key=lambda s: [p.symbol for p in spec.parameters].index(s))
         blocks.append(ScalarBlock("alpha",
                                   "The parameter deciding the chain's behaviour: |alpha| < 2 energy spreads "

@@ -1,0 +1,56 @@
+"""eps-sweeps of the Omega = 2 pi and 3 pi harmonic-string evaluators against the full PDE (issue 11):
+inside the band (alpha_p = 1) and outside it (alpha_p = 3), mode-1 and multi-mode data.
+
+Run:  python benchmarks/string_sweeps_resonances.py [2pi|3pi ...] [--eps 0.04 0.02 0.01 0.005]
+
+delta is set from the module's own alpha(beta, mu, delta) (linear in delta), so the cases are stated by
+alpha_p, not by a typed formula.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from perturb import registry
+from perturb.verify import fit_slope
+
+DATA = {"mode 1": ([1.0], [0.0]), "multi-mode": ([1.0, 0.5], [0.0, 0.0, 2.0])}
+
+
+def delta_for(module, alpha: float, beta: float = 1.0, mu: float = 1.0) -> float:
+    """The detuning with module.alpha(beta, mu, delta) = alpha (alpha is linear in delta)."""
+    f0, f1 = module.alpha(beta, mu, 0.0), module.alpha(beta, mu, 1.0)
+    return float((alpha - f0) / (f1 - f0))
+
+
+def main(argv: list[str]) -> None:
+    names = [a for a in argv if not a.startswith("-") and a in ("2pi", "3pi")] or ["2pi"]
+    eps_values = (0.04, 0.02, 0.01, 0.005)
+    if "--eps" in argv:
+        eps_values = tuple(float(v) for v in argv[argv.index("--eps") + 1:] if not v.startswith("-"))
+    for tag in names:
+        name = f"vertical_string_harmonic_{tag}"
+        module = importlib.import_module(f"generated.{name}")
+        problem = registry.load(name, Path("."))
+        for alpha in (1.0, 3.0):
+            params = {"beta": 1.0, "mu": 1.0, "delta": delta_for(module, alpha)}
+            for label, (a, b) in DATA.items():
+                print(f"{name}: alpha = {alpha:g} (delta = {params['delta']:.6g}), {label}", flush=True)
+                errs = []
+                for eps in eps_values:
+                    t0 = time.perf_counter()
+                    s = problem.sample(module, eps, params=params, a=a, b=b)
+                    errs.append(s.error)
+                    print(f"  eps={eps:<6} error={s.error:.4e} error/eps={s.error / eps:7.3f} "
+                          f"ref_change={s.ref_change:.1e} {s.resolution} converged={s.converged} "
+                          f"{time.perf_counter() - t0:.1f}s", flush=True)
+                print(f"  fitted slope {fit_slope(np.array(eps_values), np.array(errs))[0]:.3f}", flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
