@@ -285,6 +285,11 @@ def variants_pass(r: Records) -> tuple[dict, Steps]:
             eqs.append(sp.Eq(sp.Symbol(rf"\alpha_{{{p}}}"), ch.alpha))
             prose += (f"The modes $k = {p}j$ form a closed infinite chain, solved exactly like the main one; "
                       rf"its deciding parameter is $\alpha_{{{p}}}$ (last line).")
+        elif getattr(sol, "kind", "") == "line":   # every mode: the chain on the whole line
+            eqs.append(sp.Eq(sp.Symbol(rf"\alpha_{{{sol.step}}}"), sol.chain.alpha))
+            text = sol.describe()
+            prose += (text[:1].upper() + text[1:] + rf"; its deciding parameter is $\alpha_{{{sol.step}}}$ "
+                      r"(last line).")
         else:
             prose += (sol.describe() if sol is not None else unsolved) + "."
         w.add(f"Other resonance: {label}", prose, *eqs)
