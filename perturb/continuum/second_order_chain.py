@@ -251,7 +251,7 @@ def derive(spec) -> HarmonicSecondOrder:
     md = dirichlet_basis(xi, T0, tau)
     k = sp.Symbol("k", integer=True, positive=True)
     delta = _phase_symbol(oe)
-    w0f, w1f, w2f = oe.w
+    w0f, w1f = oe.w[:2]
 
     T1 = operator_table(oe.orders[1], w0f, T0, tau, delta)
     if {h for *_, h, _ in T1} - set(SHIFTS):
@@ -384,50 +384,64 @@ def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (x + 1.0), 0.5 * w
 
 
-def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequence[float], b: Sequence[float],
-              *, modes: int) -> Callable[..., np.ndarray]:
-    r"""``u(x, t, eps, order=2)`` on ``modes`` modes (numpy via lambdify; a verification tool).
+class _Numbers:
+    """The lambdified records of :class:`HarmonicSecondOrder` at one parameter point."""
 
-    The reconstituted chain ``dAhat/dtau = M_1 Ahat + eps M_2 Ahat`` (gauge ``Ahat_k = e^{i k delta tau} C_k``:
-    constant coefficients, row 1 with ``conj(C_1)``) is solved by ``exp(tau G)`` of its real form on
-    ``k <= modes``; ``C(0) = A(0) + eps B(0)`` with ``B_n(0)`` the free waves of ``w_1`` (projections of the
-    data of ``w_1`` by Gauss quadrature).  ``order=1``: the first-order chain on the same modes,
-    ``C(0) = A(0)``, no ``w_1``.  Meaningful where the truncated chain is accurate (outside the band).
-    """
-    oe, md, k, tau, xi = h.orders_eq, h.basis, h.k, h.orders_eq.scales.tau, h.orders_eq.xi
-    syms = {p.symbol: float(values.get(p.symbol.name, p.default if p.default is not None else 0.0))
-            for p in spec.parameters}
-    dval = float(syms[h.delta])
-    N = int(modes)
-    K = max(len(a), len(b))
-    a = np.array([float(x) for x in a] + [0.0] * (N - len(a)))
-    b = np.array([float(x) for x in b] + [0.0] * (N - len(b)))
-    if K > N:
-        raise UnsupportedError(f"data in {K} modes, more than modes = {N}", where="evaluator")
+    def __init__(self, spec, h: HarmonicSecondOrder, values: dict[str, float]):
+        k, xi = h.k, h.orders_eq.xi
+        syms = {}
+        for prm in spec.parameters:
+            v = values.get(prm.symbol.name, prm.default)
+            if v is None or not np.isfinite(float(v)):
+                raise UnsupportedError(f"parameter {prm.symbol.name} missing or not finite", where="evaluator")
+            syms[prm.symbol] = float(v)
+        self.delta = float(syms[h.delta])
+        kf = lambda e: sp.lambdify(k, e.subs(syms), "numpy")
+        self.chain = [kf(c) for c in h.chain1]
+        self.c2 = {s: kf(c) for s, c in h.c2.items()}
+        self.row1 = {s: complex(c.subs(syms)) for s, c in h.c2_row1.items()}
+        self.conj = {s: complex(c.subs(syms)) for s, c in h.c2_conj.items()}
+        self.P = {s: sp.lambdify((k, xi), P.subs(syms), "numpy") for s, P in h.P.items()}
+        self.P_edge = sp.lambdify(xi, h.P_edge.subs(syms), "numpy")
+        wph = sp.Function("w")(xi)
+        self.V = sp.lambdify(xi, h.velocity.subs(syms).subs(wph.diff(xi), 1), "numpy")
+        self.length = sp.lambdify((h.orders_eq.scales.T0, h.orders_eq.scales.tau, spec.eps),
+                                  h.orders_eq.length.subs(syms), "numpy")
+        # the chain parameter alpha = i r_1 / sqrt(-p_1 q_1) of the gauged first-order chain
+        ev = lambda f, kk: complex(np.asarray(f(float(kk)), complex))
+        p1 = ev(self.chain[0], 2) - ev(self.chain[0], 1)
+        q1 = ev(self.chain[1], 2) - ev(self.chain[1], 1)
+        r1 = ev(self.chain[2], 2) - ev(self.chain[2], 1) - 1j * self.delta
+        self.alpha = float(np.real(1j * r1 / np.sqrt(-p1 * q1))) if p1 * q1 != 0 else np.inf
+
+    def vec(self, f, N: int) -> np.ndarray:
+        n = np.arange(1, N + 1, dtype=float)
+        return np.broadcast_to(np.asarray(f(n), complex), (N,)).copy()
+
+
+def _system(nb: _Numbers, a: np.ndarray, b: np.ndarray, N: int):
+    """``(M1, M2, K2, A0, B0)`` on ``N`` modes (gauged: ``Ahat_k = e^{i k delta tau} C_k``)."""
     n = np.arange(1, N + 1)
-    num = lambda e: sp.lambdify(k, e.subs(syms), "numpy")
-    vec = lambda f: np.broadcast_to(np.asarray(f(n.astype(float)), complex), (N,)).copy()
-    p, q, r = (vec(num(c)) for c in h.chain1)
-    M1 = np.diag(r - 1j * n * dval) + np.diag(p[:-1], 1) + np.diag(q[1:], -1)
+    p, q, r = (nb.vec(f, N) for f in nb.chain)
+    M1 = np.diag(r - 1j * n * nb.delta) + np.diag(p[:-1], 1) + np.diag(q[1:], -1)
     M2 = np.zeros((N, N), complex)
-    c2 = {s: vec(num(c)) for s, c in h.c2.items()}
-    for s, c in c2.items():
-        rows = np.arange(N)
-        cols = rows + s
-        ok = (cols >= 0) & (cols < N)
-        M2[rows[ok], cols[ok]] = c[ok]
-    for s, c in h.c2_row1.items():
+    rows = np.arange(N)
+    for s, f in nb.c2.items():
+        c = nb.vec(f, N)
+        ok = (rows + s >= 0) & (rows + s < N)
+        M2[rows[ok], rows[ok] + s] = c[ok]
+    for s, c in nb.row1.items():
         if s < N:
-            M2[0, s] = complex(c.subs(syms))
+            M2[0, s] = c
     K2 = np.zeros((N, N), complex)
-    for s, c in h.c2_conj.items():
+    for s, c in nb.conj.items():
         if s < N:
-            K2[0, s] = complex(c.subs(syms))
-    A0 = a / 2 - 1j * b / (2 * n * np.pi)
-    # the free waves of w_1: B_n(0) from w_1(xi, 0) = 0 and the O(eps) velocity condition
-    fP = {s: sp.lambdify((k, xi), P.subs(syms), "numpy") for s, P in h.P.items()}
-    fE = sp.lambdify(xi, h.P_edge.subs(syms), "numpy")
-    wph = sp.Function("w")(xi)
+            K2[0, s] = c
+    aa = np.zeros(N)
+    bb = np.zeros(N)
+    aa[:len(a)], bb[:len(b)] = a, b
+    A0 = aa / 2 - 1j * bb / (2 * n * np.pi)
+    # the free waves of w_1: w_1(xi, 0) = 0 and d_T0 w_1 + d_tau w_0 = V[w_0] at t = 0
     nq = max(8 * N, 400)
     X, Wq = _gauss(nq)
     kk = n[:, None].astype(float)
@@ -437,68 +451,132 @@ def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequenc
     live = np.nonzero(A0)[0]
     Ps = {s: np.zeros((N, nq), complex) for s in SHIFTS}
     for s in SHIFTS:
-        Ps[s][live] = np.broadcast_to(fP[s](kk[live], Xr), (len(live), nq))
+        Ps[s][live] = np.broadcast_to(nb.P[s](kk[live], Xr), (len(live), nq))
     if 0 in live:
-        Ps[-1][0] = np.broadcast_to(fE(X), (nq,))
+        Ps[-1][0] = np.broadcast_to(nb.P_edge(X), (nq,))
     G = 2 * np.real(sum(A0[:, None] * Ps[s] for s in SHIFTS)).sum(axis=0)
-    dA0 = M1 @ A0 + 1j * n * dval * A0              # dA/dtau at tau = 0 (first-order chain, ungauged)
-    Vcoef = sp.lambdify(xi, h.velocity.subs(syms).subs(wph.diff(xi), 1), "numpy")
-    Vw0 = np.broadcast_to(Vcoef(X), (nq,)) * (2 * np.real(A0[:, None] * dphi)).sum(axis=0)
+    dA0 = M1 @ A0 + 1j * n * nb.delta * A0          # dA/dtau at tau = 0 (first-order chain, ungauged)
+    Vw0 = np.broadcast_to(nb.V(X), (nq,)) * (2 * np.real(A0[:, None] * dphi)).sum(axis=0)
     dw0 = (2 * np.real(dA0[:, None] * phi)).sum(axis=0)
     dT = 2 * np.real(sum(A0[:, None] * 1j * np.pi * (kk + s) * Ps[s] for s in SHIFTS)).sum(axis=0)
     H = Vw0 - dw0 - dT
-    projG = 2 * (phi * Wq) @ G
-    projH = 2 * (phi * Wq) @ H
-    B0 = -projG / 2 - 1j * projH / (2 * n * np.pi)
+    B0 = -(phi * Wq) @ G - 1j * ((phi * Wq) @ H) / (n * np.pi)
+    return M1, M2, K2, A0, B0
 
-    def real_form(M, Kc):
-        return np.block([[M.real + Kc.real, -M.imag + Kc.imag], [M.imag + Kc.imag, M.real - Kc.real]])
 
-    ell = oe.length.subs(syms)
-    f_ell = sp.lambdify((oe.scales.T0, tau, spec.eps), ell, "numpy")
-    cache: dict = {}
+class _Flow:
+    """``C(tau)`` of ``C' = M C + K conj(C)`` by the eigen-decomposition of its real form ``G``:
+    ``y(tau) = V e^{tau Lambda} V^{-1} y(0)`` (checked: ``V Lambda V^{-1} = G``)."""
 
-    def flow(eps_value: float, order: int):
+    def __init__(self, M, K, C0):
+        G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
+        lam, V = np.linalg.eig(G)
+        Vi = np.linalg.inv(V)
+        err = np.max(np.abs((V * lam) @ Vi - G)) / max(np.max(np.abs(G)), 1.0)
+        if not err < 1e-8:
+            raise UnsupportedError(f"the chain's matrix is not diagonalised to 1e-8 ({err:.1e})", where="evaluator")
+        self.N, self.lam, self.V = M.shape[0], lam, V
+        self.c0 = Vi @ np.concatenate([C0.real, C0.imag])
+
+    def __call__(self, tau: np.ndarray) -> np.ndarray:
+        Y = np.real(self.V @ (np.exp(np.outer(self.lam, tau)) * self.c0[:, None]))
+        return Y[:self.N] + 1j * Y[self.N:]
+
+
+def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequence[float], b: Sequence[float],
+              *, modes: int | None = None, band: bool = False, max_modes: int = 1024
+              ) -> Callable[..., np.ndarray]:
+    r"""``u(x, t, eps, order=2)``: the harmonic string to O(eps^2) (numpy via lambdify; a verification tool).
+
+    The reconstituted chain ``dAhat/dtau = M_1 Ahat + eps M_2 Ahat`` (gauge ``Ahat_k = e^{i k delta tau} C_k``:
+    constant coefficients, row 1 with ``conj(C_1)``) is solved by ``exp(tau G)`` of its real form on
+    ``k <= N``; ``C(0) = A(0) + eps B(0)`` with ``B_n(0)`` the free waves of ``w_1`` (projections of the
+    data of ``w_1`` by Gauss quadrature); the field is ``sum_k 2 Re[Ahat_k z^k (phi_k + eps sum_s
+    e^{i s delta tau} P_{k,s} z^s)]``.  ``order=1``: the first-order chain on the same modes, ``C(0) = A(0)``,
+    no ``w_1``.
+
+    ``modes=None``: ``N`` starts at ``max(32, 4 K)`` (``K`` the data's modes) and doubles until the amplitudes
+    on ``0 <= tau <= 1`` change by at most ``eps^2`` in ``sum_k |dC_k|`` (which bounds the change of the
+    field) — at most ``max_modes``.  The truncated chain is the solution only outside the band,
+    ``|alpha| > 2`` (the first-order chain's energy stays localised); inside it is refused unless
+    ``band=True`` (then the convergence check decides, up to ``max_modes``).
+    """
+    nb = _Numbers(spec, h, values)
+    if abs(nb.alpha) <= 2 and not band:
+        raise UnsupportedError(
+            f"alpha = {nb.alpha:.4g} is inside the band |alpha| <= 2: the first-order chain carries energy to "
+            "ever higher modes, so the truncated second-order chain is not the solution", where="evaluator",
+            hint="take |alpha| > 2, or band=True to try the truncation with its convergence check")
+    a = np.asarray([float(x) for x in a])
+    b = np.asarray([float(x) for x in b])
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise UnsupportedError("the data a, b must be finite", where="evaluator")
+    K = max(len(a), len(b))
+    systems: dict = {}
+
+    def system(N):
+        if N not in systems:
+            systems[N] = _system(nb, a, b, N)
+        return systems[N]
+
+    flows: dict = {}
+    taus = np.linspace(0.0, 1.0, 33)
+
+    def flow(eps_value: float, order: int) -> _Flow:
         key = (eps_value, order)
-        if key not in cache:
-            e2 = eps_value if order == 2 else 0.0
-            Gm = real_form(M1 + e2 * M2, e2 * K2)
-            lam, V = np.linalg.eig(Gm)
-            Vi = np.linalg.inv(V)
-            C0 = A0 + e2 * B0
-            y0 = np.concatenate([C0.real, C0.imag])
-            cache[key] = (lam, V, Vi @ y0)
-        return cache[key]
+        if key in flows:
+            return flows[key]
+        e2 = eps_value if order == 2 else 0.0
+
+        def make(N):
+            M1, M2, K2, A0, B0 = system(N)
+            return _Flow(M1 + e2 * M2, e2 * K2, A0 + e2 * B0)
+        if modes is not None:
+            if modes < K:
+                raise UnsupportedError(f"modes = {modes} < the {K} modes of the data", where="evaluator")
+            flows[key] = make(int(modes))
+            return flows[key]
+        N = max(32, 4 * K)
+        cur = make(N)
+        tol = eps_value ** 2
+        while True:
+            if 2 * N > max_modes:
+                raise UnsupportedError(f"the truncated chain did not converge to {tol:.1e} by {N} modes",
+                                       where="evaluator", hint="raise max_modes, or the data are too rough")
+            nxt = make(2 * N)
+            change = np.max(np.sum(np.abs(nxt(taus)[:N] - cur(taus)), axis=0) + np.sum(np.abs(nxt(taus)[N:]), axis=0))
+            cur, N = nxt, 2 * N
+            if change <= tol:
+                break
+        cur.change = change
+        flows[key] = cur
+        return cur
 
     def u(x, t, eps_value: float, order: int = 2) -> np.ndarray:
         if order not in (1, 2):
             raise UnsupportedError(f"order {order}: orders 1 and 2 are derived", where="evaluator")
-        x, t = np.asarray(x, float), np.asarray(t, float)
-        x, t = np.broadcast_arrays(x, t)
+        if not (np.isfinite(eps_value) and eps_value > 0):
+            raise UnsupportedError("eps must be finite and positive", where="evaluator")
+        x, t = np.broadcast_arrays(np.asarray(x, float), np.asarray(t, float))
         T = eps_value * t
-        X = x / f_ell(t, T, eps_value)
-        lam, V, c0 = flow(eps_value, order)
-        tt = np.unique(t)
-        Y = np.real(V @ (np.exp(np.outer(lam, eps_value * tt)) * c0[:, None]))   # (2N, len(tt))
-        C = Y[:N] + 1j * Y[N:]
-        idx = np.searchsorted(tt, t)
-        Ah = (C[:, idx.ravel()] * np.exp(1j * np.outer(n, dval * T.ravel()))).reshape((N,) + t.shape)
+        X = x / nb.length(t, T, eps_value)
+        fl = flow(eps_value, order)
+        N = fl.N
+        tt, inv = np.unique(t, return_inverse=True)
+        n = np.arange(1, N + 1)
+        C = fl(eps_value * tt)[:, inv.ravel()]
+        Ah = (C * np.exp(1j * np.outer(n, nb.delta * T.ravel()))).reshape((N,) + t.shape)
         out = np.zeros(t.shape)
         for j in range(N):
             kj = j + 1
-            term = np.sin(np.pi * kj * X)
-            z = np.exp(1j * np.pi * kj * t)
-            out = out + 2 * np.real(Ah[j] * z * term)
-            if order == 2 and (j in live or np.max(np.abs(Ah[j])) > 0):
+            out = out + 2 * np.real(Ah[j] * np.exp(1j * np.pi * kj * t) * np.sin(np.pi * kj * X))
+            if order == 2:
                 for s in SHIFTS:
-                    if kj == 1 and s == -1:
-                        Pv = fE(X)
-                    else:
-                        Pv = fP[s](float(kj), X)
-                    out = out + eps_value * 2 * np.real(Ah[j] * np.exp(1j * s * dval * T)
+                    Pv = nb.P_edge(X) if (kj == 1 and s == -1) else nb.P[s](float(kj), X)
+                    out = out + eps_value * 2 * np.real(Ah[j] * np.exp(1j * s * nb.delta * T)
                                                         * np.exp(1j * np.pi * (kj + s) * t) * Pv)
         return out
 
-    u.B0 = B0
-    u.A0 = A0
+    u.alpha = nb.alpha
+    u.flow = flow
     return u

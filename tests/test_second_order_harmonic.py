@@ -1,0 +1,113 @@
+"""The harmonic string (case ii) to O(eps^2): the second-order chain for symbolic k, against the full PDE.
+
+perturb.continuum.second_order_chain derives w_1 per source mode and shift, and the O(eps^2) solvability at
+the harmonic z^k (stencil k-2..k+2, row 1 with conj(A_1)); its verification evaluator solves the
+reconstituted chain by exp(tau G) outside the band.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from perturb.continuum.second_order_chain import STENCIL, derive, evaluator
+from perturb.errors import UnsupportedError
+from perturb.numerics.string import paper_case_ii, solve_string
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _spec(name):
+    s = importlib.util.spec_from_file_location(name, ROOT / "derivations" / f"{name}.py")
+    m = importlib.util.module_from_spec(s)
+    s.loader.exec_module(m)
+    return m.problem
+
+
+@pytest.fixture(scope="module")
+def harmonic():
+    spec = _spec("vertical_string_harmonic")
+    return spec, derive(spec)
+
+
+def _vals(alpha, beta=1.0, mu=1.0):
+    return {"beta": beta, "mu": mu, "delta": (2 * np.pi * beta * alpha - np.pi * mu) / 4, "gamma": 0.0}
+
+
+def test_first_order_chain_is_the_first_order_engine_s(harmonic):
+    import generated.vertical_string_harmonic as gen
+    _, h = harmonic
+    k = h.k
+    names = {s.name: s for s in (h.chain1[0].free_symbols | h.chain1[2].free_symbols | {h.delta})}
+    loc = {**names, "k": k, "I": sp.I, "pi": sp.pi}
+    tau = h.orders_eq.scales.tau
+    p, q, r = (sp.sympify(e, locals=loc) for e in (gen.CHAIN_P, gen.CHAIN_Q, gen.CHAIN_R))
+    assert sp.simplify(p - h.chain1[0] * sp.exp(-sp.I * h.delta * tau)) == 0
+    assert sp.simplify(q - h.chain1[1] * sp.exp(sp.I * h.delta * tau)) == 0
+    assert sp.simplify(r - h.chain1[2]) == 0
+
+
+def test_w1_parts_solve_their_two_point_problems(harmonic):
+    _, h = harmonic
+    xi, k = h.orders_eq.xi, h.k
+    for s, P in h.P.items():
+        for kk in (1, 2, 5) if s >= 0 else (2, 5):
+            Pk = P.subs(k, kk)
+            assert abs(complex(Pk.subs(xi, 0))) < 1e-12 and abs(complex(Pk.subs(xi, 1).subs(
+                {sym: 0.7 for sym in Pk.free_symbols - {xi}}))) < 1e-12
+    assert sp.simplify(h.P_edge.subs(xi, 0)) == 0 and sp.simplify(h.P_edge.subs(xi, 1)) == 0
+
+
+def test_second_order_stencil_and_hand_checks(harmonic):
+    """Stencil k-2..k+2; the symbolic row at k = 1 is the integer row 1 (which adds conj(A_1) only);
+    with beta = gamma = 0 the diagonal is the linear string's c_2 at v = 0, l = 1 (derived in wave 10):
+    -i (6 pi^2 k^2 + 3) mu^2 / (96 pi k); c_{-2} vanishes at k = 2 (no mode 0)."""
+    _, h = harmonic
+    k = h.k
+    assert sorted(h.c2) == list(STENCIL)
+    beta, mu, gamma = (next(s for s in h.c2[0].free_symbols if s.name == n) for n in ("beta", "mu", "gamma"))
+    for s in (0, 1, 2):
+        assert sp.simplify(h.c2[s].subs(k, 1) - h.c2_row1[s]) == 0
+    assert h.c2_conj[0] != 0
+    lin = -sp.I * (6 * sp.pi**2 * k**2 + 3) * mu**2 / (96 * sp.pi * k)
+    assert sp.simplify(h.c2[0].subs({beta: 0, gamma: 0}) - lin) == 0
+    assert h.c2[-2].subs(k, 2) == 0
+    for s in STENCIL:
+        assert not h.c2[s].has(h.orders_eq.scales.tau)
+
+
+def test_band_is_refused_by_name(harmonic):
+    spec, h = harmonic
+    with pytest.raises(UnsupportedError, match="inside the band"):
+        evaluator(spec, h, _vals(1.0), [1.0], [0.0])
+
+
+def _sweep(spec, h, vals, a, b, E):
+    u = evaluator(spec, h, vals, a, b)
+    errs = {1: [], 2: []}
+    for eps in E:
+        L, Ld, P = paper_case_ii(eps, **vals)
+        t = np.linspace(0, 1 / eps, 121)
+        xi = np.linspace(0, 1, 17)
+        ref = solve_string(L, Ld, P, a, b, t, xi, tol=1e-7)
+        x = xi[None, :] * L(t)[:, None]
+        for o in (1, 2):
+            errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref.u))))
+    return {o: (np.polyfit(np.log(E), np.log(errs[o]), 1)[0], errs[o]) for o in (1, 2)}
+
+
+def test_eps_sweep_outside_the_band_mode_one(harmonic):
+    spec, h = harmonic
+    out = _sweep(spec, h, _vals(3.0), [1.0], [0.0], [0.04, 0.02, 0.01])
+    assert 0.9 <= out[1][0] <= 1.2
+    assert out[2][0] >= 1.8
+    assert out[2][1][2] <= out[1][1][2] / 4
+
+
+def test_eps_sweep_outside_the_band_multimode(harmonic):
+    spec, h = harmonic
+    out = _sweep(spec, h, _vals(3.0), [1.0, 0.5], [0.0, 0.0, 2.0], [0.04, 0.02, 0.01])
+    assert out[2][0] >= 1.8
+    assert out[2][1][2] <= out[1][1][2] / 4
