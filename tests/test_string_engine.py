@@ -1,6 +1,8 @@
 """Unit tests of the string engine: projection integrator, resonance finder, derived amplitude
 equations against the textbook answers (stated here), and bad input."""
 
+from pathlib import Path
+
 import mpmath
 import numpy as np
 import pytest
@@ -217,28 +219,56 @@ def test_generated_harmonic_amplitudes_match_the_chain_integrated_independently(
         assert abs(m.alpha(beta, mu, delta) - (4 * delta + np.pi * mu) / (2 * np.pi * beta)) < 1e-14
 
 
-def test_generated_harmonic_amplitudes_match_the_mpmath_kernel_up_to_tau_6(harmonic):
-    """alpha = 0.78 (energy spreads to ~e^{2 lambda tau} modes): the generated evaluator (FFT of the exact
-    generating function) against the closed-form kernel sum at 50 digits (chain_numeric.kernel_function, the
-    function kernel_mp evaluates), A_k = sum_j K_kj A_j(0), with 8 initial modes up to k = 2000."""
-    import generated.vertical_string_harmonic as m
-    from perturb.continuum.chain_numeric import kernel_function
+# the closed-form kernels K_kj(tau) at 50 digits, cached in tests/data (48 sums, half a minute to build:
+# python benchmarks/string_fixtures.py writes tests/data/harmonic_kernel_reference.npz)
+KERNELS = {"exact": {"beta": "1/2", "mu": "2/5", "delta": "3/10"}, "k": (1, 2, 10, 100, 1000, 2000),
+           "j": tuple(range(1, 9)), "tau": (2, 4, 6, -1)}
+KERNEL_REFERENCE = Path(__file__).resolve().parent / "data" / "harmonic_kernel_reference.npz"
+
+
+def kernel_case(harmonic):
+    """(chain, symbol -> exact value) of the cached kernels."""
     sol = harmonic.solution.chain
     syms = {s.name: s for s in sol.params}
-    exact = {"beta": sp.Rational(1, 2), "mu": sp.Rational(2, 5), "delta": sp.Rational(3, 10)}
-    vals = {syms[n]: v for n, v in exact.items()}
-    pv = {n: float(v) for n, v in exact.items()}
+    return sol, {syms[n]: sp.Rational(v) for n, v in KERNELS["exact"].items()}
+
+
+def test_cached_kernels_are_the_closed_form_sums(harmonic):
+    # the cached table against a fresh evaluation of two of its kernels (the lowest and the highest mode)
+    from perturb.continuum.chain_numeric import kernel_function
+    ref = np.load(KERNEL_REFERENCE)
+    assert [str(v) for v in ref["exact"]] == [KERNELS["exact"][n] for n in sorted(KERNELS["exact"])]
+    for key in ("k", "j", "tau"):
+        assert tuple(int(v) for v in ref[key]) == KERNELS[key], key
+    sol, vals = kernel_case(harmonic)
+    for kk, j in ((1, 1), (2000, 8)):
+        f = kernel_function(sol, vals, kk, j)
+        for i, t in enumerate(KERNELS["tau"]):
+            with mpmath.workdps(50):
+                live = complex(f(mpmath.mpf(t)))
+            cached = ref["kernel"][i, KERNELS["k"].index(kk), j - 1]
+            assert abs(live - cached) <= 1e-15 * max(1.0, abs(live)), (kk, j, t, live, cached)
+
+
+def test_generated_harmonic_amplitudes_match_the_mpmath_kernel_up_to_tau_6():
+    """alpha = 0.78 (energy spreads to ~e^{2 lambda tau} modes): the generated evaluator (FFT of the exact
+    generating function) against the closed-form kernel sum at 50 digits (chain_numeric.kernel_function, the
+    function kernel_mp evaluates; cached, see KERNELS), A_k = sum_j K_kj A_j(0), with 8 initial modes up to
+    k = 2000."""
+    import generated.vertical_string_harmonic as m
+    pv = {n: float(sp.Rational(v)) for n, v in KERNELS["exact"].items()}
     assert abs(m.alpha(**pv) - 0.782) < 1e-3
     a, b = [1.0, 0.3, 0.0, 0.2, 0.0, 0.1, 0.05], [0.5, 0.0, 0.1, 0.0, 0.2, 0.0, 0.0, 0.1]
     A0 = [(a[j] if j < len(a) else 0.0) / 2 - 1j * b[j] / (2 * np.pi * (j + 1)) for j in range(len(b))]
     total = sum((j + 1) * abs(A0[j]) ** 2 for j in range(len(b)))
-    kernels = {(kk, j): kernel_function(sol, vals, kk, j + 1) for kk in (1, 2, 10, 100, 1000, 2000)
-               for j in range(len(b))}            # closed-form finite sums K_kj(tau), as mpmath functions
+    table = np.load(KERNEL_REFERENCE)["kernel"]       # [tau, k, j]: K_kj(tau) of the closed-form sums
+    assert table.shape == (len(KERNELS["tau"]), len(KERNELS["k"]), len(b)) == (4, 6, 8)
     for t, modes in [(2, None), (4, None), (6, 2000), (-1, 30)]:
         amp = m.amplitudes(np.array([float(t)]), eps=0.01, **pv, a=a, b=b, modes=modes)
-        for kk in sorted({kk for kk, _ in kernels if kk <= amp.shape[0]}):
+        for kk in sorted(kk for kk in KERNELS["k"] if kk <= amp.shape[0]):
+            kernel = table[KERNELS["tau"].index(t), KERNELS["k"].index(kk)]
             with mpmath.workdps(50):
-                ref = complex(sum(kernels[kk, j](mpmath.mpf(t)) * A0[j] for j in range(len(b))))
+                ref = complex(sum(mpmath.mpc(kernel[j]) * A0[j] for j in range(len(b))))
             assert abs(amp[kk - 1, 0] - ref) < 1e-10, (t, kk, amp[kk - 1, 0], ref)
         if modes is None:                     # converged: the conserved sum_k k |A_k|^2 is held
             held = np.sum(np.arange(1, amp.shape[0] + 1) * np.abs(amp[:, 0]) ** 2)

@@ -301,19 +301,23 @@ def test_resonances_text_comes_from_the_derived_solution():
     assert "infinite chain" in harmonic.RESONANCES
 
 
-def test_memory_of_scattered_points_is_bounded_by_blocks():
+@pytest.mark.parametrize("order, scale", [(1, 1), (2, 16)], ids=["order1", "order2"])
+def test_memory_of_scattered_points_is_bounded_by_blocks(monkeypatch, order, scale):
     # points x modes is never allocated: 4e5 scattered points x 32 modes in complex would be 200 MB per
-    # array (wave 1 peaked at ~630 MB); the blocks keep the peak a few times BLOCK_BYTES (~150 MB)
+    # array (wave 1 peaked at ~630 MB); the blocks keep the peak a few times BLOCK_BYTES (~150 MB).
+    # Order 2 (the O(eps) field w1, every mode at every point) costs ~10x more per point: there the
+    # blocks and the points are both `scale` times smaller (the same ratio of points x modes to the bound)
     import tracemalloc
 
     from generated._runtime import field
 
+    monkeypatch.setattr(field, "BLOCK_BYTES", field.BLOCK_BYTES // scale)
     rng = np.random.default_rng(5)
-    t = rng.uniform(0, 1 / EPS, 400_000)
+    t = rng.uniform(0, 1 / EPS, 400_000 // scale)
     x = rng.uniform(0, 1, t.size) * (0.5 + EPS * t)
-    small = linear.u(x[:2000], t[:2000], eps=EPS, v=1.0, mu=1.0, l0=0.5, a=A32, b=B32)
+    small = linear.u(x[:2000], t[:2000], eps=EPS, v=1.0, mu=1.0, l0=0.5, a=A32, b=B32, order=order)
     tracemalloc.start()
-    u = linear.u(x, t, eps=EPS, v=1.0, mu=1.0, l0=0.5, a=A32, b=B32)
+    u = linear.u(x, t, eps=EPS, v=1.0, mu=1.0, l0=0.5, a=A32, b=B32, order=order)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert np.array_equal(u[:2000], small)
