@@ -1,10 +1,14 @@
 """eps-sweeps of the Omega = 2 pi and 3 pi harmonic-string evaluators against the full PDE (issue 11):
 inside the band (alpha_p = 1) and outside it (alpha_p = 3), mode-1 and multi-mode data.
 
-Run:  python benchmarks/string_sweeps_resonances.py [2pi|3pi ...] [--eps 0.04 0.02 0.01 0.005]
+Run:  python benchmarks/string_sweeps_resonances.py [2pi|3pi ...] [--band-tmax T] [--eps 0.04 0.02 0.01 0.005]
 
 delta is set from the module's own alpha(beta, mu, delta) (linear in delta), so the cases are stated by
-alpha_p, not by a typed formula.
+alpha_p, not by a typed formula.  Inside the band the exact solution occupies ~e^{2 lambda tau} modes,
+lambda = p (pi beta/2) sqrt(1 - alpha_p^2/4) (2.7 at 2pi, 4.1 at 3pi for alpha_p = 1, against 1.4 at pi):
+the first-order error constant grows with it and the full-PDE reference needs ever finer grids, so the
+in-band sweeps run on t <= T/eps (``--band-tmax``, default 1; 0.5 at 2pi and 0.25 at 3pi reach the
+asymptotic regime at eps >= 0.005).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ def delta_for(module, alpha: float, beta: float = 1.0, mu: float = 1.0) -> float
 def main(argv: list[str]) -> None:
     names = [a for a in argv if not a.startswith("-") and a in ("2pi", "3pi")] or ["2pi"]
     eps_values = (0.04, 0.02, 0.01, 0.005)
+    band_tmax = float(argv[argv.index("--band-tmax") + 1]) if "--band-tmax" in argv else 1.0
     if "--eps" in argv:
         eps_values = tuple(float(v) for v in argv[argv.index("--eps") + 1:] if not v.startswith("-"))
     for tag in names:
@@ -39,12 +44,14 @@ def main(argv: list[str]) -> None:
         problem = registry.load(name, Path("."))
         for alpha in (1.0, 3.0):
             params = {"beta": 1.0, "mu": 1.0, "delta": delta_for(module, alpha)}
+            tmax = band_tmax if abs(alpha) <= 2 else 1.0
             for label, (a, b) in DATA.items():
-                print(f"{name}: alpha = {alpha:g} (delta = {params['delta']:.6g}), {label}", flush=True)
+                print(f"{name}: alpha = {alpha:g} (delta = {params['delta']:.6g}), {label}, t <= {tmax:g}/eps",
+                      flush=True)
                 errs = []
                 for eps in eps_values:
                     t0 = time.perf_counter()
-                    s = problem.sample(module, eps, params=params, a=a, b=b)
+                    s = problem.sample(module, eps, params=params, a=a, b=b, tmax=tmax)
                     errs.append(s.error)
                     print(f"  eps={eps:<6} error={s.error:.4e} error/eps={s.error / eps:7.3f} "
                           f"ref_change={s.ref_change:.1e} {s.resolution} converged={s.converged} "

@@ -65,7 +65,8 @@ problem = StringProblem(
         (eps * sp.Abs(beta) > sp.Rational(3, 10), "eps*|beta| > 0.3: the length amplitude is not small"),
     ),
     check_eps=(0.005, 0.01, 0.02, 0.04),
-    sample_defaults={"params": {"beta": 1.0, "mu": 1.0, "delta": 0.0}, "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0]},
+    # check data outside the band (alpha_2 = 3); inside it see benchmarks/string_sweeps_resonances.py
+    sample_defaults={"params": {"beta": 1.0, "mu": 1.0, "delta": 7.853981633974483}, "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0]},
     map_axes=(("alpha", "delta"),),
     map_compare=("growth_pde", "growth_theory"),
 )

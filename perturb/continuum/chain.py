@@ -675,7 +675,7 @@ def solve_line_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.S
                   p0 * _B(k + s, tau) + q0 * _B(k - s, tau) + rt * _B(k, tau)))
     if defects:
         log.add("Couplings outside the stencil",
-                r"The low modes' equations differ from the continued stencil by these couplings (in $B$, on "
+                r"The equations of the low modes differ from the continued stencil by these couplings (in $B$, on "
                 r"the extended index); they are solved exactly by Duhamel's principle: the transported "
                 r"solution plus the transported history of these sources, a Volterra equation for the few "
                 r"source amplitudes (solved at run time).",
@@ -690,7 +690,7 @@ def solve_line_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.S
     N = sp.Matrix([[s * r1 / 2, s * p1], [-s * q1, -s * r1 / 2]])
     lam2 = sp.simplify(s**2 * (r1**2 / 4 - p1 * q1))
     M = exp_flow(N, tau, lam2=lam2).matrix.applyfunc(sp.together)
-    Psi = sp.Function(r"\Psi_\tau")
+    Psi = sp.Symbol(r"\Psi_\tau(\zeta)")
     log.add("Generating function on the line",
             r"With $S(\zeta,\tau) = \sum_{k\in\mathbb{Z}} B_k(\tau)\zeta^k$ (a Fourier series on $|\zeta| = 1$: "
             r"no boundary term, no closure condition) the chain is one first-order PDE; its weight is the "
@@ -700,8 +700,8 @@ def solve_line_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.S
                   V * zeta * sp.Derivative(Sf(zeta, tau), zeta) + kappa * Sf(zeta, tau)),
             sp.Eq(sp.Derivative(z, tau), a), sp.Eq(sp.Symbol("N"), N, evaluate=False),
             sp.Eq(sp.Symbol(r"\lambda^{2}"), lam2),
-            sp.Eq(Sf(zeta, tau), sp.exp(kappa * tau) * Sf(Psi(zeta), 0)),
-            sp.Eq(Psi(zeta) ** s, (sp.Symbol("A") * zeta**s + sp.Symbol("B"))
+            sp.Eq(Sf(zeta, tau), sp.exp(kappa * tau) * Sf(Psi, 0)),
+            sp.Eq(Psi ** s, (sp.Symbol("A") * zeta**s + sp.Symbol("B"))
                   / (sp.Symbol("C") * zeta**s + sp.Symbol("D"))))
     if p1 != 0 and q1 != 0:
         alpha = sp.simplify(sp.I * r1 / sp.sqrt(-p1 * q1))
