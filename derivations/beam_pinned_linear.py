@@ -53,6 +53,10 @@ problem = StringProblem(
         (l0 + eps * v * t <= l0 / 10,
          ("error: the retracting cable has become shorter than l0/10 (l(t) = l0 + eps*v*t must stay positive "
          "and of order one); the approximation does not hold there")),
+        (eps * eta * sp.pi**2 > (l0 + eps * v * t) ** 2 / 10,
+         ("the stiffness correction eps*eta*pi^2/l^2 of mode 1 exceeds 0.1 (mode k: k^2 times it): the "
+          "small-stiffness ordering EI/(m g L^2) = eps*eta is not small there; the first-order frequency "
+          "loses accuracy")),
     ),
     check_eps=(0.005, 0.01, 0.02, 0.04),
     sample_defaults={"params": {"v": 1.0, "mu": 1.0, "l0": 0.5, "eta": 0.02}, "a": [1.0, 0.5], "b": [0.0, 1.0]},
