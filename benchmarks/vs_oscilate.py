@@ -48,7 +48,7 @@ POINT = {"w0": 1.3, "g": 0.7, "g5": 0.3, "g7": 0.2, "c": 0.2, "F": 0.5, "a": 0.8
          "al1": 1.1, "a1": 0.6, "m": 0.3}
 PRELOAD = ("sympy.tensor.tensor", "sympy.assumptions.wrapper", "sympy.sets.setexpr", "perturb.compiler",
            "perturb.methods.multiple_scales", "perturb.oscillators.ir", "perturb.oscillators.logsteps",
-           "perturb.oscillators.transverse")
+           "perturb.oscillators.transverse", "perturb.oscillators.branch_stability")
 """Imported by the perturb worker before its timer starts: the modules a derivation loads, and those SymPy
 loads at its first use (OSCILATE's import has loaded them), so that neither in-process time counts a
 module import.  (The process time counts everything.)"""
