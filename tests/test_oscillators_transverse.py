@@ -275,3 +275,18 @@ def test_saturated_branch_stability_against_a_numerical_jacobian():
             assert all(m > 0 for m in minors) == stable, (kw, minors, lam)
             verdicts.append(stable)
     assert True in verdicts and False in verdicts
+
+
+def test_a_determinant_that_is_one_power_of_a_has_no_onset():
+    """det = c a^4 (the absorber coupled through second derivatives) vanishes only at a = 0: no onset,
+    and no division by its missing linear coefficient (it was printed as zoo)."""
+    import sympy as sp
+
+    from perturb.oscillators.transverse import _onset
+
+    a, eps = sp.symbols("a eps", positive=True)
+    notes: list = []
+    assert _onset(sp.expand(a**4 / 8), a, eps, 0, notes) == ()
+    mu, s2, al = sp.symbols("mu sigma alpha", positive=True)
+    (root,) = _onset(sp.expand(mu**2 + s2**2 / 4 - al**2 * a**2 / 16), a, eps, 0, notes)
+    assert sp.simplify(root - 2 * sp.sqrt(4 * mu**2 + s2**2) / al) == 0

@@ -281,6 +281,8 @@ def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -
         return ()
     low = min(groups)
     qk = {k - low: sp.Add(*ts) for k, ts in groups.items()}
+    if set(qk) == {0}:        # det = c a^(2 low): it vanishes only at a = 0, so there is no onset
+        return ()
     if max(qk) > 2 and kmax == 0:
         return ()
     u = sp.Dummy("u")
@@ -296,6 +298,9 @@ def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -
         roots = [sp.Add(*[eps**k * s for k, s in enumerate(ser)]) for ser in _series_roots(q, u, eps, kmax, notes)]
     out = []
     for r in roots:
+        if r.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+            notes.append(f"transverse onset root {r} is not finite: left out")
+            continue
         if r == 0 or r.could_extract_minus_sign() or r.is_Number and r.is_negative:
             continue
         out.append(_sqrt(r) if len(roots) == 1 else sp.Pow(r, sp.S.Half, evaluate=False))
