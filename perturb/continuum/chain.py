@@ -690,7 +690,7 @@ def solve_line_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.S
     N = sp.Matrix([[s * r1 / 2, s * p1], [-s * q1, -s * r1 / 2]])
     lam2 = sp.simplify(s**2 * (r1**2 / 4 - p1 * q1))
     M = exp_flow(N, tau, lam2=lam2).matrix.applyfunc(sp.together)
-    Psi = sp.Symbol(r"\Psi_\tau(\zeta)")
+    Psi = sp.Symbol(r"\Psi_{\tau}(\zeta)")
     log.add("Generating function on the line",
             r"With $S(\zeta,\tau) = \sum_{k\in\mathbb{Z}} B_k(\tau)\zeta^k$ (a Fourier series on $|\zeta| = 1$: "
             r"no boundary term, no closure condition) the chain is one first-order PDE; its weight is the "
