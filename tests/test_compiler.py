@@ -12,7 +12,6 @@ import sympy as sp
 
 from perturb.amplitude import Chain, ClosedForm, SubChain
 from perturb.compiler import compile
-from perturb.errors import UnsupportedError
 from perturb.methods.multiple_scales import MULTIPLE_SCALES
 from perturb.oscillators import Oscillators
 
@@ -137,22 +136,17 @@ def root_2pi(tmp_path_factory):
     return root
 
 
-def test_string_at_2pi_is_refused_by_name_through_the_registry(root_2pi):
-    """What `perturb regen` runs: a SpecError naming the file, the sub-chain and the conjugate couplings
-    (wave 1: ValueError 'too many values to unpack', reported as an internal error)."""
+def test_string_at_2pi_solves_every_mode_through_the_registry(root_2pi):
+    """The Omega = 2 pi ordering loaded through the registry (wave 1: ValueError 'too many values to unpack',
+    reported as an internal error; then refused by name as a sub-chain): every mode is now solved, the
+    residue classes continued to the whole line (tests/test_continua_2pi.py)."""
     from perturb import registry
-    from perturb.errors import SpecError
+    from perturb.amplitude.solutions import LineChain
 
-    with pytest.raises(SpecError) as info:
-        registry.derive("string_2pi", root_2pi)
-    message = str(info.value)
-    assert "derivations/string_2pi.py" in message and "k = 2j" in message and "conjugate" in message
     problem = registry.load("string_2pi", root_2pi)
-    sol = problem.analyse().solution                   # the analysis itself succeeds
-    assert isinstance(sol, SubChain) and sol.step == 2 and not isinstance(sol, (Chain, ClosedForm))
-    assert "mode 1 by the conjugate of mode 1" in sol.unsolved
-    with pytest.raises(UnsupportedError, match="k = 2j"):
-        problem.derive()
+    sol = problem.analyse().solution
+    assert isinstance(sol, LineChain) and sol.step == 2 and not isinstance(sol, (Chain, ClosedForm, SubChain))
+    assert [(d.site, d.source) for d in sol.chain.defects] == [(-1, 1), (1, -1)]   # the gamma coupling
 
 
 def test_string_passes_are_pure(root_2pi):
@@ -163,8 +157,7 @@ def test_string_passes_are_pure(root_2pi):
     assert [n for n, _ in art.pass_steps][-1] == "analysis"
     assert _steps_equal(art.steps, problem.analyse().steps)
     assert art["solution"].chain.alpha == problem.analyse().solution.chain.alpha
-    with pytest.raises(UnsupportedError):
-        compile(problem, resume=art)
+    assert [b.name for b in compile(problem, resume=art)["ir"].blocks] == ["amplitudes", "u", "alpha"]
 
 
 def test_every_string_pass_including_lowering_is_pure_and_repeatable():

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.amplitude import Chain, ClosedForm, SubChain
+from perturb.amplitude import Chain, ClosedForm
+from perturb.amplitude.solutions import LineChain
 from perturb.continuum.modes import A, Abar
 from perturb.continuum.projection import SpecialIndex, integrate_poly_trig, project
 from perturb.continuum.resonance import find_resonances, split_harmonics
@@ -183,9 +184,8 @@ def test_other_resonances(harmonic, p):
     assert conj != 0
     if p == 2:
         assert sp.simplify(conj + sp.pi * (2 * beta - gamma) / 4 * sp.exp(sp.I * delta * t)) == 0
-    # the multiples k = p j form a closed chain: p times the p = 1 chain in p*tau with delta -> delta/p,
-    # so alpha_p = (4 delta/p + pi mu)/(2 pi |beta|)
-    assert isinstance(d.solution, SubChain) and d.solution.step == p
+    # p times the p = 1 chain in p*tau with delta -> delta/p, so alpha_p = (4 delta/p + pi mu)/(2 pi |beta|)
+    assert isinstance(d.solution, LineChain) and d.solution.step == p   # every mode, on the whole line
     chain = d.solution.chain
     assert sp.simplify(chain.alpha - (4 * delta + p * sp.pi * mu) / (2 * p * sp.pi * sp.Abs(beta))) == 0
 
