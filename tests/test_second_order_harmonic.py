@@ -85,7 +85,7 @@ def test_band_is_refused_by_name(harmonic):
 
 
 def _sweep(spec, h, vals, a, b, E):
-    u = evaluator(spec, h, vals, a, b)
+    u = evaluator(spec, h, vals, a, b, modes=64)
     errs = {1: [], 2: []}
     for eps in E:
         L, Ld, P = paper_case_ii(eps, **vals)

@@ -495,9 +495,15 @@ def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequenc
     e^{i s delta tau} P_{k,s} z^s)]``.  ``order=1``: the first-order chain on the same modes, ``C(0) = A(0)``,
     no ``w_1``.
 
-    ``modes=None``: ``N`` starts at ``max(32, 4 K)`` (``K`` the data's modes) and doubles until the amplitudes
-    on ``0 <= tau <= 1`` change by at most ``eps^2`` in ``sum_k |dC_k|`` (which bounds the change of the
-    field) — at most ``max_modes``.  The truncated chain is the solution only outside the band,
+    The two parts are truncated separately: ``Ahat = Atilde + eps Btilde`` with ``Atilde(0) = A(0)`` under
+    ``M_1 + eps M_2`` (localised outside the band) and ``Btilde(0) = B(0)`` (the free waves: every mode,
+    ``|B_n| ~ 1/n^2``, the kink) under ``M_1`` alone -- ``eps M_2 Btilde`` is O(eps^2) for ``k << 1/eps``,
+    and ``M_2``'s coefficients grow like ``k``, so applying it to the tail modes ``k >~ 1/eps`` would be
+    outside the ordering; ``w_1``'s particular part is built on ``Atilde``.
+    ``modes=None``: each ``N`` starts at ``max(32, 4 K)`` (``K`` the data's modes) and doubles until its field at
+    the evaluated points changes by at most ``eps^2`` -- at most ``max_modes`` (the free waves converge like
+    ``1/N``: that is the accuracy their truncation is held to, against second-order errors of 20-50 ``eps^2``); ``u.modes_used``
+    (``(N_A, N_B)``) and ``u.change`` record the last call.  The truncated chain is the solution only outside the band,
     ``|alpha| > 2`` (the first-order chain's energy stays localised); inside it is refused unless
     ``band=True`` (then the convergence check decides, up to ``max_modes``).
     """
@@ -520,37 +526,60 @@ def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequenc
         return systems[N]
 
     flows: dict = {}
-    taus = np.linspace(0.0, 1.0, 33)
 
-    def flow(eps_value: float, order: int) -> _Flow:
-        key = (eps_value, order)
-        if key in flows:
-            return flows[key]
-        e2 = eps_value if order == 2 else 0.0
-
-        def make(N):
+    def flow(eps_value: float, order: int, N: int, part: str) -> _Flow:
+        key = (eps_value, order, N, part)
+        if key not in flows:
             M1, M2, K2, A0, B0 = system(N)
-            return _Flow(M1 + e2 * M2, e2 * K2, A0 + e2 * B0)
-        if modes is not None:
-            if modes < K:
-                raise UnsupportedError(f"modes = {modes} < the {K} modes of the data", where="evaluator")
-            flows[key] = make(int(modes))
-            return flows[key]
-        N = max(32, 4 * K)
-        cur = make(N)
-        tol = eps_value ** 2
+            if part == "A":
+                e2 = eps_value if order == 2 else 0.0
+                flows[key] = _Flow(M1 + e2 * M2, e2 * K2, A0.astype(complex))
+            else:
+                flows[key] = _Flow(M1, 0 * K2, B0)
+        return flows[key]
+
+    def amplitudes(t, T, eps_value, fl):
+        tt, inv = np.unique(t, return_inverse=True)
+        n = np.arange(1, fl.N + 1)
+        C = fl(eps_value * tt)[:, inv.ravel()]
+        return (C * np.exp(1j * np.outer(n, nb.delta * T.ravel()))).reshape((fl.N,) + t.shape)
+
+    def lead(Ah, t, X):
+        n = np.arange(1, Ah.shape[0] + 1).reshape((-1,) + (1,) * t.ndim)
+        return np.sum(2 * np.real(Ah * np.exp(1j * np.pi * n * t[None])) * np.sin(np.pi * n * X[None]), axis=0)
+
+    def field_A(x, t, eps_value, order, N):
+        T = eps_value * t
+        X = x / nb.length(t, T, eps_value)
+        Ah = amplitudes(t, T, eps_value, flow(eps_value, order, N, "A"))
+        out = lead(Ah, t, X)
+        if order == 2:
+            for j in range(N):
+                kj = j + 1
+                if not np.max(np.abs(Ah[j])) > 1e-15 * np.max(np.abs(Ah)):
+                    continue
+                for s in SHIFTS:
+                    Pv = nb.P_edge(X) if (kj == 1 and s == -1) else nb.P[s](float(kj), X)
+                    out = out + eps_value * 2 * np.real(Ah[j] * np.exp(1j * s * nb.delta * T)
+                                                        * np.exp(1j * np.pi * (kj + s) * t) * Pv)
+        return out
+
+    def field_B(x, t, eps_value, N):
+        T = eps_value * t
+        X = x / nb.length(t, T, eps_value)
+        return eps_value * lead(amplitudes(t, T, eps_value, flow(eps_value, 2, N, "B")), t, X)
+
+    def converged(f, N0, tol):
+        N, cur = N0, f(N0)
         while True:
             if 2 * N > max_modes:
                 raise UnsupportedError(f"the truncated chain did not converge to {tol:.1e} by {N} modes",
                                        where="evaluator", hint="raise max_modes, or the data are too rough")
-            nxt = make(2 * N)
-            change = np.max(np.sum(np.abs(nxt(taus)[:N] - cur(taus)), axis=0) + np.sum(np.abs(nxt(taus)[N:]), axis=0))
+            nxt = f(2 * N)
+            change = float(np.max(np.abs(nxt - cur)))
             cur, N = nxt, 2 * N
             if change <= tol:
-                break
-        cur.change = change
-        flows[key] = cur
-        return cur
+                return cur, N, change
 
     def u(x, t, eps_value: float, order: int = 2) -> np.ndarray:
         if order not in (1, 2):
@@ -558,25 +587,24 @@ def evaluator(spec, h: HarmonicSecondOrder, values: dict[str, float], a: Sequenc
         if not (np.isfinite(eps_value) and eps_value > 0):
             raise UnsupportedError("eps must be finite and positive", where="evaluator")
         x, t = np.broadcast_arrays(np.asarray(x, float), np.asarray(t, float))
-        T = eps_value * t
-        X = x / nb.length(t, T, eps_value)
-        fl = flow(eps_value, order)
-        N = fl.N
-        tt, inv = np.unique(t, return_inverse=True)
-        n = np.arange(1, N + 1)
-        C = fl(eps_value * tt)[:, inv.ravel()]
-        Ah = (C * np.exp(1j * np.outer(n, nb.delta * T.ravel()))).reshape((N,) + t.shape)
-        out = np.zeros(t.shape)
-        for j in range(N):
-            kj = j + 1
-            out = out + 2 * np.real(Ah[j] * np.exp(1j * np.pi * kj * t) * np.sin(np.pi * kj * X))
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(t))):
+            raise UnsupportedError("x and t must be finite", where="evaluator")
+        if modes is not None:
+            if modes < K:
+                raise UnsupportedError(f"modes = {modes} < the {K} modes of the data", where="evaluator")
+            out = field_A(x, t, eps_value, order, int(modes))
             if order == 2:
-                for s in SHIFTS:
-                    Pv = nb.P_edge(X) if (kj == 1 and s == -1) else nb.P[s](float(kj), X)
-                    out = out + eps_value * 2 * np.real(Ah[j] * np.exp(1j * s * nb.delta * T)
-                                                        * np.exp(1j * np.pi * (kj + s) * t) * Pv)
+                out = out + field_B(x, t, eps_value, int(modes))
+            u.modes_used, u.change = (int(modes), int(modes)), None
+            return out
+        tol = eps_value ** 2
+        out, NA, cA = converged(lambda N: field_A(x, t, eps_value, order, N), max(32, 4 * K), tol)
+        NB, cB = 0, 0.0
+        if order == 2:
+            fB, NB, cB = converged(lambda N: field_B(x, t, eps_value, N), max(32, 4 * K), tol)
+            out = out + fB
+        u.modes_used, u.change = (NA, NB), cA + cB
         return out
 
     u.alpha = nb.alpha
-    u.flow = flow
     return u
