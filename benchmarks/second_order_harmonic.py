@@ -1,6 +1,6 @@
 """The harmonic string (case ii) to O(eps^2) against the full PDE: eps-sweeps outside the band, the band table.
 
-    python benchmarks/second_order_harmonic.py [--quick] [--band]
+    python benchmarks/second_order_harmonic.py [--quick] [--band] [--auto]
 
 Outside the band (alpha = 3; beta = mu = 1, delta from alpha): for mode-1 and multi-mode data the max error
 on 0 <= t <= 1/eps (161 times x 17 points of xi = x/l(t)) of the first- and second-order approximations
@@ -8,10 +8,12 @@ on 0 <= t <= 1/eps (161 times x 17 points of xi = x/l(t)) of the first- and seco
 convergence check) against perturb.numerics.string.solve_string (tol 1e-7), the fitted log-log slopes,
 err2/err1 at eps = 0.01, and at eps = 0.005 the change of the reference when its tolerance is tightened to
 1e-9 (the proof that the reference converged far below the O(eps^2) error).  Also the derivation time.
+The chain is truncated at N = 64 modes and the change at 2N printed (``--auto``: the evaluator's own
+convergence check, slow: the free waves of w_1 converge like 1/N).
 
 ``--band``: inside the band (alpha = 1, mode-1 data) the table of the second-order (and first-order) error
 on t <= 0.25/eps, 0.5/eps, 1/eps against eps, with the truncated chain on N modes (``band=True``: the
-evaluator's convergence check decides N, at most 2048) -- the uniformity question of issue 10.
+evaluator's convergence check decides N, at most 1024) -- the uniformity question of issue 10.
 """
 
 from __future__ import annotations
@@ -39,9 +41,10 @@ CASES = (
 )
 
 
-def sweep(h, E) -> None:
+def sweep(h, E, modes: int | None = 64) -> None:
     for label, v, a, b in CASES:
-        u = evaluator(problem, h, v, a, b)
+        u = evaluator(problem, h, v, a, b, modes=modes)
+        u2 = evaluator(problem, h, v, a, b, modes=2 * modes) if modes else None
         errs: dict[int, list[float]] = {1: [], 2: []}
         print(f"{label}: {v}")
         for eps in E:
@@ -53,7 +56,10 @@ def sweep(h, E) -> None:
             for o in (1, 2):
                 errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref.u))))
             line = (f"  eps={eps:<6} err1={errs[1][-1]:.3e} err2={errs[2][-1]:.3e} err2/eps^2={errs[2][-1] / eps**2:.1f}"
-                    f" N={u.flow(eps, 2).N} ref n={ref.n} change={ref.change:.1e}")
+                    f" N={u.modes_used} ref n={ref.n} change={ref.change:.1e}")
+            if u2 is not None:
+                d = float(np.max(np.abs(u2(x, t[:, None], eps, order=2) - u(x, t[:, None], eps, order=2))))
+                line += f" |u(2N) - u(N)| = {d:.1e}"
             if eps == 0.005:
                 fine = solve_string(L, Ld, P, a, b, t, xi, tol=1e-9)
                 line += f" |ref(1e-7) - ref(1e-9)| = {float(np.max(np.abs(ref.u - fine.u))):.1e}"
@@ -64,7 +70,7 @@ def sweep(h, E) -> None:
 
 def band(h, E) -> None:
     v, a, b = vals(1.0), [1.0], [0.0]
-    u = evaluator(problem, h, v, a, b, band=True, max_modes=2048)
+    u = evaluator(problem, h, v, a, b, band=True, max_modes=1024)
     fr = (0.25, 0.5, 1.0)
     print(f"inside the band, alpha = 1, mode 1: {v}")
     print("   eps    N   " + "   ".join(f"err2(t<={f}/eps) err2/eps^2" for f in fr) + "   err1(t<=1/eps)")
@@ -75,24 +81,25 @@ def band(h, E) -> None:
         ref = solve_string(L, Ld, P, a, b, t, xi, tol=1e-7, max_n=8192)
         x = xi[None, :] * L(t)[:, None]
         e2 = np.max(np.abs(u(x, t[:, None], eps, order=2) - ref.u), axis=1)
+        N2 = u.modes_used
         e1 = np.max(np.abs(u(x, t[:, None], eps, order=1) - ref.u), axis=1)
         cells = []
         for f in fr:
             m = t <= f / eps + 1e-12
             cells.append(f"{np.max(e2[m]):.3e} {np.max(e2[m]) / eps**2:8.1f}")
-        print(f"  {eps:<6} {u.flow(eps, 2).N:<4} " + "   ".join(cells) + f"   {np.max(e1):.3e}"
+        print(f"  {eps:<6} {N2:<4} " + "   ".join(cells) + f"   {np.max(e1):.3e}"
               f"   (ref n={ref.n}, change {ref.change:.1e})", flush=True)
 
 
-def main(quick: bool = False, with_band: bool = False) -> None:
+def main(quick: bool = False, with_band: bool = False, auto: bool = False) -> None:
     start = time.perf_counter()
     h = derive(problem)
     print(f"order-2 derivation (second-order chain): {time.perf_counter() - start:.1f} s")
     E = [0.04, 0.02, 0.01] if quick else [0.04, 0.02, 0.01, 0.005]
-    sweep(h, E)
+    sweep(h, E, None if auto else 64)
     if with_band:
         band(h, E)
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv, with_band="--band" in sys.argv)
+    main(quick="--quick" in sys.argv, with_band="--band" in sys.argv, auto="--auto" in sys.argv)

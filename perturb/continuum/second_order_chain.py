@@ -25,6 +25,12 @@ the fast time), so the forcing of a mode ``j`` reaches the fast harmonics ``z^{j
 3. **Reconstituted**, ``Ahat = A + eps B`` obeys ``dAhat/dtau = M_1 Ahat + eps M_2 Ahat`` to O(eps^2); the gauge
    ``Ahat_k = e^{i k delta tau} C_k`` (the first-order chain's) makes it constant-coefficient.
 
+:func:`evaluator` (a verification tool, numpy via lambdify; not the shipped module) solves the reconstituted
+chain by ``exp(tau G)`` outside the band ``|alpha| > 2`` and refuses inside it by name.  Measured
+(``python benchmarks/second_order_harmonic.py``; alpha = 3, beta = mu = 1, 64 modes): slopes 2.03 (mode 1)
+and 2.03 (a = (1, 0.5), b_3 = 2), err2/err1 = 0.06 and 0.13 at eps = 0.01.  Not derived: the closed-form
+sum of the free waves (they are truncated; their sup error decays like ``1/N``), the band.
+
 The free waves of ``w_1`` (``B_n(0)`` for every ``n``) are fixed by the data: ``w_1(xi, 0) = 0`` and the
 O(eps) velocity condition ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` with ``V`` the O(eps) part of
 ``xi (dl/dt / l) d_xi`` (``u_t`` is prescribed at fixed ``x``).
