@@ -41,8 +41,8 @@ def test_first_order_chain_is_the_first_order_engine_s(harmonic):
     _, h = harmonic
     k = h.k
     names = {s.name: s for s in (h.chain1[0].free_symbols | h.chain1[2].free_symbols | {h.delta})}
-    loc = {**names, "k": k, "I": sp.I, "pi": sp.pi}
     tau = h.orders_eq.scales.tau
+    loc = {**names, "k": k, "tau": tau, "I": sp.I, "pi": sp.pi}
     p, q, r = (sp.sympify(e, locals=loc) for e in (gen.CHAIN_P, gen.CHAIN_Q, gen.CHAIN_R))
     assert sp.simplify(p - h.chain1[0] * sp.exp(-sp.I * h.delta * tau)) == 0
     assert sp.simplify(q - h.chain1[1] * sp.exp(sp.I * h.delta * tau)) == 0
