@@ -55,8 +55,8 @@ def test_w1_parts_solve_their_two_point_problems(harmonic):
     for s, P in h.P.items():
         for kk in (1, 2, 5) if s >= 0 else (2, 5):
             Pk = P.subs(k, kk)
-            assert abs(complex(Pk.subs(xi, 0))) < 1e-12 and abs(complex(Pk.subs(xi, 1).subs(
-                {sym: 0.7 for sym in Pk.free_symbols - {xi}}))) < 1e-12
+            Pk = Pk.subs({sym: 0.7 for sym in Pk.free_symbols - {xi}})
+            assert abs(complex(Pk.subs(xi, 0))) < 1e-12 and abs(complex(Pk.subs(xi, 1))) < 1e-12
     assert sp.simplify(h.P_edge.subs(xi, 0)) == 0 and sp.simplify(h.P_edge.subs(xi, 1)) == 0
 
 
