@@ -62,6 +62,7 @@ def logistic_ir(name: str = "logistic") -> ModuleIR:
 # --- independent referee: the IR's expressions evaluated by mpmath ---------------------------------
 
 import functools
+import sys
 from pathlib import Path
 
 import mpmath
@@ -189,30 +190,200 @@ root, out = Path(sys.argv[1]), Path(sys.argv[2])
 
 def one(name):   # exactly what `perturb regen` does for one derivation, keeping the IR
     ir = registry.derive(name, root)
-    return name, ir, render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root),
-                            root=root)
+    files = render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root), root=root)
+    problem = registry.load(name, root)     # with what it memoised while deriving (analysis, IR)
+    memo = getattr(problem, "_memo", None) or getattr(problem, "_runs", None) or {}
+    faithful = []       # the entries a pickle round trip gives back equal (SymPy re-evaluates on unpickling:
+    for key, value in list(memo.items()):   # an unevaluated `l0 <= 0` of a positive l0 comes back False),
+        if getattr(value, "problem", None) is problem:   # and not compile() runs: resume= wants the spec itself
+            continue
+        try:
+            if pickle.loads(pickle.dumps(value)) == value:
+                faithful.append(key)
+        except Exception:                   # noqa: BLE001 - an entry that does not pickle is not shared
+            pass
+    try:
+        spec = pickle.dumps((problem, faithful))
+    except Exception:                       # noqa: BLE001 - a spec that does not pickle is not shared
+        spec = None
+    return name, ir, files, spec
 
 names = registry.names(root)
 with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pool:
     results = list(pool.map(one, names))
-out.write_bytes(pickle.dumps({n: (ir, files) for n, ir, files in results}))
+out.write_bytes(pickle.dumps({n: (ir, files, spec) for n, ir, files, spec in results}))
 '''
 
 
-@functools.cache
 def real_build(root: str, seed: str = "1") -> dict:
     """``{name: (ModuleIR, {filename: bytes})}`` for every derivation of ``root``, derived and rendered
     in a subprocess under ``PYTHONHASHSEED=seed`` (two workers); cached for the test session."""
-    import os
+    return {name: (ir, files) for name, (ir, files, _spec) in _build(root, seed).items()}
+
+
+def real_specs(root: str, seed: str = "1") -> dict:
+    """``{name: (problem, keys)}``: the specs of :func:`real_build` as its workers left them, pickled with
+    what they memoised while deriving, and the memo keys whose values survive a pickle round trip equal
+    (a spec that does not pickle is missing).  ``tests/conftest.py`` copies those entries into the
+    session's own spec objects, so in-process tests do not derive again what the build derived."""
     import pickle
+
+    return {name: pickle.loads(spec) for name, (_ir, _files, spec) in _build(root, seed).items()
+            if spec is not None}
+
+
+@functools.cache
+def _build(root: str, seed: str) -> dict:
+    import pickle
+
+    proc = background([sys.executable, "-c", _BUILD_SCRIPT, root, "build.pickle"], seed)
+    assert proc.returncode == 0, proc.stderr
+    return pickle.loads((Path(proc.cwd) / "build.pickle").read_bytes())
+
+
+# --- subprocesses started early, in the background ----------------------------------------------------
+
+_STARTED: dict[tuple, tuple] = {}
+
+
+def start_background(args: list[str], seed: str, cwd: str | None = None) -> None:
+    """Start ``args`` (under ``PYTHONHASHSEED=seed``, in ``cwd`` or a temporary directory) now, without
+    waiting: :func:`background` collects it.  ``tests/conftest.py`` starts the session's full builds this
+    way when it collects their tests, so that they run on the core the (single-process) tests leave idle."""
+    import os
     import subprocess
-    import sys
     import tempfile
 
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "build.pickle"
-        env = {**os.environ, "PYTHONHASHSEED": seed}
-        proc = subprocess.run([sys.executable, "-c", _BUILD_SCRIPT, root, str(out)], env=env, cwd=tmp,
-                              capture_output=True, text=True, timeout=900, check=False)
-        assert proc.returncode == 0, proc.stderr
-        return pickle.loads(out.read_bytes())
+    key = (tuple(args), seed, cwd)
+    if key in _STARTED:
+        return
+    tmp = tempfile.TemporaryDirectory()
+    where = cwd or tmp.name
+    out, err = open(Path(tmp.name) / "stdout", "w+"), open(Path(tmp.name) / "stderr", "w+")   # noqa: SIM115
+    proc = subprocess.Popen(args, cwd=where, env={**os.environ, "PYTHONHASHSEED": seed}, stdout=out,
+                            stderr=err, text=True)
+    _STARTED[key] = (proc, tmp, out, err, where)
+
+
+def background(args: list[str], seed: str, cwd: str | None = None, timeout: float = 900):
+    """The finished run of ``args`` (started by :func:`start_background`, or now): a CompletedProcess
+    with ``stdout``, ``stderr`` and ``cwd`` (the temporary directory stays until the session ends)."""
+    import subprocess
+
+    key = (tuple(args), seed, cwd)
+    start_background(args, seed, cwd)
+    proc, _tmp, out, err, where = _STARTED[key]
+    proc.wait(timeout=timeout)
+    out.seek(0)
+    err.seek(0)
+    done = subprocess.CompletedProcess(args, proc.returncode, out.read(), err.read())
+    done.cwd = where
+    return done
+
+
+def stop_background() -> None:
+    """End what was started and never collected (a deselected test), and remove the temporary files."""
+    for proc, tmp, out, err, _where in _STARTED.values():
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        out.close()
+        err.close()
+        tmp.cleanup()
+    _STARTED.clear()
+
+
+def start_build(root: str, seed: str = "1") -> None:
+    """Start :func:`real_build`'s subprocess now (see :func:`start_background`)."""
+    start_background([sys.executable, "-c", _BUILD_SCRIPT, root, "build.pickle"], seed)
+
+
+# --- cached full-PDE references of the strings' eps-sweeps (tests/data) ----------------------------
+
+#: The sweeps of tests/test_string_verify.py and tests/test_second_order.py: the full moving-string PDE
+#: (numerics.string.paper_case_i: l = l0 + eps v t, P = 1 + eps mu zeta; paper_case_ii: l = 1 + eps beta
+#: sin(Omega t), Omega = pi + eps delta, P = [1 + eps mu (zeta - 1)](1 + eps gamma sin(Omega t))) solved by
+#: solve_string on the grid of ``problem.sample`` (241 x 17 points x = xi l(t), t in [0, 1/eps]) at ``tol``
+#: (1e-7 where order 2 is measured).  ``python benchmarks/string_fixtures.py sweeps`` rewrites
+#: tests/data/string_sweep_references.npz (a few minutes); the tests check the stored description against
+#: this one, and test_string_verify.py recomputes two solves live and compares problem.sample with them.
+STRING_SWEEPS = {
+    "extend-mode1": {"case": "i", "params": {"v": 1.0, "mu": 1.0, "l0": 0.5}, "a": [1.0], "b": [0.0],
+                     "eps": [0.04, 0.02, 0.01, 0.005], "tol": 1e-7},
+    "retract-multimode": {"case": "i", "params": {"v": -0.5, "mu": 2.0, "l0": 1.0}, "a": [1.0, 0.0, 0.4],
+                          "b": [0.0, 1.0], "eps": [0.04, 0.02, 0.01, 0.005], "tol": 1e-7},
+    "retract-slow-multimode": {"case": "i", "params": {"v": -0.25, "mu": 1.0, "l0": 0.5}, "a": [1.0, 0.0, 0.4],
+                               "b": [0.0, 1.0], "eps": [0.04, 0.02, 0.01], "tol": 1e-7},
+    **{f"harmonic-{data}-{where}": {"case": "ii", "params": {"beta": 1.0, "mu": 1.0, "delta": delta, "gamma": gamma},
+                                    "a": a, "b": b, "eps": [0.04, 0.02, 0.01, 0.005], "tol": 1e-5}
+       for where, delta in (("alpha-inside", 0.0), ("alpha-outside", 3.0))
+       for data, a, b, gamma in (("mode1", [1.0], [0.0], 0.0), ("multimode-gamma", [1.0, 0.5], [0.0, 0.0, 2.0], 1.5))},
+}
+SWEEP_GRID = {"nt": 241, "nxi": 17}                      # the grid of problem.sample
+SWEEP_REFERENCE = TESTS_DIR / "data" / "string_sweep_references.npz"
+
+
+def solve_sweep_reference(case: str, eps: float):
+    """The full-PDE solve of one sweep point, live: ``(t, xi, length(t), StringSolution)``."""
+    from perturb.numerics.string import paper_case_i, paper_case_ii, solve_string
+
+    c = STRING_SWEEPS[case]
+    t = np.linspace(0.0, 1.0 / eps, SWEEP_GRID["nt"])
+    xi = np.linspace(0.0, 1.0, SWEEP_GRID["nxi"])
+    length, rate, tension = {"i": paper_case_i, "ii": paper_case_ii}[c["case"]](eps, **c["params"])
+    return t, xi, length(t), solve_string(length, rate, tension, c["a"], c["b"], t, xi, tol=c["tol"])
+
+
+def _sweep_key(case: str, eps: float) -> str:
+    return f"{case}@{eps!r}"
+
+
+def _sweep_description() -> str:
+    import json
+    return json.dumps({"cases": STRING_SWEEPS, "grid": SWEEP_GRID}, sort_keys=True)
+
+
+@functools.cache
+def _sweep_data() -> dict:
+    data = dict(np.load(SWEEP_REFERENCE))
+    assert str(data["cases"]) == _sweep_description(), \
+        "tests/data/string_sweep_references.npz is stale: run python benchmarks/string_fixtures.py sweeps"
+    return data
+
+
+def sweep_reference(case: str, eps: float) -> dict:
+    """The stored solve of one sweep point: ``t``, ``xi``, ``length`` (l(t)), ``u`` (nt x nxi), ``change``,
+    ``n``; the stored description of every case must be the current one."""
+    data, key = _sweep_data(), _sweep_key(case, eps)
+    return {"t": np.linspace(0.0, 1.0 / eps, SWEEP_GRID["nt"]), "xi": np.linspace(0.0, 1.0, SWEEP_GRID["nxi"]),
+            "length": data[key + ":length"], "u": data[key + ":u"], "change": float(data[key + ":change"]),
+            "n": int(data[key + ":n"])}
+
+
+def write_sweep_references() -> Path:
+    """Solve every sweep point (STRING_SWEEPS) and store the solutions (benchmarks/string_fixtures.py)."""
+    out = {"cases": np.array(_sweep_description())}
+    for case, c in STRING_SWEEPS.items():
+        for eps in c["eps"]:
+            _t, _xi, length, ref = solve_sweep_reference(case, eps)
+            key = _sweep_key(case, eps)
+            out.update({key + ":u": ref.u, key + ":length": length, key + ":change": np.array(ref.change),
+                        key + ":n": np.array(ref.n)})
+            print(f"{key}: n={ref.n}, change {ref.change:.1e}", flush=True)
+    SWEEP_REFERENCE.parent.mkdir(exist_ok=True)
+    np.savez_compressed(SWEEP_REFERENCE, **out)
+    return SWEEP_REFERENCE
+
+
+def cached_sample(case: str, module, eps: float, order: int | None = None):
+    """What ``problem.sample(module, eps, params=..., a=..., b=..., order=order)`` measures (the maximum
+    error of ``module.u`` on the sample grid, and the reference's own change), against the stored solve."""
+    from perturb.verify import Sample
+
+    c = STRING_SWEEPS[case]
+    ref = sweep_reference(case, eps)
+    x = ref["xi"][None, :] * ref["length"][:, None]
+    kw = {} if order is None else {"order": order}
+    approx = module.u(x, ref["t"][:, None], eps=eps, a=c["a"], b=c["b"], **c["params"], **kw)
+    return Sample(eps=eps, error=float(np.max(np.abs(approx - ref["u"]))), ref_change=ref["change"],
+                  resolution=f"n={ref['n']} (stored)", seconds=0.0)

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from codegen_fixtures import make_project, real_build, snapshot
+from codegen_fixtures import background, make_project, real_build, snapshot
 
 from perturb import registry
 from perturb.cli import main
@@ -56,7 +56,7 @@ def test_real_derivations_regen_identical_across_seeds_and_current():
     """CI's check: the committed generated/ equals a regeneration, byte for byte, under two
     PYTHONHASHSEEDs: a build with seed 1 (shared with test_codegen_generated.py) and
     `perturb regen --check` of the real tree with seed 98765."""
-    check = run_cli(["regen", "--check"], ROOT, seed="98765")
+    check = background([sys.executable, "-m", "perturb.cli", "regen", "--check"], "98765", str(ROOT))  # = run_cli
     assert check.returncode == 0, check.stdout + check.stderr
     assert "generated/ is current" in check.stdout
     from perturb.codegen.runtime import runtime_files  # generated/_runtime/, shipped by regen

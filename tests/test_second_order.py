@@ -6,10 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from codegen_fixtures import STRING_SWEEPS, sweep_reference
 
 from perturb.continuum.second_order import derive, evaluator, second_order_pass, steps
 from perturb.errors import UnsupportedError
-from perturb.numerics.string import paper_case_i, solve_string
+from perturb.numerics.string import paper_case_i
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -22,9 +23,8 @@ def _spec(name):
 
 
 @pytest.fixture(scope="module")
-def linear():
-    spec = _spec("vertical_string_linear")
-    return spec, derive(spec)
+def linear(linear_string, linear_second_order):
+    return linear_string, linear_second_order      # shared for the session (tests/conftest.py)
 
 
 def test_w1_solves_the_order_one_equation_for_symbolic_k(linear):
@@ -72,27 +72,30 @@ def test_free_wave_data_vanish_at_the_ends(linear):
 
 def test_harmonic_string_refused_by_name():
     with pytest.raises(UnsupportedError, match="second-order chain"):
-        derive(_spec("vertical_string_harmonic"))
+        derive(importlib.import_module("derivations.vertical_string_harmonic").problem)   # the shared spec
 
 
-def _sweep(spec, so, vals, a, b, E):
-    u = evaluator(spec, so, vals, a, b)
+def _sweep(spec, so, case):
+    """Both orders of the reference evaluator against the full PDE (paper_case_i, solve_string at tol
+    1e-7 on 241 x 17 points): the stored solves of ``codegen_fixtures.STRING_SWEEPS[case]``."""
+    c = STRING_SWEEPS[case]
+    vals, E = c["params"], c["eps"]
+    u = evaluator(spec, so, vals, c["a"], c["b"])
     errs = {1: [], 2: []}
     for eps in E:
-        L, Ld, P = paper_case_i(eps, **vals)
-        t = np.linspace(0, 1 / eps, 161)
-        xi = np.linspace(0, 1, 17)
-        ref = solve_string(L, Ld, P, a, b, t, xi, tol=1e-7)
+        L = paper_case_i(eps, **vals)[0]
+        ref = sweep_reference(case, eps)
+        t, xi = ref["t"], ref["xi"]
         x = xi[None, :] * L(t)[:, None]
         for o in (1, 2):
-            errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref.u))))
+            errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref["u"]))))
     return {o: (np.polyfit(np.log(E), np.log(errs[o]), 1)[0], errs[o]) for o in (1, 2)}
 
 
 def test_eps_sweep_mode_one_extending(linear):
     spec, so = linear
-    E = [0.04, 0.02, 0.01, 0.005]
-    out = _sweep(spec, so, {"v": 1.0, "mu": 1.0, "l0": 0.5}, [1.0], [0.0], E)
+    assert STRING_SWEEPS["extend-mode1"]["eps"] == [0.04, 0.02, 0.01, 0.005]
+    out = _sweep(spec, so, "extend-mode1")          # v = 1, mu = 1, l0 = 0.5, a = [1], b = [0]
     assert 0.9 <= out[1][0] <= 1.2
     assert out[2][0] >= 1.8
     assert out[2][1][2] <= out[1][1][2] / 4
@@ -100,8 +103,8 @@ def test_eps_sweep_mode_one_extending(linear):
 
 def test_eps_sweep_retracting_multimode(linear):
     spec, so = linear
-    E = [0.04, 0.02, 0.01]
-    out = _sweep(spec, so, {"v": -0.25, "mu": 1.0, "l0": 0.5}, [1.0, 0.0, 0.4], [0.0, 1.0], E)
+    assert STRING_SWEEPS["retract-slow-multimode"]["eps"] == [0.04, 0.02, 0.01]
+    out = _sweep(spec, so, "retract-slow-multimode")   # v = -0.25, mu = 1, l0 = 0.5, a = [1, 0, 0.4], b = [0, 1]
     assert out[2][0] >= 1.8
     assert out[2][1][2] <= out[1][1][2] / 4
 
@@ -128,7 +131,8 @@ def test_evaluator_refuses_v_zero_and_orders_beyond_two(linear):
 
 
 def test_second_order_pass_is_pure_and_matches_derive(linear):
-    spec, so = linear
+    _, so = linear
+    spec = _spec("vertical_string_linear")           # a fresh copy: the pass derives from scratch
     records = {"problem": spec}
     out, st = second_order_pass(records)
     assert records == {"problem": spec}

@@ -14,15 +14,15 @@ import pytest
 
 import generated.vertical_string_linear as lin
 from derivations.vertical_string_linear import problem
-from perturb.continuum.second_order import derive, evaluator
+from perturb.continuum.second_order import evaluator
 
 CASES = [({"v": 1.0, "mu": 1.0, "l0": 0.5}, [1.0, 0.0, 0.4], [0.0, 1.0]),
          ({"v": -0.5, "mu": 0.7, "l0": 0.8}, [0.3, 0.5], [0.2, 0.0, 0.1])]
 
 
 @pytest.fixture(scope="module")
-def so():
-    return derive(problem)
+def so(linear_second_order):
+    return linear_second_order        # the spec's own order-2 record, shared (tests/conftest.py)
 
 
 def test_module_is_of_order_two():
