@@ -215,6 +215,8 @@ def test_difference_of_logs_is_one_log1p_and_its_quotient_a_log1p_ratio():
     assert stable_forms((sp.log(l0 + tau * v) - sp.log(l0)) / v) == tau / l0 * log1p_ratio(tau * v / l0)
     assert stable_forms(sp.log(l0) + sp.log(v)) == sp.log(l0) + sp.log(v)          # no pair: unchanged
     assert stable_forms(2 * sp.log(l0) - sp.log(v)) == 2 * sp.log(l0) - sp.log(v)  # coefficients differ
+    zx, zy = sp.symbols("zx zy")                                  # complex: log X - log Y != log(X/Y) + 2 pi i n
+    assert stable_forms(sp.log(zx) - sp.log(zy)) == sp.log(zx) - sp.log(zy)
     import mpmath
 
     new = sp.lambdify((l0, v, tau, k), sp.im(stable), "numpy")

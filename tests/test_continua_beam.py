@@ -102,8 +102,12 @@ def test_dispersive_resonances_are_found_over_finite_sets():
                       (2 * w1, "omega_1 = -omega_1")):
         with pytest.raises(UnsupportedError, match=found):
             dispersive_resonances(forcing(nu), b, T0)
-    h, _, _ = dispersive_resonances(forcing(sp.Rational(1, 3)), b, T0)   # off every resonance: not secular
-    assert h == ()
+    # no resonance identically in eta, but omega_2 - omega_1 = nu etc. at isolated eta: refused by name
+    with pytest.raises(UnsupportedError, match="isolated values of them"):
+        dispersive_resonances(forcing(sp.Rational(7, 2)), b, T0)
+    bn = leading_basis({2: -1, 4: sp.Rational(1, 10)}, ((0, 2), (0, 2)), xi, T0, tau)   # eta given
+    h, _, _ = dispersive_resonances(sp.expand(sp.cos(sp.Rational(1, 3) * T0) * bn.term), bn, T0)
+    assert h == ()                                   # off every resonance: not secular
 
 
 def test_small_stiffness_frequency_correction_is_derived():

@@ -72,3 +72,18 @@ def test_string_coefficient_with_fast_explicit_time_is_refused_by_the_shared_ser
                                                                              + eps**2 * mu**3 * tau)
     with pytest.raises(SpecError, match="neither slow"):
         _to_slow(mu * t, t, eps, tau, 1)
+
+
+def test_eps_series_refuses_an_essential_singularity_by_name():
+    """sin(t/eps) has no power series in eps: the caller's error (or a SpecError), not SymPy's PoleError."""
+    import pytest
+    import sympy as sp
+
+    from perturb.core.series import eps_series
+    from perturb.errors import SpecError
+
+    t, eps = sp.symbols("t eps", positive=True)
+    with pytest.raises(SpecError, match="no power series"):
+        eps_series(sp.sin(t / eps), eps, 2)
+    with pytest.raises(ValueError, match="mine"):
+        eps_series(sp.sin(t / eps), eps, 2, error=ValueError("mine"))

@@ -123,6 +123,8 @@ def _rewrite_add(expr: sp.Add) -> sp.Expr:
             if j <= i or j in used or sp.expand(logs[j][0] + c) != 0:
                 continue
             Y = logs[j][1]
+            if not (X.is_extended_real and Y.is_extended_real):   # complex logs: log X - log Y may differ
+                continue                                        # from log(X/Y) by 2 pi i
             try:
                 z1, z2 = sp.cancel((X - Y) / Y), sp.cancel((Y - X) / X)
             except (sp.PolynomialError, NotImplementedError):

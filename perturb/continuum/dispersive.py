@@ -16,7 +16,8 @@ mode ``n`` when
   without bound, and ``omega_k + omega_n >= omega_k``: the solutions lie in a finite box, searched at
   sample parameter values (the bound ``omega_k - omega_{k-1} > |nu|`` or ``omega_k > |nu|``), and each
   candidate is confirmed symbolically.  Coincidences at special parameter values (internal resonances
-  of the beam) are not searched for.
+  of the beam, e.g. ``omega_2 - omega_1 = nu`` at one stiffness) are not located, so a harmonic against
+  frequencies that depend on a free parameter is refused by name (an O(1) error there otherwise).
 
 A finite resonant set with ``nu != 0`` couples a few modes (e.g. parametric resonance ``Omega = 2
 omega_1``) to each other or to conjugate amplitudes; that amplitude system is refused by name (the
@@ -117,6 +118,15 @@ def dispersive_resonances(R: sp.Expr, basis, T0: sp.Symbol) -> tuple[tuple[Harmo
                                hint="move the coefficient frequency off these resonances, or use a small "
                                     "stiffness (EI/(m g L^2) = eps*eta), whose resonances are integer equations")
     others = sorted({str(nu) for (s, nu) in groups if nu != 0})
+    params = sorted(map(str, omega.free_symbols - {n}))
+    if others and params:
+        raise UnsupportedError(
+            f"coefficient harmonics nu in {{{', '.join(others)}}} against the dispersive frequencies omega_n = "
+            f"{omega}: no resonance s omega_n + nu = omega_k holds identically in {', '.join(params)}, but each "
+            "finite set can hold at isolated values of them (internal resonances of the beam, e.g. "
+            "omega_2 - omega_1 = nu at one stiffness), where the first-order approximation fails by O(1); "
+            "those values are not located, so no approximation is given", where="resonance",
+            hint=f"give {', '.join(params)} numeric values (the search is then exact), or remove the harmonic")
     text = ("the forcing of mode n carries the fast frequencies +-omega_n"
             + (f" and +-omega_n + nu with nu in {{{', '.join(others)}}}" if others else "")
             + "; omega_n increases strictly with n, so omega_n = omega_k only for n = k, and -omega_n meets no "

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..errors import UnsupportedError
 from .modes import A, Abar
 
 __all__ = ["Drifting", "Harmonic", "Resonances", "drifting_harmonics", "find_resonances", "split_harmonics"]
@@ -104,6 +105,14 @@ def find_resonances(harmonics: tuple[Harmonic, ...]) -> Resonances:
     """Solve ``s n + q = k`` in positive integers for every harmonic (see the module docstring)."""
     offsets, conj = [], []
     for h in harmonics:
+        if not h.q.is_number:
+            free = ", ".join(sorted(map(str, h.q.free_symbols)))
+            raise UnsupportedError(
+                f"a coefficient harmonic e^(i q pi T0) with q = {h.q} carries a free parameter ({free}): whether it "
+                "resonates (s n + q = k in integers: parametric or combination resonance of the modes) depends "
+                "on its value, so no first-order approximation holds for all of them", where="resonances",
+                hint="order the forcing frequency as p*pi + eps*delta with a number p (a resonance, the "
+                     "detuning delta free), or give it a numeric value away from the resonances")
         if not h.q.is_Integer:
             continue
         q = int(h.q)

@@ -28,8 +28,11 @@ def eps_series(expr: sp.Expr, eps: sp.Symbol, n: int, *, error: Exception | None
     expr = sp.expand(expr)
     if expr.is_polynomial(eps):
         return _coefficients(expr, eps, n)
-    ser = sp.expand(sp.series(expr, eps, 0, n + 1).removeO())
-    if not ser.is_polynomial(eps) or ser.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+    try:
+        ser = sp.expand(sp.series(expr, eps, 0, n + 1).removeO())
+    except (sp.PoleError, ValueError, NotImplementedError):   # an essential singularity, e.g. sin(t/eps)
+        ser = None
+    if ser is None or not ser.is_polynomial(eps) or ser.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
         raise error if error is not None else SpecError(
             f"{expr} has no power series in {eps} (fractional or negative powers)",
             hint="scale the unknowns and parameters so that the equation is a power series in eps",
