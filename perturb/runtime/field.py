@@ -598,27 +598,48 @@ class SecondOrderField:
                     parts_[odd] += vals[col] * powers[j] if j else vals[col]
             return sign * parts_[True] + parts_[False]
 
-        def phi_tensor(theta, xs, tables, pm):  # Phi(theta_t + pm xi_j) on the grid, shape (xi, t)
-            z = theta[None, :] + pm * xs[:, None]
-            z = np.mod(z + 1.0, 2.0) - 1.0
-            sz = np.abs(z)
-            sign = np.where(z >= 0, 1.0, -1.0)
-            st, ct = np.sin(np.pi * ks[:, None] * theta[None, :]), np.cos(np.pi * ks[:, None] * theta[None, :])
-            sx, cx = tables["sin"], tables["cos"]        # (K, xi)
-            powers = [np.ones(sz.shape), sz]
-            parts_ = {True: np.zeros(sz.shape), False: np.zeros(sz.shape)}
-            for f, cols in free_cols.items():
-                for j, odd, c in cols:
-                    if f == "1":
-                        val = np.full(sz.shape, c.sum())
-                    elif f == "sin":   # sum_k c_k sin(k pi z) = sum c sin(k pi theta) cos(k pi xi) + pm ...
-                        val = sign * (cx.T @ (c[:, None] * st) + pm * (sx.T @ (c[:, None] * ct)))
-                    else:
-                        val = cx.T @ (c[:, None] * ct) - pm * (sx.T @ (c[:, None] * st))
-                    while len(powers) <= j:
-                        powers.append(powers[-1] * sz)
-                    parts_[odd] += val * powers[j] if j else val
-            return sign * parts_[True] + parts_[False]
+        # Phi = sign G/2 + I/2 with G = sum_j s^j (sign S^G_j + C^G_j), I = sum_j s^j (sign S^I_j + C^I_j)
+        # (S: the sine series, sin(k pi s) = sign sin(k pi z); C: the cosine series, cos(k pi s) =
+        # cos(k pi z)), so Phi = sum_j s^j (E_j + sign O_j), E_j = S^G_j + C^I_j, O_j = C^G_j + S^I_j:
+        # per power j two coefficient vectors per kind, summed in one matrix product each
+        degree = max([j for j, _, _ in (c for cols in free_cols.values() for c in cols)] + [0])
+        zero = np.zeros(K)
+        even = {f: [zero.copy() for _ in range(degree + 1)] for f in ("1", "sin", "cos")}
+        odd_ = {f: [zero.copy() for _ in range(degree + 1)] for f in ("1", "sin", "cos")}
+        for f, cols in free_cols.items():
+            for j, odd, c in cols:         # G (odd) pairs its sines with E, I pairs its cosines with E
+                into = (even if (f == "sin") == odd or f == "1" and not odd else odd_)
+                into[f][j] = into[f][j] + c
+
+        def phi_tensor(theta, xs, tables):  # Phi(theta_t + xi_j) - Phi(theta_t - xi_j), shape (xi, t)
+            kt_ = np.pi * ks[:, None] * theta[None, :]
+            st, ct = np.sin(kt_), np.cos(kt_)
+            left = np.concatenate([tables["cos"], tables["sin"]]).T          # (xi, 2K): [cos | sin](k pi xi)
+            total = None
+            for pm in (1.0, -1.0):
+                z = theta[None, :] + pm * xs[:, None]
+                z = np.mod(z + 1.0, 2.0) - 1.0
+                sz = np.abs(z)
+                sign = np.copysign(1.0, z)           # z >= 0 -> 1 (z is never -0.0 here)
+                out = None
+                for j in range(degree, -1, -1):      # Horner in s = |z|
+                    e = left @ series_rhs(even, j, st, ct, pm)
+                    o = left @ series_rhs(odd_, j, st, ct, pm)
+                    if ones[j][1]:
+                        o += ones[j][1]
+                    e += sign * o
+                    if ones[j][0]:
+                        e += ones[j][0]
+                    out = e if out is None else out * sz + e
+                total = out if total is None else total - out
+            return total
+
+        ones = [(float(even["1"][j].sum()), float(odd_["1"][j].sum())) for j in range(degree + 1)]
+
+        def series_rhs(part, j, st, ct, pm):
+            # sum_k cs sin(k pi z) + cc cos(k pi z), z = theta + pm xi, is [cos | sin](k pi xi) @ this
+            cs, cc = part["sin"][j], part["cos"][j]
+            return np.concatenate([cs[:, None] * st + cc[:, None] * ct, pm * (cs[:, None] * ct - cc[:, None] * st)])
 
         xb, tb_ = np.broadcast_arrays(x, t)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -633,17 +654,27 @@ class SecondOrderField:
             # cos(k pi s) = cos(k pi z), both 2-periodic in z for integer k)
             periodic = abs(float(w) - np.pi) <= 1e-15 * np.pi
             tables = {"sin": np.sin(w * ks[:, None] * xs[None, :]), "cos": np.cos(w * ks[:, None] * xs[None, :])}
+            p1_degree = max([j for j, _ in p1_keys] + [0])
+            p1_by_power = [[i for i, (jj, f) in enumerate(p1_keys) if jj == j and f != "1"]
+                           for j in range(p1_degree + 1)]
+            p1_ones = [[i for i, (jj, f) in enumerate(p1_keys) if jj == j and f == "1"]
+                       for j in range(p1_degree + 1)]
+            left_p1 = [np.concatenate([tables[p1_keys[i][1]] for i in idx]).T if idx else None
+                       for idx in p1_by_power]
             step = max(1, BLOCK_BYTES // (8 * (K * nparts + xs.size * (2 * K + 8))))
             for r in range(0, tu.size, step):
                 tt = tu[r:r + step]
                 C = coefficients(tt)
-                acc = np.zeros((xs.size, tt.size))
-                for (j, f), c in zip(p1_keys, C):
-                    val = np.broadcast_to(c.sum(axis=0), acc.shape) if f == "1" else tables[f].T @ c
-                    acc += val * (xs[:, None] ** j) if j else val
+                acc = None
+                for j in range(p1_degree, -1, -1):   # Horner in xi: sum_f (f(k pi xi) table) @ C_{j,f}
+                    rows_ = [C[i] for i in p1_by_power[j]]
+                    val = (left_p1[j] @ np.concatenate(rows_)) if rows_ else np.zeros((xs.size, tt.size))
+                    if p1_ones[j]:
+                        val += sum(C[i].sum(axis=0) for i in p1_ones[j])[None, :]
+                    acc = val if acc is None else acc * xs[:, None] + val
                 theta = self.phase(1.0, tt, eps, **p) / np.pi + self.shift(eps * tt, eps, **p) + 0 * tt
                 if periodic:
-                    acc += phi_tensor(theta, xs, tables, 1.0) - phi_tensor(theta, xs, tables, -1.0)
+                    acc += phi_tensor(theta, xs, tables)
                 else:
                     acc += (phi(theta[None, :] + xs[:, None]) - phi(theta[None, :] - xs[:, None])).reshape(acc.shape)
                 out[:, r:r + step] = acc
