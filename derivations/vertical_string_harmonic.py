@@ -68,5 +68,4 @@ problem = StringProblem(
     sample_defaults={"params": {"beta": 1.0, "mu": 1.0, "delta": 0.0}, "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0]},
     map_axes=(("alpha", "delta"),),
     map_compare=("growth_pde", "growth_theory"),
-    variants=((r"$\Omega = 2\pi + \varepsilon\delta$", resonance(2)), (r"$\Omega = 3\pi + \varepsilon\delta$", resonance(3))),
 )

@@ -118,22 +118,10 @@ def test_a_derived_problem_can_be_garbage_collected():
     assert ref() is None
 
 
-def _variant_spec() -> str:
-    """derivations/vertical_string_harmonic.py with its variant Omega = 2 pi + eps delta as the ordering."""
-    text = (ROOT / "derivations" / "vertical_string_harmonic.py").read_text()
-    text = text.replace('name="vertical_string_harmonic"', 'name="string_2pi"')
-    assert "ordering=resonance(1)," in text
-    text = text.replace("ordering=resonance(1),", "ordering=resonance(2),")
-    head, _, _ = text.partition("    variants=(")
-    return head + "    variants=(),\n)\n"
-
-
 @pytest.fixture(scope="module")
-def root_2pi(tmp_path_factory):
-    root = tmp_path_factory.mktemp("spec2pi")
-    (root / "derivations").mkdir()
-    (root / "derivations" / "string_2pi.py").write_text(_variant_spec())
-    return root
+def root_2pi():
+    """The repository, whose derivations/vertical_string_harmonic_2pi.py orders Omega = 2 pi + eps delta."""
+    return ROOT
 
 
 def test_string_at_2pi_solves_every_mode_through_the_registry(root_2pi):
@@ -143,7 +131,7 @@ def test_string_at_2pi_solves_every_mode_through_the_registry(root_2pi):
     from perturb import registry
     from perturb.amplitude.solutions import LineChain
 
-    problem = registry.load("string_2pi", root_2pi)
+    problem = registry.load("vertical_string_harmonic_2pi", root_2pi)
     sol = problem.analyse().solution
     assert isinstance(sol, LineChain) and sol.step == 2 and not isinstance(sol, (Chain, ClosedForm, SubChain))
     assert [(d.site, d.source) for d in sol.chain.defects] == [(-1, 1), (1, -1)]   # the gamma coupling
@@ -152,7 +140,7 @@ def test_string_at_2pi_solves_every_mode_through_the_registry(root_2pi):
 def test_string_passes_are_pure(root_2pi):
     from perturb import registry
 
-    problem = registry.load("string_2pi", root_2pi)
+    problem = registry.load("vertical_string_harmonic_2pi", root_2pi)
     art = compile(problem, stop_after="analysis", check_pure=True)
     assert [n for n, _ in art.pass_steps][-1] == "analysis"
     assert _steps_equal(art.steps, problem.analyse().steps)

@@ -164,13 +164,20 @@ def test_scaled_equations_match_the_stated_dimensionless_problems(harmonic, line
     assert sp.simplify(sc1.length - lt1) == 0
 
 
-@pytest.mark.parametrize("p", [2, 3])
-def test_other_resonances(harmonic, p):
+@pytest.fixture(scope="module", params=[2, 3])
+def other_resonance(request):
+    """The shipped specs at Omega = p pi + eps delta (they were the harmonic spec's variants)."""
+    import importlib
+
+    p = request.param
+    return p, importlib.import_module(f"derivations.vertical_string_harmonic_{p}pi").problem.analyse()
+
+
+def test_other_resonances(other_resonance):
     """Omega = p pi: stencil k -> k +- p (an infinite chain), plus conjugate couplings of the low modes
     k < p with conj(A_{p-k}) (parametric resonance); at p = 2 the car-acceleration tension gamma enters
     mode 1's parametric term."""
-    d = harmonic.variants[p - 2][1]
-    assert f"{p}\\pi" in harmonic.variants[p - 2][0]
+    p, d = other_resonance
     assert d.resonances.offsets == ((-p, p + 1), (0, 1), (p, 1))
     assert d.resonances.conjugate == tuple((kk, p - kk) for kk in range(1, p))
     beta, mu, delta, gamma = sp.symbols("beta mu delta gamma", real=True)
