@@ -4,17 +4,15 @@ r"""Axially moving string with time-varying speed.
 Axially moving string with time-varying speed: first-order multiple-timescales approximation; mode k
 is forced secularly by mode k-1 (from k = 2 on), by itself, by mode k+1 (from k = 1 on). Every mode
 couples to its neighbours: the amplitude equations form an infinite chain..  Derived by perturb
-0.1.0 (method of multiple timescales, order 1) from derivations/axially_moving_string.py; the LaTeX
-appendix generated/axially_moving_string.tex shows every step.
+0.1.0 from derivations/axially_moving_string.py (multiple timescales, order 1; every step in
+generated/axially_moving_string.tex).
+
+Functions: amplitudes, u, alpha, validity_time (help() gives the formulas).  Small parameter eps in
+(0, 0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb
+export axially_moving_string`: one file).
 
 Parameters: v0 = scaled mean belt speed, V_0/c = eps*v0; v1 = scaled speed oscillation amplitude,
 V_a/c = eps*v1; delta = detuning of the speed frequency, Omega = pi + eps*delta (default 0.0).
-
-Functions (help() of each gives its formulas): amplitudes, u, alpha, validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps.  Needs numpy only:
-the input checks and numerical helpers shared by every generated module are in generated/_runtime/
-(`perturb export axially_moving_string` writes one self-contained file).
 """
 
 import numpy
@@ -25,19 +23,12 @@ from ._runtime import field as _field
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'alpha', 'amplitudes', 'u', 'validity_time']
+__all__ += ['ALPHA', 'AMPLITUDE_EQUATION', 'CHAIN_P', 'CHAIN_Q', 'CHAIN_R', 'CONSERVED_WEIGHT', 'RESONANCES']
 
-NAME, TITLE, ORDER = 'axially_moving_string', 'Axially moving string with time-varying speed', 1
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'axially_moving_string', 'Axially moving string with time-varying speed', 1, '1/eps', ()
 PARAMETERS = {'v0': 'scaled mean belt speed, V_0/c = eps*v0', 'v1': 'scaled speed oscillation amplitude, V_a/c = eps*v1', 'delta': 'detuning of the speed frequency, Omega = pi + eps*delta'}
 DEFAULTS = {'delta': 0.0}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ()
-AMPLITUDE_EQUATION = 'Eq(Derivative(A(k, tau), tau), I*v1*(k - 1)*A(k - 1, tau)*exp(I*delta*tau) + I*v1*(k + 1)*A(k + 1, tau)*exp(-I*delta*tau))'
-RESONANCES = 'mode k is forced secularly by mode k-1 (from k = 2 on), by itself, by mode k+1 (from k = 1 on). Every mode couples to its neighbours: the amplitude equations form an infinite chain'
-CHAIN_P = 'I*v1*(k + 1)*exp(-I*delta*tau)'
-CHAIN_Q = 'I*v1*(k - 1)*exp(I*delta*tau)'
-CHAIN_R = '0'
-ALPHA = 'delta/Abs(v1)'
-CONSERVED_WEIGHT = 'k'
-__all__ += ['ALPHA', 'AMPLITUDE_EQUATION', 'CHAIN_P', 'CHAIN_Q', 'CHAIN_R', 'CONSERVED_WEIGHT', 'RESONANCES']
+AMPLITUDE_EQUATION, RESONANCES, CHAIN_P, CHAIN_Q, CHAIN_R, ALPHA, CONSERVED_WEIGHT = 'Eq(Derivative(A(k, tau), tau), I*v1*(k - 1)*A(k - 1, tau)*exp(I*delta*tau) + I*v1*(k + 1)*A(k + 1, tau)*exp(-I*delta*tau))', 'mode k is forced secularly by mode k-1 (from k = 2 on), by itself, by mode k+1 (from k = 1 on). Every mode couples to its neighbours: the amplitude equations form an infinite chain', 'I*v1*(k + 1)*exp(-I*delta*tau)', 'I*v1*(k - 1)*exp(I*delta*tau)', '0', 'delta/Abs(v1)', 'k'
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
@@ -63,30 +54,17 @@ def _amplitudes_refuse(eps, v1, delta):
     return ((numpy.less(v1, 0), 'v1 must be >= 0: the spec orders V_a/c = epsilon*v1, a positive group'), )
 
 
-_amplitudes_model = _field.ChainModes('amplitudes', ('v1', 'delta', ), _amplitudes_initial,
-                                        _amplitudes_chain, _amplitudes_weights, refuse=_amplitudes_refuse)
+_amplitudes_model = _field.ChainModes('amplitudes', ('v1', 'delta', ), _amplitudes_initial, _amplitudes_chain, _amplitudes_weights, refuse=_amplitudes_refuse)
 
 
 def amplitudes(tau, *, eps, v1=_checks.REQUIRED, delta=0.0, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau): exact solution of the infinite chain (no truncation).
 
-    Formulas
-    --------
     A_k(0) = a_k/2 - I*b_k/(2*pi*k)
+    A_k(tau) = exp(gauge k tau) c_k [z^(k-1)] F(z, tau), F the data's generating function moved by exp(tau N):
     N = (-I*delta/2, I*v1, -I*v1, I*delta/2)
     lam^2 = -delta**2/4 + v1**2
-    kappa = 0
-    nu = 2
-    gauge = I*delta
-    c_k = 1/k
-    w_k = k
-    [[A, B], [C, D]] = exp(tau N) = cosh(lam tau) I + sinh(lam tau)/lam N,
-    F(z, tau) = exp(kappa tau) (C z + D)^(-nu) F0((A z + B)/(C z + D)), F0(w) = sum_j A_j(0)/c_j w^(j-1),
-    A_k(tau) = exp(gauge k tau) c_k [z^(k-1)] F(z, tau): Taylor coefficients by FFT on a circle inside the
-    disc of convergence, with enough points that the aliasing error is below round-off (accurate to
-    about 1e-13 relative to max |A_k(0)| while the energy spreads, |alpha| < 2); for many distinct tau
-    by Chebyshev interpolation in tau of FFT values at Chebyshev points (when its coefficients fall to
-    1e-14 of the values; otherwise one FFT per tau)
+    kappa = 0, nu = 2, gauge = I*delta, c_k = 1/k, w_k = k
 
     Parameters
     ----------
@@ -95,7 +73,7 @@ def amplitudes(tau, *, eps, v1=_checks.REQUIRED, delta=0.0, a, b, modes=None, **
     v1 : scaled speed oscillation amplitude, V_a/c = eps*v1
     delta : detuning of the speed frequency, Omega = pi + eps*delta (default 0.0)
     a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at the evaluated tau, doubled until sum_k w_k |A_k|^2 over k <= K holds the conserved total to 1e-10 (relative) at every tau (at most 32768 modes); the FFT resolves the conserved sum to round-off, about 1e-13) or an int K
+    modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at the evaluated tau, doubled until sum_k w_k |A_k|^2 over k <= K holds the conserved total to 1e-10 (relative) at every tau (at most 32768 modes); the FFT resolves the conserved sum to round-off, about 1e-13; the method: help(_chain), the chain runtime module) or an int K
 
     Returns a complex array of shape (K,) + shape(tau).
     """
@@ -131,17 +109,9 @@ _u_model = _field.StringField('u', length=_u_length, phase=_u_phase,
 def u(x, t, *, eps, v0=_checks.REQUIRED, v1=_checks.REQUIRED, delta=0.0, a, b, modes=None, **other):
     r"""First-order approximation of u at positions x (0 <= x <= l(t)) and times t.
 
-    Formulas
-    --------
-    l(t) = 1
-    phase_k(t) = pi*k*t
-    tau = eps*t
-    u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    Summed in blocks by the runtime (help(_field.StringField)): memory independent of points x modes.
-    modes=None: every mode of the exact chain, by the closed mode sum
-    u = Im exp(kappa tau) [S_0(w+) - S_0(w-)] (see amplitudes() and help(_field.StringField),
-    which states its floating-point range: Re(lambda) tau < ~16, beyond it a ValueError);
-    modes=K: the first K modes
+    u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
+    l(t) = 1, phase_k(t) = pi*k*t
+    modes=None: every mode of the exact chain by its closed mode sum u = Im exp(kappa tau) [S_0(w+) - S_0(w-)]
 
     Parameters
     ----------
@@ -151,7 +121,7 @@ def u(x, t, *, eps, v0=_checks.REQUIRED, v1=_checks.REQUIRED, delta=0.0, a, b, m
     delta : detuning of the speed frequency, Omega = pi + eps*delta (default 0.0)
     eps : float, the small parameter
     a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (exact: the closed form above) or an int (truncation to the first modes)
+    modes : None (exact: the closed mode sum above) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
 
     Returns an array of the broadcast shape of x and t.
     """

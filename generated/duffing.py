@@ -2,19 +2,15 @@
 r"""Free Duffing oscillator.
 
 Free Duffing oscillator: multiple scales to order 2; closed-form amplitudes.  Derived by perturb
-0.1.0 (method of multiple timescales, order 2) from derivations/duffing.py; the LaTeX appendix
-generated/duffing.tex shows every step.
+0.1.0 from derivations/duffing.py (multiple timescales, order 2; every step in
+generated/duffing.tex).
+
+Functions: amplitudes, x, xdot, modulation, backbone, validity_time (help() gives the formulas).
+Small parameter eps in (0, 0.3] (warns above); valid for t in [0, 1/eps] in the parameter domain
+(VALIDITY_CONDITIONS).  Needs numpy and generated/_runtime/ (`perturb export duffing`: one file).
 
 Parameters: a0 = initial first-harmonic amplitude a(0) (default 1.0); beta0 = initial phase beta(0)
 (default 0.0).
-
-Functions (help() of each gives its formulas): amplitudes, x, xdot, modulation, backbone,
-validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps and the parameter
-domain of the derivation (VALIDITY_CONDITIONS).  Needs numpy only: the input checks and numerical
-helpers shared by every generated module are in generated/_runtime/ (`perturb export duffing` writes
-one self-contained file).
 """
 
 import numpy
@@ -23,16 +19,13 @@ from ._runtime import checks as _checks
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone', 'modulation', 'validity_time', 'x', 'xdot']
+__all__ += ['FREQUENCY']
 
-NAME, TITLE, ORDER = 'duffing', 'Free Duffing oscillator', 2
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'duffing', 'Free Duffing oscillator', 2, '1/eps', ('a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
 PARAMETERS = {'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}
 DEFAULTS = {'a0': 1.0, 'beta0': 0.0}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ('a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
 FREQUENCY = ('-15*a**4*epsilon**2/256 + 3*a**2*epsilon/8 + 1',)
-__all__ += ['FREQUENCY']
-_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (
-    _checks.Condition(('eps', 'a0'), lambda eps, a0: numpy.greater(a0**2*eps, 3/10), 'a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, a0: a0**2*eps),
-), DEFAULTS)
+_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (_checks.Condition(('eps', 'a0'), lambda eps, a0: numpy.greater(a0**2*eps, 3/10), 'a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, a0: a0**2*eps), ), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
 
@@ -70,21 +63,26 @@ def x(t, *, eps, a0=1.0, beta0=0.0, **other):
 def xdot(t, *, eps, a0=1.0, beta0=0.0, **other):
     r"""Time derivative of x(t) (differentiated exactly).
 
-    xdot = -a0**3*eps*(-45*a0**4*eps**2/256 + 9*a0**2*eps/8 + 3)*sin(-45*a0**4*eps**2*t/256 +
-        9*a0**2*eps*t/8 + 3*beta0 + 3*t)/32 - a0*(-15*a0**4*eps**2/256 + 3*a0**2*eps/8 +
-        1)*sin(-15*a0**4*eps**2*t/256 + 3*a0**2*eps*t/8 + beta0 + t)
+    xdot = 45*a0**7*eps**3*sin(-45*a0**4*eps**2*t/256 + 9*a0**2*eps*t/8 + 3*beta0 + 3*t)/8192 -
+        9*a0**5*eps**2*sin(-45*a0**4*eps**2*t/256 + 9*a0**2*eps*t/8 + 3*beta0 + 3*t)/256 +
+        15*a0**5*eps**2*sin(-15*a0**4*eps**2*t/256 + 3*a0**2*eps*t/8 + beta0 + t)/256 -
+        3*a0**3*eps*sin(-45*a0**4*eps**2*t/256 + 9*a0**2*eps*t/8 + 3*beta0 + 3*t)/32 -
+        3*a0**3*eps*sin(-15*a0**4*eps**2*t/256 + 3*a0**2*eps*t/8 + beta0 + t)/8 -
+        a0*sin(-15*a0**4*eps**2*t/256 + 3*a0**2*eps*t/8 + beta0 + t)
     (An array of the broadcast shape of the arguments and parameters.)
     """
 
     _shape = _checks.shape(t, a0, beta0)
-    _x0 = a0**2*eps
-    _x1 = (3/8)*_x0
-    _x2 = a0**4*eps**2
-    _x3 = (15/256)*_x2
-    _x4 = (9/8)*_x0
-    _x5 = (45/256)*_x2
-    return _checks.full(-1/32*a0**3*eps*(_x4 - _x5 + 3)*numpy.sin(_x4*t - _x5*t + 3*beta0 + 3*t) -
-        a0*(_x1 - _x3 + 1)*numpy.sin(_x1*t - _x3*t + beta0 + t), _shape)
+    _x0 = (3/8)*eps
+    _x1 = a0**2*t
+    _x2 = eps**2
+    _x3 = a0**4*t
+    _x4 = numpy.sin(_x0*_x1 - 15/256*_x2*_x3 + beta0 + t)
+    _x5 = a0**3
+    _x6 = a0**5
+    _x7 = numpy.sin((9/8)*_x1*eps - 45/256*_x2*_x3 + 3*beta0 + 3*t)
+    return _checks.full(-_x0*_x4*_x5 + (15/256)*_x2*_x4*_x6 - 9/256*_x2*_x6*_x7 - _x4*a0 -
+        3/32*_x5*_x7*eps + (45/8192)*_x7*a0**7*eps**3, _shape)
 
 
 @_M.checked('modulation')

@@ -2,22 +2,19 @@
 r"""Forced damped Duffing oscillator at primary resonance.
 
 Forced damped Duffing oscillator at primary resonance: multiple scales to order 1; slow flow
-integrated numerically.  Derived by perturb 0.1.0 (method of multiple timescales, order 1) from
-derivations/duffing_forced.py; the LaTeX appendix generated/duffing_forced.tex shows every step.
+integrated numerically.  Derived by perturb 0.1.0 from derivations/duffing_forced.py (multiple
+timescales, order 1; every step in generated/duffing_forced.tex).
+
+Functions: slow_flow, amplitudes, x, xdot, modulation, modulation_autonomous, jacobian, backbone,
+frequency_response, detuning_branches, stability, validity_time (help() gives the formulas).  Small
+parameter eps in (0, 0.3] (warns above); valid for t in [0, 1/eps] in the parameter domain
+(VALIDITY_CONDITIONS).  Needs numpy and generated/_runtime/ (`perturb export duffing_forced`: one
+file).
 
 Parameters: mu = damping coefficient (scaled) (default 0.5); alpha = cubic stiffness coefficient
 (default 1.0); k = forcing amplitude (scaled) (default 1.0); sigma = detuning of the forcing
 frequency (default 0.5); a0 = initial first-harmonic amplitude a(0) (default 0.0); beta0 = initial
 phase beta(0) (default 0.0).
-
-Functions (help() of each gives its formulas): slow_flow, amplitudes, x, xdot, modulation,
-modulation_autonomous, jacobian, backbone, frequency_response, detuning_branches, stability,
-validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps and the parameter
-domain of the derivation (VALIDITY_CONDITIONS).  Needs numpy only: the input checks and numerical
-helpers shared by every generated module are in generated/_runtime/ (`perturb export duffing_forced`
-writes one self-contained file).
 """
 
 import numpy
@@ -27,16 +24,13 @@ from ._runtime import collocation as _collocation
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone', 'detuning_branches', 'frequency_response', 'jacobian', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'stability', 'validity_time', 'x', 'xdot']
+__all__ += ['FREQUENCY']
 
-NAME, TITLE, ORDER = 'duffing_forced', 'Forced damped Duffing oscillator at primary resonance', 1
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'duffing_forced', 'Forced damped Duffing oscillator at primary resonance', 1, '1/eps', ('a0**2*eps*Abs(alpha) = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
 PARAMETERS = {'mu': 'damping coefficient (scaled)', 'alpha': 'cubic stiffness coefficient', 'k': 'forcing amplitude (scaled)', 'sigma': 'detuning of the forcing frequency', 'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}
 DEFAULTS = {'mu': 0.5, 'alpha': 1.0, 'k': 1.0, 'sigma': 0.5, 'a0': 0.0, 'beta0': 0.0}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ('a0**2*eps*Abs(alpha) = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
 FREQUENCY = ('3*a**2*alpha*epsilon/8 + 1',)
-__all__ += ['FREQUENCY']
-_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (
-    _checks.Condition(('eps', 'alpha', 'a0'), lambda eps, alpha, a0: numpy.greater(a0**2*eps*abs(alpha), 3/10), 'a0**2*eps*Abs(alpha) = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, alpha, a0: a0**2*eps*abs(alpha)),
-), DEFAULTS)
+_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (_checks.Condition(('eps', 'alpha', 'a0'), lambda eps, alpha, a0: numpy.greater(a0**2*eps*abs(alpha), 3/10), 'a0**2*eps*Abs(alpha) = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, alpha, a0: a0**2*eps*abs(alpha)), ), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
 
@@ -115,24 +109,20 @@ def xdot(t, *, eps, mu=0.5, alpha=1.0, k=1.0, sigma=0.5, a0=0.0, beta0=0.0, **ot
 
     with (p, q) = slow_flow(tau) at tau = eps*t; outputs of the shape of t:
 
-    xdot = -3*alpha*eps*p**3*sin(t)/8 - 3*alpha*eps*p**2*q*cos(t)/8 -
-        3*alpha*eps*p*q**2*sin(t)/8 - 3*alpha*eps*q**3*cos(t)/8 +
-        eps*k*sin(t)*cos(eps*sigma*t)/2 + eps*k*sin(eps*sigma*t)*cos(t)/2 - eps*mu*p*cos(t) +
-        eps*mu*q*sin(t) - p*sin(t) - q*cos(t)
+    xdot = eps*(-(3*alpha*p**3/8 + 3*alpha*p*q**2/8 - k*cos(eps*sigma*t)/2 - mu*q)*sin(t) +
+        (-3*alpha*p**2*q/8 - 3*alpha*q**3/8 + k*sin(eps*sigma*t)/2 - mu*p)*cos(t)) - p*sin(t) -
+        q*cos(t)
     """
 
     _s0, _s1 = slow_flow.__wrapped__(_checks.full(eps*t, t.shape), eps=eps, mu=mu, alpha=alpha, k=k,
         sigma=sigma, a0=a0, beta0=beta0)
     _x0 = numpy.sin(t)
-    _x1 = _x0*_s0
-    _x2 = numpy.cos(t)
-    _x3 = _x2*_s1
-    _x4 = (3/8)*alpha
-    _x5 = _x4*eps
-    _x6 = eps*sigma*t
-    return _checks.full(-_x0*_x4*eps*_s0**3 + (1/2)*_x0*eps*k*numpy.cos(_x6) + _x0*eps*mu*_s1 -
-        _x1*_x5*_s1**2 - _x1 - _x2*_x4*eps*_s1**3 + (1/2)*_x2*eps*k*numpy.sin(_x6) - _x2*eps*mu*_s0
-        - _x3*_x5*_s0**2 - _x3, t.shape)
+    _x1 = numpy.cos(t)
+    _x2 = (3/8)*alpha
+    _x3 = eps*sigma*t
+    return _checks.full(-_x0*_s0 - _x1*_s1 + eps*(-_x0*(_x2*_s0**3 + _x2*_s0*_s1**2 -
+        1/2*k*numpy.cos(_x3) - mu*_s1) + _x1*(-_x2*_s0**2*_s1 - _x2*_s1**3 + (1/2)*k*numpy.sin(_x3)
+        - mu*_s0)), t.shape)
 
 
 @_M.checked('modulation')

@@ -2,9 +2,15 @@
 r"""Quadratically coupled oscillators in 1:2 internal resonance.
 
 Quadratically coupled oscillators in 1:2 internal resonance: multiple scales to order 1; slow flow
-integrated numerically.  Derived by perturb 0.1.0 (method of multiple timescales, order 1) from
-derivations/internal_resonance_12.py; the LaTeX appendix generated/internal_resonance_12.tex shows
-every step.
+integrated numerically.  Derived by perturb 0.1.0 from derivations/internal_resonance_12.py
+(multiple timescales, order 1; every step in generated/internal_resonance_12.tex).
+
+Functions: slow_flow, amplitudes, x, xdot, modulation, modulation_autonomous, jacobian, backbone_2,
+transverse_matrix_2, transverse_stability_2, transverse_onset_2, mode_in_phase, backbone_in_phase,
+mode_anti_phase, backbone_anti_phase, validity_time (help() gives the formulas).  Small parameter
+eps in (0, 0.3] (warns above); valid for t in [0, 1/eps] in the parameter domain
+(VALIDITY_CONDITIONS).  Needs numpy and generated/_runtime/ (`perturb export internal_resonance_12`:
+one file).
 
 Parameters: omega_1 = natural frequency of the first oscillator (default 1.0); alpha_1 = coupling
 coefficient in the first equation (default 1.0); alpha_2 = coupling coefficient in the second
@@ -12,15 +18,6 @@ equation (default 1.0); sigma = internal detuning, omega_2 = 2 omega_1 + eps sig
 a1_0 = initial first-harmonic amplitude a1(0) (default 1.0); beta1_0 = initial phase beta1(0)
 (default 0.0); a2_0 = initial first-harmonic amplitude a2(0) (default 0.5); beta2_0 = initial phase
 beta2(0) (default 0.0).
-
-Functions (help() of each gives its formulas): slow_flow, amplitudes, x, xdot, modulation,
-modulation_autonomous, jacobian, backbone_2, mode_in_phase, backbone_in_phase, mode_anti_phase,
-backbone_anti_phase, validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps and the parameter
-domain of the derivation (VALIDITY_CONDITIONS).  Needs numpy only: the input checks and numerical
-helpers shared by every generated module are in generated/_runtime/ (`perturb export
-internal_resonance_12` writes one self-contained file).
 """
 
 import numpy
@@ -29,17 +26,12 @@ from ._runtime import checks as _checks
 from ._runtime import collocation as _collocation
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone_2', 'backbone_anti_phase', 'backbone_in_phase', 'jacobian', 'mode_anti_phase', 'mode_in_phase', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'validity_time', 'x', 'xdot']
+__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone_2', 'backbone_anti_phase', 'backbone_in_phase', 'jacobian', 'mode_anti_phase', 'mode_in_phase', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'transverse_matrix_2', 'transverse_onset_2', 'transverse_stability_2', 'validity_time', 'x', 'xdot']
 
-NAME, TITLE, ORDER = 'internal_resonance_12', 'Quadratically coupled oscillators in 1:2 internal resonance', 1
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'internal_resonance_12', 'Quadratically coupled oscillators in 1:2 internal resonance', 1, '1/eps', ('omega_1 must be > 0: the spec declares omega_1 positive (natural frequency of the first oscillator)', 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_1)/omega_1**2 = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_2)/(4*omega_1**2) = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', )
 PARAMETERS = {'omega_1': 'natural frequency of the first oscillator', 'alpha_1': 'coupling coefficient in the first equation', 'alpha_2': 'coupling coefficient in the second equation', 'sigma': 'internal detuning, omega_2 = 2 omega_1 + eps sigma', 'a1_0': 'initial first-harmonic amplitude a1(0)', 'beta1_0': 'initial phase beta1(0)', 'a2_0': 'initial first-harmonic amplitude a2(0)', 'beta2_0': 'initial phase beta2(0)'}
 DEFAULTS = {'omega_1': 1.0, 'alpha_1': 1.0, 'alpha_2': 1.0, 'sigma': 0.5, 'a1_0': 1.0, 'beta1_0': 0.0, 'a2_0': 0.5, 'beta2_0': 0.0}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ('omega_1 must be > 0: the spec declares omega_1 positive (natural frequency of the first oscillator)', 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_1)/omega_1**2 = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_2)/(4*omega_1**2) = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', )
-_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (
-    _checks.Condition(('omega_1',), lambda omega_1: numpy.less_equal(omega_1, 0), 'omega_1 must be > 0: the spec declares omega_1 positive (natural frequency of the first oscillator)', True, None),
-    _checks.Condition(('eps', 'omega_1', 'alpha_1', 'a1_0', 'a2_0'), lambda eps, omega_1, alpha_1, a1_0, a2_0: numpy.greater(eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_1)/omega_1**2, 3/10), 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_1)/omega_1**2 = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', False, lambda eps, omega_1, alpha_1, a1_0, a2_0: eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_1)/omega_1**2),
-    _checks.Condition(('eps', 'omega_1', 'alpha_2', 'a1_0', 'a2_0'), lambda eps, omega_1, alpha_2, a1_0, a2_0: numpy.greater((1/4)*eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_2)/omega_1**2, 3/10), 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_2)/(4*omega_1**2) = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', False, lambda eps, omega_1, alpha_2, a1_0, a2_0: (1/4)*eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_2)/omega_1**2),
-), DEFAULTS)
+_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (_checks.Condition(('omega_1',), lambda omega_1: numpy.less_equal(omega_1, 0), 'omega_1 must be > 0: the spec declares omega_1 positive (natural frequency of the first oscillator)', True, None), _checks.Condition(('eps', 'omega_1', 'alpha_1', 'a1_0', 'a2_0'), lambda eps, omega_1, alpha_1, a1_0, a2_0: numpy.greater(eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_1)/omega_1**2, 3/10), 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_1)/omega_1**2 = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', False, lambda eps, omega_1, alpha_1, a1_0, a2_0: eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_1)/omega_1**2), _checks.Condition(('eps', 'omega_1', 'alpha_2', 'a1_0', 'a2_0'), lambda eps, omega_1, alpha_2, a1_0, a2_0: numpy.greater((1/4)*eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_2)/omega_1**2, 3/10), 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_2)/(4*omega_1**2) = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', False, lambda eps, omega_1, alpha_2, a1_0, a2_0: (1/4)*eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_2)/omega_1**2), ), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
 
@@ -166,27 +158,23 @@ def xdot(t, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_0=1.0, 
 
     with (p_1, p_2, q_1, q_2) = slow_flow(tau) at tau = eps*t; outputs of the shape of t:
 
-    x1dot = -alpha_1*eps*p_1*p_2*sin(omega_1*t)*cos(eps*sigma*t)/(4*omega_1) -
-        alpha_1*eps*p_1*p_2*sin(eps*sigma*t)*cos(omega_1*t)/(4*omega_1) +
-        alpha_1*eps*p_1*q_2*sin(omega_1*t)*sin(eps*sigma*t)/(4*omega_1) -
-        alpha_1*eps*p_1*q_2*cos(omega_1*t)*cos(eps*sigma*t)/(4*omega_1) -
-        alpha_1*eps*p_2*q_1*sin(omega_1*t)*sin(eps*sigma*t)/(4*omega_1) +
-        alpha_1*eps*p_2*q_1*cos(omega_1*t)*cos(eps*sigma*t)/(4*omega_1) -
-        alpha_1*eps*q_1*q_2*sin(omega_1*t)*cos(eps*sigma*t)/(4*omega_1) -
-        alpha_1*eps*q_1*q_2*sin(eps*sigma*t)*cos(omega_1*t)/(4*omega_1) -
+    x1dot = eps*((-alpha_1*p_1*p_2*sin(eps*sigma*t)/(4*omega_1) -
+        alpha_1*p_1*q_2*cos(eps*sigma*t)/(4*omega_1) +
+        alpha_1*p_2*q_1*cos(eps*sigma*t)/(4*omega_1) -
+        alpha_1*q_1*q_2*sin(eps*sigma*t)/(4*omega_1))*cos(omega_1*t) -
+        (alpha_1*p_1*p_2*cos(eps*sigma*t)/(4*omega_1) -
+        alpha_1*p_1*q_2*sin(eps*sigma*t)/(4*omega_1) +
+        alpha_1*p_2*q_1*sin(eps*sigma*t)/(4*omega_1) +
+        alpha_1*q_1*q_2*cos(eps*sigma*t)/(4*omega_1))*sin(omega_1*t)) -
         omega_1*p_1*sin(omega_1*t) - omega_1*q_1*cos(omega_1*t)
-    x2dot = alpha_2*eps*p_1**2*sin(eps*sigma*t)*cos(eps*sigma*t + 2*omega_1*t)/(4*eps*sigma +
-        8*omega_1) - alpha_2*eps*p_1**2*sin(eps*sigma*t +
-        2*omega_1*t)*cos(eps*sigma*t)/(4*eps*sigma + 8*omega_1) -
-        alpha_2*eps*p_1*q_1*sin(eps*sigma*t)*sin(eps*sigma*t + 2*omega_1*t)/(2*eps*sigma +
-        4*omega_1) - alpha_2*eps*p_1*q_1*cos(eps*sigma*t)*cos(eps*sigma*t +
-        2*omega_1*t)/(2*eps*sigma + 4*omega_1) -
-        alpha_2*eps*q_1**2*sin(eps*sigma*t)*cos(eps*sigma*t + 2*omega_1*t)/(4*eps*sigma +
-        8*omega_1) + alpha_2*eps*q_1**2*sin(eps*sigma*t +
-        2*omega_1*t)*cos(eps*sigma*t)/(4*eps*sigma + 8*omega_1) - eps*p_2*sigma*sin(eps*sigma*t
-        + 2*omega_1*t) - eps*q_2*sigma*cos(eps*sigma*t + 2*omega_1*t) -
-        2*omega_1*p_2*sin(eps*sigma*t + 2*omega_1*t) - 2*omega_1*q_2*cos(eps*sigma*t +
-        2*omega_1*t)
+    x2dot = eps*((alpha_2*p_1**2*sin(eps*sigma*t)/(4*(eps*sigma + 2*omega_1)) -
+        alpha_2*p_1*q_1*cos(eps*sigma*t)/(2*(eps*sigma + 2*omega_1)) -
+        alpha_2*q_1**2*sin(eps*sigma*t)/(4*(eps*sigma + 2*omega_1)))*cos(t*(eps*sigma +
+        2*omega_1)) - (alpha_2*p_1**2*cos(eps*sigma*t)/(4*(eps*sigma + 2*omega_1)) +
+        alpha_2*p_1*q_1*sin(eps*sigma*t)/(2*(eps*sigma + 2*omega_1)) -
+        alpha_2*q_1**2*cos(eps*sigma*t)/(4*(eps*sigma + 2*omega_1)))*sin(t*(eps*sigma +
+        2*omega_1))) - p_2*(eps*sigma + 2*omega_1)*sin(t*(eps*sigma + 2*omega_1)) -
+        q_2*(eps*sigma + 2*omega_1)*cos(t*(eps*sigma + 2*omega_1))
     """
 
     _s0, _s1, _s2, _s3 = slow_flow.__wrapped__(_checks.full(eps*t, t.shape), eps=eps,
@@ -194,39 +182,35 @@ def xdot(t, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, sigma=0.5, a1_0=1.0, 
         a2_0=a2_0, beta2_0=beta2_0)
     _x0 = omega_1*t
     _x1 = numpy.sin(_x0)
-    _x2 = _x1*_s0
-    _x3 = numpy.cos(_x0)
-    _x4 = _x3*_s2
-    _x5 = eps*sigma
-    _x6 = _x5*t
-    _x7 = numpy.cos(_x6)
-    _x8 = _x7*eps
-    _x9 = omega_1**(-1.0)
-    _x10 = (1/4)*_x9*alpha_1
-    _x11 = _x10*_s1
-    _x12 = numpy.sin(_x6)
-    _x13 = _x12*eps
-    _x14 = _x13*_s0
-    _x15 = _x8*_s0
-    _x16 = _x10*_s3
-    _x17 = _x1*_s2
-    _x18 = 2*omega_1
-    _x19 = 2*_x0 + _x6
-    _x20 = numpy.sin(_x19)
-    _x21 = _x20*_s1
-    _x22 = numpy.cos(_x19)
-    _x23 = _x22*_s3
-    _x24 = alpha_2*_s2/(2*_x5 + 4*omega_1)
-    _x25 = _s0**2
-    _x26 = (4*_x5 + 8*omega_1)**(-1.0)
-    _x27 = _x26*alpha_2
-    _x28 = _s2**2
-    return (_checks.full((1/4)*_x1*_x12*_x9*alpha_1*eps*_s0*_s3 - _x11*_x13*_x17 - _x11*_x14*_x3 -
-        _x11*_x2*_x8 - _x13*_x16*_x4 - _x15*_x16*_x3 - _x16*_x17*_x8 - _x2*omega_1 +
-        (1/4)*_x3*_x7*_x9*alpha_1*eps*_s1*_s2 - _x4*omega_1, t.shape),
-        _checks.full(_x12*_x22*_x25*_x26*alpha_2*eps - _x13*_x22*_x27*_x28 - _x14*_x20*_x24 -
-        _x15*_x22*_x24 - _x18*_x21 - _x18*_x23 - _x20*_x25*_x27*_x8 + _x20*_x26*_x28*_x7*alpha_2*eps
-        - _x21*_x5 - _x23*_x5, t.shape))
+    _x2 = numpy.cos(_x0)
+    _x3 = eps*sigma
+    _x4 = _x3*t
+    _x5 = numpy.sin(_x4)
+    _x6 = (1/4)*_x5
+    _x7 = omega_1**(-1.0)
+    _x8 = _x7*alpha_1
+    _x9 = _x8*_s0
+    _x10 = _x9*_s1
+    _x11 = numpy.cos(_x4)
+    _x12 = (1/4)*_x11
+    _x13 = _x9*_s3
+    _x14 = _x8*_s2
+    _x15 = _x14*_s3
+    _x16 = _x3 + 2*omega_1
+    _x17 = _x16*t
+    _x18 = numpy.sin(_x17)
+    _x19 = numpy.cos(_x17)
+    _x20 = _x16**(-1.0)
+    _x21 = _x20*alpha_2
+    _x22 = (1/2)*_x21*_s0*_s2
+    _x23 = _s0**2
+    _x24 = _s2**2
+    _x25 = _x12*_x21
+    return (_checks.full(-_x1*omega_1*_s0 - _x2*omega_1*_s2 + eps*(-_x1*(_x10*_x12 + _x12*_x15 -
+        _x13*_x6 + _x14*_x6*_s1) + _x2*(-_x10*_x6 + (1/4)*_x11*_x7*alpha_1*_s1*_s2 - _x12*_x13 -
+        _x15*_x6)), t.shape), _checks.full(-_x16*_x18*_s1 - _x16*_x19*_s3 + eps*(-_x18*(_x22*_x5 +
+        _x23*_x25 - _x24*_x25) + _x19*(-_x11*_x22 + (1/4)*_x20*_x23*_x5*alpha_2 - _x21*_x24*_x6)),
+        t.shape))
 
 
 @_M.checked('modulation')
@@ -318,6 +302,47 @@ def backbone_2(a_2, *, eps, omega_1=1.0, sigma=0.5, **other):
 
     _shape = _checks.shape(a_2, omega_1, sigma)
     return _checks.full(eps*sigma + 2*omega_1, _shape)
+
+
+@_M.checked('transverse_matrix_2')
+def transverse_matrix_2(a_2, *, eps, omega_1=1.0, alpha_1=1.0, sigma=0.5, **other):
+    r"""Oscillator 2 alone (amplitude a_2; oscillator 1 at zero): the constant matrix M of the linearised slow flow of the zero oscillators in rotating Cartesian variables (P_1, Q_1); the real parts of its eigenvalues are the growth rates transverse to the branch (the polar form is singular there).
+
+    M = Matrix([[0, a_2*alpha_1/(4*omega_1) + sigma/2], [a_2*alpha_1/(4*omega_1) - sigma/2, 0]])
+    (An array of the broadcast shape of the arguments and parameters.)
+    """
+
+    _shape = _checks.shape(a_2, omega_1, alpha_1, sigma)
+    _x0 = (1/2)*sigma
+    _x1 = (1/4)*a_2*alpha_1/omega_1
+    return numpy.array([[_checks.full(0, _shape), _checks.full(_x0 + _x1, _shape)],
+        [_checks.full(-_x0 + _x1, _shape), _checks.full(0, _shape)]])
+
+
+@_M.checked('transverse_stability_2')
+def transverse_stability_2(a_2, *, eps, omega_1=1.0, alpha_1=1.0, sigma=0.5, **other):
+    r"""Oscillator 2 alone (amplitude a_2): trace and determinant of the transverse block of each oscillator at zero (oscillator 1); stable transverse to the branch when trace < 0 and det > 0, unstable (a saddle: a coupled branch bifurcates) when det < 0.
+
+    trace = 0
+    det = -a_2**2*alpha_1**2/(16*omega_1**2) + sigma**2/4
+    (Arrays of the broadcast shape of the arguments and parameters.)
+    """
+
+    _shape = _checks.shape(a_2, omega_1, alpha_1, sigma)
+    return (_checks.full(0, _shape), _checks.full(-1/16*a_2**2*alpha_1**2/omega_1**2 +
+        (1/4)*sigma**2, _shape))
+
+
+@_M.checked('transverse_onset_2')
+def transverse_onset_2(*, eps, omega_1=1.0, alpha_1=1.0, sigma=0.5, **other):
+    r"""Oscillator 2 alone: the amplitudes a_2 at which the determinant of the transverse block changes sign (the branch gains or loses stability transverse to the zero oscillators; a coupled branch starts there; nan where there is none).
+
+    a_2_onset = 2*omega_1*Abs(sigma)/Abs(alpha_1)
+    (An array of the broadcast shape of the arguments and parameters.)
+    """
+
+    _shape = _checks.shape(omega_1, alpha_1, sigma)
+    return _checks.full(2*omega_1*abs(sigma)/abs(alpha_1), _shape)
 
 
 @_M.checked('mode_in_phase')

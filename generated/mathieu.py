@@ -2,20 +2,17 @@
 r"""Mathieu equation near the first parametric resonance.
 
 Mathieu equation near the first parametric resonance: multiple scales to order 2; slow flow solved
-in closed form, linear with constant coefficients.  Derived by perturb 0.1.0 (method of multiple
-timescales, order 2) from derivations/mathieu.py; the LaTeX appendix generated/mathieu.tex shows
-every step.
+in closed form, linear with constant coefficients.  Derived by perturb 0.1.0 from
+derivations/mathieu.py (multiple timescales, order 2; every step in generated/mathieu.tex).
+
+Functions: slow_flow, amplitudes, x, xdot, modulation, modulation_autonomous, jacobian,
+transition_curves, validity_time (help() gives the formulas).  Small parameter eps in (0, 0.3]
+(warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
+mathieu`: one file).
 
 Parameters: delta_1 = first-order detuning of delta from 1 (default 1.0); delta_2 = second-order
 detuning of delta from 1 (default 0.0); a0 = initial first-harmonic amplitude a(0) (default 1.0);
 beta0 = initial phase beta(0) (default 0.3).
-
-Functions (help() of each gives its formulas): slow_flow, amplitudes, x, xdot, modulation,
-modulation_autonomous, jacobian, transition_curves, validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps.  Needs numpy only:
-the input checks and numerical helpers shared by every generated module are in generated/_runtime/
-(`perturb export mathieu` writes one self-contained file).
 """
 
 import numpy
@@ -25,13 +22,12 @@ from ._runtime import collocation as _collocation
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'jacobian', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'transition_curves', 'validity_time', 'x', 'xdot']
+__all__ += ['TRANSITION_CURVES']
 
-NAME, TITLE, ORDER = 'mathieu', 'Mathieu equation near the first parametric resonance', 2
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'mathieu', 'Mathieu equation near the first parametric resonance', 2, '1/eps', ()
 PARAMETERS = {'delta_1': 'first-order detuning of delta from 1', 'delta_2': 'second-order detuning of delta from 1', 'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}
 DEFAULTS = {'delta_1': 1.0, 'delta_2': 0.0, 'a0': 1.0, 'beta0': 0.3}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ()
 TRANSITION_CURVES = ('-epsilon**2/32 - epsilon/2 + 1', '-epsilon**2/32 + epsilon/2 + 1')
-__all__ += ['TRANSITION_CURVES']
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
@@ -110,46 +106,29 @@ def xdot(t, *, eps, delta_1=1.0, delta_2=0.0, a0=1.0, beta0=0.3, **other):
 
     with (p, q) = slow_flow(tau) at tau = eps*t; outputs of the shape of t:
 
-    xdot = delta_1**2*eps**3*p*sin(3*t)/128 + delta_1**2*eps**3*q*cos(3*t)/128 +
-        delta_1**2*eps**2*p*sin(t)/8 + delta_1**2*eps**2*q*cos(t)/8 -
-        delta_1*eps**2*p*sin(3*t)/32 - delta_1*eps**2*q*cos(3*t)/32 - delta_1*eps*p*sin(t)/2 -
-        delta_1*eps*q*cos(t)/2 - delta_2*eps**3*p*sin(3*t)/32 - delta_2*eps**3*q*cos(3*t)/32 -
-        delta_2*eps**2*p*sin(t)/2 - delta_2*eps**2*q*cos(t)/2 - 3*eps**3*p*sin(3*t)/1024 -
-        3*eps**3*q*cos(3*t)/1024 - 3*eps**2*p*sin(t)/64 - eps**2*p*sin(3*t)/64 -
-        3*eps**2*q*cos(t)/64 + eps**2*q*cos(3*t)/64 - eps*p*sin(t)/4 - 3*eps*p*sin(3*t)/16 +
-        eps*q*cos(t)/4 - 3*eps*q*cos(3*t)/16 - p*sin(t) - q*cos(t)
+    xdot = -3*eps*p*sin(3*t)/16 - 3*eps*q*cos(3*t)/16 + eps*((-eps*sin(3*t)/16 -
+        sin(t))*(-delta_1**2*eps*p/8 + delta_1*p/2 + delta_2*eps*p/2 + 3*eps*p/64 + p/4) +
+        (eps*cos(3*t)/16 + cos(t))*(delta_1**2*eps*q/8 - delta_1*q/2 - delta_2*eps*q/2 -
+        3*eps*q/64 + q/4)) - p*sin(t) - q*cos(t)
     """
 
     _s0, _s1 = slow_flow.__wrapped__(_checks.full(eps*t, t.shape), eps=eps, delta_1=delta_1,
         delta_2=delta_2, a0=a0, beta0=beta0)
     _x0 = numpy.sin(t)
-    _x1 = _x0*_s0
-    _x2 = numpy.cos(t)
-    _x3 = _x2*_s1
-    _x4 = (1/2)*_x1
-    _x5 = delta_1*eps
-    _x6 = (1/2)*_x3
-    _x7 = (3/16)*eps
-    _x8 = 3*t
-    _x9 = numpy.sin(_x8)
-    _x10 = _x9*_s0
-    _x11 = numpy.cos(_x8)
-    _x12 = _x11*_s1
-    _x13 = eps**2
-    _x14 = (3/64)*_x13
-    _x15 = _x13*delta_2
-    _x16 = eps**3
-    _x17 = (3/1024)*_x16
-    _x18 = (1/32)*_x10
-    _x19 = _x13*delta_1
-    _x20 = (1/32)*_x12
-    _x21 = delta_1**2
-    _x22 = _x16*delta_2
-    return _checks.full((1/8)*_x0*_x13*_x21*_s0 - _x1*_x14 - 1/4*_x1*eps - _x1 - 1/64*_x10*_x13 -
-        _x10*_x17 - _x10*_x7 + (1/64)*_x11*_x13*_s1 + (1/128)*_x11*_x16*_x21*_s1 - _x12*_x17 -
-        _x12*_x7 + (1/8)*_x13*_x2*_x21*_s1 - _x14*_x3 - _x15*_x4 - _x15*_x6 +
-        (1/128)*_x16*_x21*_x9*_s0 - _x18*_x19 - _x18*_x22 - _x19*_x20 + (1/4)*_x2*eps*_s1 -
-        _x20*_x22 - _x3 - _x4*_x5 - _x5*_x6, t.shape)
+    _x1 = numpy.cos(t)
+    _x2 = 3*t
+    _x3 = numpy.sin(_x2)
+    _x4 = eps*_s0
+    _x5 = numpy.cos(_x2)
+    _x6 = eps*_s1
+    _x7 = (1/16)*eps
+    _x8 = (1/2)*delta_1
+    _x9 = (3/64)*eps
+    _x10 = (1/2)*delta_2
+    _x11 = delta_1**2
+    return _checks.full(-_x0*_s0 - _x1*_s1 - 3/16*_x3*_x4 - 3/16*_x5*_x6 + eps*((-_x0 -
+        _x3*_x7)*(_x10*_x4 - 1/8*_x11*_x4 + _x8*_s0 + _x9*_s0 + (1/4)*_s0) + (_x1 +
+        _x5*_x7)*(-_x10*_x6 + (1/8)*_x11*eps*_s1 - _x8*_s1 - _x9*_s1 + (1/4)*_s1)), t.shape)
 
 
 @_M.checked('modulation')

@@ -2,19 +2,16 @@
 r"""Van der Pol oscillator.
 
 Van der Pol oscillator: multiple scales to order 2; closed-form amplitudes.  Derived by perturb
-0.1.0 (method of multiple timescales, order 2) from derivations/van_der_pol.py; the LaTeX appendix
-generated/van_der_pol.tex shows every step.
+0.1.0 from derivations/van_der_pol.py (multiple timescales, order 2; every step in
+generated/van_der_pol.tex).
+
+Functions: amplitudes, x, xdot, modulation, backbone, steady_states, validity_time (help() gives the
+formulas).  Small parameter eps in (0, 0.3] (warns above); valid for t in [0, 1/eps] in the
+parameter domain (VALIDITY_CONDITIONS).  Needs numpy and generated/_runtime/ (`perturb export
+van_der_pol`: one file).
 
 Parameters: a0 = initial first-harmonic amplitude a(0) (default 0.5); beta0 = initial phase beta(0)
 (default 0.0).
-
-Functions (help() of each gives its formulas): amplitudes, x, xdot, modulation, backbone,
-steady_states, validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps and the parameter
-domain of the derivation (VALIDITY_CONDITIONS).  Needs numpy only: the input checks and numerical
-helpers shared by every generated module are in generated/_runtime/ (`perturb export van_der_pol`
-writes one self-contained file).
 """
 
 import numpy
@@ -23,18 +20,13 @@ from ._runtime import checks as _checks
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone', 'modulation', 'steady_states', 'validity_time', 'x', 'xdot']
+__all__ += ['FREQUENCY', 'STEADY_AMPLITUDES', 'STEADY_FREQUENCIES']
 
-NAME, TITLE, ORDER = 'van_der_pol', 'Van der Pol oscillator', 2
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'van_der_pol', 'Van der Pol oscillator', 2, '1/eps', ('a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
 PARAMETERS = {'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}
 DEFAULTS = {'a0': 0.5, 'beta0': 0.0}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ('a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
-FREQUENCY = ('-7*a**4*epsilon**2/256 + a**2*epsilon**2/8 - epsilon**2/8 + 1',)
-STEADY_AMPLITUDES = (2,)
-STEADY_FREQUENCIES = ('1 - epsilon**2/16',)
-__all__ += ['FREQUENCY', 'STEADY_AMPLITUDES', 'STEADY_FREQUENCIES']
-_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (
-    _checks.Condition(('eps', 'a0'), lambda eps, a0: numpy.greater(a0**2*eps, 3/10), 'a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, a0: a0**2*eps),
-), DEFAULTS)
+FREQUENCY, STEADY_AMPLITUDES, STEADY_FREQUENCIES = ('-7*a**4*epsilon**2/256 + a**2*epsilon**2/8 - epsilon**2/8 + 1',), (2,), ('1 - epsilon**2/16',)
+_M = _checks.Module(NAME, PARAMETERS, VALIDITY, (_checks.Condition(('eps', 'a0'), lambda eps, a0: numpy.greater(a0**2*eps, 3/10), 'a0**2*eps = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, a0: a0**2*eps), ), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
 

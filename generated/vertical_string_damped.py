@@ -3,18 +3,15 @@ r"""Vertical string of fixed length with viscous damping.
 
 Vertical string of fixed length with viscous damping: first-order multiple-timescales approximation;
 the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in
-closed form..  Derived by perturb 0.1.0 (method of multiple timescales, order 1) from
-derivations/vertical_string_damped.py; the LaTeX appendix generated/vertical_string_damped.tex shows
-every step.
+closed form..  Derived by perturb 0.1.0 from derivations/vertical_string_damped.py (multiple
+timescales, order 1; every step in generated/vertical_string_damped.tex).
+
+Functions: amplitudes, u, validity_time (help() gives the formulas).  Small parameter eps in (0,
+0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
+vertical_string_damped`: one file).
 
 Parameters: mu = scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu; kappa = scaled
 viscous damping, c*T/rho = eps*kappa.
-
-Functions (help() of each gives its formulas): amplitudes, u, validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps.  Needs numpy only:
-the input checks and numerical helpers shared by every generated module are in generated/_runtime/
-(`perturb export vertical_string_damped` writes one self-contained file).
 """
 
 import numpy
@@ -24,14 +21,12 @@ from ._runtime import field as _field
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
+__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
 
-NAME, TITLE, ORDER = 'vertical_string_damped', 'Vertical string of fixed length with viscous damping', 1
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'vertical_string_damped', 'Vertical string of fixed length with viscous damping', 1, '1/eps', ()
 PARAMETERS = {'mu': 'scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu', 'kappa': 'scaled viscous damping, c*T/rho = eps*kappa'}
 DEFAULTS = {}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ()
-AMPLITUDE_EQUATION = 'Eq(Derivative(A(k, tau), tau), -I*(pi*k*mu - 2*I*kappa)*A(k, tau)/4)'
-RESONANCES = 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
-__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
+AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), (-I*pi*k*mu/4 - kappa/2)*A(k, tau))', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
@@ -41,24 +36,21 @@ def _amplitudes_initial(k, a_k, b_k, eps, mu, kappa):
 
 
 def _amplitudes_growth(k, tau, eps, mu, kappa):
-    return (1/4)*tau*(-1j*numpy.pi*k*mu - 2*kappa)
+    return -1/4*tau*(1j*numpy.pi*k*mu + 2*kappa)
 
 
 def _amplitudes_refuse(eps, mu, kappa):
     return ((numpy.less(mu, 0), 'mu must be >= 0: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a positive group'), (numpy.less(kappa, 0), 'kappa must be >= 0: the spec orders c*l_0/(sqrt(g)*sqrt(rho)*sqrt(l_0*rho + m)) = epsilon*kappa, a positive group'), )
 
 
-_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'kappa', ), _amplitudes_initial,
-                                           _amplitudes_growth, refuse=_amplitudes_refuse)
+_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'kappa', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
 
 
 def amplitudes(tau, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).
 
-    Formulas
-    --------
     A_k(0) = a_k/2 - I*b_k/(2*pi*k)
-    A_k(tau)/A_k(0) = tau*(-I*pi*k*mu - 2*kappa)/4
+    A_k(tau)/A_k(0) = -tau*(I*pi*k*mu + 2*kappa)/4
 
     Parameters
     ----------
@@ -99,13 +91,8 @@ _u_model = _field.StringField('u', length=_u_length, phase=_u_phase,
 def u(x, t, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, a, b, modes=None, **other):
     r"""First-order approximation of u at positions x (0 <= x <= l(t)) and times t.
 
-    Formulas
-    --------
-    l(t) = 1
-    phase_k(t) = pi*k*t
-    tau = eps*t
-    u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
-    Summed in blocks by the runtime (help(_field.StringField)): memory independent of points x modes.
+    u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
+    l(t) = 1, phase_k(t) = pi*k*t
 
     Parameters
     ----------
@@ -114,7 +101,7 @@ def u(x, t, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, a, b, modes=Non
     kappa : scaled viscous damping, c*T/rho = eps*kappa
     eps : float, the small parameter
     a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation to the first modes)
+    modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
 
     Returns an array of the broadcast shape of x and t.
     """

@@ -3,19 +3,16 @@ r"""Vertical string with linearly varying length.
 
 Vertical string with linearly varying length: second-order multiple-timescales approximation; the
 amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in
-closed form..  Derived by perturb 0.1.0 (method of multiple timescales, order 2) from
-derivations/vertical_string_linear.py; the LaTeX appendix generated/vertical_string_linear.tex shows
-every step.
+closed form..  Derived by perturb 0.1.0 from derivations/vertical_string_linear.py (multiple
+timescales, order 2; every step in generated/vertical_string_linear.tex).
+
+Functions: amplitudes, u, validity_time (help() gives the formulas).  Small parameter eps in (0,
+0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
+vertical_string_linear`: one file).
 
 Parameters: v = scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting); mu =
 scaled cable/car mass ratio, rho*L/m = eps*mu; l0 = initial length over the largest length L (order
 one).
-
-Functions (help() of each gives its formulas): amplitudes, u, validity_time.
-
-Small parameter eps (0 < eps <= 0.3; warns above 0.3); validity 0 <= t <= 1/eps.  Needs numpy only:
-the input checks and numerical helpers shared by every generated module are in generated/_runtime/
-(`perturb export vertical_string_linear` writes one self-contained file).
 """
 
 import numpy
@@ -26,14 +23,12 @@ from ._runtime import stable as _stable
 from ._runtime.checks import ValidityWarning
 
 __all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
+__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
 
-NAME, TITLE, ORDER = 'vertical_string_linear', 'Vertical string with linearly varying length', 2
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'vertical_string_linear', 'Vertical string with linearly varying length', 2, '1/eps', ()
 PARAMETERS = {'v': 'scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)', 'mu': 'scaled cable/car mass ratio, rho*L/m = eps*mu', 'l0': 'initial length over the largest length L (order one)'}
 DEFAULTS = {}
-VALIDITY, VALIDITY_CONDITIONS = '1/eps', ()
-AMPLITUDE_EQUATION = 'Eq(Derivative(A(k, tau), tau), I*pi*k*mu*A(k, tau)/4)'
-RESONANCES = 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
-__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
+AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), I*pi*k*mu*A(k, tau)/4)', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
 validity_time = _M.validity_function(lambda eps: eps**(-1.0))
 
@@ -50,15 +45,12 @@ def _amplitudes_refuse(eps, mu, l0):
     return ((numpy.less_equal(l0, 0), 'l0 must be > 0 (the derivation assumes l0 positive: initial length over the largest length L (order one))'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders L*rho/m = epsilon*mu, a positive group'), )
 
 
-_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'l0', ), _amplitudes_initial,
-                                           _amplitudes_growth, refuse=_amplitudes_refuse)
+_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'l0', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
 
 
 def amplitudes(tau, *, eps, mu=_checks.REQUIRED, l0=_checks.REQUIRED, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).
 
-    Formulas
-    --------
     A_k(0) = a_k/2 - I*b_k*l0/(2*pi*k)
     A_k(tau)/A_k(0) = I*pi*k*mu*tau/4
 
@@ -104,7 +96,7 @@ def _u_initial2(k, a_k, b_k, eps, v, mu, l0):
 
 
 def _u_exponent2(k, tau, eps, v, mu, l0):
-    return eps*((1/3)*1j*numpy.pi*k*v*numpy.log(l0) - 1/3*1j*numpy.pi*k*v*numpy.log(l0 + tau*v) - tau**2*((1/32)*1j*numpy.pi*k*mu**2*v + (1/64)*1j*mu**2*v/(numpy.pi*k)) - tau*((1/16)*1j*numpy.pi*k*l0*mu**2 + (1/4)*mu*v + (1/32)*1j*l0*mu**2/(numpy.pi*k))) + (1/4)*1j*numpy.pi*k*mu*tau
+    return eps*(-1/3*1j*numpy.pi*k*v*numpy.log1p(tau*v/l0) - tau**2*((1/32)*1j*numpy.pi*k*mu**2*v + (1/64)*1j*mu**2*v/(numpy.pi*k)) - tau*((1/16)*1j*numpy.pi*k*l0*mu**2 + (1/4)*mu*v + (1/32)*1j*l0*mu**2/(numpy.pi*k))) + (1/4)*1j*numpy.pi*k*mu*tau
 
 
 def _u_p1(k, xi, tau, eps, v, mu, l0):
@@ -119,6 +111,15 @@ def _u_shift(tau, eps, v, mu, l0):
     return (1/4)*mu*tau + 0 * tau
 
 
+def _u_p1_parts(k, tau, eps, v, mu, l0):
+    return (-1/4*numpy.pi*k*l0*mu - 1/4*numpy.pi*k*mu*tau*v, 1j*numpy.pi*k*v + (1/4)*l0*mu + (1/4)*mu*tau*v, (1/4)*numpy.pi*k*l0*mu + (1/4)*numpy.pi*k*mu*tau*v, -1/2*1j*numpy.pi*k*v,)
+
+
+def _u_free_parts(k, eps, v, mu, l0):
+    return (((1/4)*numpy.pi*k*l0*mu, -1j*numpy.pi*k*v - 1/4*l0*mu, -1/4*numpy.pi*k*l0*mu, (1/2)*1j*numpy.pi*k*v,),
+            (-1/2*1j*l0*mu, (1/2)*1j*l0*mu, v + (1/4)*1j*l0*mu/(numpy.pi*k), -numpy.pi*k*v - 1/4*1j*l0*mu, (1/4)*1j*numpy.pi*k*l0*mu, (1/2)*numpy.pi*k*v, -1/4*1j*numpy.pi*k*l0*mu,))
+
+
 _u_modes2 = _field.DiagonalModes('u', ('v', 'mu', 'l0', ), _u_initial2,
                                          _u_exponent2)
 _u_model2 = _field.StringField('u', length=_u_length, phase=_u_phase,
@@ -126,18 +127,17 @@ _u_model2 = _field.StringField('u', length=_u_length, phase=_u_phase,
                                       warning=ValidityWarning)
 _u_second = _field.SecondOrderField('u', length=_u_length, phase=_u_phase,
                                            initial=_u_initial2, exponent=_u_exponent2,
-                                           p1=_u_p1, free=_u_free, shift=_u_shift)
+                                           p1=_u_p1, free=_u_free, shift=_u_shift,
+                                           parts=(((1, 'cos'), (1, 'sin'), (2, 'cos'), (2, 'sin')), _u_p1_parts,
+                                                  ((1, 'cos'), (1, 'sin'), (2, 'cos'), (2, 'sin')), ((0, '1'), (0, 'cos'), (0, 'sin'), (1, 'cos'), (1, 'sin'), (2, 'cos'), (2, 'sin')),
+                                                  _u_free_parts, numpy.pi))
 
 
 def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED, a, b, modes=None, order=2, **other):
     r"""Second-order approximation (the default; the keyword order set to 1 gives the first order) of u at positions x (0 <= x <= l(t)) and times t.
 
-    Formulas
-    --------
-    l(t) = eps*t*v + l0
-    phase_k(t) = pi*k*Piecewise((t/l0, Eq(v, 0)), (log((eps*t*v + l0)/l0)/(eps*v), True))
-    tau = eps*t
-    u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)),  A_k from amplitudes()
+    u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
+    l(t) = eps*t*v + l0, phase_k(t) = pi*k*Piecewise((t/l0, Eq(v, 0)), (log((eps*t*v + l0)/l0)/(eps*v), True))
     (order=1).  order=2: to O(eps^2), with xi = x/l(t) (runtime field.SecondOrderField),
     u = sum_k 2 Re[Ahat_k exp(i phase_k) (sin(k pi xi) + eps P_1(xi, tau))] + eps [Phi(theta + xi) - Phi(theta - xi)],
     Ahat_k = A_k(0) exp(E_k(tau)), E_k = int g + eps int c_2, theta = phase_1(t)/pi + shift(tau), Phi
@@ -157,7 +157,6 @@ def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED
     I_k = -I*pi*k*l0*mu*xi**2*sin(pi*k*xi)/4 + I*pi*k*l0*mu*xi*sin(pi*k*xi)/4 +
         pi*k*v*xi**2*cos(pi*k*xi)/2 - pi*k*v*xi*cos(pi*k*xi) - I*l0*mu*xi*cos(pi*k*xi)/4 +
         I*l0*mu*cos(pi*k*xi)/2 - I*l0*mu/2 + v*sin(pi*k*xi) + I*l0*mu*sin(pi*k*xi)/(4*pi*k)
-    Summed in blocks by the runtime (help(_field.StringField)): memory independent of points x modes.
 
     Parameters
     ----------
@@ -167,7 +166,7 @@ def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED
     l0 : initial length over the largest length L (order one)
     eps : float, the small parameter
     a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation to the first modes)
+    modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
     order : 1 (first order, error O(eps)) or 2 (the default, error O(eps^2)) on 0 <= t <= 1/eps
 
     Returns an array of the broadcast shape of x and t.

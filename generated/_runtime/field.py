@@ -467,9 +467,10 @@ class SecondOrderField:
     """
 
     def __init__(self, name: str, *, length: Callable, phase: Callable, initial: Callable, exponent: Callable,
-                 p1: Callable, free: Callable, shift: Callable) -> None:
+                 p1: Callable, free: Callable, shift: Callable, parts: tuple | None = None) -> None:
         self.name, self.length, self.phase, self.initial = name, length, phase, initial
         self.exponent, self.p1, self.free, self.shift = exponent, p1, free, shift
+        self.parts = parts
 
     def __call__(self, x, t, eps, p: dict, a, b, modes, shape) -> np.ndarray:
         fname = self.name
@@ -483,6 +484,12 @@ class SecondOrderField:
         out = np.zeros(size)
         if not data or size == 0:
             return out.reshape(shape)
+        if self.parts is not None and all(np.ndim(v) == 0 for v in p.values()):
+            out = self._by_parts(np.asarray(x, dtype=float), np.asarray(t, dtype=float), eps, p,
+                                 a[: int(data[-1][0])], b[: int(data[-1][0])], shape)
+            if not np.all(np.isfinite(out)):
+                _fail(fname, "the O(eps) field is not finite here (parameters outside the derivation's domain?)")
+            return out
         arrays = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
                                      *(np.asarray(v, dtype=float) for v in p.values()))
         arrays = [np.broadcast_to(arr, shape).ravel() for arr in arrays]
@@ -507,6 +514,184 @@ class SecondOrderField:
             out[sl] = acc
         if not np.all(np.isfinite(out)):
             _fail(fname, "the O(eps) field is not finite here (parameters outside the derivation's domain?)")
+        return out.reshape(shape)
+
+    def _by_parts(self, x, t, eps, p, a, b, shape) -> np.ndarray:
+        r"""``w_1`` summed by parts (scalar parameters): with ``P_1 = sum c_{j,f}(k, tau) xi^j f(w k xi)``
+        and the free-wave data split the same way (``parts = (p1_keys, p1_parts, disp_keys, anti_keys,
+        free_parts, w)``, the printed coefficient functions of :func:`perturb.ir.field.trig_parts`),
+
+        .. math:: \sum_k 2\mathrm{Re}[\hat A_k e^{i\,\mathrm{phase}_k} P_1]
+                  = \sum_{j,f} \xi^j \sum_k C_{j,f,k}(t)\, f(w k \xi),\qquad
+                  C_{j,f,k} = 2\mathrm{Re}[\hat A_k e^{i\,\mathrm{phase}_k} c_{j,f}(k, \tau)],
+
+        each inner sum a sine or cosine series: a matrix product on a tensor grid of times and
+        positions, else over a table of ``f(w k xi)`` built by the recurrence ``f_{k+1} = 2 cos f_k - f_{k-1}`` in blocks
+        of points sorted by time; the free waves ``Phi`` likewise, with constant coefficients.  No
+        trigonometric function is evaluated per mode and point."""
+        p1_keys, p1_parts, disp_keys, anti_keys, free_parts, w = self.parts
+        K = a.size
+        ks = np.arange(1.0, K + 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a0 = self.initial(ks, a, b, eps, **p) + 0j * ks
+            disp, anti = free_parts(ks, eps, **p)
+        live = ((a != 0) | (b != 0)).astype(float)
+        a0 = a0 * live                                     # modes without data carry nothing
+        kt = ks[:, None]
+
+        def coefficients(tt):  # (parts, K, times): C_{j,f,k}(t)
+            tb = tt[None, :]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                amp = a0[:, None] * np.exp(self.exponent(kt, eps * tb, eps, **p) + 0 * tb
+                                           + 1j * (self.phase(kt, tb, eps, **p) + 0 * tb))
+                cs = p1_parts(kt, eps * tb, eps, **p)
+            return np.stack([2 * np.real(amp * (np.asarray(c) + 0 * tb)) for c in cs])
+
+        def free_coef(parts_):  # (parts, K): Re[A_k(0) c_{j,f}(k)]
+            return np.stack([np.real(a0 * (np.asarray(c) + 0 * ks)) for c in parts_])
+
+        # the free waves: Phi = sign G/2 + I/2 = sum_f sum_k f(w k s) [sign sum_j cG_{j,f,k} s^j + ...];
+        # per kind f one matrix of coefficients (K, columns) so that a single matrix product reads the
+        # table f(w k s) once for all powers of G and I
+        cd, ca = free_coef(disp), free_coef(anti)
+        free_cols: dict[str, list] = {"1": [], "sin": [], "cos": []}
+        for keys, coef, odd in ((disp_keys, cd, True), (anti_keys, ca, False)):
+            for (j, f), c in zip(keys, coef):
+                free_cols[f].append((j, odd, c))
+        free_mats = {f: np.stack([c for _, _, c in cols], axis=1) for f, cols in free_cols.items() if cols}
+
+        def series(keys, coef, s, tables):  # sum_{j,f} s^j sum_k coef[part, k, pts] f(w k s)
+            out = np.zeros(s.shape)
+            for (j, f), c in zip(keys, coef):
+                val = c.sum(axis=0) if f == "1" else np.einsum("kp,kp->p", c, tables[f])
+                out += val * s ** j if j else val
+            return out
+
+        def trig_tables(angle):  # sin/cos(k angle), k = 1..K: f_{k+1} = 2 cos(angle) f_k - f_{k-1}
+            s1, c1 = np.sin(angle), np.cos(angle)
+            two = 2 * c1
+            sn, cn = np.empty((K,) + angle.shape), np.empty((K,) + angle.shape)
+            sn[0], cn[0] = s1, c1
+            if K > 1:
+                np.multiply(two, s1, out=sn[1])
+                np.multiply(two, c1, out=cn[1])
+                cn[1] -= 1.0
+            for i in range(2, K):
+                np.multiply(two, sn[i - 1], out=sn[i])
+                sn[i] -= sn[i - 2]
+                np.multiply(two, cn[i - 1], out=cn[i])
+                cn[i] -= cn[i - 2]
+            return {"sin": sn, "cos": cn}
+
+        def phi(z):  # Phi(z) = sign(z) G(|z|)/2 + I(|z|)/2 on [-1, 1], 2-periodic
+            z = np.mod(np.ravel(z) + 1.0, 2.0) - 1.0
+            sz = np.abs(z)
+            sign = np.where(z >= 0, 1.0, -1.0)
+            tables = trig_tables(w * sz)
+            powers = [np.ones(sz.shape), sz]
+            parts_ = {True: np.zeros(sz.shape), False: np.zeros(sz.shape)}   # G (odd) and I (even)
+            for f, mat in free_mats.items():
+                vals = mat.sum(axis=0)[:, None] if f == "1" else mat.T @ tables[f]   # (columns, points)
+                for col, (j, odd, _) in enumerate(free_cols[f]):
+                    while len(powers) <= j:
+                        powers.append(powers[-1] * sz)
+                    parts_[odd] += vals[col] * powers[j] if j else vals[col]
+            return sign * parts_[True] + parts_[False]
+
+        # Phi = sign G/2 + I/2 with G = sum_j s^j (sign S^G_j + C^G_j), I = sum_j s^j (sign S^I_j + C^I_j)
+        # (S: the sine series, sin(k pi s) = sign sin(k pi z); C: the cosine series, cos(k pi s) =
+        # cos(k pi z)), so Phi = sum_j s^j (E_j + sign O_j), E_j = S^G_j + C^I_j, O_j = C^G_j + S^I_j:
+        # per power j two coefficient vectors per kind, summed in one matrix product each
+        degree = max([j for j, _, _ in (c for cols in free_cols.values() for c in cols)] + [0])
+        zero = np.zeros(K)
+        even = {f: [zero.copy() for _ in range(degree + 1)] for f in ("1", "sin", "cos")}
+        odd_ = {f: [zero.copy() for _ in range(degree + 1)] for f in ("1", "sin", "cos")}
+        for f, cols in free_cols.items():
+            for j, odd, c in cols:         # G (odd) pairs its sines with E, I pairs its cosines with E
+                into = (even if (f == "sin") == odd or f == "1" and not odd else odd_)
+                into[f][j] = into[f][j] + c
+
+        def phi_tensor(theta, xs, tables):  # Phi(theta_t + xi_j) - Phi(theta_t - xi_j), shape (xi, t)
+            kt_ = np.pi * ks[:, None] * theta[None, :]
+            st, ct = np.sin(kt_), np.cos(kt_)
+            left = np.concatenate([tables["cos"], tables["sin"]]).T          # (xi, 2K): [cos | sin](k pi xi)
+            total = None
+            for pm in (1.0, -1.0):
+                z = theta[None, :] + pm * xs[:, None]
+                z = np.mod(z + 1.0, 2.0) - 1.0
+                sz = np.abs(z)
+                sign = np.copysign(1.0, z)           # z >= 0 -> 1 (z is never -0.0 here)
+                out = None
+                for j in range(degree, -1, -1):      # Horner in s = |z|
+                    e = left @ series_rhs(even, j, st, ct, pm)
+                    o = left @ series_rhs(odd_, j, st, ct, pm)
+                    if ones[j][1]:
+                        o += ones[j][1]
+                    e += sign * o
+                    if ones[j][0]:
+                        e += ones[j][0]
+                    out = e if out is None else out * sz + e
+                total = out if total is None else total - out
+            return total
+
+        ones = [(float(even["1"][j].sum()), float(odd_["1"][j].sum())) for j in range(degree + 1)]
+
+        def series_rhs(part, j, st, ct, pm):
+            # sum_k cs sin(k pi z) + cc cos(k pi z), z = theta + pm xi, is [cos | sin](k pi xi) @ this
+            cs, cc = part["sin"][j], part["cos"][j]
+            return np.concatenate([cs[:, None] * st + cc[:, None] * ct, pm * (cs[:, None] * ct - cc[:, None] * st)])
+
+        xb, tb_ = np.broadcast_arrays(x, t)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi_all = xb / (self.length(tb_, eps, **p) + 0 * tb_)
+        tensor = _tensor_axis(tb_, xi_all)
+        nparts = len(p1_keys) + 2
+        if tensor is not None:
+            axis, tu, xs = tensor
+            out = np.empty((xs.size, tu.size))
+            # w = pi: f(k pi |wrap(z)|) for z = theta +- xi separates into f(k pi theta) and f(k pi xi), so
+            # the free waves on the grid are matrix products too (sin(k pi s) = sign(z) sin(k pi z),
+            # cos(k pi s) = cos(k pi z), both 2-periodic in z for integer k)
+            periodic = abs(float(w) - np.pi) <= 1e-15 * np.pi
+            tables = {"sin": np.sin(w * ks[:, None] * xs[None, :]), "cos": np.cos(w * ks[:, None] * xs[None, :])}
+            p1_degree = max([j for j, _ in p1_keys] + [0])
+            p1_by_power = [[i for i, (jj, f) in enumerate(p1_keys) if jj == j and f != "1"]
+                           for j in range(p1_degree + 1)]
+            p1_ones = [[i for i, (jj, f) in enumerate(p1_keys) if jj == j and f == "1"]
+                       for j in range(p1_degree + 1)]
+            left_p1 = [np.concatenate([tables[p1_keys[i][1]] for i in idx]).T if idx else None
+                       for idx in p1_by_power]
+            step = max(1, BLOCK_BYTES // (8 * (K * nparts + xs.size * (2 * K + 8))))
+            for r in range(0, tu.size, step):
+                tt = tu[r:r + step]
+                C = coefficients(tt)
+                acc = None
+                for j in range(p1_degree, -1, -1):   # Horner in xi: sum_f (f(k pi xi) table) @ C_{j,f}
+                    rows_ = [C[i] for i in p1_by_power[j]]
+                    val = (left_p1[j] @ np.concatenate(rows_)) if rows_ else np.zeros((xs.size, tt.size))
+                    if p1_ones[j]:
+                        val += sum(C[i].sum(axis=0) for i in p1_ones[j])[None, :]
+                    acc = val if acc is None else acc * xs[:, None] + val
+                theta = self.phase(1.0, tt, eps, **p) / np.pi + self.shift(eps * tt, eps, **p) + 0 * tt
+                if periodic:
+                    acc += phi_tensor(theta, xs, tables)
+                else:
+                    acc += (phi(theta[None, :] + xs[:, None]) - phi(theta[None, :] - xs[:, None])).reshape(acc.shape)
+                out[:, r:r + step] = acc
+            return _out(out if axis == 0 else out.T, shape)
+        tflat, xflat = tb_.ravel(), xi_all.ravel()
+        order = np.argsort(tflat, kind="stable")
+        out = np.empty(tflat.size)
+        step = max(256, BLOCK_BYTES // (8 * K * (nparts + 2)))
+        for r in range(0, out.size, step):
+            where = order[r:r + step]
+            tt, xs = tflat[where], xflat[where]
+            tu, uid = np.unique(tt, return_inverse=True)
+            C = coefficients(tu)[:, :, uid]
+            tables = trig_tables(w * xs)
+            val = series(p1_keys, C, xs, tables)
+            theta = self.phase(1.0, tt, eps, **p) / np.pi + self.shift(eps * tt, eps, **p) + 0 * tt
+            out[where] = val + phi(theta + xs) - phi(theta - xs)
         return out.reshape(shape)
 
 
