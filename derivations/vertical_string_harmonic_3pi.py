@@ -40,7 +40,7 @@ def resonance(p: int) -> dict:
 
 problem = StringProblem(
     name="vertical_string_harmonic_3pi",
-    title="Vertical string with harmonically varying length at Omega = 3 pi",
+    title="Vertical string with harmonically varying length near three times the fundamental frequency",
     equation=rho * D(D(u)) - (P * u.diff(x)).diff(x),
     unknown=u, x=x, t=t, length=l,
     boundary={0: 0, l: 0},

@@ -74,6 +74,7 @@ def test_no_script_paths(path):
     name = path.stem[: -len("_body")]
     tex = "\n".join(line for line in path.read_text().splitlines() if not line.startswith("%"))
     # the spec and the evaluator are named (as \texttt); no other file, and no benchmark script
+    tex = tex.replace(r"\allowbreak{}", "")                 # the break points of long file names
     tex = tex.replace(f"derivations/{name}.py", "").replace(f"generated/{name}.py", "")
     tex = tex.replace(name.replace("_", r"\_"), name)
     tex = tex.replace(f"derivations/{name}.py", "").replace(f"generated/{name}.py", "")

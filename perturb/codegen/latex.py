@@ -325,6 +325,11 @@ def _align(displays: list[Display]) -> str:
     return "\\begin{align*}\n" + " \\\\[4pt]\n".join(parts) + "\n\\end{align*}"
 
 
+def _breakable(tex: str) -> str:
+    r"""A file name for ``\texttt`` that may break after ``/`` and ``_`` (long names overfilled the line)."""
+    return tex.replace("/", "/\\allowbreak{}").replace("\\_", "\\_\\allowbreak{}")
+
+
 def render_appendix(ir: ModuleIR, *, source: str, sha256: str, root: Path | None = None) -> tuple[str, str]:
     """``(standalone, body)`` LaTeX of the appendix for ``ir``; the verification record is read from
     ``root/generated`` (default: the project root, :func:`perturb.registry.find_root`)."""
@@ -342,8 +347,9 @@ def render_appendix(ir: ModuleIR, *, source: str, sha256: str, root: Path | None
               f"run `perturb regen {ir.name}`")
     ctx = {"ir": ir, "header": header, "steps": steps, "params": params, "functions": functions,
                "title": escape(ir.title), "summary": described(ir.summary.strip()), "name": ir.name,
-               "name_tex": escape(ir.name), "eps": printer.doprint(ir.eps),
-               "validity": printer.doprint(ir.validity_time), "source": escape(source), "order": ir.order,
+               "name_tex": _breakable(escape(ir.name)), "eps": printer.doprint(ir.eps),
+               "validity": printer.doprint(ir.validity_time), "source": _breakable(escape(source)),
+               "order": ir.order,
                "verification": verification(ir.name, ir.order, sha256, root)}
     env = latex_environment()
     body = env.get_template("body.tex.j2").render(**ctx)
