@@ -69,6 +69,22 @@ _A = sp.Function("A")
 _B = sp.Function("B")
 
 
+def _opposite_phases(p: sp.Expr, q: sp.Expr, r: sp.Expr, tau: sp.Symbol, k: sp.Symbol
+                     ) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+    """``(p0, q0, r0, lp)`` with ``p = p0 e^{lp tau}``, ``q = q0 e^{-lp tau}``, ``r = r0``: the chain's slow
+    phases, refused by name unless r has none and those of p and q are opposite (so a gauge removes them)."""
+    p0, lp = _exp_rate(p, tau, k, "p")
+    q0, lq = _exp_rate(q, tau, k, "q")
+    r0e, lr = _exp_rate(r, tau, k, "r")
+    if lr != 0:
+        raise NoClosedFormError(f"diagonal chain coefficient r = {r} depends on tau", where="chain")
+    if sp.simplify(lp + lq) != 0:
+        raise NoClosedFormError(
+            f"the phases of p (rate {lp}) and q (rate {lq}) are not opposite: no gauge makes the chain autonomous",
+            where="chain")
+    return p0, q0, r0e, lp
+
+
 def _exp_rate(expr: sp.Expr, tau: sp.Symbol, k: sp.Symbol, what: str) -> tuple[sp.Expr, sp.Expr]:
     """Split ``expr = c(k) * exp(rate * tau)``; ``rate`` independent of ``k`` and ``tau``."""
     expr = sp.sympify(expr)
@@ -303,15 +319,7 @@ def solve_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.Symbol
             r"an infinite chain $dA_k/d\tau = p(k) A_{k+1} + q(k) A_{k-1} + r(k) A_k$, solved here exactly (not "
             r"truncated), with $A_0 \equiv 0$.",
             sp.Eq(sp.Derivative(Ak(k), tau), p * Ak(k + 1) + q * Ak(k - 1) + r * Ak(k)))
-    p0, lp = _exp_rate(p, tau, k, "p")
-    q0, lq = _exp_rate(q, tau, k, "q")
-    r0e, lr = _exp_rate(r, tau, k, "r")
-    if lr != 0:
-        raise NoClosedFormError(f"diagonal chain coefficient r = {r} depends on tau", where="chain")
-    if sp.simplify(lp + lq) != 0:
-        raise NoClosedFormError(
-            f"the phases of p (rate {lp}) and q (rate {lq}) are not opposite: no gauge makes the chain autonomous",
-            where="chain")
+    p0, q0, r0e, lp = _opposite_phases(p, q, r, tau, k)
     phi = sp.simplify(-lp)
     rt = sp.expand(r0e - phi * k)
     if phi != 0:
@@ -637,14 +645,7 @@ def solve_line_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: sp.S
     if s != step or s < 1:
         raise UnsupportedError(f"chain step must be a positive integer (got {step})", where="chain")
     p, q, r = (sp.sympify(e) for e in (p, q, r))
-    p0, lp = _exp_rate(p, tau, k, "p")
-    q0, lq = _exp_rate(q, tau, k, "q")
-    r0e, lr = _exp_rate(r, tau, k, "r")
-    if lr != 0:
-        raise NoClosedFormError(f"diagonal chain coefficient r = {r} depends on tau", where="chain")
-    if sp.simplify(lp + lq) != 0:
-        raise NoClosedFormError(f"the phases of p (rate {lp}) and q (rate {lq}) are not opposite: no gauge "
-                                "makes the chain autonomous", where="chain")
+    p0, q0, r0e, lp = _opposite_phases(p, q, r, tau, k)
     phi = sp.simplify(-lp / s)
     rt = sp.expand(r0e - phi * k)
     p1, pc = _linear(p0, k, "p")
