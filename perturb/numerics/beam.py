@@ -323,6 +323,22 @@ def _integrate(
     return sol.y[:n].T
 
 
+def _confirmed_in_time(what: str, args: tuple, rtol: float, tol: float, xi: Array, out: Array, u: Array,
+                       ch: float, sc: float, N: int, history: list) -> BeamSolution:
+    """The solve at ``N`` modes (``args`` of :func:`_integrate`, times last) once more at ``rtol/10``: its
+    change is added to the ``N`` change ``ch`` (relative to ``sc``); ConvergenceError naming ``what`` when
+    the sum exceeds ``tol``."""
+    t = args[-1]
+    q2 = _integrate(*args, rtol / 10)
+    u2 = q2 @ out.T
+    total = ch + float(np.max(np.abs(u2 - u))) / sc
+    history.append((N, total))
+    if total > tol:
+        raise ConvergenceError(f"{what} changed by {total - ch:.3g} when rtol was cut to {rtol / 10:g}: the time "
+                               "integration is not converged (tighten rtol)")
+    return BeamSolution(t, xi, u2, q2, N, total, tuple(history))
+
+
 def solve_beam(
     length: Fn,
     length_rate: Fn,
@@ -401,16 +417,7 @@ def solve_beam(
             ch = float(np.max(np.abs(u - prev))) / sc
             history.append((N, ch))
             if ch <= tol:
-                q2 = _integrate(*args, rtol / 10)
-                u2 = q2 @ out.T
-                total = ch + float(np.max(np.abs(u2 - u))) / sc
-                history.append((N, total))
-                if total > tol:
-                    raise ConvergenceError(
-                        f"the beam solve changed by {total - ch:.3g} when rtol was cut to "
-                        f"{rtol / 10:g}: the time integration is not converged (tighten rtol)"
-                    )
-                return BeamSolution(t, xi, u2, q2, N, total, tuple(history))
+                return _confirmed_in_time("the beam solve", args, rtol, tol, xi, out, u, ch, sc, N, history)
         prev = u
         N = (3 * N) // 2 + (3 * N) % 2
     raise ConvergenceError(
@@ -546,15 +553,8 @@ def solve_beam_sine(
             if ch <= tol and fixed:            # exact in time: the N change is the whole estimate
                 return BeamSolution(t, xi, u, q, N, ch, tuple(history))
             if ch <= tol:
-                q2 = _integrate(*args, rtol / 10)
-                u2 = q2 @ out.T
-                total = ch + float(np.max(np.abs(u2 - u))) / sc
-                history.append((N, total))
-                if total > tol:
-                    raise ConvergenceError(
-                        f"the sine-Galerkin beam solve changed by {total - ch:.3g} when rtol was cut to "
-                        f"{rtol / 10:g}: the time integration is not converged (tighten rtol)")
-                return BeamSolution(t, xi, u2, q2, N, total, tuple(history))
+                return _confirmed_in_time("the sine-Galerkin beam solve", args, rtol, tol, xi, out, u, ch, sc,
+                                          N, history)
         prev = u
         N = (3 * N) // 2 + (3 * N) % 2
     raise ConvergenceError(
