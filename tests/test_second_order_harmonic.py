@@ -32,6 +32,30 @@ def harmonic():
     return spec, derive(spec)
 
 
+REFERENCE = ROOT / "tests" / "data" / "harmonic_second_order_reference.json"
+
+
+def test_records_are_the_stored_derivation(harmonic):
+    """The chain's records equal those of the derivation before its representation changed (slow phases as
+    powers of zeta, sums in a polynomial ring; tests/data/harmonic_second_order_reference.json, srepr of
+    the prototype's results of 2026-12-17): c_s(k), row 1, the conjugate coefficients, the first-order
+    chain, P_{k,s}, P_{1,-1} and the velocity operator, each identical as an expression."""
+    import json
+
+    _, h = harmonic
+    ref = json.loads(REFERENCE.read_text())
+    load = lambda text: eval(text, vars(sp))  # the srepr text of SymPy objects
+    assert h.k == load(ref["k"]) and h.delta == load(ref["delta"])
+    assert tuple(h.chain1) == tuple(load(e) for e in ref["chain1"])
+    for name in ("c2", "c2_row1", "c2_conj", "P"):
+        got = getattr(h, name)
+        assert sorted(map(str, got)) == sorted(ref[name])
+        for s, e in got.items():
+            assert e == load(ref[name][str(s)]), (name, s)
+    assert h.P_edge == load(ref["P_edge"])
+    assert h.velocity == load(ref["velocity"])
+
+
 def _vals(alpha, beta=1.0, mu=1.0):
     return {"beta": beta, "mu": mu, "delta": (2 * np.pi * beta * alpha - np.pi * mu) / 4, "gamma": 0.0}
 

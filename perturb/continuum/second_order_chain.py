@@ -38,6 +38,7 @@ O(eps) velocity condition ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` with ``
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -45,6 +46,7 @@ import numpy as np
 import sympy as sp
 
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
+from ..core.loop import Secular, Unknown, order_loop
 from ..core.particular import particular_solution
 from ..errors import UnsupportedError
 from .domain import to_fixed_domain
@@ -60,15 +62,19 @@ SHIFTS = (-1, 0, 1)
 STENCIL = (-2, -1, 0, 1, 2)
 
 
-def harmonic_parts(R: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol, unit: sp.Expr = sp.pi
-                   ) -> dict[sp.Expr, sp.Expr]:
+_ZETA = sp.Dummy("zeta")      # e^{i delta tau}: slow phases are integer powers of it, never exponentials
+
+
+def harmonic_parts(R: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol, unit: sp.Expr = sp.pi,
+                   *, keep_zeta: bool = False) -> dict[sp.Expr, sp.Expr]:
     """``{m: R_m}`` with ``R = sum_m R_m e^{i unit m T0}`` (``m`` an expression, e.g. ``k + 1``).
 
     Trigonometric functions of ``T0`` are rewritten as exponentials; each exponential becomes
     ``z^m zeta^n e^{rest}`` (``z = e^{i unit T0}``, ``zeta = e^{i delta tau}``) so that no exponential ends in
-    a denominator; a term whose ``T0`` dependence is not exponential is refused by name.
+    a denominator; a term whose ``T0`` dependence is not exponential is refused by name.  ``keep_zeta``:
+    the slow phases stay powers of the symbol ``_ZETA`` (a Laurent polynomial), else ``e^{i n delta tau}``.
     """
-    z, zeta = sp.Dummy("z"), sp.Dummy("zeta")
+    z, zeta = sp.Dummy("z"), _ZETA
 
     def split(e):
         arg = sp.expand(e.args[0])
@@ -81,6 +87,7 @@ def harmonic_parts(R: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol, 
     R = R.replace(lambda e: isinstance(e, sp.exp) and (e.has(T0) or e.has(tau)), split)
     R = sp.expand(R, power_exp=False)
     out: dict[sp.Expr, sp.Expr] = {}
+
     def zexp(e: sp.Expr, term: sp.Expr) -> sp.Expr:
         m = sp.Integer(0)
         for f in sp.Mul.make_args(e):
@@ -100,6 +107,8 @@ def harmonic_parts(R: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol, 
         n, d = sp.fraction(term)
         m = sp.expand(zexp(n, term) - (zexp(sp.factor_terms(d), term) if d.has(z) else 0))
         out[m] = out.get(m, 0) + term.subs(z, 1)
+    if keep_zeta:
+        return {m: sp.expand(v) for m, v in out.items()}
     return {m: sp.expand(sp.powsimp(v.subs(zeta, sp.exp(sp.I * delta * tau)))) for m, v in out.items()}
 
 
@@ -110,9 +119,10 @@ class HarmonicSecondOrder:
     ``chain1``: ``(p, q, r)`` of the first-order chain (functions of ``k``; ``p`` multiplies
     ``e^{-i delta tau} A_{k+1}``); ``P[(s)]``: ``P_{k,s}(xi)`` per unit ``A_k e^{i s delta tau}`` for symbolic
     ``k``; ``P_edge``: ``P_{1,-1}`` (the harmonic ``z^0``); ``c2[s]``: ``c_s(k)`` of the second-order chain
-    (rows ``k >= 2``); ``c2_row1[s]``: row 1 (``s = 0, 1, 2``), ``c2_conj``: the coefficient of
-    ``e^{2 i delta tau} conj(A_1)`` in row 1; ``velocity``: ``V[w]`` at ``t = 0`` in a placeholder
-    ``Function('w')(xi)``.
+    (rows ``k >= 2``); ``c2_row1[s]``: row 1 (``s = 0, 1, 2``), ``c2_conj[s]``: the coefficient of
+    ``e^{(2 + s) i delta tau} conj(A_{1+s})`` in row 1 (``s = 0, 1``); ``velocity``: ``V[w]`` at ``t = 0``
+    in a placeholder ``Function('w')(xi)``; ``forcing1``: ``f_{k,s}(xi)`` per unit ``A_k e^{i s delta tau}``
+    (the O(eps) forcing of harmonic ``k + s`` with ``dA_k/dtau`` replaced by the chain; appendix).
     """
 
     orders_eq: OrderEquations
@@ -124,29 +134,87 @@ class HarmonicSecondOrder:
     P_edge: sp.Expr
     c2: dict
     c2_row1: dict
-    c2_conj: sp.Expr
+    c2_conj: dict
     velocity: sp.Expr
+    forcing1: dict | None = None
 
 
 def _rational_sum(terms: list[sp.Expr]) -> sp.Expr:
-    """``sum(terms)`` over one common denominator, cancelled: the numerators are grouped by denominator
-    first (a plain ``cancel`` of the sum expands every denominator product and takes minutes)."""
+    """``sum(terms)`` as one cancelled rational function, factored (display form).
+
+    The numerators are grouped by denominator; each denominator is factored once (``factor_list``: the
+    projections' and particular solutions' denominators are products of ``pi``, ``k`` and factors linear
+    in ``k``), their least common multiple ``L`` is the product of the highest powers, and the numerator
+    ``sum n_d L/d`` is built in a sparse polynomial ring over ``QQ(i)``; ``L``'s factors are then divided
+    out of it while they divide exactly.  (A ``cancel`` of the SymPy sum expands every denominator
+    product and takes minutes; a fraction field takes a multivariate gcd at every addition.)
+    """
+    terms = [t for t in terms if t != 0]
+    if not terms:
+        return sp.Integer(0)
     groups: dict = {}
     for t in terms:
-        n, d = sp.fraction(sp.powsimp(t))
+        n, d = sp.fraction(t)
         groups[d] = groups.get(d, 0) + n
     dens = sorted(groups, key=sp.default_sort_key)
-    L = sp.Integer(1)
+    lists = {d: _factors(d) for d in dens}
+    if not all(c.is_Rational for c, _ in lists.values()):
+        return _display(sp.cancel(sp.Add(*terms)))
+    top: dict = {}
+    for _, fl in lists.values():
+        for f, e in fl:
+            top[f] = max(top.get(f, 0), int(e))
+    facs = sorted(top, key=sp.default_sort_key)
+    Lc = functools.reduce(sp.ilcm, [int(sp.Rational(c).p) for c, _ in lists.values()], 1)
+    gens = sorted(set().union(*(sp.sympify(groups[d]).free_symbols for d in dens), *(f.free_symbols for f in facs))
+                  | {sp.pi}, key=sp.default_sort_key)
+    R = sp.ring(gens, sp.QQ_I)[0]
+    F = {f: R.from_expr(f) for f in facs}
+    num = R.zero
     for d in dens:
-        L = sp.lcm(L, sp.factor(d))
-    num = sp.Add(*[sp.expand(groups[d] * sp.cancel(L / d)) for d in dens])
-    return sp.factor(sp.cancel(num / L))
+        c, fl = lists[d]
+        own = {f: int(e) for f, e in fl}
+        mult = R(sp.Rational(Lc) / c)
+        for f in facs:
+            mult *= F[f] ** (top[f] - own.get(f, 0))
+        num += R.from_expr(sp.expand(groups[d])) * mult
+    den = sp.Integer(Lc)
+    for f in facs:
+        e = top[f]
+        while e > 0 and num != 0:
+            q, r = num.div(F[f])
+            if r != 0:
+                break
+            num, e = q, e - 1
+        den *= f ** e
+    return _display(num.as_expr() / den)
+
+
+def _factors(d: sp.Expr) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
+    """``(c, [(f, e), ...])`` with ``d = c prod f^e`` read off the product as it stands (``c`` the number
+    part); the factors need not be irreducible: :func:`_display` cancels what is left."""
+    c, fs = sp.Integer(1), {}
+    for f in sp.Mul.make_args(d):
+        base, e = f.as_base_exp()
+        if base.is_number and not base.has(sp.pi, sp.I):
+            c *= f
+        elif e.is_Integer and e > 0:
+            fs[base] = fs.get(base, 0) + int(e)
+        else:
+            return sp.nan, []
+    return c, sorted(fs.items(), key=lambda fe: sp.default_sort_key(fe[0]))
+
+
+def _display(e: sp.Expr, limit: int = 4000) -> sp.Expr:
+    """``factor(e)`` for a rational function of moderate size; ``e`` itself above ``limit`` operations
+    (a bounded display simplification: no step may hang)."""
+    return sp.factor(e) if sp.count_ops(e) <= limit else e
 
 
 def _coefficients(expr: sp.Expr, atoms: list, what: str = "the chain") -> list[sp.Expr]:
     """Coefficients of ``expr`` (linear) in the function atoms; refuse a remainder by name."""
     syms = [sp.Dummy(f"a{i}") for i in range(len(atoms))]
-    e = sp.expand(expr, power_exp=False).xreplace(dict(zip(atoms, syms)))
+    e = _distribute(expr).xreplace(dict(zip(atoms, syms)))
     parts: dict = {y: [] for y in syms}
     rest = []
     for term in sp.Add.make_args(e):
@@ -154,14 +222,25 @@ def _coefficients(expr: sp.Expr, atoms: list, what: str = "the chain") -> list[s
         if len(hit) != 1:
             rest.append(term)
             continue
-        c = sp.cancel(term / hit[0])
-        if c.has(hit[0]):
+        if term.as_powers_dict().get(hit[0]) != 1:
             raise UnsupportedError(f"{what} is not linear in {atoms}", where="second-order chain")
-        parts[hit[0]].append(c)
+        parts[hit[0]].append(term.xreplace({hit[0]: sp.Integer(1)}))
     if rest and _rational_sum(rest) != 0:
         raise UnsupportedError(f"{what} is not linear in {atoms}: remainder {sp.Add(*rest)}",
                                where="second-order chain")
-    return [_rational_sum(parts[y]) if parts[y] else sp.Integer(0) for y in syms]
+    return [_rational_sum(parts[y]) for y in syms]
+
+
+def _phase_free(c: sp.Expr, power: int, what: str) -> sp.Expr:
+    """``c zeta^power``, refused by name unless it is free of the slow phase (a function of ``k``)."""
+    out = c * _ZETA ** power
+    if out.has(_ZETA):
+        out = sp.cancel(sp.expand(out))
+    out = sp.factor(out)
+    if out.has(_ZETA):
+        raise UnsupportedError(f"{what} = {out} depends on the slow time beyond the gauge e^{{i s delta tau}}",
+                               where="second-order chain")
+    return out
 
 
 def _phase_symbol(oe: OrderEquations) -> sp.Symbol:
@@ -183,8 +262,9 @@ def _phase_symbol(oe: OrderEquations) -> sp.Symbol:
 
 def operator_table(expr: sp.Expr, wf: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol
                    ) -> tuple[tuple[int, int, int, sp.Expr, sp.Expr], ...]:
-    """The part of ``expr`` linear in ``wf`` as ``((a, b, c, h, C), ...)``: the coefficient ``C(xi, tau)``
-    of ``z^h d_xi^a d_T0^b d_tau^c wf`` (``z = e^{i pi T0}``; ``C`` carries the slow phase ``e^{i h delta tau}``).
+    """The part of ``expr`` linear in ``wf`` as ``((a, b, c, h, C), ...)``: the coefficient ``C(xi, zeta)``
+    of ``z^h d_xi^a d_T0^b d_tau^c wf`` (``z = e^{i pi T0}``; ``C`` carries the slow phase ``zeta^h``,
+    ``zeta = e^{i delta tau}`` the symbol ``_ZETA``).
 
     Applying it to ``X(tau) F(xi) z^m`` keeps only the harmonics wanted (:func:`apply_table`): the forcing is
     never expanded as a whole.
@@ -193,7 +273,7 @@ def operator_table(expr: sp.Expr, wf: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, de
     atoms = derivs + ([wf] if expr.has(wf) else [])
     syms = [sp.Dummy(f"d{i}") for i in range(len(atoms))]
     e = sp.expand(expr.xreplace(dict(zip(derivs, syms[:len(derivs)]))).xreplace({wf: syms[-1]} if expr.has(wf) else {}))
-    xi, out = None, []
+    out = []
     for d, y in zip(atoms, syms):
         C = sp.expand(e.diff(y))
         if C == 0:
@@ -208,47 +288,289 @@ def operator_table(expr: sp.Expr, wf: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, de
             elif v == tau:
                 ab[2] = int(n)
             else:
-                xi = v
                 ab[0] = int(n)
-        for h, Ch in harmonic_parts(C, T0, tau, delta).items():
+        for h, Ch in harmonic_parts(C, T0, tau, delta, keep_zeta=True).items():
             if not h.is_Integer:
                 raise UnsupportedError(f"coefficient harmonic {h} is not an integer multiple of pi",
                                        where="second-order chain")
             out.append((ab[0], ab[1], ab[2], h, Ch))
-    del xi
     return tuple(out)
 
 
-def apply_table(table, X: sp.Expr, F: sp.Expr, m: sp.Expr, target: sp.Expr, xi: sp.Symbol, tau: sp.Symbol
-                ) -> sp.Expr:
-    """The coefficient of ``z^target`` of the operator ``table`` applied to ``X(tau) F(xi) z^m``."""
-    tot = sp.Integer(0)
+def _distribute(expr: sp.Expr) -> sp.Expr:
+    """``expr`` as a flat sum of products (``expand(mul)`` by hand: each product of sums is multiplied
+    out term by term, recursively; no other expansion hint runs, which is what makes ``expand`` slow on
+    the forcing's thousands of terms)."""
+    out = []
+    for term in sp.Add.make_args(expr):
+        factors = sp.Mul.make_args(term)
+        sums = [f for f in factors if f.is_Add]
+        if not sums:
+            out.append(term)
+            continue
+        combos = [sp.Mul(*[f for f in factors if not f.is_Add])]
+        for sm in sums:
+            combos = [c * a for c in combos for a in sp.Add.make_args(sm)]
+        for c in combos:
+            if any(f.is_Add for f in sp.Mul.make_args(c)):
+                out.extend(sp.Add.make_args(_distribute(c)))
+            else:
+                out.append(c)
+    return sp.Add(*out)
+
+
+def _dxi(expr: sp.Expr, xi: sp.Symbol) -> sp.Expr:
+    """``d/dxi`` of a flat sum of ``c xi^m trig(M xi)`` terms, term by term without SymPy's derivative
+    machinery (a term of another form falls back to ``diff``)."""
+    out = []
+    for term in sp.Add.make_args(expr):
+        rest, m, trig, other = [], 0, [], []
+        for f in sp.Mul.make_args(term):
+            if not f.has(xi):
+                rest.append(f)
+            elif f == xi:
+                m += 1
+            elif f.is_Pow and f.base == xi and f.exp.is_Integer and f.exp > 0:
+                m += int(f.exp)
+            elif isinstance(f, (sp.sin, sp.cos)) and not trig:
+                trig.append(f)
+            else:
+                other.append(f)
+        if other:
+            out.append(term.diff(xi))
+            continue
+        c = sp.Mul(*rest)
+        if m:
+            out.append(c * m * xi ** (m - 1) * (trig[0] if trig else 1))
+        if trig:
+            g = trig[0]
+            M = sp.expand(g.args[0] / xi)
+            if M.has(xi):
+                out.append(term.diff(xi))
+                if m:
+                    out.pop(-2)
+                continue
+            dg = sp.cos(g.args[0]) if isinstance(g, sp.sin) else -sp.sin(g.args[0])
+            out.append(_distribute(c * M * xi ** m * dg))
+    return sp.Add(*out)
+
+
+def _dtau(e: sp.Expr, tau: sp.Symbol, delta: sp.Symbol) -> sp.Expr:
+    """``d/dtau`` of an expression in ``A_j(tau)`` and the slow phase ``zeta = e^{i delta tau}``."""
+    return e.diff(tau) + sp.I * delta * _ZETA * e.diff(_ZETA)
+
+
+def apply_table(table, X: sp.Expr, F: sp.Expr, m: sp.Expr, target: sp.Expr, xi: sp.Symbol, tau: sp.Symbol,
+                delta: sp.Symbol) -> sp.Expr:
+    """The coefficient of ``z^target`` of the operator ``table`` applied to ``X(tau, zeta) F(xi) z^m``."""
+    tot, dF = [], {}
     for a, b, c, h, C in table:
         if sp.expand(m + h - target) != 0:
             continue
-        tot += C * (sp.I * sp.pi * m) ** b * X.diff(tau, c) * F.diff(xi, a)
-    return sp.expand(tot, power_exp=False)
+        Xc = X
+        for _ in range(c):
+            Xc = _dtau(Xc, tau, delta)
+        if a not in dF:
+            dF[a] = F
+            for _ in range(a):
+                dF[a] = _dxi(dF[a], xi)
+        tot.append(_distribute(C * (sp.I * sp.pi * m) ** b * Xc * dF[a]))
+    return sp.Add(*tot)
 
 
 def project_grouped(expr: sp.Expr, basis, k: sp.Expr, xi: sp.Symbol, k_min: int) -> sp.Expr:
     """``basis.project(expr, k)`` term-grouped: every distinct ``xi^m trig`` is integrated once."""
     groups: dict = {}
-    for term in sp.Add.make_args(sp.expand(expr, power_exp=False)):
+    for term in sp.Add.make_args(_distribute(expr)):
         xs, rest = [], []
         for f in sp.Mul.make_args(term):
             (xs if f.has(xi) else rest).append(f)
         key = sp.Mul(*xs)
         groups[key] = groups.get(key, 0) + sp.Mul(*rest)
-    tot = sp.Integer(0)
-    for key in sorted(groups, key=sp.default_sort_key):
-        tot += groups[key] * basis.project(key, k, k_min=k_min)
-    return sp.expand(tot, power_exp=False)
+    tot = [groups[key] * basis.project(key, k, k_min=k_min) for key in sorted(groups, key=sp.default_sort_key)]
+    return _distribute(sp.Add(*tot))
 
 
-def derive(spec) -> HarmonicSecondOrder:
-    """The harmonic string's O(eps^2) records (module docstring)."""
-    fd = to_fixed_domain(spec.scaled())
-    oe = introduce_timescales(fd, spec.eps, 2)
+@dataclass(frozen=True)
+class _Order1:
+    """The record of order one: the first-order chain ``(p, q, r)``, ``P_{k,s}``, ``P_{1,-1}``, ``f_{k,s}``."""
+
+    chain: tuple[sp.Expr, sp.Expr, sp.Expr]
+    P: dict
+    P_edge: sp.Expr
+    forcing: dict
+
+
+@dataclass(frozen=True)
+class _Forcing2:
+    """The O(eps^2) forcing as operator tables (``L_2`` on ``w_0``, ``L_1`` on ``w_1``), applied per row."""
+
+    on_w0: tuple
+    on_w1: tuple
+    order1: _Order1
+
+
+class HarmonicChainOrders:
+    """The harmonic string's stages of :func:`perturb.core.loop.order_loop` (an ``OrderStrategy``).
+
+    Order 1: one symbolic source mode ``k``; its forcing splits into the harmonics ``k + s``, and the
+    resonant part of the generic harmonic ``k`` collects the sources ``k, k + 1, k - 1`` (the unknown
+    ``dA_k/dtau``).  Its particular solutions ``P_{k,s}`` (and ``P_{1,-1}`` at the harmonic ``z^0``).
+    Order 2: two rows, the symbolic ``k`` (``k >= 3`` in the projections; the formula holds from
+    ``k = 2``, where ``A_0 = 0``) and the integer row 1 (its conjugate terms); the unknown ``dB/dtau``.
+    """
+
+    def __init__(self, oe: OrderEquations, md: DirichletBasis, k: sp.Symbol, delta: sp.Symbol):
+        self.oe, self.md, self.k, self.delta = oe, md, k, delta
+        self.xi, self.tau, self.T0 = oe.xi, oe.scales.tau, oe.scales.T0
+        self.D = sp.Symbol("D")            # the unknown slow derivative of each solvability condition
+        self.w0f, self.w1f = oe.w[:2]
+        self.T1 = operator_table(oe.orders[1], self.w0f, self.T0, self.tau, delta)
+        if {h for *_, h, _ in self.T1} - set(SHIFTS):
+            raise UnsupportedError("the O(eps) operator couples fast harmonics beyond +-1",
+                                   where="second-order chain")
+
+    def _apply(self, table, X, F, m, target):
+        return apply_table(table, X, F, m, target, self.xi, self.tau, self.delta)
+
+    # loop stage 1
+    def forcing(self, n: int, lower: tuple):
+        k = self.k
+        if n == 1:      # per source A_k phi_k z^k: the harmonics z^{k+s}
+            return {s: self._apply(self.T1, _A(k, self.tau), self.md.shape(k), k, sp.expand(k + s))
+                    for s in SHIFTS}
+        return _Forcing2(operator_table(self.oe.orders[2], self.w0f, self.T0, self.tau, self.delta),
+                         operator_table(self.oe.orders[2], self.w1f, self.T0, self.tau, self.delta), lower[0])
+
+    def modes(self, n: int):
+        return (self.k,) if n == 1 else (self.k, sp.Integer(1))
+
+    def chain(self, j: sp.Expr, p, amp=_A) -> sp.Expr:
+        """Row ``j`` of the first-order chain applied to ``amp`` (``zeta`` the slow phase)."""
+        p_, q_, r_ = p
+        return (p_.subs(self.k, j) / _ZETA * amp(j + 1, self.tau) + q_.subs(self.k, j) * _ZETA * amp(j - 1, self.tau)
+                + r_.subs(self.k, j) * amp(j, self.tau))
+
+    # loop stage 2
+    def resonant(self, n: int, R, mode) -> Secular:
+        k, tau, md, D = self.k, self.tau, self.md, self.D
+        if n == 1:
+            dA = sp.Derivative(_A(k, tau), tau)
+            proj = {s: sp.expand(md.project(R[s].subs(dA, D), k + s, k_min=1 if s >= 0 else 2)) for s in SHIFTS}
+            # harmonic n = k: own projection (with dA_k/dtau) + source k+1 (s = -1) + source k-1 (s = +1)
+            S = proj[0] + proj[-1].subs(k, k + 1) + proj[1].subs(k, k - 1)
+            return Secular(S, Unknown(D, "dA_k/dtau", "the O(eps) solvability condition",
+                                      where="second-order chain"), proj)
+        order1 = R.order1
+        if mode == 1:     # row 1 (integer): sources 1..3, the conjugate harmonic-0 part of w_1
+            src = [sp.Integer(j) for j in (1, 2, 3)]
+            f2 = self._reduce(self._secular(R, order1, sp.Integer(1), src, [sp.Integer(1), sp.Integer(2)]),
+                              src, order1.chain)
+            conj = self.chain(sp.Integer(1), order1.chain).xreplace({sp.I: -sp.I, _ZETA: 1 / _ZETA})
+            conj = conj.subs(_A(2, tau), _Abar(2, tau)).subs(_A(1, tau), _Abar(1, tau)).subs(_A(0, tau), 0)
+            f2 = f2.subs(sp.Derivative(_Abar(1, tau), tau), sp.expand(conj))
+            f2 = f2.subs(_A(0, tau), 0).subs(_A(-1, tau), 0)
+            kk, k_min = sp.Integer(1), 1
+        else:             # rows k >= 3 symbolic (all sources k-2..k+2 are modes >= 1)
+            src = [sp.expand(k + s) for s in STENCIL]
+            f2 = self._reduce(self._secular(R, order1, k, src, [k - 1, k, k + 1]), src, order1.chain)
+            kk, k_min = k, 3
+        S2 = project_grouped(f2.xreplace({sp.Derivative(_B(kk, tau), tau): D}), md, kk, self.xi, k_min)
+        return Secular(S2, Unknown(D, f"dB_{kk}/dtau", "the O(eps^2) solvability condition",
+                                   where="second-order chain"))
+
+    def _secular(self, R: _Forcing2, o1: _Order1, target, sources, bsources) -> sp.Expr:
+        """The coefficient of ``z^target`` in ``R_2`` (sources ``A_j``, ``B_n``; ``zeta`` the slow phase)."""
+        tau, md, k = self.tau, self.md, self.k
+        tot = sp.Integer(0)
+        for j in sources:
+            edge = j == 1
+            tot += self._apply(R.on_w0, _A(j, tau), md.shape(j), j, target)
+            if edge:   # the conjugate of mode 1 reaches z^1 through the O(eps^2) operator's sin^2
+                tot += self._apply(R.on_w0, _Abar(1, tau), md.shape(1), sp.Integer(-1), target)
+            for s in SHIFTS:
+                if edge and s == -1:
+                    tot += self._apply(R.on_w1, _A(1, tau) / _ZETA, o1.P_edge, sp.Integer(0), target)
+                    tot += self._apply(R.on_w1, _Abar(1, tau) * _ZETA, o1.P_edge.xreplace({sp.I: -sp.I}),
+                                       sp.Integer(0), target)
+                else:
+                    tot += self._apply(R.on_w1, _A(j, tau) * _ZETA ** s, o1.P[s].subs(k, j), sp.expand(j + s),
+                                       target)
+        for n in bsources:
+            tot += self._apply(R.on_w1, _B(n, tau), md.shape(n), n, target)
+        return _distribute(tot)
+
+    def _reduce(self, expr: sp.Expr, js, chain1) -> sp.Expr:
+        """Replace A'' and A' by the first-order chain (A_j, j <= 0, vanish)."""
+        tau = self.tau
+        second = {sp.Derivative(_A(j, tau), (tau, 2)): sp.expand(_dtau(self.chain(j, chain1), tau, self.delta))
+                  for j in js}
+        expr = expr.xreplace(second)
+        first = {sp.Derivative(_A(j, tau), tau): self.chain(j, chain1) for j in list(js) + [js[0] - 1, js[-1] + 1]}
+        return _distribute(expr.xreplace(first))
+
+    # loop stage 3 (solvability: D = -rest/a)
+    def slow(self, n: int, mode, a: sp.Expr, rest: sp.Expr, secular: Secular) -> sp.Expr:
+        return _distribute(-rest / a)
+
+    # loop stage 4
+    def particular(self, n: int, R, secular: tuple, slow: tuple, last: bool):
+        if n == 2:
+            return None   # w_2 is not needed: the approximation is to O(eps^2)
+        k, tau, md, xi = self.k, self.tau, self.md, self.xi
+        D1 = slow[0]
+        cf = _coefficients(D1, [_A(k + 1, tau), _A(k - 1, tau), _A(k, tau)])
+        p = _phase_free(cf[0], 1, "the first-order chain's coefficient of A_{k+1}")
+        q = _phase_free(cf[1], -1, "the first-order chain's coefficient of A_{k-1}")
+        r = _phase_free(cf[2], 0, "the first-order chain's diagonal")
+        proj = secular[0].extra
+        P, F = {}, {}
+        for s in SHIFTS:   # particular solutions per source and shift (per unit A_k e^{i s delta tau})
+            fs = R[s].subs(sp.Derivative(_A(k, tau), tau), 0)
+            unit = _A(k, tau) * _ZETA ** s
+            cproj = sp.cancel(sp.expand(proj[s].subs(self.D, 0) / unit))
+            perp = sp.expand(sp.expand(fs / unit) - cproj * md.shape(k + s))
+            if perp.has(tau) or perp.has(_ZETA):
+                raise UnsupportedError(f"the order-one forcing at shift {s} is not A_k e^{{i s delta tau}} f(xi): "
+                                       f"{perp}", where="second-order chain")
+            W, W1 = particular_solution(perp, xi, md.frequency(k + s))
+            if W1 != 0:
+                raise UnsupportedError(f"the O(eps) particular solution misses w(1) = 0 by {W1}",
+                                       where="second-order chain")
+            P[s], F[s] = W, perp
+        # the harmonic z^0 of source 1 (frequency 0: its own case)
+        f_edge = self._apply(self.T1, _A(1, tau), md.shape(1), sp.Integer(1), sp.Integer(0))
+        f_edge = sp.expand(f_edge / (_A(1, tau) / _ZETA))
+        P_edge, W1e = particular_solution(f_edge, xi, sp.Integer(0))
+        # frequency 0 is no eigenfrequency: the homogeneous solution xi fixes W(1) = 0
+        P_edge = sp.expand(P_edge - W1e * xi)
+        return _Order1((p, q, r), P, P_edge, F)
+
+    # loop stage 5
+    def record(self, n: int, R, secular: tuple, slow: tuple, particular):
+        return particular if n == 1 else slow
+
+    def row_coefficients(self, o1: _Order1, D2: sp.Expr, D21: sp.Expr) -> tuple[dict, dict, dict]:
+        """``c_s(k)`` of the symbolic row and row 1's ``c_s``, conjugate coefficients (from ``dB/dtau``)."""
+        k, tau = self.k, self.tau
+        atoms = [_A(k + s, tau) for s in STENCIL] + [_B(k + s, tau) for s in SHIFTS]
+        cf = dict(zip(atoms, _coefficients(D2, atoms, "the O(eps^2) solvability condition")))
+        c2 = {s: _phase_free(cf[_A(k + s, tau)], s, f"c_{s}") for s in STENCIL}
+        Bpart = sum(cf[_B(k + s, tau)] * _B(k + s, tau) for s in SHIFTS)
+        if sp.cancel(sp.expand(Bpart - self.chain(k, o1.chain, _B))) != 0:
+            raise UnsupportedError(f"the O(eps^2) condition gives dB/dtau = {Bpart} + ..., not the first-order "
+                                   "chain of B", where="second-order chain")
+        atoms1 = [_A(j, tau) for j in (1, 2, 3)] + [_Abar(j, tau) for j in (1, 2)] + [_B(j, tau) for j in (1, 2)]
+        cf1 = dict(zip(atoms1, _coefficients(D21, atoms1, "row 1 of the O(eps^2) solvability condition")))
+        row1 = {s: _phase_free(cf1[_A(1 + s, tau)], s, f"row 1's c_{s}") for s in (0, 1, 2)}
+        conj = {s: _phase_free(cf1[_Abar(1 + s, tau)], -(2 + s), f"row 1's conjugate coefficient {s}")
+                for s in (0, 1)}
+        return c2, row1, conj
+
+
+def chain_orders(oe: OrderEquations, eps: sp.Symbol) -> HarmonicSecondOrder:
+    """The harmonic string's O(eps^2) records from its order equations (module docstring), through the
+    shared :func:`perturb.core.loop.order_loop` with :class:`HarmonicChainOrders`."""
     ts = oe.scales
     T0, tau, xi = ts.T0, ts.tau, oe.xi
     if ts.rate != 1:
@@ -257,132 +579,24 @@ def derive(spec) -> HarmonicSecondOrder:
     md = dirichlet_basis(xi, T0, tau)
     k = sp.Symbol("k", integer=True, positive=True)
     delta = _phase_symbol(oe)
-    w0f, w1f = oe.w[:2]
-
-    T1 = operator_table(oe.orders[1], w0f, T0, tau, delta)
-    if {h for *_, h, _ in T1} - set(SHIFTS):
-        raise UnsupportedError("the O(eps) operator couples fast harmonics beyond +-1", where="second-order chain")
-    # 1. order one per source mode j = k
-    f1 = {s: apply_table(T1, _A(k, tau), md.shape(k), k, sp.expand(k + s), xi, tau) for s in SHIFTS}
-    Dp = sp.Symbol("D")
-    proj = {s: sp.expand(md.project(f1[s].subs(sp.Derivative(_A(k, tau), tau), Dp), k + s,
-                                    k_min=1 if s >= 0 else 2)) for s in SHIFTS}
-    # harmonic n = k: own projection (with dA_k/dtau) + source k+1 (s = -1) + source k-1 (s = +1)
-    S = proj[0] + proj[-1].subs(k, k + 1) + proj[1].subs(k, k - 1)
-    a = S.coeff(Dp)
-    rest = sp.expand(S - a * Dp)
-    D1 = sp.expand(-rest / a)
-    cf = _coefficients(D1, [_A(k + 1, tau), _A(k - 1, tau), _A(k, tau)])
-    p = sp.factor(sp.simplify(cf[0] * sp.exp(sp.I * delta * tau)))
-    q = sp.factor(sp.simplify(cf[1] * sp.exp(-sp.I * delta * tau)))
-    r = sp.factor(sp.simplify(cf[2]))
-    if any(c.has(tau) for c in (p, q, r)):
-        raise UnsupportedError("the first-order chain's coefficients are not e^{-+i delta tau} times "
-                               "functions of k", where="second-order chain")
-
-    def chain(j: sp.Expr, amp=_A) -> sp.Expr:
-        return (p.subs(k, j) * sp.exp(-sp.I * delta * tau) * amp(j + 1, tau)
-                + q.subs(k, j) * sp.exp(sp.I * delta * tau) * amp(j - 1, tau) + r.subs(k, j) * amp(j, tau))
-
-    # particular solutions per source and shift (per unit A_k e^{i s delta tau})
-    P = {}
-    for s in SHIFTS:
-        fs = f1[s].subs(sp.Derivative(_A(k, tau), tau), 0)
-        unit = _A(k, tau) * sp.exp(sp.I * s * delta * tau)
-        cproj = sp.cancel(sp.expand(proj[s].subs(Dp, 0) / unit))
-        perp = sp.expand(sp.powsimp(sp.expand(fs / unit)) - cproj * md.shape(k + s))
-        if perp.has(tau):
-            raise UnsupportedError(f"the order-one forcing at shift {s} is not A_k e^{{i s delta tau}} f(xi): {perp}",
-                                   where="second-order chain")
-        W, W1 = particular_solution(perp, xi, md.frequency(k + s))
-        if sp.simplify(W1) != 0:
-            raise UnsupportedError(f"the O(eps) particular solution misses w(1) = 0 by {W1}",
-                                   where="second-order chain")
-        P[s] = W
-    # the harmonic z^0 of source 1 (frequency 0: its own case)
-    f_edge = apply_table(T1, _A(1, tau), md.shape(1), sp.Integer(1), sp.Integer(0), xi, tau)
-    f_edge = sp.expand(f_edge / (_A(1, tau) * sp.exp(-sp.I * delta * tau)))
-    P_edge, W1e = particular_solution(f_edge, xi, sp.Integer(0))
-    # frequency 0 is no eigenfrequency: the homogeneous solution xi fixes W(1) = 0
-    P_edge = sp.expand(P_edge - W1e * xi)
-
-    # 2. order two at harmonic z^k (rows k >= 2, symbolic) and z^1 (row 1)
-    T2w0 = operator_table(oe.orders[2], w0f, T0, tau, delta)
-    T2w1 = operator_table(oe.orders[2], w1f, T0, tau, delta)
-
-    def secular(target: sp.Expr, sources, bsources) -> sp.Expr:
-        tot = sp.Integer(0)
-        for j in sources:
-            edge = j == 1
-            tot += apply_table(T2w0, _A(j, tau), md.shape(j), j, target, xi, tau)
-            if edge:   # the conjugate of mode 1 reaches z^1 through the O(eps^2) operator's sin^2
-                tot += apply_table(T2w0, _Abar(1, tau), md.shape(1), sp.Integer(-1), target, xi, tau)
-            for s in SHIFTS:
-                if edge and s == -1:
-                    tot += apply_table(T2w1, _A(1, tau) * sp.exp(-sp.I * delta * tau), P_edge, sp.Integer(0),
-                                       target, xi, tau)
-                    tot += apply_table(T2w1, _Abar(1, tau) * sp.exp(sp.I * delta * tau),
-                                       P_edge.xreplace({sp.I: -sp.I}), sp.Integer(0), target, xi, tau)
-                else:
-                    tot += apply_table(T2w1, _A(j, tau) * sp.exp(sp.I * s * delta * tau), P[s].subs(k, j),
-                                       sp.expand(j + s), target, xi, tau)
-        for n in bsources:
-            tot += apply_table(T2w1, _B(n, tau), md.shape(n), n, target, xi, tau)
-        return sp.expand(tot, power_exp=False)
-
-    def reduce(expr: sp.Expr, js) -> sp.Expr:
-        """Replace A'' and A' by the first-order chain (A_j, j <= 0, vanish)."""
-        second = {sp.Derivative(_A(j, tau), (tau, 2)): sp.expand(chain(j).diff(tau)) for j in js}
-        expr = expr.xreplace(second)
-        first = {sp.Derivative(_A(j, tau), tau): chain(j) for j in list(js) + [js[0] - 1, js[-1] + 1]}
-        return sp.expand(expr.xreplace(first), power_exp=False)
-
-    def solve_row(f2: sp.Expr, kk: sp.Expr, k_min: int) -> sp.Expr:
-        S2 = project_grouped(f2.subs(sp.Derivative(_B(kk, tau), tau), Dp), md, kk, xi, k_min)
-        a2 = S2.coeff(Dp)
-        return sp.expand(-(S2 - a2 * Dp) / a2)
-
-    # rows k >= 3 symbolic (all sources k-2..k+2 are modes >= 1)
-    src = [sp.expand(k + s) for s in STENCIL]
-    f2 = reduce(secular(k, src, [k - 1, k, k + 1]), src)
-    D2 = solve_row(f2, k, 3)
-    atoms = [_A(k + s, tau) for s in STENCIL] + [_B(k + s, tau) for s in SHIFTS]
-    cf = dict(zip(atoms, _coefficients(D2, atoms, "the O(eps^2) solvability condition")))
-    c2 = {}
-    for s in STENCIL:
-        c = sp.cancel(sp.expand(cf[_A(k + s, tau)] * sp.exp(sp.I * s * delta * tau)))
-        if c.has(tau):
-            raise UnsupportedError(f"c_{s} = {c} depends on the slow time beyond e^{{-i s delta tau}}",
-                                   where="second-order chain")
-        c2[s] = sp.factor(c)
-    Bpart = sum(cf[_B(k + s, tau)] * _B(k + s, tau) for s in SHIFTS)
-    if sp.cancel(sp.expand(Bpart - chain(k, _B))) != 0:
-        raise UnsupportedError(f"the O(eps^2) condition gives dB/dtau = {Bpart} + ..., not the first-order "
-                               "chain of B", where="second-order chain")
-    # row 1 (integer): sources 1..3, the conjugate harmonic-0 part of w_1
-    src1 = [sp.Integer(j) for j in (1, 2, 3)]
-    f21 = reduce(secular(sp.Integer(1), src1, [sp.Integer(1), sp.Integer(2)]), src1)
-    f21 = f21.subs(sp.Derivative(_Abar(1, tau), tau),
-                   sp.expand(chain(sp.Integer(1)).xreplace({sp.I: -sp.I}).subs(_A(2, tau), _Abar(2, tau))
-                             .subs(_A(1, tau), _Abar(1, tau)).subs(_A(0, tau), 0)))
-    f21 = f21.subs(_A(0, tau), 0).subs(_A(-1, tau), 0)
-    D21 = solve_row(f21, sp.Integer(1), 1)
-    atoms1 = [_A(j, tau) for j in (1, 2, 3)] + [_Abar(j, tau) for j in (1, 2)] + [_B(j, tau) for j in (1, 2)]
-    cf1 = dict(zip(atoms1, _coefficients(D21, atoms1, "row 1 of the O(eps^2) solvability condition")))
-    c2_row1 = {s: sp.factor(sp.cancel(sp.expand(cf1[_A(1 + s, tau)] * sp.exp(sp.I * s * delta * tau))))
-               for s in (0, 1, 2)}
-    c2_conj = {s: sp.factor(sp.cancel(sp.expand(cf1[_Abar(1 + s, tau)] * sp.exp(-(2 + s) * sp.I * delta * tau))))
-               for s in (0, 1)}
-    if any(c.has(tau) for c in list(c2_row1.values()) + list(c2_conj.values())):
-        raise UnsupportedError("row 1 of the second-order chain has slow phases beyond the gauge",
-                               where="second-order chain")
+    strategy = HarmonicChainOrders(oe, md, k, delta)
+    o1, (D2, D21) = order_loop(strategy, 2)
+    c2, c2_row1, c2_conj = strategy.row_coefficients(o1, D2, D21)
     # O(eps) velocity operator at t = 0: the eps-part of xi (dl/dt)/l d_xi
-    ell, eps = oe.length, spec.eps
+    ell = oe.length
     dl = ell.diff(T0) + eps * ell.diff(tau)
     V = sp.expand(sp.series(xi * dl / ell, eps, 0, 2).removeO().coeff(eps)).subs({T0: 0, tau: 0})
     wph = sp.Function("w")(xi)
-    return HarmonicSecondOrder(oe, md, k, delta, (p, q, r), P, sp.expand(P_edge), c2, c2_row1, c2_conj,
-                               sp.expand(V * wph.diff(xi)))
+    phase = {_ZETA: sp.exp(sp.I * delta * tau)}
+    p, q, r = o1.chain
+    return HarmonicSecondOrder(oe, md, k, delta, (p, q, r), o1.P, sp.expand(o1.P_edge), c2, c2_row1, c2_conj,
+                               sp.expand(V * wph.diff(xi)), {s: f.xreplace(phase) for s, f in o1.forcing.items()})
+
+
+def derive(spec) -> HarmonicSecondOrder:
+    """The harmonic string's O(eps^2) records (module docstring) from the spec (its own passes)."""
+    fd = to_fixed_domain(spec.scaled())
+    return chain_orders(introduce_timescales(fd, spec.eps, 2), spec.eps)
 
 
 def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
