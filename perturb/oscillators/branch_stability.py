@@ -40,12 +40,12 @@ def analyse(nm, mod, coupled_branches: tuple, notes: list) -> tuple:
     """A :class:`BranchStability` per coupled branch (module docstring)."""
     from sympy.polys.matrices import DomainMatrix
 
-    from .steady import _eps_truncate, _natural_dep
+    from .steady import _natural_dep, _truncated
 
     out = []
     dep = _natural_dep(nm)
     eps = nm.spec.eps
-    rhs = [_eps_truncate(sp.expand(e.xreplace(dep)), eps, 0) for e in mod.auto_rhs]
+    rhs = [_truncated(e, dep, eps, 0) for e in mod.auto_rhs]
     J = sp.Matrix(rhs).jacobian(sp.Matrix(mod.auto_states))
     for cb in coupled_branches:
         (g1, s1, c1), (g2, s2, c2) = cb.phase_sin_cos

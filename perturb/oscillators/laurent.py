@@ -58,6 +58,67 @@ def expanded(expr: sp.Expr) -> sp.Expr:
     return sp.expand(expr)
 
 
+def _strict_monomial(term: sp.Expr) -> bool:
+    """A monomial (:func:`_is_monomial`) that ``sp.expand`` leaves as it is: no exponential of a sum (expand
+    splits exp(a + b) into exp(a) exp(b)).  The product of two such monomials is one again (Mul combines
+    powers of equal bases and numbers only), so sums of them multiply term by term."""
+    return _is_monomial(term) and not any(isinstance(f, sp.exp) and f.args[0].is_Add
+                                          for f in sp.Mul.make_args(term))
+
+
+def _strict_sum(expr: sp.Expr) -> bool:
+    return all(_strict_monomial(t) for t in sp.Add.make_args(expr))
+
+
+def product(left: sp.Expr, right: sp.Expr) -> sp.Expr:
+    """``sp.expand(left*right)``: term by term (:func:`distribute`) when both are sums of monomials that
+    expand leaves as they are, otherwise by ``sp.expand``."""
+    left, right = sp.sympify(left), sp.sympify(right)
+    if _strict_sum(left) and _strict_sum(right):
+        return distribute(left, right)
+    return sp.expand(left * right)
+
+
+def expand(expr: sp.Expr) -> sp.Expr:
+    """``sp.expand(expr)``, skipped when ``expr`` is a sum of monomials that expand leaves as it is (a
+    structural check, far cheaper than expanding an expanded sum again)."""
+    expr = sp.sympify(expr)
+    return expr if _strict_sum(expr) else sp.expand(expr)
+
+
+def expand_xreplace(expr: sp.Expr, sub: Mapping) -> sp.Expr:
+    """``sp.expand(expr.xreplace(sub))`` computed term by term, for a sum of monomials in which each key
+    of ``sub`` (a symbol) occurs to the first power, at most one per term, its value a sum of monomials:
+    a term c*key becomes the terms c*v of its value (the same expression: expand distributes exactly
+    so).  Anything else by ``sp.expand`` of the whole."""
+    keys = set(sub)
+    strict: dict = {}
+    out: list = []
+    for term in sp.Add.make_args(expr):
+        if not _strict_monomial(term):
+            return sp.expand(expr.xreplace(dict(sub)))
+        facs = sp.Mul.make_args(term)
+        hit = [i for i, f in enumerate(facs) if f in keys]
+        if not hit:
+            if term.has(*keys):
+                return sp.expand(expr.xreplace(dict(sub)))
+            out.append(term)
+            continue
+        if len(hit) > 1:
+            return sp.expand(expr.xreplace(dict(sub)))
+        key = facs[hit[0]]
+        rest = sp.Mul(*(facs[:hit[0]] + facs[hit[0] + 1:]))
+        if rest.has(*keys):
+            return sp.expand(expr.xreplace(dict(sub)))
+        if key not in strict:
+            val = sp.sympify(sub[key])
+            strict[key] = sp.Add.make_args(val) if _strict_sum(val) else None
+        if strict[key] is None:
+            return sp.expand(expr.xreplace(dict(sub)))
+        out.extend(rest * v for v in strict[key])
+    return sp.Add(*out)
+
+
 def distribute(left: sp.Expr, right: sp.Expr) -> sp.Expr:
     """The product of two sums of monomials, expanded term by term (Add collects like terms)."""
     left, right = sp.sympify(left), sp.sympify(right)

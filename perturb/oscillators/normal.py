@@ -200,7 +200,8 @@ def normalize(spec: Oscillators, order: int) -> Normal:
             if d.derivative_count > 2:
                 raise UnsupportedError(f"derivative {d} of order > 2 in equation {j + 1}",
                                        hint="write the problem as second-order oscillators", where="equations")
-        Es = E.subs(subs_u).xreplace(dict(zip(spec.unknowns, X)))
+        Es = E.xreplace(subs_u)       # x'' and x' are whole nodes; subs() where a derivative is left
+        Es = (Es if not Es.has(sp.Derivative) else E.subs(subs_u)).xreplace(dict(zip(spec.unknowns, X)))
         Es = Es.xreplace(spec.ordering)
         substituted.append(Es)
         if forcing_dep:

@@ -93,14 +93,14 @@ class MultipleScalesOrders:
                                             others=(*d, *db), where="equations"))
 
     def slow(self, n: int, j: int, a: sp.Expr, rest: sp.Expr, secular: Secular) -> sp.Expr:
-        return sp.expand(-rest / a)
+        return L.product(-1 / a, rest)       # expand(-rest/a), term by term
 
     def particular(self, n: int, F: dict, secular: tuple, DA: tuple, last: bool):
         ex, nm = self.ex, self.nm
         ex.DA[n] = list(DA)
         ex.DAb[n] = [L.conjugate(e, ex.swap) for e in DA]
         sub = dict(zip(F["d"], DA)) | dict(zip(F["db"], ex.DAb[n]))
-        R = [{k: sp.expand(c.xreplace(sub)) for k, c in Rj.items()} for Rj in F["R"]]
+        R = [{k: L.expand_xreplace(c, sub) for k, c in Rj.items()} for Rj in F["R"]]
         R = [{k: c for k, c in Rj.items() if c != 0} for Rj in R]
         if last:
             return R, None

@@ -289,15 +289,27 @@ def _eps_truncate(expr: sp.Expr, eps: sp.Symbol, kmax: int) -> sp.Expr:
     the coefficients already written as omega_0 + eps sigma)."""
     if not expr.has(eps):
         return expr
-    out, d = sp.Integer(0), expr
+    out, d = [], expr
     for k in range(kmax + 1):
         at0 = d.xreplace({eps: 0})                  # cheap; subs() where that is not a plain evaluation
         if at0.has(sp.zoo, sp.nan, sp.oo):
             at0 = d.subs(eps, 0)
-        out += eps**k * sp.expand(at0) / sp.factorial(k)
+        out.append(L.product(eps**k / sp.factorial(k), sp.expand(at0)) if k else sp.expand(at0))
         if k < kmax:
             d = sp.diff(d, eps)
-    return sp.expand(out)
+    return L.expand(sp.Add(*out))                   # (expand of the sum: the terms are expanded already)
+
+
+def _truncated(expr: sp.Expr, dep: dict, eps: sp.Symbol, kmax: int) -> sp.Expr:
+    """``_eps_truncate(expand(expr.xreplace(dep)), eps, kmax)``: ``expr`` with the detuned natural
+    frequencies written as omega_0 + eps s_1 + ... (``dep``), to O(eps^kmax).  At kmax = 0 that is
+    ``expand(expr)`` at eps = 0 with each detuned frequency at its eps = 0 value, substituted at once
+    (no series of the shifted frequencies is built and thrown away)."""
+    if kmax == 0:
+        at0 = expr.xreplace({d: v.xreplace({eps: 0}) for d, v in dep.items()} | {eps: 0})
+        if not at0.has(sp.zoo, sp.nan, sp.oo):
+            return L.expand(at0)
+    return _eps_truncate(sp.expand(expr.xreplace(dep)), eps, kmax)
 
 
 def _natural_dep(nm: Normal) -> dict:
@@ -323,7 +335,7 @@ def _single_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
                 zero[mod.Ab[k]] = 0
         if any(sp.expand(mod.F[k].xreplace(zero)) != 0 for k in range(nm.n) if k != j):
             continue                                   # the others are driven: not invariant
-        F = _eps_truncate(sp.expand(mod.F[j].xreplace(zero).xreplace(dep)), eps, N - 1)
+        F = _truncated(mod.F[j].xreplace(zero), dep, eps, N - 1)
         a, b = mod.a[j], mod.beta[j]
         polar = {mod.A[j]: a / 2 * sp.exp(sp.I * b), mod.Ab[j]: a / 2 * sp.exp(-sp.I * b)}
         G = sp.expand(2 * sp.exp(-sp.I * b) * F.xreplace(polar))
@@ -356,7 +368,7 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
     eps, N = nm.spec.eps, nm.order
     dep = _natural_dep(nm)
     g = mod.gammas[0]
-    rhs = [_eps_truncate(sp.expand(e.xreplace(dep)), eps, N - 1) for e in mod.auto_rhs]
+    rhs = [_truncated(e, dep, eps, N - 1) for e in mod.auto_rhs]
     sig = sorted({s_ for d, (d0, ss) in nm.detuned.items() for s_ in ss[:1] if isinstance(s_, sp.Symbol)},
                  key=sp.default_sort_key)
     if not sig:
@@ -368,7 +380,7 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
         beta1_rate = next((q for b_, q in mod.quadratures), None)
     if beta1_rate is None:
         return ()
-    beta1_rate = _eps_truncate(sp.expand(beta1_rate.xreplace(dep)), eps, N - 1)
+    beta1_rate = _truncated(beta1_rate, dep, eps, N - 1)
     w1 = nm.omegas[0].xreplace(dep)
     out = []
     for g0, cs in ((sp.Integer(0), 1), (sp.pi, -1)):
@@ -383,7 +395,7 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
         branches, freqs = [], []
         tuned = sp.expand(rel.xreplace({sig: 0}))
         if _small(tuned, 300) and tuned != 0:
-            for fac, _m in sorted(sp.factor_list(tuned)[1], key=lambda fm: sp.default_sort_key(fm[0])):
+            for fac, _m in sorted(_factor_list(tuned)[1], key=lambda fm: sp.default_sort_key(fm[0])):
                 if not fac.has(a2) or not fac.is_polynomial(a2):
                     continue
                 if _degree(fac, a2) == 1:
@@ -402,6 +414,19 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
     return tuple(out)
 
 
+def _factor_list(expr: sp.Expr) -> tuple:
+    """``sp.factor_list(expr)`` of a polynomial with rational coefficients, by ``Poly.factor_list`` (the same
+    factors, normalised alike, without the expression-level passes); anything else by ``sp.factor_list``."""
+    try:
+        p = sp.Poly(expr)
+    except sp.PolynomialError:
+        return sp.factor_list(expr)
+    if not (p.domain.is_ZZ or p.domain.is_QQ):
+        return sp.factor_list(expr)
+    c, fs = p.factor_list()
+    return p.domain.to_sympy(c) if not isinstance(c, sp.Basic) else c, [(f.as_expr(), k) for f, k in fs]
+
+
 def _coupled_branches(nm: Normal, mod: Modulation, notes: list) -> tuple:
     """Two forced oscillators with two phases: steady states with both amplitudes nonzero (module
     docstring; the 1:2 saturation branch).  Every step is a linear solve for (sin, cos) of one phase and
@@ -411,7 +436,7 @@ def _coupled_branches(nm: Normal, mod: Modulation, notes: list) -> tuple:
     a, g = mod.a, mod.gammas
     S, C = sp.Symbol("_S"), sp.Symbol("_C")
     dep = _natural_dep(nm)
-    auto = [_eps_truncate(sp.expand(e.xreplace(dep)), nm.spec.eps, 0) for e in mod.auto_rhs]
+    auto = [_truncated(e, dep, nm.spec.eps, 0) for e in mod.auto_rhs]
     amp_eqs, rate_eqs = [], []
     for j in range(2):          # a_j' = 0 with a_j != 0: a_j divided out where it is a factor
         e = _numer(sp.expand(auto[j]))

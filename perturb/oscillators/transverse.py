@@ -75,7 +75,7 @@ class Transverse:
 
 def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
     """A :class:`Transverse` per single mode with oscillators at zero (module docstring)."""
-    from .steady import _eps_truncate, _natural_dep
+    from .steady import _eps_truncate, _natural_dep, _truncated
 
     out = []
     eps, N = nm.spec.eps, nm.order
@@ -94,7 +94,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
             lin = _linear_part(mod.F[k], [s for m in Z for s in (mod.A[m], mod.Ab[m])])
             for m in Z:
                 for conj, var in ((False, mod.A[m]), (True, mod.Ab[m])):
-                    cf = _eps_truncate(sp.expand(lin.get(var, sp.Integer(0)).xreplace(dep)), eps, N - 1)
+                    cf = _truncated(lin.get(var, sp.Integer(0)), dep, eps, N - 1)
                     cf = sp.expand(cf.xreplace(polar))
                     split = _phases(cf, beta, mod.tau)
                     if split is None:
@@ -139,7 +139,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
             sc = {sp.sin(sm.gamma): sm.steady.sin_cos[0], sp.cos(sm.gamma): sm.steady.sin_cos[1]}
             M = M.applyfunc(lambda e, sc=sc: sp.expand_trig(e).xreplace(sc))
         # to the order of the modulation equations (the branch's sin, cos are rational in eps above first order)
-        M = M.applyfunc(lambda e: _eps_truncate(sp.expand(e), eps, N - 1))
+        M = M.applyfunc(lambda e: _eps_truncate(L.expand(e), eps, N - 1))
         states = tuple(nm.fresh(f"P_{k + 1}", real=True) for k in Z) + \
             tuple(nm.fresh(f"Q_{k + 1}", real=True) for k in Z)
         blocks, eigs, onsets = [], [], []
@@ -147,7 +147,8 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
             for r, k in enumerate(Z):
                 b = M.extract([r, mz + r], [r, mz + r])
                 tr = _eps_truncate(sp.expand(b.trace()), eps, N - 1)
-                det = _eps_truncate(sp.expand(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]), eps, N - 1)
+                det = _eps_truncate(sp.Add(L.product(b[0, 0], b[1, 1]), -L.product(b[0, 1], b[1, 0])),
+                                    eps, N - 1)      # expand(b00 b11 - b01 b10), term by term
                 blocks.append((k, tr, det))
                 disc = sp.expand(tr**2 / 4 - det)
                 root = _sqrt(_tidy(sp.together(disc), 60) if _small_tree(disc, 40) else disc)
