@@ -1,15 +1,20 @@
 """The harmonic string (case ii) to O(eps^2) against the full PDE: eps-sweeps outside the band, the band table.
 
-    python benchmarks/second_order_harmonic.py [--quick] [--band] [--auto]
+    python benchmarks/second_order_harmonic.py [--quick] [--band] [--prototype] [--auto]
 
 Outside the band (alpha = 3; beta = mu = 1, delta from alpha): for mode-1 and multi-mode data the max error
 on 0 <= t <= 1/eps (161 times x 17 points of xi = x/l(t)) of the first- and second-order approximations
-(perturb.continuum.second_order_chain.evaluator, built from the engine's records; N modes chosen by its
-convergence check) against perturb.numerics.string.solve_string (tol 1e-7), the fitted log-log slopes,
-err2/err1 at eps = 0.01, and at eps = 0.005 the change of the reference when its tolerance is tightened to
-1e-9 (the proof that the reference converged far below the O(eps^2) error).  Also the derivation time.
-The chain is truncated at N = 64 modes and the change at 2N printed (``--auto``: the evaluator's own
-convergence check, slow: the free waves of w_1 converge like 1/N).
+against perturb.numerics.string.solve_string (tol 1e-7), the fitted log-log slopes, err2/err1 at
+eps = 0.01, and at eps = 0.005 the change of the reference when its tolerance is tightened to 1e-9 (the
+proof that the reference converged far below the O(eps^2) error).  Also the derivation time.
+
+The evaluator is the shipped runtime ``perturb.runtime.harmonic2`` fed from the engine's records
+(``perturb.continuum.harmonic2_numeric``): the free waves of w_1 summed in closed form (Möbius flow of
+their generating function, tabulated once per call; ``u.free_bound`` its error bound, printed), the
+truncated part on N modes from its convergence check (printed); the time of each evaluation is printed.
+``--prototype``: the verification prototype ``second_order_chain.evaluator`` instead, truncated at
+N = 64 modes with the change at 2N printed (``--auto``: its own convergence check, slow: its free waves
+converge like 1/N).
 
 ``--band``: inside the band (alpha = 1, mode-1 data) the table of the second-order (and first-order) error
 on t <= 0.25/eps, 0.5/eps, 1/eps against eps, with the truncated chain on N modes (``band=True``: the
@@ -27,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from derivations.vertical_string_harmonic import problem
+from perturb.continuum import harmonic2_numeric
 from perturb.continuum.second_order_chain import derive, evaluator
 from perturb.numerics.string import paper_case_ii, solve_string
 
@@ -41,10 +47,13 @@ CASES = (
 )
 
 
-def sweep(h, E, modes: int | None = 64) -> None:
+def sweep(h, E, modes: int | None = 64, prototype: bool = False) -> None:
     for label, v, a, b in CASES:
-        u = evaluator(problem, h, v, a, b, modes=modes)
-        u2 = evaluator(problem, h, v, a, b, modes=2 * modes) if modes else None
+        if prototype:
+            u = evaluator(problem, h, v, a, b, modes=modes)
+            u2 = evaluator(problem, h, v, a, b, modes=2 * modes) if modes else None
+        else:
+            u, u2 = harmonic2_numeric.evaluator(problem, h, v, a, b), None
         errs: dict[int, list[float]] = {1: [], 2: []}
         print(f"{label}: {v}")
         for eps in E:
@@ -54,9 +63,13 @@ def sweep(h, E, modes: int | None = 64) -> None:
             ref = solve_string(L, Ld, P, a, b, t, xi, tol=1e-7)
             x = xi[None, :] * L(t)[:, None]
             for o in (1, 2):
+                start = time.perf_counter()
                 errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref.u))))
+                took = time.perf_counter() - start
             line = (f"  eps={eps:<6} err1={errs[1][-1]:.3e} err2={errs[2][-1]:.3e} err2/eps^2={errs[2][-1] / eps**2:.1f}"
-                    f" N={u.modes_used} ref n={ref.n} change={ref.change:.1e}")
+                    f" N={u.modes_used} ref n={ref.n} change={ref.change:.1e} order-2 call {took:.2f} s")
+            if not prototype:
+                line += f" free-wave bound {u.free_bound:.1e}"
             if u2 is not None:
                 d = float(np.max(np.abs(u2(x, t[:, None], eps, order=2) - u(x, t[:, None], eps, order=2))))
                 line += f" |u(2N) - u(N)| = {d:.1e}"
@@ -91,15 +104,16 @@ def band(h, E) -> None:
               f"   (ref n={ref.n}, change {ref.change:.1e})", flush=True)
 
 
-def main(quick: bool = False, with_band: bool = False, auto: bool = False) -> None:
+def main(quick: bool = False, with_band: bool = False, auto: bool = False, prototype: bool = False) -> None:
     start = time.perf_counter()
     h = derive(problem)
     print(f"order-2 derivation (second-order chain): {time.perf_counter() - start:.1f} s")
     E = [0.04, 0.02, 0.01] if quick else [0.04, 0.02, 0.01, 0.005]
-    sweep(h, E, None if auto else 64)
+    sweep(h, E, None if auto else 64, prototype or auto)
     if with_band:
         band(h, E)
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv, with_band="--band" in sys.argv, auto="--auto" in sys.argv)
+    main(quick="--quick" in sys.argv, with_band="--band" in sys.argv, auto="--auto" in sys.argv,
+         prototype="--prototype" in sys.argv)

@@ -1,0 +1,482 @@
+r"""The harmonic string (case ii, ``Omega = pi + eps delta``) to O(eps^2), evaluated with numpy.
+
+The engine (:mod:`perturb.continuum.second_order_chain`) derives, for a symbolic mode ``k``, the first-order
+chain ``dA_k/dtau = p(k) e^{-i delta tau} A_{k+1} + q(k) e^{i delta tau} A_{k-1} + r(k) A_k``, the
+particular parts ``P_{k,s}(xi)`` of ``w_1`` (harmonic ``z^{k+s}``, ``z = e^{i pi t}``; ``P_{1,-1}`` the
+harmonic ``z^0``), the second-order chain ``c_s(k)`` (``s = -2..2``, row 1 with ``conj(A_1)``) and the
+O(eps) velocity operator ``V[w] = v(xi) w_xi`` of the data.  A generated module prints them as small
+functions and hands them to :class:`HarmonicField`; everything numerical happens here.
+
+**The field.**  Reconstituted, ``Ahat = A + eps B`` obeys ``dAhat/dtau = (M_1 + eps M_2) Ahat`` to
+O(eps^2); in the gauge ``Ahat_k = e^{i k delta tau} C_k`` the coefficients are constant.  Split
+``B = B^h + B^f``: ``B^h = exp(tau M_1) B(0)`` carries the free waves of ``w_1`` (every mode,
+``|B_n(0)| ~ 1/n^2``: the kink of the exact solution), and ``Atilde = A + eps B^f =
+exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi = delta tau + pi t``,
+
+.. math::
+    u_2 = \sum_k 2\mathrm{Re}[C_k e^{ik\phi}] \sin k\pi\xi
+          + \varepsilon \sum_{k,s} 2\mathrm{Re}[C_k e^{i(k+s)\phi} P_{k,s}(\xi)]
+          + \varepsilon\, \mathrm{Im}[S_B(w_+) - S_B(w_-)],\qquad \xi = x/l(t),
+
+* ``C = exp(tau G) C(0)`` on ``k <= N`` (``G`` the real form of ``M_1 + eps M_2`` with row 1's
+  ``conj(C_1)``; eigen-decomposition, checked); outside the band ``|alpha| > 2`` the amplitudes decay
+  geometrically in ``k`` and ``N`` is doubled until ``max_tau sum_k |C^{(N)}_k - C^{(2N)}_k|`` is below
+  ``TRUNCATION * eps^2 * sum_k |A_k(0)|`` (:data:`MAX_MODES` at most).  Inside the band
+  (``|alpha| <= 2``) the first-order chain carries the energy to modes ``~ e^{2 lambda tau}``: refused unless
+  ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met);
+* the free waves by the chain's closed mode sum (``ChainSolution.mode_sum_formula``, ``k c_k = 1``,
+  ``nu = 2``, ``kappa = 0``): ``sum_k B^h_k zeta^k = S_B(Phi_tau(e^{i delta tau} zeta)) - S_B(B/D)``,
+  ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
+  is in SU(1,1) (checked; ``D = conj(A)``, ``C = conj(B)``), so it maps the unit circle to itself:
+  ``arg Phi(u) = arg u + 2 arg(A + B conj(u))``, and only ``Im S_B`` on the circle is needed
+  (:class:`FreeWaveTable`).
+
+**The free-wave data.**  ``w_1(xi, 0) = 0`` and ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` give
+``B_n(0) = -s_n(G) - i s_n(H)/(n pi)``, ``s_n(f) = int_0^1 f sin(n pi xi) dxi``, with ``G`` the particular
+part of ``w_1`` at ``t = 0`` and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}``.  Writing
+``H = H(0)(1 - xi) + H(1) xi + h``: ``B_n = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``,
+``c_e = -i H(0)/pi^2``, ``c_o = i H(1)/pi^2``, ``R_n = O(n^{-3})`` computed from the trapezoid sine transform
+(FFT) of ``G`` and ``h`` on :data:`FREE_MODES` ``x 2`` intervals (aliasing error ``O(L^{-3})`` per
+coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  The ``1/(n(n+1))`` tail is summed in closed
+form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
+
+**The table.**  ``Im S_B`` at ``Q = 2 FREE_MODES`` points of the circle (one inverse FFT of ``R_n`` plus
+``E`` at the nodes), linear interpolation, and in the :data:`NEAR` cells around the logarithmic points
+``zeta = +-1`` of ``E`` the interpolation error of ``E`` replaced by ``E`` itself.  Bound (``M`` =
+FREE_MODES, ``h = 2 pi/Q``, ``R_3 = max_n n^3 |R_n|``): truncation ``R_3/(2 M^2)``, interpolation of the
+``R`` part ``h^2/8 sum_n n^2 |R_n| <= h^2 R_3 (1 + ln M)/8``, of ``E`` outside the near cells
+``(|c_e| + |c_o|) h/(8 NEAR)``: with the defaults about ``1e-8 R_3 + 4e-7 (|c_e| + |c_o|)`` in ``S_B``,
+multiplied by ``eps`` in the field (:meth:`FreeWaveTable.bound` returns it; ``u.free_bound`` after a call).
+
+Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`BLOCK_BYTES` at a time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .spectral import exp_flow
+
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
+           "free_wave_data", "sine_coefficients"]
+
+#: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
+FREE_MODES = 1 << 14
+#: cells around zeta = +-1 where the closed tail E is evaluated exactly
+NEAR = 64
+#: the most modes of the truncated chain
+MAX_MODES = 1024
+#: the truncated chain's N: its amplitudes change by at most this times eps^2 sum|A(0)| from N to 2N
+TRUNCATION = 1e-3
+#: bytes per block of evaluation
+BLOCK_BYTES = 1 << 25
+
+
+def _fail(fname: str, msg: str) -> None:
+    raise ValueError(f"{fname}(): {msg}")
+
+
+def sine_coefficients(f: np.ndarray, count: int) -> np.ndarray:
+    """``s_n = int_0^1 f sin(n pi xi) dxi``, ``n = 1..count``, by the trapezoid rule on the samples
+    ``f[m] = f(m/L)``, ``m = 0..L`` (``f(0) = f(1) = 0``; one real FFT of the odd extension)."""
+    L = f.size - 1
+    if count >= L:
+        raise ValueError(f"sine_coefficients: {count} coefficients need more than {L} intervals")
+    y = np.concatenate([f[:L], [0.0], -f[L - 1:0:-1]])
+    y[0] = 0.0
+    Y = np.fft.rfft(y)
+    return -Y.imag[1:count + 1] / (2 * L)
+
+
+def _tail_sum(zeta: np.ndarray) -> np.ndarray:
+    """``E(zeta) = sum_{n>=1} zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta`` on ``|zeta| <= 1``
+    (``E(1) = 1``)."""
+    zeta = np.asarray(zeta, dtype=complex)
+    one = zeta == 1
+    w = np.where(one, 0.5, 1 - zeta)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = 1 + w * np.log(w) / np.where(zeta == 0, 1, zeta)
+    out = np.where(zeta == 0, 0, out)
+    return np.where(one, 1.0 + 0j, out)
+
+
+def free_wave_data(G: np.ndarray, H: np.ndarray, count: int) -> tuple[np.ndarray, complex, complex]:
+    """``(R, c_e, c_o)`` of ``B_n(0) = -s_n(G) - i s_n(H)/(n pi) = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``
+    (module docstring) from the samples of ``G``, ``H`` at ``m/L``, ``m = 0..L``."""
+    L = G.size - 1
+    xi = np.arange(L + 1) / L
+    H0, H1 = float(H[0]), float(H[-1])
+    h = H - (H0 * (1 - xi) + H1 * xi)
+    h[0] = h[-1] = 0.0
+    n = np.arange(1, count + 1, dtype=float)
+    sgn = np.where(np.arange(1, count + 1) % 2 == 0, 1.0, -1.0)
+    ce, co = -1j * H0 / np.pi**2, 1j * H1 / np.pi**2
+    R = (-sine_coefficients(G, count) - 1j * sine_coefficients(h, count) / (n * np.pi)
+         + (ce + co * sgn) / (n * n * (n + 1)))
+    return R, complex(ce), complex(co)
+
+
+class FreeWaveTable:
+    """``Im S_B(e^{i Theta})`` for ``S_B(zeta) = sum_n B_n zeta^n``, ``B_n = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``
+    (``R`` given for ``n = 1..M``): a table of ``Q = 2M`` points, linear interpolation, ``E`` exact near
+    ``zeta = +-1`` (module docstring; :meth:`bound` the error bound)."""
+
+    def __init__(self, R: np.ndarray, ce: complex, co: complex) -> None:
+        M = R.size
+        Q = 2 * M
+        coef = np.zeros(Q, dtype=complex)
+        coef[1:M + 1] = R
+        nodes = np.exp(2j * np.pi * np.arange(Q) / Q)
+        S = Q * np.fft.ifft(coef) + ce * _tail_sum(nodes) + co * _tail_sum(-nodes)
+        self.table = np.append(S.imag, S.imag[0])
+        self.Q, self.M, self.ce, self.co = Q, M, ce, co
+        n = np.arange(1, M + 1, dtype=float)
+        self.R3 = float(np.max(np.abs(R) * n**3)) if M else 0.0
+
+    def bound(self) -> float:
+        """The error bound of :meth:`__call__` (module docstring)."""
+        h = 2 * np.pi / self.Q
+        return (self.R3 / (2 * self.M**2) + h * h * self.R3 * (1 + np.log(self.M)) / 8
+                + (abs(self.ce) + abs(self.co)) * h / (8 * NEAR))
+
+    def __call__(self, Theta: np.ndarray) -> np.ndarray:
+        Q = self.Q
+        s = np.mod(Theta * (Q / (2 * np.pi)), Q)
+        j = np.minimum(s.astype(np.intp), Q - 1)
+        f = s - j
+        tab = self.table
+        out = tab[j] * (1 - f) + tab[j + 1] * f
+        for c, centre, sign in ((self.ce, 0, 1.0), (self.co, Q // 2, -1.0)):
+            if c == 0:
+                continue
+            near = np.nonzero(np.mod(j - centre + NEAR, Q) < 2 * NEAR)
+            if not near[0].size:
+                continue
+            jn, fn = j[near], f[near]
+            z = sign * np.exp(1j * Theta[near])
+            z0 = sign * np.exp(2j * np.pi * jn / Q)
+            z1 = sign * np.exp(2j * np.pi * (jn + 1) / Q)
+            err = _tail_sum(z) - (_tail_sum(z0) * (1 - fn) + _tail_sum(z1) * fn)
+            out[near] += np.imag(c * err)
+        return out
+
+
+class TruncatedChain:
+    """``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes, by the eigen-decomposition
+    of the real form ``G`` (checked: ``V Lambda V^{-1} = G`` to 1e-8)."""
+
+    def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
+        G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
+        lam, V = np.linalg.eig(G)
+        Vi = np.linalg.inv(V)
+        err = np.max(np.abs((V * lam) @ Vi - G)) / max(np.max(np.abs(G)), 1.0)
+        if not err < 1e-8:
+            _fail(fname, f"the truncated second-order chain's matrix is not diagonalised to 1e-8 ({err:.1e}); "
+                  "pass another modes=")
+        self.N, self.lam, self.V = M.shape[0], lam, V
+        self.c0 = Vi @ np.concatenate([C0.real, C0.imag])
+
+    def __call__(self, taus: np.ndarray) -> np.ndarray:
+        """``C_k(tau)``, ``(N, len(taus))``."""
+        Y = np.real(self.V @ (np.exp(np.outer(self.lam, taus)) * self.c0[:, None]))
+        return Y[:self.N] + 1j * Y[self.N:]
+
+
+class HarmonicField:
+    """``u(x, t)`` of the harmonic string to O(eps^2) (module docstring); the callables are the printed
+    records of the derivation (parameters as keywords, arrays broadcasting):
+
+    ``length(t, eps, **p)`` ``l(t)``; ``chain(eps, **p)`` the first-order chain's
+    :class:`.chain.Chain` (Möbius numbers); ``initial(k, a_k, b_k, eps, **p)`` ``A_k(0)``;
+    ``first(k, eps, **p)`` ``(p, q, r)(k)``; ``second(k, eps, **p)`` ``(c_-2, .., c_2)(k)`` (rows
+    ``k >= 2``); ``row1(eps, **p)`` ``(c_0, c_1, c_2)`` of row 1; ``conj1(eps, **p)`` ``(d_0, d_1)``, the
+    coefficients of ``e^{i(2+s) delta tau} conj(A_{1+s})`` in row 1; ``particular(k, xi, eps, **p)``
+    ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
+    ``v(xi)``; ``detuning`` the name of ``delta``; ``alpha(eps, **p)`` the chain parameter (band);
+    ``refuse(t, eps, **p)`` ``((condition, message), ...)``.
+    """
+
+    def __init__(self, name: str, *, length: Callable, chain: Callable, initial: Callable, first: Callable,
+                 second: Callable, row1: Callable, conj1: Callable, particular: Callable, edge: Callable,
+                 velocity: Callable, detuning: str, alpha: Callable, refuse: Callable | None = None,
+                 band: bool = False) -> None:
+        self.name, self.length, self.chain, self.initial = name, length, chain, initial
+        self.first, self.second, self.row1, self.conj1 = first, second, row1, conj1
+        self.particular, self.edge, self.velocity = particular, edge, velocity
+        self.detuning, self.alpha, self.refuse, self.band = detuning, alpha, refuse, band
+        self.modes_used = None
+        self.free_bound = None
+
+    # -- the pieces -----------------------------------------------------------------------------------
+    def _vec(self, f, k, eps, p):
+        return [np.broadcast_to(np.asarray(c, dtype=complex), k.shape).copy() for c in f(k, eps, **p)]
+
+    def matrices(self, N: int, eps: float, p: dict, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(M, K)``: gauged ``M_1 + eps M_2`` and the conjugate coupling of row 1 (``order=1``: ``M_1``, 0)."""
+        delta = float(p[self.detuning])
+        k = np.arange(1.0, N + 1)
+        pk, qk, rk = self._vec(self.first, k, eps, p)
+        M = np.diag(rk - 1j * k * delta) + np.diag(pk[:-1], 1) + np.diag(qk[1:], -1)
+        K = np.zeros((N, N), dtype=complex)
+        if order == 2:
+            c = self._vec(self.second, k, eps, p)
+            rows = np.arange(N)
+            for s, cs in zip(range(-2, 3), c):
+                ok = (rows >= 1) & (rows + s >= 0) & (rows + s < N)
+                M[rows[ok], rows[ok] + s] += eps * cs[ok]
+            for s, cs in enumerate(self.row1(eps, **p)):
+                if s < N:
+                    M[0, s] += eps * complex(cs)
+            for s, ds in enumerate(self.conj1(eps, **p)):
+                if s < N:
+                    K[0, s] = eps * complex(ds)
+        return M, K
+
+    def free_data(self, a0: np.ndarray, eps: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring)."""
+        L = 2 * FREE_MODES
+        xi = np.arange(L + 1) / L
+        J = a0.size
+        k = np.arange(1.0, J + 1)
+        G = np.zeros(L + 1)
+        dT = np.zeros(L + 1)
+        for j in np.nonzero(a0)[0]:
+            kj = k[j]
+            P = [np.broadcast_to(np.asarray(v, dtype=complex), xi.shape)
+                 for v in self.particular(np.array(kj), xi, eps, **p)]
+            if kj == 1:
+                P[0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+            for s, Ps in zip((-1, 0, 1), P):
+                G += 2 * np.real(a0[j] * Ps)
+                dT += 2 * np.real(a0[j] * 1j * np.pi * (kj + s) * Ps)
+        # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
+        kk = np.arange(1.0, J + 2)
+        A = np.concatenate([a0, [0]])
+        pk, qk, rk = self._vec(self.first, kk, eps, p)
+        dA = rk * A
+        dA[:-1] += pk[:-1] * A[1:]
+        dA[1:] += qk[1:] * A[:-1]
+        ang = np.pi * xi[None, :] * kk[:, None]
+        dw0 = 2 * np.real(dA) @ np.sin(ang)
+        wx = (2 * np.real(A) * np.pi * kk) @ np.cos(ang)
+        v = np.broadcast_to(np.asarray(self.velocity(xi, eps, **p), dtype=float), xi.shape)
+        H = v * wx - dw0 - dT
+        scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
+        if not (abs(G[0]) <= 1e-10 * scale and abs(G[-1]) <= 1e-10 * scale):
+            _fail(self.name, f"the particular part of w_1 does not vanish at the ends (G(0) = {G[0]:.3g}, "
+                  f"G(1) = {G[-1]:.3g}): the records are inconsistent")
+        G[0] = G[-1] = 0.0
+        return G, H
+
+    def free_table(self, a0, eps, p) -> FreeWaveTable:
+        G, H = self.free_data(a0, eps, p)
+        return FreeWaveTable(*free_wave_data(G, H, FREE_MODES))
+
+    def truncated(self, a0, taus, eps, p, order, modes, band):
+        """``(TruncatedChain, C at taus)`` with ``N`` from the convergence check (or ``modes``)."""
+        fname = self.name
+        J = a0.size
+
+        def build(N):
+            M, K = self.matrices(N, eps, p, order)
+            C0 = np.zeros(N, dtype=complex)
+            C0[:J] = a0
+            tc = TruncatedChain(M, K, C0, fname)
+            return tc, tc(taus)
+
+        if modes is not None:
+            if modes < J:
+                _fail(fname, f"modes = {modes} is fewer than the {J} modes of the data")
+            self.modes_used = modes
+            return build(modes)
+        tol = TRUNCATION * eps**2 * max(float(np.sum(np.abs(a0))), 1e-300)
+        N = max(16, 2 * J + 8)
+        cur = build(N)
+        while True:
+            if 2 * N > MAX_MODES:
+                why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
+                       if band else "")
+                _fail(fname, f"the truncated chain does not converge to {tol:.1e} by {N} modes{why}; "
+                      "evaluate at smaller t or pass modes= explicitly")
+            nxt = build(2 * N)
+            change = float(np.max(np.sum(np.abs(nxt[1][:N] - cur[1]), axis=0) + np.sum(np.abs(nxt[1][N:]), axis=0)))
+            N, cur = 2 * N, nxt
+            if change <= tol:
+                self.modes_used = N
+                return cur
+
+    # -- the call -------------------------------------------------------------------------------------
+    def __call__(self, x, t, eps, p: dict, a, b, modes, shape, order: int = 2, band: bool | None = None):
+        """``u`` at the broadcast arrays ``x, t`` (``p``: scalar parameter values); float array of ``shape``."""
+        fname = self.name
+        band = self.band if band is None else band
+        if order not in (1, 2):
+            _fail(fname, f"order must be 1 or 2, got {order!r}")
+        if not (np.ndim(eps) == 0 and np.isfinite(eps) and eps > 0):
+            _fail(fname, f"eps must be a finite positive number (got {eps!r})")
+        for n, v in p.items():
+            if np.ndim(v) != 0:
+                _fail(fname, f"order 2 takes scalar parameters ({n} is an array of shape {np.shape(v)}); "
+                      "call once per parameter value")
+            if not np.isfinite(v):
+                _fail(fname, f"{n} must be finite (got {v!r})")
+        p = {n: float(v) for n, v in p.items()}
+        a = np.atleast_1d(np.asarray(a, dtype=float))
+        b = np.atleast_1d(np.asarray(b, dtype=float))
+        if a.ndim != 1 or b.ndim != 1 or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            _fail(fname, "a and b must be 1-D sequences of finite sine coefficients")
+        x, t = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float))
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(t))):
+            _fail(fname, "x and t must be finite")
+        if self.refuse is not None:
+            for cond, msg in self.refuse(t, eps, **p):
+                if np.any(cond):
+                    _fail(fname, msg)
+        al = float(np.real(self.alpha(eps, **p)))
+        if abs(al) <= 2 and not band:
+            _fail(fname, f"alpha = {al:.4g} is inside the band |alpha| <= 2: the first-order chain carries the "
+                  "energy to ever higher modes (~ e^{2 lambda tau}), so the truncated part of the second-order "
+                  "field is not uniformly valid; take |alpha| > 2 (or band=True: the truncation's convergence "
+                  "check then decides, up to MAX_MODES)")
+        J = max(a.size, b.size)
+        aa = np.zeros(J)
+        bb = np.zeros(J)
+        aa[:a.size], bb[:b.size] = a, b
+        k = np.arange(1.0, J + 1)
+        a0 = np.asarray(self.initial(k, aa, bb, eps, **p), dtype=complex) + 0j * k
+        a0 = np.where((aa != 0) | (bb != 0), a0, 0)
+        if not np.all(np.isfinite(a0)):
+            _fail(fname, "the initial amplitudes are not finite")
+        out = np.zeros(x.shape)
+        if not np.any(a0) or x.size == 0:
+            return out.reshape(shape)
+        ell = np.asarray(self.length(t, eps, **p), dtype=float) + 0 * t
+        xi = x / ell
+        if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
+            _fail(fname, "x must lie in the domain 0 <= x <= l(t)")
+        delta = p[self.detuning]
+        tensor = _tensor(t, xi)
+        if tensor is not None:
+            axis, tu, xs = tensor
+        else:
+            tflat, xflat = t.ravel(), xi.ravel()
+            tu, tid = np.unique(tflat, return_inverse=True)
+            tid = tid.ravel()
+        taus = eps * tu
+        _, C = self.truncated(a0, taus, eps, p, order, modes, band)
+        N = C.shape[0]
+        phi = delta * taus + np.pi * tu
+        kk = np.arange(1.0, N + 1)
+        live = np.max(np.abs(C), axis=1) > 1e-17 * np.max(np.abs(C))
+        Nl = int(np.nonzero(live)[0][-1]) + 1
+        C, kk = C[:Nl], kk[:Nl]
+        shifts = (-1, 0, 1) if order == 2 else (0,)
+        table, mob = None, None
+        if order == 2:
+            table = self.free_table(a0, eps, p)
+            self.free_bound = eps * 2 * table.bound()
+            mob = self._mobius(taus, tu, eps, p)
+        if tensor is not None:
+            res = np.empty((xs.size, tu.size))
+            left = self._left(kk, xs, eps, p, order)
+            step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
+            for r in range(0, tu.size, step):
+                sl = slice(r, r + step)
+                E = C[:, sl] * np.exp(1j * np.outer(kk, phi[sl]))
+                rows = []
+                for s in shifts:
+                    Es = E * np.exp(1j * s * phi[sl])[None, :]
+                    rows += [Es.real, Es.imag]
+                res[:, sl] = left @ np.concatenate(rows)
+                if order == 2:
+                    res[:, sl] += eps * self._free(table, [m[sl][None, :] for m in mob], xs[:, None])
+            res = res if axis == 1 else res.T
+            return res.reshape(shape)
+        res = np.empty(tflat.size)
+        step = max(256, BLOCK_BYTES // (16 * 8 * Nl))
+        for r in range(0, tflat.size, step):
+            sl = slice(r, r + step)
+            ti, xv = tid[sl], xflat[sl]
+            E = C[:, ti] * np.exp(1j * np.outer(kk, phi[ti]))
+            val = np.sum(2 * E.real * np.sin(np.pi * kk[:, None] * xv[None, :]), axis=0)
+            if order == 2:
+                P = self._particular(kk, xv[None, :], eps, p)
+                for s, Ps in zip(shifts, P):
+                    val += eps * np.sum(2 * np.real(Ps * E * np.exp(1j * s * phi[ti])[None, :]), axis=0)
+                val += eps * self._free(table, [m[ti] for m in mob], xv)
+            res[sl] = val
+        return res.reshape(shape)
+
+    def _particular(self, kk, xs, eps, p):
+        """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge: three complex arrays ``(N,) + xs.shape[1:]``."""
+        shape = (kk.size,) + np.shape(xs)[1:]
+        P = [np.broadcast_to(np.asarray(v, dtype=complex), shape).copy()
+             for v in self.particular(kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1)), xs, eps, **p)]
+        P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
+        return P
+
+    def _left(self, kk, xs, eps, p, order):
+        """``(len(xs), 2 N len(shifts))``: the matrix of the modal sum on a tensor grid (module docstring)."""
+        lead = 2 * np.sin(np.pi * xs[:, None] * kk[None, :])
+        if order == 1:
+            return np.concatenate([lead, np.zeros_like(lead)], axis=1)
+        P = self._particular(kk, xs[None, :], eps, p)
+        cols = []
+        for s, Ps in zip((-1, 0, 1), P):
+            re, im = 2 * eps * Ps.real.T, -2 * eps * Ps.imag.T
+            if s == 0:
+                re = re + lead
+            cols += [re, im]
+        return np.concatenate(cols, axis=1)
+
+    def _mobius(self, taus, tu, eps, p):
+        """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
+        fname = self.name
+        ch = self.chain(eps, **p)
+        if not (ch.nu == 2 and ch.shift is not None and complex(ch.shift) == 1 and complex(ch.kappa) == 0):
+            _fail(fname, "the first-order chain has no closed mode sum (needs nu = 2, k c_k = 1, kappa = 0): the "
+                  "free waves of w_1 cannot be summed")
+        g = complex(ch.gauge)
+        if g.real != 0:
+            _fail(fname, f"the chain's gauge {g} is not a pure phase: the free waves leave the unit circle")
+        lam = np.sqrt(complex(ch.lam2))
+        mA, mB, mC, mD = exp_flow(lam, ch.gen, taus)
+        scale = np.maximum(np.abs(mA), 1.0)
+        if not (np.all(np.abs(mD - np.conj(mA)) <= 1e-10 * scale) and np.all(np.abs(mC - np.conj(mB)) <= 1e-10 * scale)):
+            _fail(fname, "the first-order chain's Moebius map is not in SU(1,1): it does not map the unit circle "
+                  "to itself, so the free waves' table does not apply")
+        arg_rot = g.imag * taus + np.pi * tu
+        beta = mB * np.exp(-1j * arg_rot)
+        return mA.real, mA.imag, beta.real, beta.imag, arg_rot
+
+    @staticmethod
+    def _free(table, mob, xs):
+        """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``)."""
+        ar, ai, br, bi, arg_rot = mob
+        c, s = np.cos(np.pi * xs), np.sin(np.pi * xs)
+        out = None
+        for sign in (1.0, -1.0):
+            # z = A + B conj(rot) e^{-+ i pi xi}
+            zr = ar + br * c + sign * bi * s
+            zi = ai + bi * c - sign * br * s
+            Theta = arg_rot + sign * np.pi * xs + 2 * np.arctan2(zi, zr)
+            val = table(np.ascontiguousarray(Theta))
+            out = val if out is None else out - val
+        return out
+
+
+def _tensor(t, xi):
+    """``(axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid only and ``xi`` along the
+    other (e.g. ``x = xi l(t)`` from ``xi[None, :], t[:, None]``); ``axis`` the axis of ``t``... as returned:
+    ``axis = 1`` when the result table is ``(xi, t)`` with ``t`` along the second axis of the input."""
+    if t.ndim != 2 or t.size < 16:
+        return None
+    for ax in (0, 1):
+        if np.all(np.ptp(t, axis=1 - ax) == 0) and np.all(np.ptp(xi, axis=ax) <= 1e-14):
+            tu = t[:, 0] if ax == 0 else t[0]
+            xs = xi[0] if ax == 0 else xi[:, 0]
+            if np.unique(tu).size == tu.size:
+                return (0 if ax == 0 else 1), np.ascontiguousarray(tu), np.ascontiguousarray(xs)
+    return None
