@@ -114,6 +114,21 @@ def display_factor(expr: sp.Expr) -> sp.Expr:
     return sp.factor(sp.Add(*re_part)) + sp.I * sp.factor(sp.Add(*im_part))
 
 
+def imaginary_roots(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every square root of a negative quantity written ``i sqrt(-x)``.
+
+    For ``x < 0`` the principal root is ``sqrt(x) = i sqrt(-x)``; SymPy keeps ``sqrt(-pi**2*eta*k**2 - 1)``
+    as it is (it does not know the sign of a sum), and ``simplify`` folds ``i sqrt(x)`` back into
+    ``sqrt(-x)``, so this runs before and after it.  Only roots
+    whose negated radicand SymPy proves positive are rewritten, so the value is unchanged.
+    """
+    def negative_root(e: sp.Basic) -> bool:
+        return (isinstance(e, sp.Pow) and e.exp == sp.Rational(1, 2)
+                and bool(sp.expand(-e.base).is_positive))
+
+    return expr.replace(negative_root, lambda e: sp.I * sp.sqrt(sp.expand(-e.base)))
+
+
 def projections(harmonics: tuple[Harmonic, ...], basis, k: sp.Symbol,
                 k_min: int) -> list[tuple[int, sp.Expr, sp.Expr]]:
     """``(q, integrand, closed form)`` of each resonant projection for the generic mode ``k`` (for the log)."""
@@ -151,7 +166,9 @@ def _equation(a: sp.Expr, rest: sp.Expr, k: sp.Expr, k_min: int) -> AmplitudeEqu
         amp = amps[0]
         key = ("A", int(sp.expand(amp.args[0] - k))) if amp.func == A else ("Abar", int(amp.args[0]))
         terms[key] = terms.get(key, 0) + term / amp
-    out = tuple(sorted(((key, bounded(display_factor, bounded(sp.simplify, -c / a))) for key, c in terms.items()),
+    a = imaginary_roots(a)
+    out = tuple(sorted(((key, bounded(display_factor, imaginary_roots(bounded(sp.simplify, imaginary_roots(-c) / a))))
+                        for key, c in terms.items()),
                        key=lambda kv: kv[0]))
     return AmplitudeEquation(k, tuple((key, c) for key, c in out if c != 0), k_min)
 
