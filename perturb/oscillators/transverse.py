@@ -347,7 +347,8 @@ def transverse_blocks(c) -> None:
         beta = mod.beta[tv.dof]
         head = [_Eq(sp.Symbol(f"{sp.latex(beta)}'"), tv.phase_rate)]
         head += [_Eq(sp.Symbol(f"theta_{k + 1}"), th) for k, th in zip(tv.zero, tv.frame)]
-        if tv.matrix.is_zero_matrix:
+        if all(e == 0 or e.is_number and e.is_zero for e in tv.matrix):     # (is_zero_matrix asks the
+            # assumptions of every entry; the entries are expanded polynomials: zero when structurally 0)
             log.add(f"Oscillator {J} alone: transverse stability", f"With {zl} the Cartesian linearisation "
                     "vanishes at this order: the stability of the zero oscillators is decided by nonlinear "
                     "terms, which are not derived.", *head)
