@@ -27,6 +27,7 @@ from ..amplitude.solutions import LineChain
 from ..ir import ModuleIR, Param
 from ..ir.field import (
     ChainNumbers,
+    HarmonicSecondOrderTerms,
     ModalAmplitudesBlock,
     ModalFieldBlock,
     ScalarBlock,
@@ -119,10 +120,31 @@ def second_order_terms(so, k: sp.Symbol, eps: sp.Symbol) -> SecondOrderTerms:
                             shift=fw.shift)
 
 
+def harmonic_second_order_terms(h, k: sp.Symbol, alpha: sp.Expr) -> HarmonicSecondOrderTerms:
+    """The :class:`~perturb.ir.field.HarmonicSecondOrderTerms` of a
+    :class:`~.second_order_chain.HarmonicSecondOrder` record (mode index renamed to ``k``; the velocity
+    operator ``V[w] = v(xi) w_xi`` as its coefficient ``v``)."""
+    from .second_order_chain import SHIFTS, STENCIL
+
+    xi, ren = h.orders_eq.xi, {h.k: k}
+    wx = sp.Function("w")(xi).diff(xi)
+    v = sp.expand(h.velocity / wx)
+    if v.has(wx) or v.atoms(sp.core.function.AppliedUndef):
+        raise ValueError(f"the O(eps) velocity operator {h.velocity} is not v(xi) w_xi")
+    return HarmonicSecondOrderTerms(
+        xi=xi, k=k, delta=h.delta, first=tuple(c.xreplace(ren) for c in h.chain1),
+        second=tuple(h.c2[s].xreplace(ren) for s in STENCIL), row1=tuple(h.c2_row1[s] for s in (0, 1, 2)),
+        conj1=tuple(h.c2_conj[s] for s in (0, 1)), particular=tuple(h.P[s].xreplace(ren) for s in SHIFTS),
+        edge=h.P_edge, velocity=v, alpha=alpha)
+
+
 def build_ir(spec, d, so=None) -> ModuleIR:
     """Build the ModuleIR of a string derivation ``d`` (:class:`~.pipeline.StringDerivation`); with the
     O(eps^2) record ``so`` (:mod:`.second_order`) the field ``u`` carries the second-order terms and the
     module is of order 2 (``u(..., order=1)`` still gives the first-order approximation)."""
+    if getattr(d.modes, "numeric", False):   # clamped beam: numeric modes (continuum/numeric_ir.py)
+        from .numeric_ir import build_numeric_ir
+        return build_numeric_ir(spec, d, parameter_domain, resonance_text)
     eps = spec.eps
     log = Derivation(d.log.title, list(d.log.steps))   # d may be shared (cached): append to a copy
     ts = d.orders.scales
@@ -200,9 +222,16 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     # [S_0(w+) - S_0(w-)], w+- = Phi_tau(e^{phi tau} e^{i(psi +- theta)}), when phase_k = k psi(t)
     rate = sp.simplify(phase / k)
     closed = kind == "chain" and sol.mode_sum and k not in rate.free_symbols
-    second = None if so is None else second_order_terms(so, k, eps)
+    from .second_order_chain import HarmonicSecondOrder
+    harmonic2 = harmonic_second_order_terms(so, k, sol.alpha) if isinstance(so, HarmonicSecondOrder) and \
+        kind == "chain" else None
+    if isinstance(so, HarmonicSecondOrder) and harmonic2 is None:
+        raise d.solution.refuse("a second-order evaluator of the harmonic string")
+    second = None if so is None or harmonic2 is not None else second_order_terms(so, k, eps)
     if second is not None and kind != "diagonal":
         raise d.solution.refuse("a second-order evaluator of coupled modes")
+    if harmonic2 is not None and not (kind == "chain" and closed):
+        raise d.solution.refuse("a second-order evaluator of the harmonic chain without its closed mode sum")
     what = ("First-order approximation" if second is None else
             "Second-order approximation (the default; the keyword order set to 1 gives the first order)")
     field = ModalFieldBlock("u", f"{what} of u at positions x (0 <= x <= l(t)) and times t.",
@@ -210,7 +239,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
                             rate=rate if closed else None, source="amplitudes",
                             refuse=domain + errors + tuple((c.condition.subs(tau, eps * t), c.message)
                                                            for c in d.resonances.passage),
-                            warn=warns, second=second)
+                            warn=warns, second=second, harmonic2=harmonic2)
     blocks = [amp, field]
     if kind in ("chain", "line"):
         syms = sorted(sol.alpha.free_symbols, key=lambda s: [p.symbol for p in spec.parameters].index(s))

@@ -31,6 +31,8 @@ from ..core.orders import FreeWaveData, ModalOrders, free_wave_data, modal_order
 from ..core.steps import Steps, StepWriter
 from ..errors import SpecError, UnsupportedError
 from .domain import to_fixed_domain
+from .second_order_chain import HarmonicSecondOrder, chain_orders
+from .second_order_chain import steps as chain_steps
 from .timescales import OrderEquations, introduce_timescales
 
 __all__ = ["SecondOrder", "derive", "evaluator", "second_order_pass", "steps"]
@@ -49,10 +51,24 @@ class SecondOrder:
     bk: sp.Symbol
 
 
-def derive(spec) -> SecondOrder:
-    """The string's O(eps^2) records (module docstring); UnsupportedError names what is not derived."""
+def harmonic_coefficients(oe: OrderEquations) -> bool:
+    """The O(eps) operator has coefficients periodic in the fast time (the harmonic string): its modes
+    chain, and the O(eps^2) derivation is :func:`.second_order_chain.chain_orders`."""
+    T0 = oe.scales.T0
+    return any(f.has(T0) for f in oe.orders[1].atoms(sp.sin, sp.cos, sp.exp))
+
+
+def derive(spec) -> SecondOrder | HarmonicSecondOrder:
+    """The string's O(eps^2) records (module docstring); UnsupportedError names what is not derived.
+
+    Both kinds run the shared order loop (:func:`perturb.core.loop.order_loop`): modes that do not couple
+    through :func:`perturb.core.orders.modal_orders`; the harmonic string's chain (coefficients periodic in
+    the fast time) through :class:`.second_order_chain.HarmonicChainOrders`."""
     fd = to_fixed_domain(spec.scaled())
-    oe = introduce_timescales(fd, spec.eps, 2)
+    oe = spec._memoised(("order_equations", 2), lambda: introduce_timescales(fd, spec.eps, 2)) \
+        if hasattr(spec, "_memoised") else introduce_timescales(fd, spec.eps, 2)
+    if harmonic_coefficients(oe):
+        return chain_orders(oe, spec.eps)
     ts = oe.scales
     md = dirichlet_basis(oe.xi, ts.T0, ts.tau)
     k = sp.Symbol("k", integer=True, positive=True)
@@ -190,4 +206,4 @@ def second_order_pass(r) -> tuple[dict, Steps]:
     spec = r["problem"]
     memo = getattr(spec, "_memoised", None)
     so = memo("second_order", lambda: derive(spec)) if memo is not None else derive(spec)
-    return {"second_order": so}, steps(so)
+    return {"second_order": so}, (chain_steps(so) if isinstance(so, HarmonicSecondOrder) else steps(so))

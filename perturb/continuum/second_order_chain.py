@@ -48,11 +48,13 @@ import sympy as sp
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
 from ..core.loop import Secular, Unknown, order_loop
 from ..core.particular import particular_solution
+from ..core.steps import Steps, StepWriter
 from ..errors import UnsupportedError
 from .domain import to_fixed_domain
 from .timescales import OrderEquations, introduce_timescales
 
-__all__ = ["HarmonicSecondOrder", "derive", "evaluator", "harmonic_parts"]
+__all__ = ["HarmonicChainOrders", "HarmonicSecondOrder", "chain_orders", "derive", "evaluator",
+           "harmonic_parts", "steps"]
 
 _A = sp.Function("A")
 _Abar = sp.Function("Abar")
@@ -597,6 +599,67 @@ def derive(spec) -> HarmonicSecondOrder:
     """The harmonic string's O(eps^2) records (module docstring) from the spec (its own passes)."""
     fd = to_fixed_domain(spec.scaled())
     return chain_orders(introduce_timescales(fd, spec.eps, 2), spec.eps)
+
+
+def steps(h: HarmonicSecondOrder) -> Steps:
+    """The appendix steps of the harmonic string's O(eps^2) derivation: the O(eps) problem, its solution
+    w_1 (particular parts and free waves), the O(eps^2) secular terms and the amplitude equations to
+    O(eps^2) (the second-order chain, reconstituted)."""
+    xi, tau, k, d = h.orders_eq.xi, h.orders_eq.scales.tau, h.k, h.delta
+    e = sp.Symbol("epsilon")
+    E = sp.exp(sp.I * d * tau)
+    W = sp.Function("W")
+    Ak = lambda j: sp.Function("A")(j, tau)
+    Bk = lambda j: sp.Function("B")(j, tau)
+    Ah = lambda j: sp.Function(r"\hat{A}")(j, tau)
+    p, q, r = h.chain1
+    chain = lambda f, j: (p.subs(k, j) / E * f(j + 1) + q.subs(k, j) * E * f(j - 1)
+                          + r.subs(k, j) * f(j))
+    w = StepWriter()
+    problems = [sp.Eq(W(xi).diff(xi, 2) + ((k + s_) * sp.pi) ** 2 * W(xi), h.forcing1[s_]) for s_ in SHIFTS] \
+        if h.forcing1 else []
+    w.add(r"The $O(\varepsilon)$ problem",
+          r"With $w_0 = \sum_k A_k(\tau)\sin(k\pi\xi)\, z^k + \mathrm{c.c.}$ ($z = e^{i\pi T_0}$) the "
+          r"$O(\varepsilon)$ operator, whose coefficients oscillate as $\sin(\pi T_0 + \delta\tau)$, sends the "
+          r"source mode $k$ to the fast harmonics $z^{k+s}$, $s = -1, 0, 1$, each with the slow phase "
+          r"$e^{is\delta\tau}$. The part resonant with the mode $k + s$ is removed by the first-order chain "
+          r"(summed over the sources of each harmonic); the rest, per unit $A_k e^{is\delta\tau}$, is the "
+          r"forcing $f_{k,s}(\xi)$ of a two-point problem $W'' + ((k+s)\pi)^2 W = f_{k,s}$, "
+          r"$W(0) = W(1) = 0$ (for $s = -1, 0, 1$ in turn):",
+          sp.Eq(sp.Derivative(Ak(k), tau), chain(Ak, k)), *problems)
+    P = sp.Function("P")
+    w.add(r"The $O(\varepsilon)$ field $w_1$",
+          r"Their particular solutions (undetermined coefficients for symbolic $k$, no $\sin((k+s)\pi\xi)$ "
+          r"term), the harmonic $z^0$ of the source $k = 1$ ($W'' = f_{1,-1}$, $W = 0$ at both ends) and the "
+          r"free waves $B_n$ of every mode: $w_1 = \sum_k\sum_s A_k e^{is\delta\tau} P_{k,s}(\xi)\, z^{k+s} + "
+          r"\sum_n B_n \sin(n\pi\xi)\, z^n + \mathrm{c.c.}$ The free waves are fixed by the data: "
+          r"$w_1(\xi, 0) = 0$ and $\partial_{T_0} w_1 + \partial_\tau w_0 = V[w_0]$ at $t = 0$, with $V$ the "
+          r"$O(\varepsilon)$ part of $\xi\, (\dot l / l)\, \partial_\xi$ (the data are given at fixed $x$); "
+          r"the sine data are incompatible with the moving end, so $B_n(0)$ decays like $1/n^2$ (a kink).",
+          *[sp.Eq(P(k, s_, xi), h.P[s_]) for s_ in SHIFTS], sp.Eq(P(1, -1, xi), h.P_edge),
+          sp.Eq(sp.Symbol("V[w]"), h.velocity))
+    cs = [sp.Eq(sp.Function("c")(s_, k), h.c2[s_]) for s_ in STENCIL]
+    sec = sum((h.c2[s_] * E ** (-s_) * Ak(k + s_) for s_ in STENCIL), sp.Integer(0))
+    row1 = sum((h.c2_row1[s_] * E ** (-s_) * Ak(1 + s_) for s_ in (0, 1, 2)), sp.Integer(0)) + \
+        sum((h.c2_conj[s_] * E ** (2 + s_) * sp.conjugate(Ak(1 + s_)) for s_ in (0, 1)), sp.Integer(0))
+    w.add(r"Second-order secular terms",
+          r"The $O(\varepsilon^2)$ forcing at the harmonic $z^k$ collects the sources $A_{k-2}, \dots, A_{k+2}$ "
+          r"(through the harmonics of $w_1$ and the $\sin^2$ terms of the $O(\varepsilon^2)$ operator) and "
+          r"$B_{k-1}, B_k, B_{k+1}$; with $A'$ and $A''$ replaced by the first-order chain, its projection on "
+          r"$\sin k\pi\xi$ vanishes when (rows $k \ge 2$, symbolic $k$, $A_0 = 0$; row 1 is its own case: the "
+          r"harmonic $z^0$ of $w_1$ is real, so row 1 also carries conjugate amplitudes)",
+          sp.Eq(sp.Derivative(Bk(k), tau), chain(Bk, k) + sec), *cs,
+          sp.Eq(sp.Derivative(Bk(1), tau), chain(Bk, sp.Integer(1)).subs(Bk(0), 0) + row1))
+    hat = sum((h.c2[s_] * E ** (-s_) * Ah(k + s_) for s_ in STENCIL), sp.Integer(0))
+    w.add(r"Amplitude equations to $O(\varepsilon^2)$",
+          r"Reconstituted, $\hat A_k = A_k + \varepsilon B_k$ obeys the second-order chain to $O(\varepsilon^2)$ "
+          r"on $\tau = O(1)$, with stencil $k \pm 2$ (the gauge $\hat A_k = e^{ik\delta\tau} C_k$ makes its "
+          r"coefficients constant); row 1 as above with $A \to \hat A$. Its solution is truncated to the "
+          r"modes that carry the data (outside the band $|\alpha| > 2$ the first-order chain keeps the energy "
+          r"localised); the free waves, which fill every mode, move under the first-order chain by its exact "
+          r"mode sum.",
+          sp.Eq(sp.Derivative(Ah(k), tau), chain(Ah, k) + e * hat))
+    return w.steps
 
 
 def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:

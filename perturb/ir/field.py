@@ -32,8 +32,8 @@ import sympy as sp
 
 from .blocks import Arg, Block, IRError
 
-__all__ = ["ChainBlock", "ChainNumbers", "ModalAmplitudesBlock", "ModalFieldBlock", "ScalarBlock",
-           "SecondOrderTerms"]
+__all__ = ["ChainBlock", "ChainNumbers", "HarmonicSecondOrderTerms", "ModalAmplitudesBlock", "ModalFieldBlock",
+           "ScalarBlock", "SecondOrderTerms"]
 
 Condition = tuple[Any, str]
 _TAU, _K, _AK, _BK = sp.symbols("tau k a_k b_k")
@@ -206,6 +206,67 @@ class SecondOrderTerms:
 
 
 @dataclass(frozen=True)
+class HarmonicSecondOrderTerms:
+    r"""The O(eps^2) records of the harmonic string (coupled modes; ``perturb.continuum.second_order_chain``)
+    that the runtime ``harmonic2.HarmonicField`` sums, per symbolic mode ``k`` and ``xi = x/l(t)``:
+
+    * ``first``: ``(p, q, r)(k)`` of the first-order chain, ungauged:
+      ``dA_k/dtau = p e^{-i delta tau} A_{k+1} + q e^{i delta tau} A_{k-1} + r A_k``;
+    * ``second``: ``(c_-2 .. c_2)(k)`` of the second-order chain (rows ``k >= 2``; ``c_s`` multiplies
+      ``e^{-i s delta tau} A_{k+s}``); ``row1``: row 1's ``(c_0, c_1, c_2)``; ``conj1``: row 1's
+      coefficients ``(d_0, d_1)`` of ``e^{i (2+s) delta tau} conj(A_{1+s})``;
+    * ``particular``: ``(P_{k,-1}, P_{k,0}, P_{k,1})(xi)`` of ``w_1`` per unit ``A_k e^{i s delta tau}``
+      (harmonic ``z^{k+s}``); ``edge``: ``P_{1,-1}(xi)`` (harmonic ``z^0``);
+    * ``velocity``: ``v(xi)`` with the O(eps) velocity operator ``V[w] = v(xi) w_xi`` at ``t = 0`` (the
+      free waves' data);
+    * ``delta``: the detuning parameter (``Omega = pi + eps delta``); ``alpha``: the first-order chain's
+      parameter (``|alpha| <= 2``: the band, where the runtime refuses the truncation by name).
+    """
+
+    xi: sp.Symbol
+    k: sp.Symbol
+    delta: sp.Symbol
+    first: tuple
+    second: tuple
+    row1: tuple
+    conj1: tuple
+    particular: tuple
+    edge: Any
+    velocity: Any
+    alpha: Any
+
+    def __post_init__(self) -> None:
+        for name in ("first", "second", "row1", "conj1", "particular"):
+            object.__setattr__(self, name, tuple(sp.sympify(e) for e in getattr(self, name)))
+        for name in ("edge", "velocity", "alpha"):
+            object.__setattr__(self, name, sp.sympify(getattr(self, name)))
+        for name in ("xi", "k", "delta"):
+            if not isinstance(getattr(self, name), sp.Symbol):
+                raise IRError(f"harmonic second-order terms: {name} must be a Symbol")
+        sizes = {"first": 3, "second": 5, "row1": 3, "conj1": 2, "particular": 3}
+        for name, n in sizes.items():
+            if len(getattr(self, name)) != n:
+                raise IRError(f"harmonic second-order terms: {name} needs {n} entries (got {len(getattr(self, name))})")
+        own = {"first": {self.k}, "second": {self.k}, "row1": set(), "conj1": set(),
+               "particular": {self.k, self.xi}, "edge": {self.xi}, "velocity": {self.xi}, "alpha": set()}
+        for name, allowed in own.items():
+            for e in (getattr(self, name) if isinstance(getattr(self, name), tuple) else (getattr(self, name),)):
+                if e.has(sp.zoo, sp.nan, sp.oo) or e.atoms(sp.core.function.AppliedUndef):
+                    raise IRError(f"harmonic second-order terms: {name} is not a closed form ({e})")
+                stray = (e.free_symbols & self.bound()) - allowed
+                if stray:
+                    raise IRError(f"harmonic second-order terms: {name} depends on {sorted(map(str, stray))}")
+
+    def exprs(self) -> tuple:
+        """Every expression (for the parameter detection of code generation)."""
+        return self.first + self.second + self.row1 + self.conj1 + self.particular + (self.edge, self.velocity,
+                                                                                     self.delta, self.alpha)
+
+    def bound(self) -> frozenset:
+        return frozenset({self.xi, self.k})
+
+
+@dataclass(frozen=True)
 class ChainBlock(Block):
     """``name(tau, a, modes=None, *, eps, <params>)`` -> the exact ``A_k(tau)``, ``(K,) + shape(tau)``."""
 
@@ -309,9 +370,14 @@ class ModalFieldBlock(Block):
     refuse: tuple[Condition, ...] = ()
     warn: tuple[Condition, ...] = ()
     second: SecondOrderTerms | None = None
+    harmonic2: HarmonicSecondOrderTerms | None = None
 
     macro: ClassVar[str] = "string_field"
-    runtime: ClassVar[tuple[str, ...]] = ("field",)
+
+    @property
+    def runtime(self) -> tuple[str, ...]:  # type: ignore[override]
+        """The runtime modules the printed function calls (``harmonic2`` at order 2 of coupled modes)."""
+        return ("field",) if self.harmonic2 is None else ("field", "harmonic2")
 
     def validate(self) -> None:
         if [n for n, _ in self.args] != ["x", "t"]:
@@ -332,6 +398,13 @@ class ModalFieldBlock(Block):
                 _fail(self.name, "the second-order terms must use the block's mode index k")
             if self.rate is not None:
                 _fail(self.name, "second-order terms are derived for modes that do not couple (no chain sum)")
+        if self.harmonic2 is not None:
+            if not isinstance(self.harmonic2, HarmonicSecondOrderTerms):
+                _fail(self.name, "harmonic2 must be HarmonicSecondOrderTerms")
+            if self.second is not None:
+                _fail(self.name, "a field carries one kind of second-order terms")
+            if self.harmonic2.k != self.k:
+                _fail(self.name, "the harmonic second-order terms must use the block's mode index k")
 
     @property
     def arguments(self) -> tuple[Arg, ...]:
@@ -340,14 +413,16 @@ class ModalFieldBlock(Block):
     @property
     def order(self) -> int:
         """2 when the block carries the O(eps^2) terms, else 1."""
-        return 1 if self.second is None else 2
+        return 1 if self.second is None and self.harmonic2 is None else 2
 
     def parameter_exprs(self) -> tuple:
         return (self.length, self.phase, self.tau_expr) + (() if self.rate is None else (self.rate,)) + \
-            tuple(c for c, _ in self.refuse + self.warn) + (() if self.second is None else self.second.exprs())
+            tuple(c for c, _ in self.refuse + self.warn) + (() if self.second is None else self.second.exprs()) + \
+            (() if self.harmonic2 is None else self.harmonic2.exprs())
 
     def bound_symbols(self) -> frozenset:
-        return super().bound_symbols() | {self.k} | (frozenset() if self.second is None else self.second.bound())
+        return super().bound_symbols() | {self.k} | (frozenset() if self.second is None else self.second.bound()) | \
+            (frozenset() if self.harmonic2 is None else self.harmonic2.bound())
 
     def sources(self) -> tuple[str, ...]:
         return (self.source,)
