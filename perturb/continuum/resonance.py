@@ -73,6 +73,20 @@ class Resonances:
         return text
 
 
+def _log_rate(term: sp.Expr, s: sp.Symbol) -> sp.Expr:
+    """``d log(term)/ds``: the sum of the exponents' derivatives when ``s`` enters only through
+    exponentials (no cancellation of the whole, possibly large, term), else ``term'/term``."""
+    rate = sp.Integer(0)
+    for factor in sp.Mul.make_args(term):
+        if not factor.has(s):
+            continue
+        base, e = factor.as_base_exp()
+        if base is not sp.E or not isinstance(factor, sp.exp):
+            return sp.diff(term, s) / term
+        rate += sp.diff(e, s)
+    return rate
+
+
 def split_harmonics(R: sp.Expr, n: sp.Symbol, T0: sp.Symbol, unit: sp.Expr = sp.pi) -> tuple[Harmonic, ...]:
     """Split the forcing of mode ``n`` by (amplitude sign, coefficient harmonic).
 
@@ -85,7 +99,7 @@ def split_harmonics(R: sp.Expr, n: sp.Symbol, T0: sp.Symbol, unit: sp.Expr = sp.
     for term in sp.Add.make_args(R):
         # T0 enters only through exponentials (wherever they sit, numerator or denominator), so the
         # logarithmic derivative is the constant i*pi*f
-        f = sp.cancel(sp.diff(term, T0) / (sp.I * unit * term)) if term.has(T0) else sp.Integer(0)
+        f = sp.cancel(_log_rate(term, T0) / (sp.I * unit)) if term.has(T0) else sp.Integer(0)
         if f.has(T0):
             raise ValueError(f"forcing term {term} is not harmonic in {T0}")
         rest = sp.cancel(sp.powsimp(term * sp.exp(-sp.I * unit * f * T0)))
@@ -152,7 +166,7 @@ def drifting_harmonics(R: sp.Expr, S: sp.Symbol, rate: sp.Expr, unit: sp.Expr, t
         if not term.has(S):
             rest.append(term)
             continue
-        nu = sp.cancel(sp.diff(term, S) / (sp.I * term))
+        nu = sp.cancel(_log_rate(term, S) / sp.I)
         if nu.has(S):
             raise ValueError(f"forcing term {term} is not harmonic in {S}")
         freqs.add(sp.Abs(nu) if nu.is_real is not False else nu)

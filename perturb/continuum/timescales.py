@@ -77,14 +77,54 @@ def _split_phases(expr: sp.Expr, t: sp.Symbol, eps: sp.Symbol, T0: sp.Symbol, ta
     return expr.replace(lambda e: isinstance(e, (sp.sin, sp.cos)) and e.args[0].has(t), rule)
 
 
+def _power_series(expr: sp.Expr, eps: sp.Symbol, order: int) -> list[sp.Expr] | None:
+    """``[c_0 .. c_order]`` of a sum of products of powers ``p(eps)^e`` (``p`` a polynomial with
+    ``p(0) != 0``, ``e`` rational) by the binomial series ``p^e = p_0^e sum_j binom(e, j) (r/p_0)^j``,
+    ``r = p - p_0``, truncated at every product; None for any other form (then ``eps_series`` decides).
+    The coefficients are those of ``sympy.series`` without its simplification passes."""
+    def trunc(e: sp.Expr) -> sp.Expr:
+        e = sp.expand(e)
+        return sp.Add(*[t for t in sp.Add.make_args(e) if sp.degree(t, eps) <= order])
+
+    total = sp.Integer(0)
+    for term in sp.Add.make_args(sp.expand(expr)):
+        prod = sp.Integer(1)
+        for factor in sp.Mul.make_args(term):
+            if not factor.has(eps):
+                prod *= factor
+                continue
+            base, e = factor.as_base_exp()
+            if not (base.is_polynomial(eps) and e.is_Rational):
+                return None
+            if e.is_Integer and e > 0:
+                prod = trunc(prod * trunc(base**e))
+                continue
+            base = sp.expand(base)
+            p0 = base.subs(eps, 0)
+            if p0 == 0:
+                return None
+            r = trunc(base - p0)
+            ser = sum((sp.binomial(e, j) * (r / p0) ** j for j in range(order + 1)), sp.Integer(0))
+            prod = trunc(prod * p0**e * trunc(ser))
+        total += prod
+    return eps_series(total, eps, order) if total.is_polynomial(eps) else None
+
+
 def _to_slow(expr: sp.Expr, t: sp.Symbol, eps: sp.Symbol, tau: sp.Symbol, order: int) -> sp.Expr:
     """``eps t -> tau`` then the eps-series to ``order`` (:func:`perturb.core.series.eps_series`, shared
     with the oscillators); refuse non-slow explicit ``t`` (``t`` alone becomes ``tau/eps``: no series)."""
     refusal = SpecError(f"explicit time in coefficient {expr} is neither slow (eps*t) nor a harmonic",
                         hint="order the parameters so that time enters as eps*t or sin(Omega t)",
                         where="ordering")
-    coeffs = eps_series(expr.subs(t, tau / eps), eps, order, error=refusal)
-    return sp.expand(sum((eps ** m * c for m, c in enumerate(coeffs)), sp.Integer(0)))
+    expr = expr.subs(t, tau / eps)
+    # the split harmonics hold no eps: as symbols, sympy.series never trigsimps them (a coefficient
+    # 1/l^2 with l = 1 + eps v tau + eps beta sin(...) took ~20 s of trigsimp, as symbols ~0.1 s)
+    atoms = sorted((f for f in expr.atoms(sp.sin, sp.cos) if not f.has(eps)), key=sp.default_sort_key)
+    held = {f: sp.Dummy(f"h{i}") for i, f in enumerate(atoms)}
+    coeffs = _power_series(expr.xreplace(held), eps, order) or eps_series(expr.xreplace(held), eps, order,
+                                                                         error=refusal)
+    back = {d: f for f, d in held.items()}
+    return sp.expand(sum((eps ** m * c.xreplace(back) for m, c in enumerate(coeffs)), sp.Integer(0)))
 
 
 def introduce_timescales(fd: FixedDomain, eps: sp.Symbol, order: int) -> OrderEquations:
