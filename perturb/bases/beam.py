@@ -54,7 +54,8 @@ import sympy as sp
 from ..errors import UnsupportedError
 from .dirichlet import A, Abar, DirichletBasis, dirichlet_basis
 
-__all__ = ["END_NAMES", "BeamBasis", "frequency_condition", "leading_basis", "leading_operator", "modal_basis"]
+__all__ = ["END_NAMES", "BeamBasis", "NumericModes", "frequency_condition", "leading_basis", "leading_operator",
+           "modal_basis", "numeric_modes"]
 
 END_NAMES = {(0,): "fixed (u = 0)", (0, 2): "pinned (u = u_xx = 0)", (0, 1): "clamped (u = u_x = 0)"}
 """The boundary rows the spec may state at an end, by name."""
@@ -120,11 +121,14 @@ def _describe(rows) -> str:
 
 
 def leading_basis(op: dict[int, sp.Expr], rows: tuple[tuple[int, ...], tuple[int, ...]], xi: sp.Symbol,
-                  T0: sp.Symbol, tau: sp.Symbol) -> DirichletBasis:
+                  T0: sp.Symbol, tau: sp.Symbol, numeric: bool = False) -> DirichletBasis:
     """The modes of the leading operator ``op`` (:func:`leading_operator`) with the spec's boundary
     ``rows`` (module docstring): the string's Dirichlet basis for a second-order operator (further rows
     checked on its modes), the pinned beam's dispersive basis for a fourth-order one; refused by name
-    otherwise (clamped ends, odd derivatives, coefficients that drift with the slow time)."""
+    otherwise (odd derivatives, coefficients that drift with the slow time).  A fourth-order operator
+    whose frequency condition has no closed-form roots (clamped ends) gives, with ``numeric``, the
+    :class:`NumericModes` of :func:`numeric_modes` (roots and projections at run time); without it, it
+    is refused by name."""
     rows = tuple(tuple(sorted(r)) for r in rows)
     odd = sorted(d for d in op if d % 2)
     if odd:
@@ -164,6 +168,8 @@ def leading_basis(op: dict[int, sp.Expr], rows: tuple[tuple[int, ...], tuple[int
     det = frequency_condition(rows)
     a = _ALPHA
     others = [f for f in sp.Mul.make_args(det) if f.has(sp.sin(a)) or f.has(sp.cos(a))]
+    if [f for f in others if f != sp.sin(a) and not (f.is_Pow and f.base == sp.sin(a))] and numeric:
+        return numeric_modes(c2, c4, rows, xi, T0, tau)
     if [f for f in others if f != sp.sin(a) and not (f.is_Pow and f.base == sp.sin(a))]:
         raise UnsupportedError(
             f"{_describe(rows)}: the frequency condition det M = {det} = 0 (roots +-i alpha, +-beta of the "
@@ -212,4 +218,118 @@ def modal_basis(oe, problem) -> DirichletBasis:
     states (:meth:`~perturb.continuum.spec.StringProblem.boundary_rows`): :func:`leading_basis`."""
     op = leading_operator(oe.orders[0], oe.w[0], oe.xi, oe.scales.T0)
     rows = problem.boundary_rows() if hasattr(problem, "boundary_rows") else ((0,), (0,))
-    return leading_basis(op, rows, oe.xi, oe.scales.T0, oe.scales.tau)
+    return leading_basis(op, rows, oe.xi, oe.scales.T0, oe.scales.tau, numeric=True)
+
+
+# ------------------------------------------------------------------ numeric modes (a transcendental condition)
+PHI = sp.Function("phi")
+"""``phi(n, xi)``: the abstract mode shape of a :class:`NumericModes` basis (its values come at run time)."""
+DPHI = tuple(sp.Function("phi" + ("_" + "x" * d if d else "")) for d in range(5))
+"""``DPHI[d](n, xi)``: ``d^d phi/dxi^d`` inside the projection integrals (``DPHI[0] = PHI``; a function,
+not a ``Derivative``, so that the secular terms stay linear in one amplitude for the order loop)."""
+OMEGA = sp.Function("omega")
+"""``omega(n)``: the abstract frequency of a :class:`NumericModes` basis (a root found at run time)."""
+
+
+@dataclass(frozen=True)
+class NumericModes(DirichletBasis):
+    r"""Finitely many modes of ``w_T0T0 + c_2 w_xixi + c_4 w_xixixixi = 0`` whose frequency condition has
+    no closed-form roots (clamped ends): the engine derives the condition and the shapes as formulas in
+    the wavenumbers ``alpha`` (of ``cos, sin alpha xi``) and ``beta`` (of ``e^{-beta(1 - xi)}, e^{-beta xi}``);
+    the roots ``alpha_n``, the null vectors and the projections are numbers of the evaluator.
+
+    ``phi = phi(n, xi)`` and ``omega = omega(n)`` are abstract (:data:`PHI`, :data:`OMEGA`);
+    :meth:`project` returns the projection as unevaluated integrals ``int_0^1 (...) phi_k dxi`` (norm 1:
+    the secular condition is solved for ``dA/dtau``, so the norm cancels).
+
+    ``alpha``, ``beta``: the symbols; ``beta_of``: ``beta(alpha)``, ``dispersion``: ``omega(alpha)``;
+    ``condition``: ``det M'(alpha, beta)`` on the stable functions (``-2 e^{-beta} det M``, no growing
+    exponential); ``matrix``: ``M'`` (rows: the boundary rows, columns: the functions);
+    ``functions[d]``: the ``d``-th xi-derivatives of the four functions, ``d = 0..4``."""
+
+    alpha: sp.Symbol = _ALPHA
+    beta: sp.Symbol = _BETA
+    beta_of: sp.Expr = sp.S.Zero
+    dispersion: sp.Expr = sp.S.Zero
+    condition: sp.Expr = sp.S.Zero
+    matrix: tuple = ()
+    functions: tuple = ()
+    rows: tuple = ()
+    prose: str = ""
+
+    numeric: bool = True
+
+    secular_prose = (r"Projecting the resonant forcing on $\phi_k(\xi)\,e^{i\omega_k T_0}$ (the mode shapes "
+                     r"abstract: the integrals $\int_0^1 (\cdot)\,\phi_k\,d\xi$ are evaluated by the evaluator's "
+                     r"Gauss-Legendre quadrature on the numeric modes) and setting it to zero gives, for ")
+    initial_prose = (r"At leading order $w_0(\xi,0) = \sum a_k \phi_k(\xi)$ and $\partial_t w_0(\xi, 0) = "
+                     r"\sum b_k \phi_k(\xi)$ ($a_k$, $b_k$ the coefficients on the orthonormal numeric modes) give")
+
+    def project(self, expr: sp.Expr, k: sp.Expr, *, k_min: int = 1) -> sp.Expr:
+        """``int_0^1 expr phi_k dxi`` as a sum of (xi-free factor) * Integral(xi part) (unevaluated), the
+        xi-derivatives of ``phi`` written as :data:`DPHI`."""
+        xi = self.xi
+        groups: dict = {}
+        body = sp.expand(expr * self.shape(k)).replace(
+            lambda e: isinstance(e, sp.Derivative) and e.expr.func == PHI,
+            lambda e: DPHI[e.variable_count[0][1]](*e.expr.args))
+        for term in sp.Add.make_args(body):
+            outside = sp.Mul(*[f for f in sp.Mul.make_args(term) if not f.has(xi)])
+            inside = sp.Mul(*[f for f in sp.Mul.make_args(term) if f.has(xi)])
+            groups[outside] = groups.get(outside, sp.Integer(0)) + inside
+        return sp.Add(*[c * sp.Integral(g, (xi, 0, 1))
+                        for c, g in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
+
+
+def numeric_modes(c2: sp.Expr, c4: sp.Expr, rows, xi: sp.Symbol, T0: sp.Symbol, tau: sp.Symbol) -> NumericModes:
+    r"""The :class:`NumericModes` of ``c_4 phi'''' + c_2 phi'' = omega^2 phi`` with the boundary ``rows``.
+
+    * The characteristic polynomial ``c_4 s^4 + c_2 s^2 - omega^2`` in ``X = s^2`` has the roots
+      ``X = -alpha^2`` (``s = +-i alpha``) and ``X = beta^2`` (``s = +-beta``); from ``s = i alpha``,
+      ``omega^2 = c_4 alpha^4 - c_2 alpha^2``, and by Vieta ``beta^2 - alpha^2 = -c_2/c_4`` (``1/eta`` for
+      ``c_2 = -1``, ``c_4 = eta``) and ``alpha^2 beta^2 = omega^2/c_4`` (both checked).
+    * On ``cos alpha xi, sin alpha xi, e^{-beta(1 - xi)}, e^{-beta xi}`` (no exponential grows on
+      ``[0, 1]``) the boundary rows are ``M'(alpha, beta) c = 0``; ``det M' = -2 e^{-beta} det M``, ``det M``
+      the condition on ``cosh, sinh`` (:func:`frequency_condition`; checked).  The frequencies are its
+      positive roots ``alpha_n``: transcendental, found by the evaluator.
+    """
+    a, b = _ALPHA, _BETA
+    n = sp.Symbol("n", integer=True, positive=True)
+    s, X, w = sp.Symbol("s"), sp.Symbol("X"), sp.Symbol("omega", positive=True)
+    poly = c4 * s**4 + c2 * s**2 - w**2
+    omega2 = sp.expand(c4 * a**4 - c2 * a**2)                   # s = i alpha: c_4 alpha^4 - c_2 alpha^2 = omega^2
+    if sp.expand(poly.subs(s, sp.I * a).subs(w, sp.sqrt(omega2))) != 0:
+        raise UnsupportedError("internal: s = i alpha does not solve the characteristic polynomial", where="basis")
+    roots = sp.solve(sp.expand(c4 * X**2 + c2 * X - omega2), X)   # X = s^2
+    if len(roots) != 2 or not any(sp.simplify(r + a**2) == 0 for r in roots):
+        raise UnsupportedError(f"internal: the roots {roots} in s^2 do not include -alpha^2", where="basis")
+    beta2 = next(r for r in roots if sp.simplify(r + a**2) != 0)
+    if sp.simplify(beta2 - a**2 + c2 / c4) != 0 or sp.simplify(-a**2 * beta2 + omega2 / c4) != 0:
+        raise UnsupportedError(f"internal: Vieta fails for beta^2 = {beta2}", where="basis")
+    beta_of = sp.sqrt(sp.expand(beta2))
+    funcs = (sp.cos(a * xi), sp.sin(a * xi), sp.exp(b * (xi - 1)), sp.exp(-b * xi))
+    Mp = sp.Matrix([[f.diff(xi, d).subs(xi, x0) for f in funcs] for x0, r in ((0, rows[0]), (1, rows[1]))
+                    for d in r])
+    detp = sp.expand(sp.expand(Mp.det(method="berkowitz")).subs(sp.sin(a) ** 2, 1 - sp.cos(a) ** 2))
+    det = frequency_condition(rows)
+    if sp.simplify(sp.expand((detp + 2 * sp.exp(-b) * det).rewrite(sp.exp))) != 0:
+        raise UnsupportedError("internal: det M' is not -2 exp(-beta) det M", where="basis")
+    functions = tuple(tuple(sp.diff(f, xi, d) for f in funcs) for d in range(5))
+    phi = PHI(n, xi)
+    omega = OMEGA(n)
+    term = (A(n, tau) * sp.exp(sp.I * omega * T0) + Abar(n, tau) * sp.exp(-sp.I * omega * T0)) * phi
+    ends = _describe(rows).replace("xi", r"$\xi$")
+    lhs = sp.Symbol("w_{T_0T_0}") + c2 * sp.Symbol(r"w_{\xi\xi}") + c4 * sp.Symbol(r"w_{\xi\xi\xi\xi}")
+    prose = (rf"The leading problem is the beam equation ${sp.latex(lhs)} = 0$ with {ends}.  The "
+             r"characteristic polynomial $c_4 s^4 + c_2 s^2 - \omega^2$ has the roots $s = \pm i\alpha$, $\pm\beta$ "
+             rf"with $\omega^2 = {sp.latex(omega2)}$ and $\beta^2 = {sp.latex(sp.expand(beta2))}$.  On the functions "
+             r"$\cos\alpha\xi, \sin\alpha\xi, e^{-\beta(1-\xi)}, e^{-\beta\xi}$ (no exponential grows on "
+             r"$[0, 1]$) the boundary rows have the determinant "
+             rf"$\det M' = -2e^{{-\beta}}\left({sp.latex(det)}\right)$, which has no closed-form roots: the "
+             r"frequencies $\omega_n = \omega(\alpha_n)$ are its positive roots $\alpha_n$, found by the evaluator "
+             r"(bracketed on a grid, bisected to round-off), and the mode $\phi_n$ is the null vector of $M'$ "
+             r"(normalised, $\int_0^1 \phi_n^2 = 1$).  The spectrum must be simple for each mode to force only "
+             r"itself; the evaluator checks it.")
+    return NumericModes(n, xi, T0, tau, phi, omega, term, sp.Integer(1), alpha=a, beta=b, beta_of=beta_of,
+                        dispersion=sp.sqrt(omega2), condition=detp, matrix=tuple(tuple(r) for r in Mp.tolist()),
+                        functions=functions, rows=tuple(tuple(r) for r in rows), prose=prose)

@@ -10,6 +10,12 @@ gives ``l``, ``l'`` and the tension ``P`` in the material coordinate ``zeta = l 
 the sine-Galerkin reference :func:`perturb.numerics.beam.solve_beam_sine`, whose data are the sine
 coefficients of ``w(xi, 0)`` and of ``d_t w(xi, 0)`` at fixed ``xi = x/l(t)``: exactly the data of the
 derivation's initial conditions (``A_k(0)`` from ``w0`` and ``d_t w0``).
+
+Clamped ends (numeric modes) are solved by the Legendre-Galerkin reference
+:func:`perturb.numerics.beam.solve_beam` (``bc='clamped'``, its own polynomial basis and eigenproblem, not
+the evaluator's modes); the data ``a``, ``b`` are coefficients on the evaluator's orthonormal modes, so the
+reference's initial functions are ``sum a_k phi_k(xi)`` with ``phi_k`` from the module's ``modes()`` (the
+shapes are checked against the reference's own eigenfunctions, ``beam_modes``, in the tests).
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ import sympy as sp
 
 from ..errors import SpecError, UnsupportedError
 
-__all__ = ["reference_beam", "sample_beam"]
+__all__ = ["clamped_reference", "reference_beam", "sample_beam"]
 
 
 def reference_beam(spec, values: dict[str, float], eps: float) -> dict[str, Any] | None:
@@ -37,10 +43,10 @@ def reference_beam(spec, values: dict[str, float], eps: float) -> dict[str, Any]
     c = dict(sc.coeffs)
     if (4, 0) not in c:
         return None
-    if spec.boundary_rows() != ((0, 2), (0, 2)):
-        raise UnsupportedError(f"the beam reference of a spec check is the pinned sine-Galerkin solver; the spec "
-                               f"states the rows {spec.boundary_rows()}", where="sample",
-                               hint="use perturb.numerics.beam.solve_beam(bc='clamped') directly")
+    if spec.boundary_rows() not in (((0, 2), (0, 2)), ((0, 1), (0, 1))):
+        raise UnsupportedError(f"the beam reference of a spec check takes pinned or clamped ends at both ends; "
+                               f"the spec states the rows {spec.boundary_rows()}", where="sample",
+                               hint="use perturb.numerics.beam.solve_beam(bc=(top, bottom)) directly")
     subs = {spec.eps: eps} | {p.symbol: values.get(p.symbol.name, p.default) for p in spec.parameters}
     stiff = sp.sympify(c[(4, 0)])
     if stiff.has(sc.X) or stiff.has(sc.s):
@@ -76,9 +82,12 @@ def sample_beam(spec, module, eps: float, *, params: dict[str, float], a, b, nt:
     xi = np.linspace(0.0, 1.0, nxi)
     if tol is None:   # a moving domain is integrated in time (DOP853): 1e-4 is <1% of its O(eps) errors
         tol = 1e-4 if spec.scaled().length.has(spec.scaled().s) else 1e-5
-    ref = solve_beam_sine(ref_problem["length"], ref_problem["length_rate"], ref_problem["length_accel"],
-                          ref_problem["tension"], ref_problem["eta"], a, b, t, xi,
-                          damping=ref_problem["damping"], tol=tol, rtol=1e-8)
+    if spec.boundary_rows() == ((0, 1), (0, 1)):
+        ref = clamped_reference(module, ref_problem, eps, params, a, b, t, xi, tol=tol)
+    else:
+        ref = solve_beam_sine(ref_problem["length"], ref_problem["length_rate"], ref_problem["length_accel"],
+                              ref_problem["tension"], ref_problem["eta"], a, b, t, xi,
+                              damping=ref_problem["damping"], tol=tol, rtol=1e-8)
     length = ref_problem["length"]
     x = xi[None, :] * length(t)[:, None]
     approx = module.u(x, t[:, None], eps=eps, a=a, b=b, modes=modes, **params)
@@ -89,3 +98,24 @@ def sample_beam(spec, module, eps: float, *, params: dict[str, float], a, b, nt:
                           "x": np.array([xi[mid]]), "quantity": "u", "params": {**params, "a": a, "b": b},
                           "approx_fn": lambda tt: module.u(xi[mid] * length(tt), tt, eps=eps, a=a, b=b,
                                                            modes=modes, **params)})
+
+
+def clamped_reference(module, ref_problem: dict, eps: float, params: dict, a, b, t, xi, *, tol: float = 1e-5,
+                      rtol: float = 1e-10):
+    """The full clamped beam (Legendre-Galerkin, DOP853 at ``rtol``, confirmed at ``rtol/10``) from the data
+    ``u(xi, 0) = sum a_k phi_k``, ``u_t(xi, 0) = sum b_k phi_k`` (``phi_k`` of ``module.modes``)."""
+    from ..numerics.beam import solve_beam
+
+    a, b = np.atleast_1d(np.asarray(a, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
+    K = max(a.size, b.size)
+    a, b = np.concatenate([a, np.zeros(K - a.size)]), np.concatenate([b, np.zeros(K - b.size)])
+
+    def data(c):
+        def f(z):
+            _, _, shapes = module.modes(np.clip(z, 0.0, 1.0), eps=eps, count=K, **params)
+            return c @ shapes
+        return f
+
+    return solve_beam(ref_problem["length"], ref_problem["length_rate"], ref_problem["length_accel"],
+                      ref_problem["tension"], ref_problem["eta"], data(a), data(b), t, xi, bc="clamped",
+                      damping=ref_problem["damping"], tol=tol, rtol=rtol)

@@ -22,6 +22,13 @@ mode ``n`` when
 A finite resonant set with ``nu != 0`` couples a few modes (e.g. parametric resonance ``Omega = 2
 omega_1``) to each other or to conjugate amplitudes; that amplitude system is refused by name (the
 string's solution classes are stencils in ``k``), after the sets are found.
+
+**Numeric modes** (clamped ends, :class:`perturb.bases.beam.NumericModes`): the frequencies are roots found
+at run time, so only ``nu = 0`` is accepted (coefficients that do not oscillate in ``T0``); the forcing of
+mode ``n`` at ``+omega_n`` is then secular for mode ``k`` exactly when ``omega_k = omega_n``, i.e. ``k = n``
+for a simple spectrum, which the evaluator checks (and refuses where it fails); ``-omega_n`` meets no
+``omega_k > 0``.  A coefficient harmonic (``nu != 0``) is refused by name: its resonant sets depend on the
+numeric roots.
 """
 
 from __future__ import annotations
@@ -97,6 +104,8 @@ def dispersive_resonances(R: sp.Expr, basis, T0: sp.Symbol) -> tuple[tuple[Harmo
     """The resonant harmonics, the :class:`~.resonance.Resonances` and a sentence for the log (plain
     words) of the forcing ``R`` of mode ``n`` against a dispersive ``basis`` (module docstring)."""
     n, omega = basis.n, basis.omega
+    if getattr(basis, "numeric", False):
+        return _numeric_resonances(R, basis, T0)
     if not _increasing(omega, n):
         raise UnsupportedError(f"omega_n = {omega} is not shown to increase with n (with omega_n/n)",
                                where="basis", hint="the dispersive resonance search needs it")
@@ -136,3 +145,22 @@ def dispersive_resonances(R: sp.Expr, basis, T0: sp.Symbol) -> tuple[tuple[Harmo
                "secular (isolated parameter values where one holds are not excluded)" if others else "")
             + ": mode k is forced secularly by itself")
     return tuple(harmonics), Resonances(((0, 1),), ()), text
+
+
+def _numeric_resonances(R: sp.Expr, basis, T0: sp.Symbol) -> tuple[tuple[Harmonic, ...], Resonances, str]:
+    """:func:`dispersive_resonances` for numeric modes (module docstring): ``nu = 0`` only."""
+    groups = _groups(R, basis, T0)
+    others = sorted({str(nu) for (s, nu) in groups if nu != 0})
+    if others:
+        raise UnsupportedError(f"coefficient harmonics nu in {{{', '.join(others)}}} against numeric modes (a "
+                               "transcendental frequency condition): the resonances s omega_n + nu = omega_k "
+                               "depend on roots found only at run time and are not searched", where="resonance",
+                               hint="numeric (clamped) modes take coefficients that do not oscillate in the fast "
+                                    "time; state pinned ends for a harmonic coefficient")
+    harmonics = tuple(Harmonic(1, sp.Integer(0), sp.expand(e)) for (s, nu), e in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], sp.default_sort_key(kv[0][1]))) if s == 1)
+    text = ("the forcing of mode n carries only the fast frequencies +-omega_n (the coefficients do not "
+            "oscillate in T0); omega_n = omega_k only for n = k where the spectrum is simple (checked by the "
+            "evaluator, which refuses otherwise), and -omega_n meets no omega_k > 0: mode k is forced secularly "
+            "by itself")
+    return harmonics, Resonances(((0, 1),), ()), text

@@ -220,17 +220,19 @@ def secular_pass(r: Records) -> tuple[dict, Steps]:
     tau = oe.scales.tau
     k = sp.Symbol("k", integer=True, positive=True)
     generic, special = amplitude_equations(harmonics, res, md, k, tau)
-    parts = projections(harmonics, md, k, generic.k_min)
-    w.add("Projections onto the modes",
-          r"The part of the forcing that oscillates like $e^{ik\pi T_0}$ comes from mode $n = k - q$ times the "
-          r"coefficient harmonic $q$.  Each is projected on $\sin(k\pi\xi)$ by the closed-form integrals "
-          r"$\int_0^1 \xi^j \{\sin,\cos\}(M\pi\xi)\,d\xi$ for integer $M$ linear in the symbolic $k$ "
-          r"(the Kronecker case $M = 0$ separately):",
-          *_projection_lines(parts, md, k),
-          labels=tuple(lab for q, _, _ in parts for lab in (f"q = {q}", "")))
+    parts = None if getattr(md, "numeric", False) else projections(harmonics, md, k, generic.k_min)
+    if parts is not None:   # numeric modes (bases.beam.NumericModes): the integrals stay abstract
+        w.add("Projections onto the modes",
+              r"The part of the forcing that oscillates like $e^{ik\pi T_0}$ comes from mode $n = k - q$ times the "
+              r"coefficient harmonic $q$.  Each is projected on $\sin(k\pi\xi)$ by the closed-form integrals "
+              r"$\int_0^1 \xi^j \{\sin,\cos\}(M\pi\xi)\,d\xi$ for integer $M$ linear in the symbolic $k$ "
+              r"(the Kronecker case $M = 0$ separately):",
+              *_projection_lines(parts, md, k),
+              labels=tuple(lab for q, _, _ in parts for lab in (f"q = {q}", "")))
     w.add("Secular conditions and amplitude equations",
-          r"Projecting the resonant forcing on $\sin(k\pi\xi)\,e^{ik\pi T_0}$ (closed-form integrals for "
-          rf"symbolic $k$) and setting it to zero gives, for $k \ge {generic.k_min}$:",
+          getattr(md, "secular_prose", r"Projecting the resonant forcing on $\sin(k\pi\xi)\,e^{ik\pi T_0}$ "
+                  r"(closed-form integrals for symbolic $k$) and setting it to zero gives, for ")
+          + rf"$k \ge {generic.k_min}$:",
           generic.equation(tau), *[s.equation(tau) for s in special])
     return {"amplitude": AmplitudeSystem(k, generic, special)}, w.steps
 
@@ -244,8 +246,8 @@ def initial_pass(r: Records) -> tuple[dict, Steps]:
     sol0 = sp.solve([Ak0 + Abk0 - ak, r0 * sp.I * md.frequency(k) * (Ak0 - Abk0) - bk], [Ak0, Abk0],
                     dict=True)[0]
     initial = sp.simplify(sol0[Ak0])
-    w.add("Initial conditions", r"At leading order $w_0(\xi,0) = \sum a_k \sin k\pi\xi$ and "
-          r"$\partial_t w_0(\xi, 0) = \sum b_k \sin k\pi\xi$ give", _eq(A(k, 0), initial))
+    w.add("Initial conditions", getattr(md, "initial_prose", r"At leading order $w_0(\xi,0) = \sum a_k \sin k\pi\xi$ "
+          r"and $\partial_t w_0(\xi, 0) = \sum b_k \sin k\pi\xi$ give"), _eq(A(k, 0), initial))
     return {"initial": InitialData(initial, ak, bk)}, w.steps
 
 

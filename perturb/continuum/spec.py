@@ -94,7 +94,7 @@ class StringProblem:
         beam, pinned (u = u_xx = 0); clamped ends are refused with the derived reason
         (:mod:`perturb.bases.beam`: a boundary layer for a small stiffness, a transcendental frequency
         condition for an O(1) one)."""
-        from ..bases.beam import END_NAMES, frequency_condition
+        from ..bases.beam import END_NAMES
         rows = self.boundary_rows()
         want = ((0,),) if order == 2 else ((0, 2), (0, 1))
         for end, r in zip((0, self.length), rows):
@@ -106,17 +106,15 @@ class StringProblem:
         if order == 4 and (0, 1) in rows:
             stiff = dict(self.scaled().coeffs).get((4, 0), sp.Integer(0))
             names = " and ".join(f"{END_NAMES[r]} at x = {e}" for e, r in zip((0, self.length), rows))
-            if sp.sympify(stiff).subs(self.eps, 0) == 0:
+            if sp.sympify(stiff).subs(self.eps, 0) == 0:   # O(1) stiffness: numeric modes (bases.beam)
                 why = ("with a small stiffness the leading modes are the string's sin(n pi xi), which do not meet "
                        "u_x = 0: the solution turns in a boundary layer of width sqrt(eps*eta) at a clamped end, "
-                       "whose O(sqrt(eps)) frequency shift the engine does not derive")
-            else:
-                why = (f"their frequency condition det M = {frequency_condition(rows)} = 0 (the four boundary "
-                       "rows on cos, sin (alpha xi), cosh, sinh (beta xi)) has no closed-form roots: the modes are "
-                       "not sines and have no projection for a symbolic index")
-            raise SpecError(f"clamped beam ends are not supported ({names}): {why}", where="boundary",
-                            hint="state pinned ends, boundary={0: (u, u.diff(x, 2)), l: (u, u.diff(x, 2))}; the "
-                                 "clamped reference solver is perturb.numerics.beam.solve_beam(bc='clamped')")
+                       "whose O(sqrt(eps)) frequency shift the engine does not derive (a singular perturbation "
+                       "in space, outside multiple timescales in time)")
+                raise SpecError(f"clamped beam ends are not supported ({names}): {why}", where="boundary",
+                                hint="state pinned ends, boundary={0: (u, u.diff(x, 2)), l: (u, u.diff(x, 2))}, or "
+                                     "order the stiffness as O(1) (numeric clamped modes); the clamped reference "
+                                     "solver is perturb.numerics.beam.solve_beam(bc='clamped')")
 
     def resolve_order(self, order: int | None) -> int:
         """The order to derive (the spec's by default): 1, or 2 where :func:`.second_order.derive`

@@ -37,6 +37,9 @@ Legendre derivative).
 **Proof of convergence.**  K is grown ×1.5 from ``modes`` until two successive solutions differ
 by at most ``tol``·max|u| on the output grid; the finest K is then re-integrated at rtol/10 and
 ``change`` = (K change) + (tolerance change) must still be <= ``tol``; otherwise ConvergenceError.
+With constant coefficients (a fixed length and a tension independent of t, checked on a grid) the
+K-mode system ``q'' + κq' + Kq = 0`` is solved exactly in time by the eigenvectors of K (as
+:func:`solve_beam_sine` does), and ``change`` is the K change alone.
 The K change falls like K⁻⁴ or faster for data meeting the end conditions (eigenfunction
 expansions of the beam operator; spectral for data in the span of a few modes), measured in
 benchmarks/beam_solver.py.  K is capped at ``max_modes`` = 64 by default: beyond ~60 modes the
@@ -401,6 +404,7 @@ def solve_beam(
     N = max(int(modes), 4)
     prev: Array | None = None
     history: list[tuple[int, float]] = []
+    fixed = _fixed_coefficients(length, length_rate, tension, float(t[-1]))
     while N <= max_modes:
         ops, _ = _modal_operators(N, ends, tension, eta, l0)
         # w(ξ, 0) = u0, w_t(ξ, 0) = u_t + ξ l'(0) u_x = u1 + ξ (l'(0)/l0) ∂ξ u0
@@ -410,12 +414,14 @@ def solve_beam(
         y0 = np.concatenate([pw.T @ g0, pw.T @ g1])
         out = ops.values(xi)
         args = (ops, length, length_rate, length_accel, tension, eta, damping, y0, t)
-        q = _integrate(*args, rtol)
+        q = _modal_solution(ops, fixed, tension, eta, damping, y0, t) if fixed else _integrate(*args, rtol)
         u = q @ out.T
         if prev is not None:
             sc = max(float(np.max(np.abs(u))), 1e-300)
             ch = float(np.max(np.abs(u - prev))) / sc
             history.append((N, ch))
+            if ch <= tol and fixed:            # exact in time: the K change is the whole estimate
+                return BeamSolution(t, xi, u, q, N, ch, tuple(history))
             if ch <= tol:
                 return _confirmed_in_time("the beam solve", args, rtol, tol, xi, out, u, ch, sc, N, history)
         prev = u
