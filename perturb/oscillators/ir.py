@@ -263,13 +263,11 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
     xr = [_real_of(res, x, polar=False) for x in xs]
     xt = [L.expand_subs(x, {tau: eps * t}, fix) for x in xr]
     xd = []
-    in_t = {tau: eps * t}         # tau = eps t, then fix: each piece substituted once (the rates once for all x)
-    rates_t = [fix(r.xreplace(in_t)) for r in rates]
     for x in xr:   # total derivative along the slow flow: sum_s (dx/ds) s' kept as products (not expanded)
         ex = L.expanded(x)
-        d = fix((L.diff(ex, t) + eps * L.diff(ex, tau)).xreplace(in_t))
-        d += eps * sp.Add(*[sp.Mul(fix(L.diff(ex, s).xreplace(in_t)), r) for s, r in zip(states, rates_t)])
-        xd.append(d)
+        d = L.diff(ex, t) + eps * L.diff(ex, tau)
+        d += eps * sp.Add(*[sp.Mul(L.diff(ex, s), r) for s, r in zip(states, rates)])
+        xd.append(fix(d.xreplace({tau: eps * t})))
     common = {"args": (("t", t),), "states": states, "source": "slow_flow", "tau_expr": eps * t}
     c.add("composite", "x", "The approximation x(t) = x_0 + eps x_1 + ..., amplitudes from the slow flow.",
           outputs=tuple(xt), output_names=c.names, **common)
