@@ -70,9 +70,15 @@ def test_free_wave_data_vanish_at_the_ends(linear):
     assert fw.antiderivative.subs(xi, 0) == 0
 
 
-def test_harmonic_string_refused_by_name():
-    with pytest.raises(UnsupportedError, match="second-order chain"):
-        derive(importlib.import_module("derivations.vertical_string_harmonic").problem)   # the shared spec
+def test_coefficients_periodic_in_the_fast_time_take_the_chain_loop(linear):
+    """The linear string's O(eps) operator has no fast-time coefficients (modal_orders); the harmonic
+    string's does (second_order_chain.chain_orders); the 2pi ordering's harmonic 2 pi T0 is refused by name."""
+    from perturb.continuum.second_order import harmonic_coefficients
+
+    _, so = linear
+    assert not harmonic_coefficients(so.orders_eq)
+    with pytest.raises(UnsupportedError, match="fast harmonic pi T0"):
+        derive(importlib.import_module("derivations.vertical_string_harmonic_2pi").problem)   # the shared spec
 
 
 def _sweep(spec, so, case):

@@ -5,31 +5,27 @@ the harmonic z^k (stencil k-2..k+2, row 1 with conj(A_1)); its verification eval
 reconstituted chain by exp(tau G) outside the band.
 """
 
-import importlib.util
+import importlib
 from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.continuum.second_order_chain import STENCIL, derive, evaluator
+from perturb.continuum.second_order_chain import STENCIL, evaluator
 from perturb.errors import UnsupportedError
 from perturb.numerics.string import paper_case_ii, solve_string
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _spec(name):
-    s = importlib.util.spec_from_file_location(name, ROOT / "derivations" / f"{name}.py")
-    m = importlib.util.module_from_spec(s)
-    s.loader.exec_module(m)
-    return m.problem
-
-
 @pytest.fixture(scope="module")
 def harmonic():
-    spec = _spec("vertical_string_harmonic")
-    return spec, derive(spec)
+    """The shared spec (tests/conftest.py) and its order-2 record, memoised where resolve_order keeps it."""
+    from perturb.continuum import second_order
+
+    spec = importlib.import_module("derivations.vertical_string_harmonic").problem
+    return spec, spec._memoised("second_order", lambda: second_order.derive(spec))
 
 
 REFERENCE = ROOT / "tests" / "data" / "harmonic_second_order_reference.json"

@@ -350,8 +350,8 @@ def test_missing_ordering_is_refused():
 def test_order_three_and_a_coupled_order_two_are_refused():
     with pytest.raises(SpecError, match="orders 1 and 2 only"):
         _linear_spec().analyse(order=3)
-    from derivations import vertical_string_harmonic as har
-    with pytest.raises(SpecError, match="order 2 requested"):
+    from derivations import vertical_string_harmonic_2pi as har
+    with pytest.raises(SpecError, match="order 2 requested"):   # Omega = 2 pi: no second-order chain
         har.problem.analyse(order=2)
 
 
