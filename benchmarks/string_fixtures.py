@@ -3,6 +3,7 @@
     python benchmarks/string_fixtures.py              # both files below
     python benchmarks/string_fixtures.py kernels      # tests/data/harmonic_kernel_reference.npz
     python benchmarks/string_fixtures.py sweeps       # tests/data/string_sweep_references.npz
+    python benchmarks/string_fixtures.py harmonic2    # tests/data/harmonic2_sweep_references.npz
 
 *Sweeps* (tests/test_string_verify.py, tests/test_second_order.py): the full moving-string PDE of the
 linear string's eps-sweeps (``STRING_SWEEPS`` in tests/codegen_fixtures.py: paper_case_i, solve_string at
@@ -59,9 +60,17 @@ def sweeps() -> None:
     print(f"wrote {write_sweep_references().relative_to(ROOT)}")
 
 
+def harmonic2() -> None:
+    """The harmonic string's order-1/order-2 eps-sweeps at alpha = 3 (tests/test_second_order_harmonic.py
+    HARMONIC2_SWEEPS: eight full-PDE solves at tol 1e-7, about 20 s)."""
+    from test_second_order_harmonic import write_harmonic2_references
+
+    print(f"wrote {write_harmonic2_references().relative_to(ROOT)}")
+
+
 def main(argv: list[str]) -> None:
-    for what in argv or ["kernels", "sweeps"]:
-        {"kernels": kernels, "sweeps": sweeps}[what]()
+    for what in argv or ["kernels", "sweeps", "harmonic2"]:
+        {"kernels": kernels, "sweeps": sweeps, "harmonic2": harmonic2}[what]()
 
 
 if __name__ == "__main__":

@@ -30,6 +30,65 @@ def harmonic():
 
 REFERENCE = ROOT / "tests" / "data" / "harmonic_second_order_reference.json"
 
+#: the eps-sweeps of case (ii) outside the band (alpha = 3: delta = (2 pi beta alpha - pi mu)/4 = 5 pi/4), on
+#: the grid of problem.sample; full-PDE solves at tol 1e-7 stored in HARMONIC2_REFERENCE
+#: (python benchmarks/string_fixtures.py harmonic2, about 20 s)
+HARMONIC2_SWEEPS = {
+    "alpha3-mode1": {"params": {"beta": 1.0, "mu": 1.0, "delta": 5 * np.pi / 4, "gamma": 0.0}, "a": [1.0],
+                     "b": [0.0], "eps": [0.04, 0.02, 0.01, 0.005], "tol": 1e-7},
+    "alpha3-multimode": {"params": {"beta": 1.0, "mu": 1.0, "delta": 5 * np.pi / 4, "gamma": 0.0},
+                         "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0], "eps": [0.04, 0.02, 0.01, 0.005], "tol": 1e-7},
+}
+HARMONIC2_GRID = {"nt": 241, "nxi": 17}
+HARMONIC2_REFERENCE = ROOT / "tests" / "data" / "harmonic2_sweep_references.npz"
+
+
+def _harmonic2_description() -> str:
+    import json
+    return json.dumps({"cases": HARMONIC2_SWEEPS, "grid": HARMONIC2_GRID}, sort_keys=True)
+
+
+def solve_harmonic2(case: str, eps: float):
+    """The full-PDE solve of one sweep point, live: ``(t, xi, l(t), StringSolution)``."""
+    c = HARMONIC2_SWEEPS[case]
+    t = np.linspace(0.0, 1.0 / eps, HARMONIC2_GRID["nt"])
+    xi = np.linspace(0.0, 1.0, HARMONIC2_GRID["nxi"])
+    L, Ld, P = paper_case_ii(eps, **c["params"])
+    return t, xi, L(t), solve_string(L, Ld, P, c["a"], c["b"], t, xi, tol=c["tol"])
+
+
+def write_harmonic2_references() -> Path:
+    """Solve every point of HARMONIC2_SWEEPS and store it (benchmarks/string_fixtures.py harmonic2)."""
+    out = {"cases": np.array(_harmonic2_description())}
+    for case, c in HARMONIC2_SWEEPS.items():
+        for eps in c["eps"]:
+            _t, _xi, length, ref = solve_harmonic2(case, eps)
+            key = f"{case}@{eps!r}"
+            out.update({key + ":u": ref.u, key + ":length": length, key + ":change": np.array(ref.change),
+                        key + ":n": np.array(ref.n)})
+            print(f"{key}: n={ref.n}, change {ref.change:.1e}", flush=True)
+    np.savez_compressed(HARMONIC2_REFERENCE, **out)
+    return HARMONIC2_REFERENCE
+
+
+def harmonic2_reference(case: str, eps: float) -> dict:
+    """The stored solve: ``t``, ``xi``, ``length``, ``u`` (nt x nxi), ``change``; refused when stale."""
+    data = dict(np.load(HARMONIC2_REFERENCE))
+    assert str(data["cases"]) == _harmonic2_description(), \
+        "tests/data/harmonic2_sweep_references.npz is stale: run python benchmarks/string_fixtures.py harmonic2"
+    key = f"{case}@{eps!r}"
+    return {"t": np.linspace(0.0, 1.0 / eps, HARMONIC2_GRID["nt"]), "xi": np.linspace(0.0, 1.0, HARMONIC2_GRID["nxi"]),
+            "length": data[key + ":length"], "u": data[key + ":u"], "change": float(data[key + ":change"])}
+
+
+def test_stored_references_are_the_live_solves():
+    """Two stored points recomputed live (the description of every case is checked on each load)."""
+    for case, eps in (("alpha3-mode1", 0.04), ("alpha3-multimode", 0.02)):
+        ref = harmonic2_reference(case, eps)
+        _t, _xi, length, live = solve_harmonic2(case, eps)
+        assert np.allclose(length, ref["length"], rtol=0, atol=1e-14)
+        assert np.max(np.abs(live.u - ref["u"])) <= 1e-12
+
 
 def test_records_are_the_stored_derivation(harmonic):
     """The chain's records equal those of the derivation before its representation changed (slow phases as
