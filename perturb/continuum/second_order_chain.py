@@ -627,7 +627,6 @@ def steps(h: HarmonicSecondOrder) -> Steps:
           r"forcing $f_{k,s}(\xi)$ of a two-point problem $W'' + ((k+s)\pi)^2 W = f_{k,s}$, "
           r"$W(0) = W(1) = 0$ (for $s = -1, 0, 1$ in turn):",
           sp.Eq(sp.Derivative(Ak(k), tau), chain(Ak, k)), *problems)
-    P = sp.Function("P")
     w.add(r"The $O(\varepsilon)$ field $w_1$",
           r"Their particular solutions (undetermined coefficients for symbolic $k$, no $\sin((k+s)\pi\xi)$ "
           r"term), the harmonic $z^0$ of the source $k = 1$ ($W'' = f_{1,-1}$, $W = 0$ at both ends) and the "
@@ -636,7 +635,8 @@ def steps(h: HarmonicSecondOrder) -> Steps:
           r"$w_1(\xi, 0) = 0$ and $\partial_{T_0} w_1 + \partial_\tau w_0 = V[w_0]$ at $t = 0$, with $V$ the "
           r"$O(\varepsilon)$ part of $\xi\, (\dot l / l)\, \partial_\xi$ (the data are given at fixed $x$); "
           r"the sine data are incompatible with the moving end, so $B_n(0)$ decays like $1/n^2$ (a kink).",
-          *[sp.Eq(P(k, s_, xi), h.P[s_]) for s_ in SHIFTS], sp.Eq(P(1, -1, xi), h.P_edge),
+          *[sp.Eq(sp.Function(f"P_{{k,{s_}}}")(xi), h.P[s_]) for s_ in SHIFTS],
+          sp.Eq(sp.Function("P_{1,-1}")(xi), h.P_edge),
           sp.Eq(sp.Symbol("V[w]"), h.velocity))
     cs = [sp.Eq(sp.Function("c")(s_, k), h.c2[s_]) for s_ in STENCIL]
     sec = sum((h.c2[s_] * E ** (-s_) * Ak(k + s_) for s_ in STENCIL), sp.Integer(0))
