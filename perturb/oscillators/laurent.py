@@ -79,6 +79,24 @@ def product(left: sp.Expr, right: sp.Expr) -> sp.Expr:
     return sp.expand(left * right)
 
 
+_INFINITE = (sp.S.Infinity, sp.S.NegativeInfinity, sp.S.ComplexInfinity, sp.S.NaN)
+
+
+def power(base: sp.Expr, e) -> sp.Expr:
+    """``base**e`` for a rational exponent; a power of a sum with symbols is built unevaluated.
+
+    SymPy leaves such a power as it is (``Add._eval_power`` simplifies only sums of numbers and sums
+    with an infinite term), but to find that out it asks whether each term of a two-term sum is
+    infinite, a cascade of assumption queries that cost more than the rest of a stability analysis.
+    The result is the same expression (``tests/test_oscillators_fast_algebra.py`` checks it against
+    ``base**e``)."""
+    base, e = sp.sympify(base), sp.sympify(e)
+    if base.is_Add and e.is_Rational and e != 0 and e != 1 and not base.is_number \
+            and not base.has(*_INFINITE):
+        return sp.Pow(base, e, evaluate=False)
+    return base**e
+
+
 def expand(expr: sp.Expr) -> sp.Expr:
     """``sp.expand(expr)``, skipped when ``expr`` is a sum of monomials that expand leaves as it is (a
     structural check, far cheaper than expanding an expanded sum again)."""

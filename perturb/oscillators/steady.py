@@ -401,7 +401,7 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
                 if _degree(fac, a2) == 1:
                     cand = [sp.expand(-fac.coeff(a2, 0) / fac.coeff(a2, 1))]
                 elif _degree(fac, a2) == 2 and fac.coeff(a2, 1) == 0:
-                    cand = [sp.sqrt(sp.expand(-fac.coeff(a2, 0) / fac.coeff(a2, 2)))]
+                    cand = [L.power(sp.expand(-fac.coeff(a2, 0) * L.power(fac.coeff(a2, 2), -1)), sp.S.Half)]
                 else:
                     continue
                 for c in cand:

@@ -293,8 +293,9 @@ def _onset(det: sp.Expr, a: sp.Symbol, eps: sp.Symbol, kmax: int, notes: list) -
         if cs[0] == 0:                         # degree 1: one rational root, common factors out
             roots = [_tidy(sp.cancel(-cs[2] / cs[1]), 200)]
         else:                                  # the formula, the discriminant tidied only when small
-            disc = cs[1] ** 2 - 4 * cs[0] * cs[2]      # left as it is: no expansion, no evaluated root
-            roots = [(-cs[1] + sgn * sp.Pow(disc, sp.S.Half, evaluate=False)) / (2 * cs[0]) for sgn in (-1, 1)]
+            disc = L.power(cs[1], 2) - 4 * cs[0] * cs[2]      # left as it is: no expansion, no evaluated root
+            den = L.power(2 * cs[0], -1)
+            roots = [sp.Mul(-cs[1] + sgn * sp.Pow(disc, sp.S.Half, evaluate=False), den) for sgn in (-1, 1)]
     else:
         roots = [sp.Add(*[eps**k * s for k, s in enumerate(ser)]) for ser in _series_roots(q, u, eps, kmax, notes)]
     out = []
