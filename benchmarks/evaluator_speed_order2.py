@@ -16,11 +16,19 @@ the full solve) and the approximation error max|u_gen − u_ref| on the grid (or
 A second, smaller table repeats the ratio for a retracting cable (v = −0.5, μ = 0.7, l0 = 0.8) with
 multi-mode data and b ≠ 0 (the issue's second case-(i) setting).
 
-Run: ``python benchmarks/evaluator_speed_order2.py`` (about a minute on a quiet machine).
+**The harmonic string** (case (ii), outside the band: α = 3, β = μ = 1, γ = 0; the same grid with
+x = ξ l(t), l = 1 + εβ sin Ωt): ``generated.vertical_string_harmonic.u(..., order=2)`` when that module
+ships ORDER = 2, else the same runtime (``perturb.runtime.harmonic2``) fed from the engine's records
+(``perturb.continuum.harmonic2_numeric``; the derivation is run first and not timed), against
+``solve_string(paper_case_ii)``, for the README's data a_k = 1/k² in 32 modes and for mode-1 data.
+Each order-2 call is cold (it tabulates the free waves and decomposes the truncated chain each time).
+
+Run: ``python benchmarks/evaluator_speed_order2.py [--harmonic-only]`` (a few minutes on a quiet machine).
 """
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 import warnings
@@ -30,7 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # generated/ from the repo
 
-from perturb.numerics.string import paper_case_i, solve_string
+from perturb.numerics.string import paper_case_i, paper_case_ii, solve_string
 
 NX, NT, K = 256, 2000, 32
 
@@ -80,9 +88,68 @@ def table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: fl
           + ("OK" if ratio >= 100 else "BELOW GOAL"))
 
 
+@functools.cache
+def _harmonic_records():
+    from derivations.vertical_string_harmonic import problem
+    from perturb.continuum.second_order_chain import derive
+
+    return derive(problem)
+
+
+def harmonic_evaluator(p: dict[str, float], a: np.ndarray, b: np.ndarray):
+    """``(label, u(X, T, eps, order))``: the shipped module at ORDER = 2, else the runtime from the records."""
+    import generated.vertical_string_harmonic as harmonic
+
+    if getattr(harmonic, "ORDER", 1) == 2:
+        return ("generated.vertical_string_harmonic",
+                lambda X, T, eps, order: harmonic.u(X, T, eps=eps, a=a, b=b, order=order, **p))
+    from derivations.vertical_string_harmonic import problem
+    from perturb.continuum.harmonic2_numeric import evaluator
+
+    u = evaluator(problem, _harmonic_records(), p, a, b)
+    return "runtime.harmonic2 from the records", lambda X, T, eps, order: u(X, T, eps, order=order)
+
+
+def harmonic_table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: float,
+                   tols: tuple[float, ...], evaluate) -> None:
+    label, ev = evaluate
+    xi = np.linspace(0.0, 1.0, NX)
+    t = np.linspace(0.0, 1 / eps, NT)
+    L, Ld, P = paper_case_ii(eps, **p)
+    X, T = xi[None, :] * L(t)[:, None], t[:, None]
+    gen = {order: best_of(lambda o=order: ev(X, T, eps, o)) for order in (2, 1)}
+    refs = []
+    for tol in tols:
+        t0 = time.perf_counter()
+        ref = solve_string(L, Ld, P, a, b, t, xi, tol=tol)
+        refs.append((tol, time.perf_counter() - t0, ref))
+    print(f"\n{title} ({label}): {NX} positions x {NT} times, t in [0, 1/eps], eps = {eps}, "
+          f"{np.count_nonzero(a)} + {np.count_nonzero(b)} nonzero a_k, b_k; "
+          + ", ".join(f"{k} = {v:g}" for k, v in p.items()))
+    print(f"{'evaluator':<14} {'time':>9} {'reference tol':>14} {'ref time':>9} {'ratio':>8} "
+          f"{'max|u-u_ref|':>13}  reference N, change")
+    for order in (2, 1):
+        t_gen, u_gen = gen[order]
+        for tol, t_ref, ref in refs:
+            print(f"{'u, order=' + str(order):<14} {t_gen * 1e3:7.1f}ms {tol:>14.0e} {t_ref:8.2f}s "
+                  f"{t_ref / t_gen:7.0f}x {np.max(np.abs(u_gen - ref.u)):13.2e}  N={ref.n}, "
+                  f"{ref.change:.1e}")
+    ratio = min(t_ref for _, t_ref, _ in refs) / gen[2][0]
+    print(f"order 2 vs the fastest reference solve: {ratio:.0f}x (goal >= 100x): "
+          + ("OK" if ratio >= 100 else "BELOW GOAL"))
+
+
 def main() -> None:
     warnings.simplefilter("ignore")   # times up to the validity time 1/eps
     eps = 0.02
+    harmonic = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 1.0 * 3.0 - np.pi * 1.0) / 4, "gamma": 0.0}
+    a = 1.0 / np.arange(1, K + 1) ** 2
+    for title, data in (("harmonic string, alpha = 3, the README's data", a), ("harmonic string, alpha = 3, mode 1",
+                                                                              np.array([1.0]))):
+        harmonic_table(title, harmonic, data, np.zeros(1), eps, (1e-6, 1e-7),
+                       harmonic_evaluator(harmonic, data, np.zeros(1)))
+    if "--harmonic-only" in sys.argv:
+        return
     a = 1.0 / np.arange(1, K + 1) ** 2
     table("extending cable, the README's grid", {"v": 1.0, "mu": 1.0, "l0": 0.5}, a, np.zeros(1), eps,
           (1e-6, 1e-7))

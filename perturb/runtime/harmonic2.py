@@ -126,11 +126,14 @@ class FreeWaveTable:
     def __init__(self, R: np.ndarray, ce: complex, co: complex) -> None:
         M = R.size
         Q = 2 * M
+        if M < 2 * NEAR or M & (M - 1):
+            raise ValueError(f"FreeWaveTable: the number of modes {M} must be a power of two >= {2 * NEAR}")
         coef = np.zeros(Q, dtype=complex)
         coef[1:M + 1] = R
         nodes = np.exp(2j * np.pi * np.arange(Q) / Q)
         S = Q * np.fft.ifft(coef) + ce * _tail_sum(nodes) + co * _tail_sum(-nodes)
         self.table = np.append(S.imag, S.imag[0])
+        self.slope = np.diff(self.table)
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
         n = np.arange(1, M + 1, dtype=float)
         self.R3 = float(np.max(np.abs(R) * n**3)) if M else 0.0
@@ -142,22 +145,29 @@ class FreeWaveTable:
                 + (abs(self.ce) + abs(self.co)) * h / (8 * NEAR))
 
     def __call__(self, Theta: np.ndarray) -> np.ndarray:
+        """``Im S_B(e^{i Theta})``."""
+        return self.at_cells(Theta * (self.Q / (2 * np.pi)))
+
+    def at_cells(self, s: np.ndarray) -> np.ndarray:
+        """``Im S_B(e^{2 pi i s/Q})`` (``s`` in table cells; overwritten)."""
         Q = self.Q
-        s = np.mod(Theta * (Q / (2 * np.pi)), Q)
-        j = np.minimum(s.astype(np.intp), Q - 1)
-        f = s - j
-        tab = self.table
-        out = tab[j] * (1 - f) + tab[j + 1] * f
+        h = 2 * np.pi / Q
+        jf = np.floor(s)
+        s -= jf                                     # the fraction within the cell
+        j = jf.astype(np.intp)
+        j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
+        out = self.table[j]
+        out += s * self.slope[j]
         for c, centre, sign in ((self.ce, 0, 1.0), (self.co, Q // 2, -1.0)):
             if c == 0:
                 continue
-            near = np.nonzero(np.mod(j - centre + NEAR, Q) < 2 * NEAR)
+            near = np.nonzero(((j - (centre - NEAR)) & (Q - 1)) < 2 * NEAR)
             if not near[0].size:
                 continue
-            jn, fn = j[near], f[near]
-            z = sign * np.exp(1j * Theta[near])
-            z0 = sign * np.exp(2j * np.pi * jn / Q)
-            z1 = sign * np.exp(2j * np.pi * (jn + 1) / Q)
+            jn, fn = j[near].astype(float), s[near]
+            z0 = sign * np.exp(1j * h * jn)
+            z1 = sign * np.exp(1j * h * (jn + 1))
+            z = sign * np.exp(1j * h * (jn + fn))
             err = _tail_sum(z) - (_tail_sum(z0) * (1 - fn) + _tail_sum(z1) * fn)
             out[near] += np.imag(c * err)
         return out
@@ -165,7 +175,8 @@ class FreeWaveTable:
 
 class TruncatedChain:
     """``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes, by the eigen-decomposition
-    of the real form ``G`` (checked: ``V Lambda V^{-1} = G`` to 1e-8)."""
+    of the real form ``G`` (checked: ``V Lambda V^{-1} = G`` to 1e-8); a conjugate pair of eigenvalues is
+    summed as twice the real part of one of them."""
 
     def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
@@ -175,13 +186,19 @@ class TruncatedChain:
         if not err < 1e-8:
             _fail(fname, f"the truncated second-order chain's matrix is not diagonalised to 1e-8 ({err:.1e}); "
                   "pass another modes=")
-        self.N, self.lam, self.V = M.shape[0], lam, V
-        self.c0 = Vi @ np.concatenate([C0.real, C0.imag])
+        c0 = Vi @ np.concatenate([C0.real, C0.imag])
+        # for real G the eigenvalues come in conjugate pairs (eigenvectors and c0 conjugate too)
+        up = lam.imag > 0
+        real = lam.imag == 0
+        self.weight = np.where(up, 2.0, 1.0)[up | real]
+        self.N, self.lam, self.V, self.c0 = M.shape[0], lam[up | real], V[:, up | real], c0[up | real]
 
-    def __call__(self, taus: np.ndarray) -> np.ndarray:
-        """``C_k(tau)``, ``(N, len(taus))``."""
-        Y = np.real(self.V @ (np.exp(np.outer(self.lam, taus)) * self.c0[:, None]))
-        return Y[:self.N] + 1j * Y[self.N:]
+    def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
+        """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
+        rows = self.N if rows is None else rows
+        V = self.V[np.r_[0:rows, self.N:self.N + rows]]
+        Y = np.real(V @ (np.exp(np.outer(self.lam, taus)) * (self.weight * self.c0)[:, None]))
+        return Y[:rows] + 1j * Y[rows:]
 
 
 class HarmonicField:
@@ -274,8 +291,19 @@ class HarmonicField:
         G, H = self.free_data(a0, eps, p)
         return FreeWaveTable(*free_wave_data(G, H, FREE_MODES))
 
+    def _weights(self, N, eps, p, order):
+        """``w_k`` with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s max |P_{k,s}|)``)."""
+        if order == 1:
+            return np.full(N, 2.0)
+        P = self._particular(np.arange(1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
+        return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
+
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``(TruncatedChain, C at taus)`` with ``N`` from the convergence check (or ``modes``)."""
+        """``C`` at ``taus`` on the modes that matter: ``N`` doubled from ``max(32, 2 J + 16)`` until the
+        modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
+        (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
+        ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
+        kept).  ``self.modes_used = (N, n)``."""
         fname = self.name
         J = a0.size
 
@@ -283,29 +311,34 @@ class HarmonicField:
             M, K = self.matrices(N, eps, p, order)
             C0 = np.zeros(N, dtype=complex)
             C0[:J] = a0
-            tc = TruncatedChain(M, K, C0, fname)
-            return tc, tc(taus)
+            return TruncatedChain(M, K, C0, fname)
 
         if modes is not None:
             if modes < J:
                 _fail(fname, f"modes = {modes} is fewer than the {J} modes of the data")
-            self.modes_used = modes
-            return build(modes)
+            self.modes_used = (modes, modes)
+            return build(modes)(taus)
         tol = TRUNCATION * eps**2 * max(float(np.sum(np.abs(a0))), 1e-300)
-        N = max(16, 2 * J + 8)
-        cur = build(N)
+        lo, hi = float(np.min(taus)), float(np.max(taus))
+        count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
+        sample = taus if count == taus.size else np.linspace(lo, hi, count)
+        N = max(32, 2 * J + 16)
         while True:
-            if 2 * N > MAX_MODES:
+            if N > MAX_MODES:
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
                        if band else "")
-                _fail(fname, f"the truncated chain does not converge to {tol:.1e} by {N} modes{why}; "
+                _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
                       "evaluate at smaller t or pass modes= explicitly")
-            nxt = build(2 * N)
-            change = float(np.max(np.sum(np.abs(nxt[1][:N] - cur[1]), axis=0) + np.sum(np.abs(nxt[1][N:]), axis=0)))
-            N, cur = 2 * N, nxt
-            if change <= tol:
-                self.modes_used = N
-                return cur
+            tc = build(N)
+            w = self._weights(N, eps, p, order)
+            tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w)[::-1])[::-1]   # tail[n] = sum_{k>n}
+            if tail[(3 * N) // 4] <= tol / 4:
+                break
+            N *= 2
+        n = int(np.argmax(tail <= tol / 2))
+        n = max(n, J, 1)
+        self.modes_used = (N, n)
+        return tc(taus, rows=n)
 
     # -- the call -------------------------------------------------------------------------------------
     def __call__(self, x, t, eps, p: dict, a, b, modes, shape, order: int = 2, band: bool | None = None):
@@ -352,7 +385,9 @@ class HarmonicField:
         out = np.zeros(x.shape)
         if not np.any(a0) or x.size == 0:
             return out.reshape(shape)
-        ell = np.asarray(self.length(t, eps, **p), dtype=float) + 0 * t
+        # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
+        tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
+        ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
         xi = x / ell
         if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
             _fail(fname, "x must lie in the domain 0 <= x <= l(t)")
@@ -365,7 +400,7 @@ class HarmonicField:
             tu, tid = np.unique(tflat, return_inverse=True)
             tid = tid.ravel()
         taus = eps * tu
-        _, C = self.truncated(a0, taus, eps, p, order, modes, band)
+        C = self.truncated(a0, taus, eps, p, order, modes, band)
         N = C.shape[0]
         phi = delta * taus + np.pi * tu
         kk = np.arange(1.0, N + 1)
@@ -456,13 +491,20 @@ class HarmonicField:
         """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``)."""
         ar, ai, br, bi, arg_rot = mob
         c, s = np.cos(np.pi * xs), np.sin(np.pi * xs)
+        brc, bic, brs, bis = br * c, bi * c, br * s, bi * s
+        scale = table.Q / (2 * np.pi)
+        rot, half = arg_rot * scale, xs * (np.pi * scale)
         out = None
         for sign in (1.0, -1.0):
-            # z = A + B conj(rot) e^{-+ i pi xi}
-            zr = ar + br * c + sign * bi * s
-            zi = ai + bi * c - sign * br * s
-            Theta = arg_rot + sign * np.pi * xs + 2 * np.arctan2(zi, zr)
-            val = table(np.ascontiguousarray(Theta))
+            # z = A + B conj(rot) e^{-+ i pi xi};  Theta = arg rot +- pi xi + 2 arg z (in table cells)
+            zr = brc + bis if sign > 0 else brc - bis
+            zr += ar
+            zi = bic - brs if sign > 0 else bic + brs
+            zi += ai
+            cells = np.arctan2(zi, zr, out=zi)
+            cells *= 2 * scale
+            cells += rot + half if sign > 0 else rot - half
+            val = table.at_cells(cells)
             out = val if out is None else out - val
         return out
 

@@ -1,0 +1,217 @@
+"""perturb.runtime.harmonic2: the harmonic string to O(eps^2), numpy only.
+
+The pieces against closed forms and direct sums (the trapezoid sine transform, the closed tail E, the free-wave
+table against its series), the free-wave data against the prototype's Gauss quadrature, the Möbius mode sum of
+the free waves against the truncated first-order chain, the whole field against the prototype evaluator
+(perturb.continuum.second_order_chain.evaluator) with the same free-wave data, and the refusals.  The records
+are the stored derivation (tests/data/harmonic_second_order_reference.json, checked against a live derivation
+by tests/test_second_order_harmonic.py), so no test here derives.
+"""
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import perturb.continuum.second_order_chain as soc
+from perturb.continuum.harmonic2_numeric import evaluator, field
+from perturb.runtime import harmonic2 as H2
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _vals(alpha, beta=1.0, mu=1.0):
+    return {"beta": beta, "mu": mu, "delta": (2 * np.pi * beta * alpha - np.pi * mu) / 4, "gamma": 0.0}
+
+
+@pytest.fixture(scope="module")
+def records():
+    """``(spec, h)``: the spec and a stand-in of its HarmonicSecondOrder from the stored records; the length
+    is the spec's on the fixed domain, ``l = 1 + eps beta sin(pi T_0 + delta tau)`` (l0 = 1)."""
+    import importlib.util
+
+    s = importlib.util.spec_from_file_location("vsh", ROOT / "derivations" / "vertical_string_harmonic.py")
+    m = importlib.util.module_from_spec(s)
+    s.loader.exec_module(m)
+    spec = m.problem
+    ref = json.loads((ROOT / "tests" / "data" / "harmonic_second_order_reference.json").read_text())
+    load = lambda text: eval(text, vars(sp))  # the srepr text of SymPy objects
+    prm = {p.symbol.name: p.symbol for p in spec.parameters}
+    T0, tau = sp.Symbol("T_0"), sp.Symbol("tau")
+    length = 1 + spec.eps * prm["beta"] * sp.sin(sp.pi * T0 + prm["delta"] * tau)
+    scales = SimpleNamespace(T0=T0, tau=tau)
+    h = SimpleNamespace(
+        k=load(ref["k"]), delta=load(ref["delta"]), chain1=tuple(load(e) for e in ref["chain1"]),
+        P={int(s): load(e) for s, e in ref["P"].items()}, P_edge=load(ref["P_edge"]),
+        c2={int(s): load(e) for s, e in ref["c2"].items()},
+        c2_row1={int(s): load(e) for s, e in ref["c2_row1"].items()},
+        c2_conj={int(s): load(e) for s, e in ref["c2_conj"].items()}, velocity=load(ref["velocity"]),
+        orders_eq=SimpleNamespace(xi=load(ref["xi"]), scales=scales, length=length))
+    return spec, h
+
+
+def test_sine_coefficients_of_a_polynomial():
+    """Trapezoid sine transform of xi(1 - xi) (odd extension C^1): s_n = 2(1 - (-1)^n)/(n pi)^3, up to the
+    aliased coefficients s_{2L-n} + s_{2L+n} + ... <= 2 s_{2L-n} (plus round-off 1e-15)."""
+    L = 1 << 12
+    xi = np.arange(L + 1) / L
+    s = H2.sine_coefficients(xi * (1 - xi), L // 2)
+    n = np.arange(1, L // 2 + 1)
+    exact = 2 * (1 - (-1.0) ** n) / (n * np.pi) ** 3
+    alias = 2 * 4 / ((2 * L - n) * np.pi) ** 3
+    assert np.all(np.abs(s - exact) <= alias + 1e-15)
+
+
+def test_tail_sum_closed_form():
+    """E(zeta) = sum zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta on and inside the circle: against the
+    partial sum to N = 4e5, whose tail is at most 2/(N (N + 1) |1 - zeta|) (Abel summation)."""
+    N = 400000
+    n = np.arange(1, N + 1, dtype=float)
+    for z in (np.exp(0.3j), np.exp(2.0j), -1.0, 0.5 + 0.3j, 0.0):
+        direct = np.sum(z ** n / (n * (n + 1)))
+        assert abs(H2._tail_sum(np.array(z)) - direct) < 2 / (N * (N + 1.0) * abs(1 - z)) + 1e-13
+    assert H2._tail_sum(np.array(1.0 + 0j)) == 1.0
+
+
+def test_table_against_its_series():
+    """The table of Im S_B (FFT + closed tail, E exact near zeta = +-1) against the direct sum of R_n e^{in Theta}
+    plus c_e E(zeta) + c_o E(-zeta), at random angles and on the cells around the logarithmic points; the
+    error stays below the stated bound, and the bound below 1e-6."""
+    M = 1 << 12
+    rng = np.random.default_rng(3)
+    n = np.arange(1, M + 1)
+    R = (rng.normal(size=M) + 1j * rng.normal(size=M)) / n**3
+    ce, co = 0.3 - 0.2j, -1j
+    tab = H2.FreeWaveTable(R, ce, co)
+    h = 2 * np.pi / tab.Q
+    Th = np.concatenate([rng.uniform(-20, 20, 60), np.linspace(-80 * h, 80 * h, 41),
+                         np.pi + np.linspace(-80 * h, 80 * h, 41), [0.0, np.pi, 2 * np.pi]])
+    z = np.exp(1j * Th)
+    direct = np.array([np.sum(R * zz ** n) for zz in z]) + ce * H2._tail_sum(z) + co * H2._tail_sum(-z)
+    err = np.max(np.abs(tab(Th) - direct.imag))
+    assert err <= tab.bound() and tab.bound() < 2e-5      # M = 2^12 here; the runtime's M = 2^14
+    tab14 = H2.FreeWaveTable(np.concatenate([R, np.zeros(3 * M)]), ce, co)
+    assert tab14.bound() < 1e-6
+
+
+def test_free_wave_data_against_the_prototype(records):
+    """B_n(0) of the runtime (trapezoid FFT of G, H; 1/(n(n+1)) tail) equals the prototype's Gauss-quadrature
+    projections, n <= 96, multi-mode data with b != 0, to 1e-12 (a = (1, 0.3): with a = (1, 0.5) the data's
+    slope at the car end vanishes, and with it the kink)."""
+    spec, h = records
+    v = _vals(3.0)
+    a, b = np.array([1.0, 0.3]), np.array([0.0, 0.0, 2.0])
+    nb = soc._Numbers(spec, h, v)
+    *_, A0, B0 = soc._system(nb, a, b, 96)
+    hf = field(spec, h)
+    G, H = hf.free_data(A0[:3], 0.04, v)
+    R, ce, co = H2.free_wave_data(G, H, H2.FREE_MODES)
+    n = np.arange(1, H2.FREE_MODES + 1)
+    B = R + (ce + co * (-1.0) ** n) / (n * (n + 1))
+    assert np.max(np.abs(B[:96] - B0)) < 1e-12
+    assert abs(ce) < 1e-14 and abs(co) > 0.1       # H(0) = 0, H(1) != 0: the kink starts at the car end
+
+
+def test_moebius_sum_of_free_waves_equals_the_truncated_chain(records):
+    """The free waves by the Möbius mode sum (table of B_n, n <= 24) equal sum_k 2 Re[B^h_k e^{ik phi}] sin(k pi xi)
+    with B^h = exp(tau M_1) B(0) on 320 modes (the elliptic flow keeps them there), at alpha = 3 on t <= 1/eps,
+    on a tensor grid and at scattered points, to twice the table's error bound (a table of 2^18 points here:
+    below 1e-7)."""
+    spec, h = records
+    v = _vals(3.0)
+    hf = field(spec, h)
+    eps = 0.05
+    rng = np.random.default_rng(1)
+    B = np.zeros(1 << 17, complex)
+    B[:24] = (rng.normal(size=24) + 1j * rng.normal(size=24)) / np.arange(1, 25) ** 2
+    tab = H2.FreeWaveTable(B, 0j, 0j)
+    tol = 2 * tab.bound() + 1e-12           # the table's linear interpolation, twice
+    assert tol < 1e-7
+    t = np.linspace(0, 1 / eps, 37)
+    xi = np.linspace(0, 1, 11)
+    N = 320
+    M, K = hf.matrices(N, eps, v, 1)
+    C0 = np.zeros(N, complex)
+    C0[:24] = B[:24]
+    C = H2.TruncatedChain(M, K, C0, "u")(eps * t)
+    assert np.max(np.abs(C[-40:])) < 1e-13          # the truncation holds
+    k = np.arange(1, N + 1)
+    phi = v["delta"] * eps * t + np.pi * t
+    chain = np.sin(np.pi * xi[:, None] * k[None, :]) @ (2 * np.real(C * np.exp(1j * np.outer(k, phi))))
+    mob = hf._mobius(eps * t, t, eps, v)
+    grid = hf._free(tab, [m[None, :] for m in mob], xi[:, None])
+    assert np.max(np.abs(grid - chain)) < tol
+    ti, xj = rng.integers(0, t.size, 50), rng.integers(0, xi.size, 50)
+    pts = hf._free(tab, [m[ti] for m in mob], xi[xj])
+    assert np.max(np.abs(pts - chain[xj, ti])) < tol
+
+
+def test_field_equals_the_prototype_with_the_same_free_waves(records, monkeypatch):
+    """The whole order-2 field (truncated part, w_1's particular part, free waves) equals the prototype evaluator
+    on 128 modes (modes=128) when both carry the free waves n <= 40 only (the prototype truncates them, the
+    runtime sums them all; here both the same), alpha = 3, multi-mode data, to 1e-10 plus the free-wave
+    table's error bound (u.free_bound) on 0 <= t <= 4; order 1
+    likewise; modes=None within the truncation tolerance TRUNCATION eps^2 sum|A_k(0)| of it."""
+    spec, h = records
+    v = _vals(3.0)
+    a, b = [1.0, 0.5], [0.0, 0.0, 2.0]
+    keep = 40
+    system = soc._system
+
+    def truncated_free(nb, a_, b_, N):
+        M1, M2, K2, A0, B0 = system(nb, a_, b_, N)
+        return M1, M2, K2, A0, np.where(np.arange(N) < keep, B0, 0)
+
+    monkeypatch.setattr(soc, "_system", truncated_free)
+    proto = soc.evaluator(spec, h, v, a, b, modes=128)
+    u = evaluator(spec, h, v, a, b, modes=128)
+    auto = evaluator(spec, h, v, a, b)
+    free_data = H2.free_wave_data
+
+    def truncated_data(G, H, count):
+        R, ce, co = free_data(G, H, count)
+        n = np.arange(1, count + 1)
+        B = R + (ce + co * (-1.0) ** n) / (n * (n + 1))
+        return np.where(n <= keep, B, 0), 0j, 0j
+
+    monkeypatch.setattr(H2, "free_wave_data", truncated_data)
+    eps = 0.04
+    t = np.linspace(0, 4.0, 41)
+    xi = np.linspace(0, 1, 13)
+    x = xi[None, :] * (1 + eps * v["beta"] * np.sin((np.pi + eps * v["delta"]) * t))[:, None]
+    tol = H2.TRUNCATION * eps**2 * (0.5 + 0.25 + 2 / (3 * np.pi))      # sum |A_k(0)|
+    for order in (1, 2):
+        mine = u(x, t[:, None], eps, order=order)
+        table = u.free_bound if order == 2 else 0.0           # the free-wave table's bound (eps-scaled)
+        assert order == 1 or 0 < table < 1e-7
+        assert np.max(np.abs(mine - proto(x, t[:, None], eps, order=order))) < 1e-10 + table, order
+        # modes=None: N from the convergence check, the modes beyond its tolerance dropped
+        assert np.max(np.abs(auto(x, t[:, None], eps, order=order) - mine)) <= tol, order
+    # scattered points (no tensor grid): the same numbers
+    pts = u(x.ravel()[::7], np.broadcast_to(t[:, None], x.shape).ravel()[::7], eps)
+    assert np.max(np.abs(pts - u(x, t[:, None], eps).ravel()[::7])) < 1e-12
+
+
+def test_refusals(records):
+    """Inside the band, parameter arrays, non-finite input, x outside the domain, too few modes: refused by name."""
+    spec, h = records
+    hf = field(spec, h)
+    v = _vals(3.0)
+    x, t = np.array([0.3]), np.array([1.0])
+    with pytest.raises(ValueError, match="inside the band"):
+        hf(x, t, 0.04, _vals(1.0), [1.0], [0.0], None, (1,))
+    with pytest.raises(ValueError, match="scalar parameters"):
+        hf(x, t, 0.04, {**v, "beta": np.array([1.0, 1.1])}, [1.0], [0.0], None, (1,))
+    with pytest.raises(ValueError, match="finite"):
+        hf(np.array([np.nan]), t, 0.04, v, [1.0], [0.0], None, (1,))
+    with pytest.raises(ValueError, match="finite"):
+        hf(x, t, 0.04, v, [np.inf], [0.0], None, (1,))
+    with pytest.raises(ValueError, match="domain"):
+        hf(np.array([1.5]), t, 0.04, v, [1.0], [0.0], None, (1,))
+    with pytest.raises(ValueError, match="fewer than"):
+        hf(x, t, 0.04, v, [1.0, 0.0, 1.0], [0.0], 2, (1,))
+    with pytest.raises(ValueError, match="order"):
+        hf(x, t, 0.04, v, [1.0], [0.0], None, (1,), order=3)
