@@ -26,7 +26,7 @@ import time
 import numpy as np
 import sympy as sp
 
-from perturb.oscillators import Oscillators, locked
+from perturb.oscillators import Oscillators, locked, sampling
 from perturb.oscillators.reference import load
 from perturb.verify import run_sweep
 
@@ -69,26 +69,14 @@ def saturation(tmax: float, vals: dict) -> None:
     p = forced()
     res = p.run()
     mod = load(p, ir=p.derive())
-    m = res.modulation
-    a1, a2 = m.a
-    (cb,) = res.steady.coupled_branches
-    kw = {str(k): v for k, v in vals.items()}
-    with np.errstate(invalid="ignore"):
-        fixed, *sq = mod.coupled_branch(eps=0.05, **kw)
-    (g1, s1, c1), (g2, s2, c2) = cb.phase_sin_cos
-    for r in sorted((float(s) for s in sq if np.isfinite(s) and s > 0), reverse=True):
-        point = vals | {a1: np.sqrt(r), a2: float(fixed)}
-        gv1 = float(np.arctan2(float(s1.xreplace(point)), float(c1.xreplace(point))))
-        first = {sp.sin(g1): np.sin(gv1), sp.cos(g1): np.cos(gv1)}
-        gv2 = float(np.arctan2(float(s2.xreplace(point).xreplace(first)), float(c2.xreplace(point).xreplace(first))))
-        gam = {g1: gv1, g2: gv2}
-        J = np.asarray(mod.jacobian(np.sqrt(r), float(fixed), *[gam[g] for g in m.gammas], eps=0.05, **kw))
+    for amps, gam in sampling.branch_points(res, mod, vals):
+        J = sampling.branch_jacobian(res, mod, amps, gam, vals)
         stable = max(np.linalg.eigvals(J).real) < 0
         t0 = time.perf_counter()
-        amps = {a1: np.sqrt(r), a2: float(fixed)}
         sw = run_sweep(lambda e, amps=amps, gam=gam: locked.sample(res, amps, gam, vals, e, tmax=tmax),
                        EPS, expected=1.0)
-        _row(f"1:2 saturation a1={np.sqrt(r):.3f} a2={float(fixed):.3f} "
+        a1, a2 = (amps[a] for a in res.modulation.a)
+        _row(f"1:2 saturation a1={a1:.3f} a2={a2:.3f} "
              f"{'stable' if stable else 'unstable'} T={tmax:g}", sw, time.perf_counter() - t0)
 
 
@@ -96,17 +84,12 @@ def modes_order1(tmax: float) -> None:
     p = one_to_three()
     res = p.run()
     mod = load(p, ir=p.derive())
-    m = res.modulation
     for cm in res.steady.coupled_modes:
         tag = "in_phase" if cm.gamma0 == 0 else "anti_phase"
-
-        def one(e, tag=tag, cm=cm):
-            s_mode, omega = getattr(mod, f"mode_{tag}")(0.9, 0.4, eps=e, alpha=1.0, c=1.0)
-            return locked.sample(res, {m.a[0]: 0.9, m.a[1]: 0.4}, {m.gammas[0]: float(cm.gamma0)},
-                                 {alpha: 1.0, c: 1.0, sigma: float(s_mode)}, e,
-                                 rates={m.beta[0]: (float(omega) - 1.0) / e}, tmax=tmax)
         t0 = time.perf_counter()
-        sw = run_sweep(one, EPS, expected=1.0)
+        sw = run_sweep(lambda e, cm=cm: sampling.mode_sample(res, mod, cm.gamma0, (0.9, 0.4),
+                                                              {alpha: 1.0, c: 1.0}, e, tmax=tmax),
+                       EPS, expected=1.0)
         _row(f"1:3 {tag} a1=0.9 a2=0.4 order 1 T={tmax:g}", sw, time.perf_counter() - t0)
 
 
@@ -141,29 +124,18 @@ def transverse_growth() -> None:
     import runpy
     from pathlib import Path
 
-    from scipy.integrate import solve_ivp
-
-    from perturb.oscillators.reference import evaluator, full_rhs
+    from perturb.oscillators.reference import evaluator
 
     p = runpy.run_path(str(Path(__file__).resolve().parents[1] / "derivations" / "internal_resonance_12.py"))["problem"]
     mod = evaluator(p)
     vals = {"omega_1": 1.0, "alpha_1": 1.0, "alpha_2": 1.0, "sigma": 0.5}
-    syms = {s.name: s for s in p.parameters}
     a2 = 1.3
     lam = float(np.sqrt(-mod.transverse_stability_2(a2, eps=0.05, **vals)[1]))
     es, errs = (0.04, 0.02, 0.01, 0.005), []
     t0 = time.perf_counter()
     for e in es:
-        f = full_rhs(p, {syms[k]: v for k, v in vals.items()} | {p.eps: e})
-        w, v = np.linalg.eig(mod.transverse_matrix_2(a2, eps=e, **vals))
-        vec = v[:, int(np.argmax(w.real))].real
-        P, Q = 1e-6 * vec / np.hypot(*vec)
-        tt = np.linspace(0.0, 20.0 / e, 4001)
-        rates = []
-        for rtol in (1e-10, 1e-11):
-            s = solve_ivp(f, (0.0, tt[-1]), [P, a2, -Q, 0.0], method="DOP853", rtol=rtol, atol=rtol * 1e-5,
-                          t_eval=tt)
-            rates.append(np.polyfit(e * tt, np.log(np.hypot(s.y[0], s.y[2])), 1)[0])
+        rates = [sampling.transverse_growth(p, mod, vals, a2, e, tau_end=20.0, rtol=rtol, points=4001)
+                 for rtol in (1e-10, 1e-11)]
         errs.append(abs(rates[0] - lam))
         print(f"    eps={e:<6g} rate {rates[0]:.6f} (rtol/10: change {abs(rates[1] - rates[0]):.1e}) "
               f"lambda {lam:.6f} error {errs[-1]:.2e}")
@@ -186,10 +158,7 @@ def saturation_phenomenon() -> None:
     mod = load(p, ir=p.derive())
     vals = {"mu1": 0.1, "mu2": 0.1, "alpha1": 1.0, "alpha2": 1.0, "sigma": 0.0, "sigma2": 0.1}
     astar = float(mod.transverse_onset_2(eps=0.05, **vals))
-    (sm,) = res.steady.single_modes
-    a2s = res.modulation.a[1]
-    point = {sp.Symbol(k, real=True): v for k, v in vals.items()} | {F: 1.0, a2s: astar}
-    fstar = float(np.hypot(*(float(e.xreplace(point)) for e in sm.steady.sin_cos)))
+    fstar, _gamma = sampling.single_mode_forcing(res, astar, vals)
     print(f"    onset: a2* = {astar:.6f}, F* = {fstar:.6f}")
     for fac in (0.8, 2.0):
         f_ = fac * fstar

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.oscillators import Oscillators, locked
+from perturb.oscillators import Oscillators, locked, sampling
 from perturb.oscillators.reference import load
 from perturb.verify import run_sweep
 
@@ -58,34 +58,10 @@ def one_to_three():
     return p, p.run(), load(p, ir=p.derive())
 
 
-def _saturated_state(res, mod, vals: dict) -> tuple[dict, dict]:
-    """The stable point of the saturation branch: a2, a1 from the generated coupled_branch, the phases
-    from the branch's (sin, cos) of each gamma (the engine's record), stability from the generated
-    polar jacobian (all four eigenvalues in the left half-plane)."""
-    m = res.modulation
-    a1, a2 = m.a
-    (cb,) = res.steady.coupled_branches
-    kw = {str(k): v for k, v in vals.items()}
-    with np.errstate(invalid="ignore"):
-        fixed, *sq = mod.coupled_branch(eps=0.05, **kw)
-    (g1, s1, c1), (g2, s2, c2) = cb.phase_sin_cos
-    for r in sorted((float(s) for s in sq if np.isfinite(s) and s > 0), reverse=True):
-        point = vals | {a1: np.sqrt(r), a2: float(fixed)}
-        gv1 = float(np.arctan2(float(s1.xreplace(point)), float(c1.xreplace(point))))
-        first = {sp.sin(g1): np.sin(gv1), sp.cos(g1): np.cos(gv1)}
-        gv2 = float(np.arctan2(float(s2.xreplace(point).xreplace(first)), float(c2.xreplace(point).xreplace(first))))
-        gam = {g1: gv1, g2: gv2}
-        args = [np.sqrt(r), float(fixed)] + [gam[g] for g in m.gammas]
-        J = np.asarray(mod.jacobian(*args, eps=0.05, **kw), dtype=float)
-        if max(np.linalg.eigvals(J).real) < 0:
-            return {a1: np.sqrt(r), a2: float(fixed)}, gam
-    raise AssertionError(f"no stable point on the saturation branch for {vals}")
-
-
 def test_saturation_branch_sweep_against_full_ode():
     _p, res, mod = forced()
     vals = {mu1: 0.1, mu2: 0.1, al1: 1.0, al2: 1.0, F: 1.0, sigma: 0.0, sigma2: 0.1}
-    amps, gam = _saturated_state(res, mod, vals)
+    amps, gam = sampling.stable_branch_point(res, mod, vals)
     a1, a2 = res.modulation.a
     assert abs(amps[a2] - 2 * np.sqrt(4 * 0.01 + 0.01)) < 1e-14          # saturated, the textbook value
     # the generated slow flow started there stays there: it is the state the prediction describes
@@ -101,16 +77,10 @@ def test_saturation_branch_sweep_against_full_ode():
 
 
 def _mode_sample(tag: str, e: float, drop_shift: bool = False):
-    """The 1:3 mode ``tag`` at a1 = 0.9, a2 = 0.4: the detuning on the mode and its frequency from the
-    generated mode_<tag>; beta_1' = (omega - 1)/eps (or 0 with ``drop_shift``: the wrong frequency)."""
+    """The 1:3 mode ``tag`` at a1 = 0.9, a2 = 0.4 (:func:`perturb.oscillators.sampling.mode_sample`)."""
     _p, res, mod = one_to_three()
-    m = res.modulation
-    (cm,) = [cm for cm in res.steady.coupled_modes if (cm.gamma0 == 0) == (tag == "in_phase")]
-    A1, A2 = 0.9, 0.4
-    s_mode, omega = getattr(mod, f"mode_{tag}")(A1, A2, eps=e, alpha=1.0, c=1.0)
-    rate = 0.0 if drop_shift else (float(omega) - 1.0) / e
-    return locked.sample(res, {m.a[0]: A1, m.a[1]: A2}, {m.gammas[0]: float(cm.gamma0)},
-                         {alpha: 1.0, c: 1.0, sigma: float(s_mode)}, e, rates={m.beta[0]: rate})
+    return sampling.mode_sample(res, mod, sp.Integer(0) if tag == "in_phase" else sp.pi, (0.9, 0.4),
+                                {alpha: 1.0, c: 1.0}, e, drop_shift=drop_shift)
 
 
 @pytest.mark.parametrize("tag", ["in_phase", "anti_phase"])
@@ -124,23 +94,6 @@ def test_the_sweep_rejects_a_wrong_mode_frequency():
     """Without the O(eps) frequency correction the phase drifts by O(1) over t ~ 1/eps: no convergence."""
     sweep = run_sweep(lambda e: _mode_sample("in_phase", e, drop_shift=True), (0.05, 0.0125), expected=1.0)
     assert sweep.slope < 0.3 and min(s.error for s in sweep.samples) > 0.1, sweep.slope
-
-
-def _full_ode_growth(p, mod, vals: dict, a2: float, e: float, tau_end: float, rtol: float) -> float:
-    """Growth rate in tau of the x1 envelope sqrt(x1^2 + x1'^2) of the full ODE started on the single
-    mode x2 = a2 (at rest) with x1 = 1e-6 along the unstable eigenvector (P, Q) of transverse_matrix_2
-    (x1 = P cos t - Q sin t: the frame phase is 0 at t = 0 with beta_2(0) = 0)."""
-    from scipy.integrate import solve_ivp
-
-    from perturb.oscillators.reference import full_rhs
-
-    syms = {s.name: s for s in p.parameters}
-    f = full_rhs(p, {syms[k]: v for k, v in vals.items()} | {p.eps: e})
-    w, v = np.linalg.eig(mod.transverse_matrix_2(a2, eps=e, **vals))
-    P, Q = 1e-6 * v[:, int(np.argmax(w.real))].real / np.hypot(*v[:, int(np.argmax(w.real))].real)
-    tt = np.linspace(0.0, tau_end / e, 2001)
-    s = solve_ivp(f, (0.0, tt[-1]), [P, a2, -Q, 0.0], method="DOP853", rtol=rtol, atol=rtol * 1e-5, t_eval=tt)
-    return float(np.polyfit(e * tt, np.log(np.hypot(s.y[0], s.y[2])), 1)[0])
 
 
 def test_transverse_instability_against_full_ode():
@@ -161,8 +114,8 @@ def test_transverse_instability_against_full_ode():
     lam = float(np.sqrt(-mod.transverse_stability_2(a2, eps=0.05, **vals)[1]))
     es, errs = (0.04, 0.02), []
     for e in es:
-        rate = _full_ode_growth(p, mod, vals, a2, e, 10.0, 1e-10)
-        finer = _full_ode_growth(p, mod, vals, a2, e, 10.0, 1e-11)
+        rate = sampling.transverse_growth(p, mod, vals, a2, e, tau_end=10.0, rtol=1e-10)
+        finer = sampling.transverse_growth(p, mod, vals, a2, e, tau_end=10.0, rtol=1e-11)
         errs.append(abs(rate - lam))
         assert abs(finer - rate) < 0.1 * errs[-1], (e, rate, finer)
     slope = np.polyfit(np.log(es), np.log(errs), 1)[0]

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from perturb.oscillators import Oscillators
+from perturb.oscillators import Oscillators, sampling
 from perturb.oscillators.reference import evaluator, load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,13 +77,8 @@ def shipped():
 
 
 def _on_single_mode(res, a2: float, vals: dict) -> tuple[float, float]:
-    """(F, gamma) of the single-mode steady state of amplitude a2: sin, cos of gamma are the engine's
-    (proportional to 1/F), so F = |(sin, cos)| at F = 1."""
-    (sm,) = res.steady.single_modes
-    point = {sp.Symbol(k, real=True): v for k, v in vals.items()} | {F: 1.0, res.modulation.a[1]: a2}
-    s1, c1 = (float(e.xreplace(point)) for e in sm.steady.sin_cos)
-    f = float(np.hypot(s1, c1))
-    return f, float(np.arctan2(s1 / f, c1 / f))
+    """(F, gamma) of the single-mode steady state of amplitude a2 (the engine's sin, cos of gamma)."""
+    return sampling.single_mode_forcing(res, a2, vals)
 
 
 def test_saturation_threshold_is_the_textbook_one():
@@ -229,22 +224,10 @@ def test_parametric_excitation_of_the_zero_oscillator():
 
 
 def _branch_point(res, mod, kw: dict) -> list:
-    """(a1, a2, gamma_1, gamma_2) on each positive a1^2 root of the saturated branch (the engine's
-    (sin, cos) of the phases on the branch)."""
-    (cb,) = res.steady.coupled_branches
-    a1, a2 = res.modulation.a
-    with np.errstate(invalid="ignore"):
-        fixed, *sq = mod.coupled_branch(eps=0.05, **kw)
-    (g1, s1, c1), (g2, s2, c2) = cb.phase_sin_cos
-    out = []
-    for r in (float(x) for x in sq if np.isfinite(x) and x > 0):
-        point = {sp.Symbol(k, real=True): v for k, v in kw.items()} | {a1: np.sqrt(r), a2: float(fixed)}
-        v1 = float(np.arctan2(float(s1.xreplace(point)), float(c1.xreplace(point))))
-        first = {sp.sin(g1): np.sin(v1), sp.cos(g1): np.cos(v1)}
-        v2 = float(np.arctan2(float(s2.xreplace(point).xreplace(first)), float(c2.xreplace(point).xreplace(first))))
-        vals = {g1: v1, g2: v2}
-        out.append([np.sqrt(r), float(fixed)] + [vals[g] for g in res.modulation.gammas])
-    return out
+    """(a1, a2, gamma_1, gamma_2) on each positive a1^2 root of the saturated branch."""
+    m = res.modulation
+    return [[amps[a] for a in m.a] + [gam[g] for g in m.gammas]
+            for amps, gam in sampling.branch_points(res, mod, kw)]
 
 
 def test_saturated_branch_stability_against_a_numerical_jacobian():
