@@ -215,3 +215,29 @@ def test_refusals(records):
         hf(x, t, 0.04, v, [1.0, 0.0, 1.0], [0.0], 2, (1,))
     with pytest.raises(ValueError, match="order"):
         hf(x, t, 0.04, v, [1.0], [0.0], None, (1,), order=3)
+
+
+def test_generated_first_order_functions_plug_in(records):
+    """The generated module's printed first-order functions (l(t), the chain's Möbius numbers, A_k(0), the
+    parameter refusals; some without gamma in their signature) give the same field as the records' (the API
+    of /work/notes/harmonic2_api.md), to 1e-12."""
+    import generated.vertical_string_harmonic as gen
+
+    spec, h = records
+    v = _vals(3.0)
+    hf = field(spec, h)
+    plugged = H2.HarmonicField(
+        "u", length=gen._u_length, chain=gen._amplitudes_chain, initial=gen._amplitudes_initial,
+        first=hf.first, second=hf.second, row1=hf.row1, conj1=hf.conj1, particular=hf.particular, edge=hf.edge,
+        velocity=hf.velocity, detuning="delta", alpha=lambda eps, beta, mu, delta: gen.alpha(beta, mu, delta),
+        refuse=gen._u_refuse)
+    eps = 0.04
+    t = np.linspace(0, 1 / eps, 23)
+    xi = np.linspace(0, 1, 9)
+    x = xi[None, :] * gen._u_length(t, eps, **v)[:, None]
+    a, b = [1.0, 0.3], [0.0, 0.0, 2.0]
+    one = hf(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape)
+    two = plugged(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape)
+    assert np.max(np.abs(one - two)) < 1e-12
+    with pytest.raises(ValueError, match="beta must be >= 0"):
+        plugged(x, t[:, None] + 0 * x, eps, {**v, "beta": -1.0}, a, b, None, x.shape)

@@ -53,6 +53,7 @@ Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 
 import numpy as np
@@ -219,6 +220,9 @@ class HarmonicField:
                  second: Callable, row1: Callable, conj1: Callable, particular: Callable, edge: Callable,
                  velocity: Callable, detuning: str, alpha: Callable, refuse: Callable | None = None,
                  band: bool = False) -> None:
+        length, chain, initial, first, second, row1, conj1, particular, edge, velocity, alpha, refuse = (
+            _keywords(f) for f in (length, chain, initial, first, second, row1, conj1, particular, edge, velocity,
+                                   alpha, refuse))
         self.name, self.length, self.chain, self.initial = name, length, chain, initial
         self.first, self.second, self.row1, self.conj1 = first, second, row1, conj1
         self.particular, self.edge, self.velocity = particular, edge, velocity
@@ -509,10 +513,24 @@ class HarmonicField:
         return out
 
 
+def _keywords(f):
+    """``f`` called with only the keyword parameters its signature names (all of them if it takes ``**kw``), so
+    that a printed function of some of the parameters (e.g. the chain's, without ``gamma``) can be passed."""
+    if f is None:
+        return None
+    try:
+        params = inspect.signature(f).parameters.values()
+    except (TypeError, ValueError):
+        return f
+    if any(q.kind == q.VAR_KEYWORD for q in params):
+        return f
+    names = {q.name for q in params if q.kind in (q.POSITIONAL_OR_KEYWORD, q.KEYWORD_ONLY)}
+    return lambda *args, **kw: f(*args, **{n: v for n, v in kw.items() if n in names})
+
+
 def _tensor(t, xi):
-    """``(axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid only and ``xi`` along the
-    other (e.g. ``x = xi l(t)`` from ``xi[None, :], t[:, None]``); ``axis`` the axis of ``t``... as returned:
-    ``axis = 1`` when the result table is ``(xi, t)`` with ``t`` along the second axis of the input."""
+    """``(axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid only (``axis``) and ``xi``
+    along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``: ``axis = 0``)."""
     if t.ndim != 2 or t.size < 16:
         return None
     for ax in (0, 1):
