@@ -4,6 +4,7 @@
     python benchmarks/string_fixtures.py kernels      # tests/data/harmonic_kernel_reference.npz
     python benchmarks/string_fixtures.py sweeps       # tests/data/string_sweep_references.npz
     python benchmarks/string_fixtures.py harmonic2    # tests/data/harmonic2_sweep_references.npz
+    python benchmarks/string_fixtures.py band         # tests/data/harmonic_2pi_band_references.npz
 
 *Sweeps* (tests/test_string_verify.py, tests/test_second_order.py): the full moving-string PDE of the
 linear string's eps-sweeps (``STRING_SWEEPS`` in tests/codegen_fixtures.py: paper_case_i, solve_string at
@@ -68,9 +69,18 @@ def harmonic2() -> None:
     print(f"wrote {write_harmonic2_references().relative_to(ROOT)}")
 
 
+def band() -> None:
+    """The in-band check cases of vertical_string_harmonic_2pi (tests/test_continua_2pi.py: alpha_2 = 1,
+    mode-1 and multi-mode data on t <= T/eps, T the evaluator's own horizon (perturb.verify.validity_tmax),
+    every eps of check_eps on the check's grid: eight full-PDE solves, about half a minute)."""
+    from test_continua_2pi import write_band_references
+
+    print(f"wrote {write_band_references().relative_to(ROOT)}")
+
+
 def main(argv: list[str]) -> None:
     for what in argv or ["kernels", "sweeps", "harmonic2"]:
-        {"kernels": kernels, "sweeps": sweeps, "harmonic2": harmonic2}[what]()
+        {"kernels": kernels, "sweeps": sweeps, "harmonic2": harmonic2, "band": band}[what]()
 
 
 if __name__ == "__main__":

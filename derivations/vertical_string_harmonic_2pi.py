@@ -65,8 +65,18 @@ problem = StringProblem(
         (eps * sp.Abs(beta) > sp.Rational(3, 10), "eps*|beta| > 0.3: the length amplitude is not small"),
     ),
     check_eps=(0.005, 0.01, 0.02, 0.04),
-    # check data outside the band (alpha_2 = 3); inside it see benchmarks/string_sweeps_resonances.py
+    # check data outside the band (alpha_2 = 3, delta = 5 pi/2), multi-mode; the cases: mode 1 outside, and
+    # inside the band (alpha_2 = 1, delta = pi/2) on the evaluator's own horizon (validity_time: there the
+    # energy spreads to modes k ~ e^{2 lam tau} and the claim ends where eps k is no longer small)
     sample_defaults={"params": {"beta": 1.0, "mu": 1.0, "delta": 7.853981633974483}, "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0]},
+    check_cases=(
+        ("outside the band, mode 1", {"params": {"beta": 1.0, "mu": 1.0, "delta": 7.853981633974483},
+                                      "a": [1.0], "b": [0.0]}),
+        ("inside the band, mode 1", {"params": {"beta": 1.0, "mu": 1.0, "delta": 1.5707963267948966},
+                                     "a": [1.0], "b": [0.0], "tmax": "validity"}),
+        ("inside the band, multi-mode", {"params": {"beta": 1.0, "mu": 1.0, "delta": 1.5707963267948966},
+                                         "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0], "tmax": "validity"}),
+    ),
     map_axes=(("alpha", "delta"),),
     map_compare=("growth_pde", "growth_theory"),
 )

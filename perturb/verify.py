@@ -95,11 +95,14 @@ class Sweep:
     expected: float
     band: tuple[float, float]
     ok: bool
+    cases: tuple = ()
+    """Further check cases of the same derivation (``check_cases`` of the spec): ``(label, tmax, Sweep)``;
+    ``ok`` holds only when every case holds too."""
 
     @property
     def failures(self) -> list[str]:
         """Why the sweep failed (empty when ``ok``)."""
-        out = []
+        out = [f"[{label}] {f}" for label, _, case in self.cases for f in case.failures]
         if not (self.band[0] <= self.slope <= self.band[1]):
             out.append(
                 f"fitted slope {self.slope:.3f} outside [{self.band[0]:g}, {self.band[1]:g}]"
@@ -557,7 +560,39 @@ def check(
         extra = getattr(problem, "check_figures", None)
         if callable(extra):  # problem-specific figures, e.g. modal energies of a mode chain
             extra(module, smallest.eps, outdir, name, **sample_opts)
+    cases = []
+    for label, case_opts in tuple(getattr(problem, "check_cases", ()) or ()):
+        opts = {**sample_opts, **dict(case_opts)}
+        if opts.get("tmax") == "validity":
+            opts["tmax"] = validity_tmax(problem, module, eps_values, opts)
+        case = run_sweep(lambda e, opts=opts: problem.sample(module, e, order=order, **opts), eps_values,
+                         expected=expected, band=band, progress=progress)
+        tmax = opts.get("tmax")
+        stream.write(f"{name} [{label}]" + ("" if tmax is None else f", t <= {float(tmax):.4g}/eps") +
+                     f"\n{format_table(case)}\n")
+        if outdir is not None:
+            slug = "".join(c if c.isalnum() else "_" for c in label).strip("_")
+            plot_sweep(case, Path(outdir) / f"{name}_{slug}_sweep.png", title=f"{name} ({label})",
+                       quantity=str(smallest.traces.get("quantity", "u")))
+        cases.append((str(label), None if tmax is None else float(tmax), case))
+    if cases:
+        import dataclasses
+
+        sweep = dataclasses.replace(sweep, cases=tuple(cases), ok=sweep.ok and all(c.ok for _, _, c in cases))
     return sweep
+
+
+def validity_tmax(problem: Any, module: Any, eps_values: Sequence[float], opts: Mapping[str, Any]) -> float:
+    """``T`` of a check case with ``tmax="validity"``: the largest with ``T/eps <= validity_time(eps)`` for
+    every ``eps`` of the sweep (the evaluator's own horizon, at the case's parameters), i.e.
+    ``min_eps eps * module.validity_time(eps=eps, **params)``."""
+    names = set(getattr(module, "PARAMETERS", {}))
+    params = {k: v for k, v in problem_params(problem, opts).items() if k in names}
+    T = min(float(e) * float(np.min(module.validity_time(eps=float(e), **params))) for e in eps_values)
+    if not (np.isfinite(T) and T > 0):
+        raise SpecError(f"the evaluator claims no interval at these parameters (eps * validity_time = {T:g})",
+                        where="check_cases", hint="use smaller eps values or a numeric tmax")
+    return T
 
 
 
@@ -602,6 +637,10 @@ class Record:
     rows: tuple[RecordRow, ...]
     ref_factor: float = REF_FACTOR
     version: str = __version__
+    label: str = ""
+    """A check case's label (empty for the spec's own sample data)."""
+    cases: tuple = ()
+    """The records of the further check cases (``Sweep.cases``), each with its ``label`` and ``tmax``."""
 
     @property
     def eps(self) -> tuple[float, ...]:
@@ -618,12 +657,15 @@ class Record:
         if not (self.band[0] <= self.slope <= self.band[1]):
             out.append(f"fitted slope {self.slope:.3f} outside [{self.band[0]:g}, {self.band[1]:g}]")
         out += [f"eps={r.eps:g}: reference not converged" for r in self.rows if not r.converged]
-        return out
+        return out + [f"[{c.label}] {f}" for c in self.cases for f in c.failures]
 
     def to_json(self) -> str:
         """The record file's text (deterministic: sorted keys, fixed layout, trailing newline)."""
         import json
 
+        return json.dumps(self._data(), sort_keys=True, indent=2, ensure_ascii=False) + "\n"
+
+    def _data(self) -> dict:
         data = {
             "format": RECORD_FORMAT,
             "name": self.name,
@@ -643,7 +685,11 @@ class Record:
                 for r in self.rows
             ],
         }
-        return json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False) + "\n"
+        if self.label:   # keys only when used: records without cases keep their bytes
+            data["label"] = self.label
+        if self.cases:
+            data["cases"] = [c._data() for c in self.cases]
+        return data
 
     @classmethod
     def from_json(cls, text: str, *, where: str = "record") -> Record:
@@ -651,28 +697,33 @@ class Record:
         import json
 
         try:
-            d = json.loads(text)
-            if d.get("format") != RECORD_FORMAT:
-                raise ValueError(f"format {d.get('format')!r}, expected {RECORD_FORMAT}")
-            rows = tuple(
-                RecordRow(float(r["eps"]), float(r["error"]), float(r["ratio"]),
-                          float(r["ref_change"]), bool(r["converged"]), str(r["resolution"]))
-                for r in d["rows"]
-            )
-            return cls(
-                name=str(d["name"]), sha256=str(d["sha256"]), order=int(d["order"]),
-                expected=float(d["expected"]), band=(float(d["band"][0]), float(d["band"][1])),
-                slope=float(d["slope"]), intercept=float(d["intercept"]), ok=bool(d["ok"]),
-                tmax=None if d["tmax"] is None else float(d["tmax"]), rows=rows,
-                ref_factor=float(d["ref_factor"]), version=str(d["version"]),
-            )
+            return cls._parse(json.loads(text))
         except (ValueError, KeyError, TypeError, IndexError) as exc:
             raise SpecError(f"not a perturb verification record: {exc}",
                             hint="delete it and run `perturb check NAME --record`", where=where) from None
 
+    @classmethod
+    def _parse(cls, d: dict) -> Record:
+        """The Record of a parsed record file (its nested cases too)."""
+        if d.get("format") != RECORD_FORMAT:
+            raise ValueError(f"format {d.get('format')!r}, expected {RECORD_FORMAT}")
+        rows = tuple(
+            RecordRow(float(r["eps"]), float(r["error"]), float(r["ratio"]),
+                      float(r["ref_change"]), bool(r["converged"]), str(r["resolution"]))
+            for r in d["rows"]
+        )
+        return cls(
+            name=str(d["name"]), sha256=str(d["sha256"]), order=int(d["order"]),
+            expected=float(d["expected"]), band=(float(d["band"][0]), float(d["band"][1])),
+            slope=float(d["slope"]), intercept=float(d["intercept"]), ok=bool(d["ok"]),
+            tmax=None if d["tmax"] is None else float(d["tmax"]), rows=rows,
+            ref_factor=float(d["ref_factor"]), version=str(d["version"]), label=str(d.get("label", "")),
+            cases=tuple(cls._parse(c) for c in d.get("cases", ())),
+        )
+
 
 def record_from_sweep(sweep: Sweep, *, name: str, sha256: str, order: int,
-                      tmax: float | None = None) -> Record:
+                      tmax: float | None = None, label: str = "") -> Record:
     """The :class:`Record` of ``sweep`` for derivation ``name`` (spec hash ``sha256``, checked ``order``)."""
     p = sweep.expected
     rows = tuple(
@@ -680,10 +731,12 @@ def record_from_sweep(sweep: Sweep, *, name: str, sha256: str, order: int,
                   str(s.resolution))
         for s in sweep.samples
     )
+    cases = tuple(record_from_sweep(case, name=name, sha256=sha256, order=order, tmax=case_tmax, label=label)
+                  for label, case_tmax, case in getattr(sweep, "cases", ()))
     return Record(name=name, sha256=sha256, order=int(order), expected=_q(p),
                   band=(_q(sweep.band[0]), _q(sweep.band[1])), slope=_q(sweep.slope),
                   intercept=_q(sweep.intercept), ok=bool(sweep.ok),
-                  tmax=None if tmax is None else _q(tmax), rows=rows)
+                  tmax=None if tmax is None else _q(tmax), rows=rows, label=label, cases=cases)
 
 
 def record_path(name: str, root: str | Path) -> Path:
@@ -760,4 +813,5 @@ __all__ = [
     "record_status",
     "run_sweep",
     "save_record",
+    "validity_tmax",
 ]

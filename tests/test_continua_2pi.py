@@ -8,6 +8,8 @@ test may), the runtime against an independent Galerkin integration of the same e
 name, and a fast eps-sweep of the shipped evaluator against the full PDE.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -140,23 +142,134 @@ def test_runtime_matches_an_independent_galerkin_integration(p, alpha, g, tmax, 
     assert np.max(np.abs(got - ref[:30])) < 1e-9, np.max(np.abs(got - ref[:30]))
 
 
-def test_evaluator_sweep_outside_and_inside_the_band():
-    """The shipped evaluator against the full PDE (fast subset of benchmarks/string_sweeps_resonances.py):
-    alpha_2 = 3 (mode 1) and alpha_2 = 1 (multi-mode, t <= 0.25/eps: inside the band the solution
-    occupies ~e^{2 lambda tau} modes and the first-order constant grows with it)."""
+def test_evaluator_sweep_outside_the_band():
+    """The shipped evaluator against the full PDE at alpha_2 = 3, mode 1 (a live subset of the check case
+    "outside the band, mode 1"; inside the band: the stored references below)."""
     import generated.vertical_string_harmonic_2pi as mod
     from derivations import vertical_string_harmonic_2pi as spec
 
-    def delta_for(alpha):
-        f0, f1 = mod.alpha(1.0, 1.0, 0.0), mod.alpha(1.0, 1.0, 1.0)
-        return (alpha - f0) / (f1 - f0)
-
     eps = (0.04, 0.02)
-    for alpha, a, b, tmax in ((3.0, [1.0], [0.0], 1.0), (1.0, [1.0, 0.5], [0.0, 0.0, 2.0], 0.25)):
-        params = {"beta": 1.0, "mu": 1.0, "delta": delta_for(alpha)}
-        errs = [spec.problem.sample(mod, e, params=params, a=a, b=b, tmax=tmax, nt=121).error for e in eps]
-        slope = np.polyfit(np.log(eps), np.log(errs), 1)[0]
-        assert 0.8 <= slope <= 1.2, (alpha, errs, slope)
+    opts = dict(dict(spec.problem.check_cases)["outside the band, mode 1"])
+    errs = [spec.problem.sample(mod, e, **opts, tmax=1.0, nt=121).error for e in eps]
+    slope = np.polyfit(np.log(eps), np.log(errs), 1)[0]
+    assert 0.8 <= slope <= 1.2, (errs, slope)
+
+
+# --- inside the band (alpha_2 = 1): the check cases on the evaluator's own horizon, stored references ---
+
+BAND_REFERENCE = Path(__file__).parent / "data" / "harmonic_2pi_band_references.npz"
+"""The full-PDE solutions of the in-band check cases of vertical_string_harmonic_2pi (``check_cases`` with
+``tmax="validity"``) on the check's grid, every eps of ``check_eps``: ``python benchmarks/string_fixtures.py
+band`` rebuilds it (about half a minute)."""
+
+
+def band_cases():
+    """``(label, options, T)`` of the in-band check cases, T derived from the evaluator's validity_time."""
+    import generated.vertical_string_harmonic_2pi as mod
+    from derivations import vertical_string_harmonic_2pi as spec
+    from perturb.verify import validity_tmax
+
+    eps = spec.problem.check_eps
+    return [(label, opts, validity_tmax(spec.problem, mod, eps, opts))
+            for label, opts in spec.problem.check_cases if opts.get("tmax") == "validity"]
+
+
+def band_grid(T: float, eps: float, nt: int = 241, nxi: int = 17):
+    """The sample grid of ``perturb.continuum.check.sample`` (its defaults nt = 241, nxi = 17)."""
+    return np.linspace(0.0, T / eps, nt), np.linspace(0.0, 1.0, nxi)
+
+
+def band_reference(opts: dict, T: float, eps: float):
+    """The full-PDE solve of ``check.sample`` for one case and eps (its tolerance default, 1e-5)."""
+    from derivations import vertical_string_harmonic_2pi as spec
+    from perturb.continuum.check import reference_damping, reference_problem
+    from perturb.numerics.string import solve_string
+
+    length, rate, tension = reference_problem(spec.problem, opts["params"], eps)
+    t, xi = band_grid(T, eps)
+    ref = solve_string(length, rate, tension, opts["a"], opts["b"], t, xi, tol=1e-5,
+                       damping=reference_damping(spec.problem, opts["params"], eps))
+    return t, xi, length(t), ref
+
+
+def _band_key(label: str, eps: float) -> str:
+    return f"{label}|{eps:g}"
+
+
+def write_band_references() -> Path:
+    """Solve every in-band case and eps and store the solutions (benchmarks/string_fixtures.py band)."""
+    from derivations import vertical_string_harmonic_2pi as spec
+
+    out = {}
+    for label, opts, T in band_cases():
+        out[label + "|T"] = np.array(T)
+        for eps in spec.problem.check_eps:
+            _t, _xi, _length, ref = band_reference(opts, T, eps)
+            key = _band_key(label, eps)
+            out.update({key + ":u": ref.u, key + ":change": np.array(ref.change)})
+            print(f"{key}: T = {T:.6g}, n={ref.n}, change {ref.change:.1e}", flush=True)
+    np.savez_compressed(BAND_REFERENCE, **out)
+    return BAND_REFERENCE
+
+
+def test_in_band_horizon_is_the_chains_spreading_time():
+    """validity_time inside the band: eps e^{2 lam tau} <= 1/10 with lam = (p pi beta/2) sqrt(1 - alpha^2/4)
+    (the textbook rate of the circle flow); 1/eps outside; u warns past it.  And the reason, measured: the
+    energy-weighted mean mode number of the exact chain grows like e^{2 lam tau}."""
+    import generated.vertical_string_harmonic_2pi as mod
+    from perturb.errors import SpecError
+    from perturb.verify import validity_tmax
+
+    lam = np.pi * np.sqrt(1 - 1 / 4)                         # p = 2, beta = 1, alpha_2 = 1
+    for eps in (0.04, 0.005):
+        T = eps * mod.validity_time(eps=eps, beta=1.0, mu=1.0, delta=np.pi / 2)
+        assert abs(T - np.log(0.1 / eps) / (2 * lam)) < 1e-12, T
+    assert abs(0.04 * mod.validity_time(eps=0.04, beta=1.0, mu=1.0, delta=5 * np.pi / 2) - 1.0) < 1e-15
+    with pytest.warns(mod.ValidityWarning, match="leaves the validity interval"):
+        mod.u(0.5, 0.3 / 0.04, eps=0.04, beta=1.0, mu=1.0, delta=np.pi / 2, a=[1.0], b=[0.0])
+    tau = np.array([0.5, 1.0])
+    A = mod.amplitudes(tau, eps=0.01, beta=1.0, mu=1.0, delta=np.pi / 2, a=[1.0], b=[0.0])
+    k = np.arange(1, A.shape[0] + 1)[:, None]
+    E = k**2 * np.abs(A) ** 2
+    k_mean = (k * E).sum(0) / E.sum(0)
+    rate = np.log(k_mean[1] / k_mean[0]) / (tau[1] - tau[0])
+    assert abs(rate / (2 * lam) - 1) < 0.05, (k_mean, rate, 2 * lam)
+    from derivations import vertical_string_harmonic_2pi as spec
+    with pytest.raises(SpecError, match="claims no interval"):   # eps = 0.2 > 1/10: nothing claimed inside
+        validity_tmax(spec.problem, mod, (0.2, 0.1), {"params": {"beta": 1.0, "mu": 1.0, "delta": np.pi / 2}})
+
+
+def test_in_band_sweeps_on_the_horizon_against_stored_references():
+    """The in-band check cases (mode 1 and multi-mode, alpha_2 = 1, t <= T/eps with T the evaluator's own
+    horizon at the largest eps) against the stored full-PDE solves: slope in [0.8, 1.2], every reference
+    converged (change < 0.1 x error); the stored T is the one derived now, and the eps = 0.04 solve of the
+    multi-mode case is recomputed live and agrees with the stored one."""
+    import generated.vertical_string_harmonic_2pi as mod
+    from derivations import vertical_string_harmonic_2pi as spec
+    from perturb.verify import REF_FACTOR, fit_slope
+
+    data = np.load(BAND_REFERENCE)
+    eps_values = spec.problem.check_eps
+    cases = band_cases()
+    assert [c[0] for c in cases] == ["inside the band, mode 1", "inside the band, multi-mode"]
+    for label, opts, T in cases:
+        rebuild = "stored references are of another horizon: python benchmarks/string_fixtures.py band"
+        assert abs(float(data[label + "|T"]) - T) < 1e-12, (rebuild, T)
+        errs = []
+        for eps in eps_values:
+            key = _band_key(label, eps)
+            t, xi = band_grid(T, eps)
+            length = 1 + eps * opts["params"]["beta"] * np.sin((2 * np.pi + eps * opts["params"]["delta"]) * t)
+            approx = mod.u(xi[None, :] * length[:, None], t[:, None], eps=eps, a=opts["a"], b=opts["b"],
+                           **opts["params"])
+            errs.append(float(np.max(np.abs(approx - data[key + ":u"]))))
+            assert float(data[key + ":change"]) < REF_FACTOR * errs[-1], (key, errs[-1])
+        slope, _ = fit_slope(eps_values, errs)
+        assert 0.8 <= slope <= 1.2, (label, errs, slope)
+    label, opts, T = cases[1]
+    t, _xi, length, ref = band_reference(opts, T, 0.04)
+    assert np.allclose(length, 1 + 0.04 * np.sin((2 * np.pi + 0.04 * np.pi / 2) * t), rtol=0, atol=1e-14)
+    assert np.max(np.abs(ref.u - data[_band_key(label, 0.04) + ":u"])) < 1e-12
 
 
 def test_evaluator_refuses_and_names_the_band():
@@ -168,3 +281,23 @@ def test_evaluator_refuses_and_names_the_band():
     # the conjugate relation: A_1 of mode-1 data changes at once through the parametric coupling
     A0 = mod.amplitudes(np.array([0.0, 0.1]), eps=0.01, beta=1.0, mu=1.0, delta=0.0, a=[1.0], b=[0.0])
     assert A0.shape[0] > 3 and abs(A0[0, 0] - 0.5) < 1e-15 and abs(A0[2, 1]) > 1e-3
+
+
+def test_stored_record_holds_every_check_case():
+    """`perturb check vertical_string_harmonic_2pi --record` stores the further check cases in the record
+    (label, tmax, slope, rows), read back byte-identically; the in-band cases ran on the derived horizon."""
+    from derivations import vertical_string_harmonic_2pi as spec
+    from perturb.verify import Record, load_record, record_path
+
+    root = Path(__file__).resolve().parents[1]
+    rec = load_record("vertical_string_harmonic_2pi", root)
+    text = record_path("vertical_string_harmonic_2pi", root).read_text(encoding="utf-8")
+    assert Record.from_json(text) == rec and rec.to_json() == text
+    assert [c.label for c in rec.cases] == [label for label, _ in spec.problem.check_cases]
+    horizon = {label: T for label, _, T in band_cases()}
+    for case in rec.cases:
+        assert case.ok and 0.8 <= case.slope <= 1.2 and all(r.converged for r in case.rows), case
+        assert case.eps == tuple(spec.problem.check_eps)
+        if case.label in horizon:
+            assert abs(case.tmax - horizon[case.label]) < 1e-6 * horizon[case.label], (case.tmax, horizon)
+    assert rec.ok and not rec.failures

@@ -37,7 +37,23 @@ from ..ir.line import LineAmplitudesBlock
 from ..log import Derivation
 from .modes import A
 
-__all__ = ["build_ir", "parameter_domain", "resonance_text", "undefined_where"]
+__all__ = ["SPREAD_BOUND", "build_ir", "parameter_domain", "resonance_text", "spreading_horizon", "undefined_where"]
+
+SPREAD_BOUND = sp.Rational(1, 10)
+"""Inside the band of a chain on the whole line (``lam^2 = -det N > 0``) its solution occupies modes
+``k ~ e^{2 lam tau}`` (the circle map contracts by ``e^{-2 lam tau}``; measured: 6.3 at tau = 0.3 and 312 at
+tau = 1 for the 2 pi cable at alpha_2 = 1, against e^{2 lam tau} = 5.1 and 230), and the first-order
+error grows with ``eps k``: the approximation is claimed while ``eps e^{2 lam tau} <= SPREAD_BOUND``."""
+
+
+def spreading_horizon(lam2: sp.Expr, eps: sp.Symbol) -> sp.Expr:
+    """The validity time of a chain on the line: ``1/eps`` outside the band (``lam2 <= 0``), inside it
+    ``min(1/eps, log(SPREAD_BOUND/eps)/(2 lam eps))``, ``lam = sqrt(lam2)`` (see :data:`SPREAD_BOUND`)."""
+    reach, rate = sp.log(SPREAD_BOUND / eps), 2 * sp.sqrt(sp.Abs(lam2))
+    # reach/(eps max(rate, reach)) = min(1/eps, reach/(2 lam eps)) for reach > 0, and never 1/0; max(a, b)
+    # as (a + b + |a - b|)/2 (the evaluator printer's Max needs functools, which modules do not import)
+    inside = 2 * reach / (eps * (rate + reach + sp.Abs(rate - reach)))
+    return sp.Piecewise((1 / eps, lam2 <= 0), (inside, True))
 
 
 def parameter_domain(spec) -> tuple[tuple[sp.Basic, str], ...]:
@@ -250,6 +266,13 @@ def build_ir(spec, d, so=None) -> ModuleIR:
                                   undefined=undefined_where(sol.alpha)))
     summary = (f"{spec.title}: {'first' if so is None else 'second'}-order multiple-timescales approximation; "
                f"{resonances}.")
+    validity = 1 / eps
+    if kind == "line":   # inside the band the claim ends where the spreading makes eps k large
+        validity = spreading_horizon(sol.lam2, eps)
+        summary += (f" Inside the band (lam^2 = {sp.sstr(sol.lam2)} > 0) the energy spreads to modes "
+                    f"k ~ exp(2 lam tau): the approximation is claimed while eps exp(2 lam eps t) <= "
+                    f"{SPREAD_BOUND} (eps k small), t <= log(1/({1 / SPREAD_BOUND} eps))/(2 lam eps), at most "
+                    "1/eps (validity_time; ValidityWarning past it).")
     return ModuleIR(name=spec.name, title=spec.title, kind="continuum", eps=eps, params=params,
-                    blocks=tuple(blocks), derivation=log, validity_time=1 / eps, order=1 if so is None else 2,
+                    blocks=tuple(blocks), derivation=log, validity_time=validity, order=1 if so is None else 2,
                     summary=summary, constants=tuple(constants))

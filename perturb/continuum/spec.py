@@ -52,6 +52,8 @@ class StringProblem:
     check_eps: tuple[float, ...] = (0.005, 0.01, 0.02, 0.04)
     regime: tuple[tuple[str, Any], ...] = ()
     sample_defaults: dict = field(default_factory=dict)
+    check_cases: tuple[tuple[str, dict], ...] = ()  # further sweeps of `perturb check`: (label, sample options
+    #                                                 over sample_defaults; tmax="validity": verify.validity_tmax)
     variants: tuple[tuple[str, dict], ...] = ()
     findings: tuple[tuple[str, str], ...] = ()
     map_axes: tuple[tuple[str, str], ...] = ()      # (derived function of the module, parameter it sets)
