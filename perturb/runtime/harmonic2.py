@@ -131,8 +131,10 @@ class FreeWaveTable:
             raise ValueError(f"FreeWaveTable: the number of modes {M} must be a power of two >= {2 * NEAR}")
         coef = np.zeros(Q, dtype=complex)
         coef[1:M + 1] = R
-        nodes = np.exp(2j * np.pi * np.arange(Q) / Q)
-        S = Q * np.fft.ifft(coef) + ce * _tail_sum(nodes) + co * _tail_sum(-nodes)
+        S = Q * np.fft.ifft(coef)
+        if ce != 0 or co != 0:
+            E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))     # E(-zeta_j) = E(zeta_{j + Q/2})
+            S += ce * E + co * np.roll(E, -(Q // 2))
         self.table = np.append(S.imag, S.imag[0])
         self.slope = np.diff(self.table)
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
