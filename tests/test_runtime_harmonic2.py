@@ -196,15 +196,16 @@ def test_field_equals_the_prototype_with_the_same_free_waves(records, monkeypatc
 
 
 def test_refusals(records):
-    """Inside the band, parameter arrays, non-finite input, x outside the domain, too few modes: refused by name."""
+    """Inside the band, non-finite input (also in a parameter array), x outside the domain, too few modes:
+    refused by name."""
     spec, h = records
     hf = field(spec, h)
     v = _vals(3.0)
     x, t = np.array([0.3]), np.array([1.0])
     with pytest.raises(ValueError, match="inside the band"):
         hf(x, t, 0.04, _vals(1.0), [1.0], [0.0], None, (1,))
-    with pytest.raises(ValueError, match="scalar parameters"):
-        hf(x, t, 0.04, {**v, "beta": np.array([1.0, 1.1])}, [1.0], [0.0], None, (1,))
+    with pytest.raises(ValueError, match="finite"):
+        hf(x, t, 0.04, {**v, "beta": np.array([1.0, np.nan])}, [1.0], [0.0], None, (2,))
     with pytest.raises(ValueError, match="finite"):
         hf(np.array([np.nan]), t, 0.04, v, [1.0], [0.0], None, (1,))
     with pytest.raises(ValueError, match="finite"):
@@ -241,3 +242,17 @@ def test_generated_first_order_functions_plug_in(records):
     assert np.max(np.abs(one - two)) < 1e-12
     with pytest.raises(ValueError, match="beta must be >= 0"):
         plugged(x, t[:, None] + 0 * x, eps, {**v, "beta": -1.0}, a, b, None, x.shape)
+
+
+def test_parameter_arrays(records):
+    """Parameter arrays broadcasting with x, t: each point gets the field of its own parameter values (modes=64
+    fixed: with modes=None the truncation is chosen per group of points, within its tolerance)."""
+    spec, h = records
+    hf = field(spec, h)
+    v = _vals(3.0)
+    x, t = np.array([[0.2], [0.5]]), np.array([[1.0, 7.0, 20.0]])
+    mu = np.array([[1.0, 1.2, 1.0]])
+    got = hf(x, t, 0.04, {**v, "mu": mu}, [1.0, 0.3], [0.0], 64, (2, 3))
+    for j in range(3):
+        one = hf(x[:, 0], np.full(2, t[0, j]), 0.04, {**v, "mu": float(mu[0, j])}, [1.0, 0.3], [0.0], 64, (2,))
+        assert np.max(np.abs(got[:, j] - one)) < 1e-13

@@ -348,17 +348,32 @@ class HarmonicField:
 
     # -- the call -------------------------------------------------------------------------------------
     def __call__(self, x, t, eps, p: dict, a, b, modes, shape, order: int = 2, band: bool | None = None):
-        """``u`` at the broadcast arrays ``x, t`` (``p``: scalar parameter values); float array of ``shape``."""
+        """``u`` at the broadcast arrays ``x, t``; float array of ``shape``.  ``p``: parameter values, scalars
+        or arrays broadcasting with ``x, t`` (then one evaluation per distinct set of values, at its points)."""
         fname = self.name
         band = self.band if band is None else band
         if order not in (1, 2):
             _fail(fname, f"order must be 1 or 2, got {order!r}")
         if not (np.ndim(eps) == 0 and np.isfinite(eps) and eps > 0):
             _fail(fname, f"eps must be a finite positive number (got {eps!r})")
+        if any(np.ndim(v) != 0 for v in p.values()):
+            # parameter arrays: one evaluation per distinct row of parameter values, at its points
+            arrays = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
+                                         *(np.asarray(v, dtype=float) for v in p.values()))
+            names = list(p)
+            values = np.stack([arr.ravel() for arr in arrays[2:]], axis=-1)
+            if not np.all(np.isfinite(values)):
+                _fail(fname, "the parameters must be finite")
+            rows, which = np.unique(values, axis=0, return_inverse=True)
+            which = np.ravel(which)
+            xr, tr = arrays[0].ravel(), arrays[1].ravel()
+            out = np.empty(xr.size)
+            for g, row in enumerate(rows):
+                idx = np.nonzero(which == g)[0]
+                out[idx] = self(xr[idx], tr[idx], eps, dict(zip(names, row.tolist())), a, b, modes, (idx.size,),
+                                order, band)
+            return out.reshape(shape)
         for n, v in p.items():
-            if np.ndim(v) != 0:
-                _fail(fname, f"order 2 takes scalar parameters ({n} is an array of shape {np.shape(v)}); "
-                      "call once per parameter value")
             if not np.isfinite(v):
                 _fail(fname, f"{n} must be finite (got {v!r})")
         p = {n: float(v) for n, v in p.items()}
