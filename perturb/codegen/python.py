@@ -119,15 +119,12 @@ def render_module(ir: ModuleIR, *, source: str, sha256: str) -> str:
         stdlib=sorted({m for fc in contexts for m in fc.block.stdlib if m != "warnings"}),
         runtime=sorted({"checks"} | {m for fc in contexts for m in fc.block.runtime} | mod.runtime_used),
         condition_lines=mod.condition_lines(),
-        param_docs=[f"{p.name} = {p.meaning}" + ("" if p.default is None else f" (default {p.default})")
-                    for p in ir.params] or ["none"],
-        defaults="DEFAULTS = {" + ", ".join(f"{p.name!r}: {float(p.default)!r}" for p in ir.params
-                                           if p.default is not None) + "}",
+        defaults="{" + ", ".join(f"{p.name!r}: {float(p.default)!r}" for p in ir.params
+                                 if p.default is not None) + "}",
         exports="__all__ = [" + ", ".join(repr(n) for n in sorted([
             *(n for fc in contexts for n in fc.block.exported()), "validity_time", "PARAMETERS", "DEFAULTS",
-            "VALIDITY", "VALIDITY_CONDITIONS", "ValidityWarning"], key=_dunder_all_order)) + "]",
-        constant_exports="__all__ += [" + ", ".join(repr(n) for n in sorted((n for n, _ in ir.constants),
-                                                                         key=_dunder_all_order)) + "]",
+            "VALIDITY", "VALIDITY_CONDITIONS", "ValidityWarning", *(n for n, _ in ir.constants)],
+            key=_dunder_all_order)) + "]",
         constants=[(n, pyliteral(v)) for n, v in ir.constants],
         wrap=_wrap, para=lambda text: textwrap.wrap(text, width=100, break_long_words=False,
                                                     break_on_hyphens=False), sstr=mod.text, doc=docstring_text, version=__version__,
