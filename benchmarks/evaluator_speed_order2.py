@@ -23,7 +23,8 @@ ships ORDER = 2, else the same runtime (``perturb.runtime.harmonic2``) fed from 
 ``solve_string(paper_case_ii)``, for the README's data a_k = 1/k² in 32 modes and for mode-1 data.
 Each order-2 call is cold (it tabulates the free waves and decomposes the truncated chain each time).
 
-Run: ``python benchmarks/evaluator_speed_order2.py [--harmonic-only]`` (a few minutes on a quiet machine).
+Run: ``python benchmarks/evaluator_speed_order2.py [--harmonic-only | --harmonic-mode1]`` (a few minutes on a
+quiet machine; the options: the harmonic tables only, or only its mode-1 table).
 """
 
 from __future__ import annotations
@@ -144,11 +145,12 @@ def main() -> None:
     eps = 0.02
     harmonic = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 1.0 * 3.0 - np.pi * 1.0) / 4, "gamma": 0.0}
     a = 1.0 / np.arange(1, K + 1) ** 2
-    for title, data in (("harmonic string, alpha = 3, the README's data", a), ("harmonic string, alpha = 3, mode 1",
-                                                                              np.array([1.0]))):
+    cases = (("harmonic string, alpha = 3, mode 1", np.array([1.0])),
+             ("harmonic string, alpha = 3, the README's data", a))
+    for title, data in cases[:1] if "--harmonic-mode1" in sys.argv else cases:
         harmonic_table(title, harmonic, data, np.zeros(1), eps, (1e-6, 1e-7),
                        harmonic_evaluator(harmonic, data, np.zeros(1)))
-    if "--harmonic-only" in sys.argv:
+    if "--harmonic-only" in sys.argv or "--harmonic-mode1" in sys.argv:
         return
     a = 1.0 / np.arange(1, K + 1) ** 2
     table("extending cable, the README's grid", {"v": 1.0, "mu": 1.0, "l0": 0.5}, a, np.zeros(1), eps,

@@ -60,7 +60,7 @@ import numpy as np
 
 from .spectral import exp_flow
 
-__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain", "fast_atan2",
            "free_wave_data", "sine_coefficients"]
 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
@@ -73,10 +73,51 @@ MAX_MODES = 1024
 TRUNCATION = 1e-3
 #: bytes per block of evaluation
 BLOCK_BYTES = 1 << 25
+#: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
+FREE_BLOCK = 1 << 15
 
 
 def _fail(fname: str, msg: str) -> None:
     raise ValueError(f"{fname}(): {msg}")
+
+
+#: Taylor coefficients (-1)^n/(2n+1) of atan(t)/t, n = 0..7: after two half-angle reductions t <= tan(pi/16),
+#: where the first term left out, 4 t^17/17, is below 4e-13 (the angle's error: it moves S_B by far less than
+#: the table's own bound)
+_ATAN = tuple((-1.0) ** n / (2 * n + 1) for n in range(8))
+
+
+def fast_atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``arctan2(y, x)`` to 4e-13 absolute, in some 45 elementwise passes of numpy arithmetic
+    (``numpy.arctan2`` costs as much as a few hundred additions per element): octant reduction to ``t = min/max`` in
+    ``[0, 1]``, two half-angle steps ``atan t = 2 atan(t/(1 + sqrt(1 + t^2)))`` to ``t <= tan(pi/16)``, the
+    Taylor series.  ``x = y = 0`` gives 0."""
+    ax, ay = np.abs(x), np.abs(y)
+    big = np.maximum(ax, ay)
+    big += big == 0                      # 0/1 at the origin
+    t = np.minimum(ax, ay)
+    t /= big
+    for _ in range(2):
+        r = t * t
+        r += 1
+        np.sqrt(r, out=r)
+        r += 1
+        t /= r
+    t2 = t * t
+    acc = np.full(t.shape, _ATAN[-1])
+    for c in _ATAN[-2::-1]:
+        acc *= t2
+        acc += c
+    acc *= t
+    acc *= 4
+    # the octants by arithmetic blends (numpy.where with an irregular mask costs some 60 ns per element)
+    for flip, turn in ((ay > ax, np.pi / 2), (np.signbit(x), np.pi)):
+        m = flip.astype(float)
+        d = acc * -2
+        d += turn
+        d *= m
+        acc += d
+    return np.copysign(acc, y, out=acc)
 
 
 def sine_coefficients(f: np.ndarray, count: int) -> np.ndarray:
@@ -437,6 +478,10 @@ class HarmonicField:
         if tensor is not None:
             res = np.empty((xs.size, tu.size))
             left = self._left(kk, xs, eps, p, order)
+            # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
+            nblk = left.shape[1] // Nl
+            live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
+            left = np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks], axis=1)
             step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
             for r in range(0, tu.size, step):
                 sl = slice(r, r + step)
@@ -445,9 +490,13 @@ class HarmonicField:
                 for s in shifts:
                     Es = E * np.exp(1j * s * phi[sl])[None, :]
                     rows += [Es.real, Es.imag]
-                res[:, sl] = left @ np.concatenate(rows)
+                res[:, sl] = left @ np.concatenate([rows[i] for i in live_blocks])
                 if order == 2:
-                    res[:, sl] += eps * self._free(table, [m[sl][None, :] for m in mob], xs[:, None])
+                    # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
+                    sub = max(1, FREE_BLOCK // xs.size)
+                    for q in range(sl.start, min(sl.stop, tu.size), sub):
+                        sq = slice(q, min(q + sub, sl.stop, tu.size))
+                        res[:, sq] += eps * self._free(table, [m[sq][None, :] for m in mob], xs[:, None])
             res = res if axis == 1 else res.T
             return res.reshape(shape)
         res = np.empty(tflat.size)
@@ -461,7 +510,9 @@ class HarmonicField:
                 P = self._particular(kk, xv[None, :], eps, p)
                 for s, Ps in zip(shifts, P):
                     val += eps * np.sum(2 * np.real(Ps * E * np.exp(1j * s * phi[ti])[None, :]), axis=0)
-                val += eps * self._free(table, [m[ti] for m in mob], xv)
+                for q in range(0, xv.size, FREE_BLOCK):
+                    sq = slice(q, q + FREE_BLOCK)
+                    val[sq] += eps * self._free(table, [m[ti[sq]] for m in mob], xv[sq])
             res[sl] = val
         return res.reshape(shape)
 
@@ -522,7 +573,7 @@ class HarmonicField:
             zr += ar
             zi = bic - brs if sign > 0 else bic + brs
             zi += ai
-            cells = np.arctan2(zi, zr, out=zi)
+            cells = fast_atan2(zi, zr)
             cells *= 2 * scale
             cells += rot + half if sign > 0 else rot - half
             val = table.at_cells(cells)
