@@ -5,7 +5,8 @@
 * small stiffness (EI/(m g L^2) = eps*eta) is an O(eps) perturbation of the string: a frequency
   correction from the projection; O(1) stiffness on a fixed domain: the dispersive basis, resonances
   found over finite sets;
-* clamped ends, and the O(1) stiffness on a drifting length, are refused by name with the reason;
+* clamped ends at small stiffness, and the O(1) stiffness on a drifting length, are refused by name with
+  the reason (clamped ends at O(1) stiffness: numeric modes, tests/test_beam_clamped.py);
 * the derived approximations against the full beam PDE (sine-Galerkin reference): slopes near 1.
 """
 
@@ -67,11 +68,12 @@ def test_clamped_ends_are_refused_with_their_frequency_condition():
         leading_basis({2: -1}, ((0, 1), (0, 1)), xi, T0, tau)
 
 
-@pytest.mark.parametrize("stiffness,reason", [(eps * eta, "boundary layer of width sqrt"),
-                                              (eta, "no closed-form roots")], ids=["small", "order-one"])
-def test_clamped_spec_is_refused_in_check_form(stiffness, reason):
-    with pytest.raises(SpecError, match=f"clamped beam ends are not supported.*{reason}"):
-        fixed_beam(stiffness, CLAMPED).check_form()
+def test_clamped_spec_is_refused_in_check_form_at_small_stiffness():
+    """Small stiffness: a boundary layer (refused by name); O(1) stiffness: numeric modes
+    (tests/test_beam_clamped.py), accepted."""
+    with pytest.raises(SpecError, match="clamped beam ends are not supported.*boundary layer of width sqrt"):
+        fixed_beam(eps * eta, CLAMPED).check_form()
+    fixed_beam(eta, CLAMPED).check_form()
 
 
 def test_boundary_rows_must_fit_the_equation():

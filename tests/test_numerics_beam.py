@@ -234,3 +234,46 @@ def test_sine_reference_refuses_bad_input() -> None:
         solve_beam_sine(*args, [np.nan], [0.0], t, XI)
     with pytest.raises(SpecError, match="rtol"):
         solve_beam_sine(*args, [1.0], [0.0], t, XI, rtol=1e-3)
+
+
+def test_fixed_coefficients_are_solved_exactly_in_time_like_dop853() -> None:
+    """Clamped, fixed length, time-independent tension 1 - 0.3 x: the exact-in-time modal solution equals the
+    DOP853 solve (tension perturbed by 1e-14 sin t so that the integrator runs) at the same K."""
+    t, one = np.linspace(0.0, 1.0, 11), (lambda s: 1.0 + 0 * s)
+    zero = lambda s: 0 * s
+    P = lambda z, tt: 1.0 - 0.3 * (1.0 - z) + 0 * tt
+    u0 = lambda s: (s * (1 - s)) ** 2   # clamped: u = u_x = 0 at both ends
+    args = (one, zero, zero)
+    exact = solve_beam(*args, P, 0.01, u0, zero, t, XI, bc="clamped", damping=0.2, tol=1.0, max_modes=12, modes=8)
+    dop = solve_beam(*args, lambda z, tt: P(z, tt) * (1 + 1e-14 * np.sin(tt)), 0.01, u0, zero, t, XI,
+                     bc="clamped", damping=0.2, tol=1.0, max_modes=12, modes=8, rtol=1e-11)
+    assert exact.n == dop.n == 12
+    assert np.max(np.abs(exact.u - dop.u)) < 1e-8
+
+
+def test_galerkin_on_given_modes_matches_the_legendre_solver() -> None:
+    """solve_beam_modes on the clamped modes of generated.beam_clamped_damped (full tension 1 - 0.4 x) against
+    the independent Legendre-Galerkin solve_beam, t <= 5; it refuses modes that are not orthonormal and a
+    time-dependent tension."""
+    import generated.beam_clamped_damped as mod
+    from perturb.numerics.beam import solve_beam_modes
+    p = {"mu": 1.0, "kappa": 1.0, "eta": 0.1}
+
+    def shapes(z, K, d):
+        om, _, ph = mod.modes(z, eps=0.01, count=K, derivative=d, **p)
+        return om, ph
+
+    t = np.linspace(0.0, 5.0, 51)
+    P = lambda z, tt: 1.0 - 0.4 * (1.0 - z) + 0 * tt
+    ref = solve_beam_modes(shapes, 1.0, P, 0.1, [1.0, 0.5], [0.0, 0.0, 2.0], t, XI, damping=0.1, tol=1e-8)
+    assert ref.change <= 1e-8 and ref.n <= 93
+    data = (lambda c: (lambda s: np.asarray(c) @ shapes(np.clip(s, 0, 1), 3, 0)[1]))
+    one, zero = (lambda s: 1.0 + 0 * s), (lambda s: 0 * s)
+    leg = solve_beam(one, zero, zero, P, 0.1, data([1.0, 0.5, 0.0]), data([0.0, 0.0, 2.0]), t, XI, bc="clamped",
+                     damping=0.1, tol=1e-6)
+    assert np.max(np.abs(leg.u - ref.u)) < 1e-5
+    with pytest.raises(SpecError, match="not orthonormal"):
+        solve_beam_modes(lambda z, K, d: (shapes(z, K, d)[0], 2 * shapes(z, K, d)[1]), 1.0, P, 0.1, [1.0], [0.0],
+                         t, XI)
+    with pytest.raises(SpecError, match="depends on t"):
+        solve_beam_modes(shapes, 1.0, lambda z, tt: 1.0 + 0.1 * np.sin(tt) + 0 * z, 0.1, [1.0], [0.0], t, XI)

@@ -11,11 +11,12 @@ the sine-Galerkin reference :func:`perturb.numerics.beam.solve_beam_sine`, whose
 coefficients of ``w(xi, 0)`` and of ``d_t w(xi, 0)`` at fixed ``xi = x/l(t)``: exactly the data of the
 derivation's initial conditions (``A_k(0)`` from ``w0`` and ``d_t w0``).
 
-Clamped ends (numeric modes) are solved by the Legendre-Galerkin reference
-:func:`perturb.numerics.beam.solve_beam` (``bc='clamped'``, its own polynomial basis and eigenproblem, not
-the evaluator's modes); the data ``a``, ``b`` are coefficients on the evaluator's orthonormal modes, so the
-reference's initial functions are ``sum a_k phi_k(xi)`` with ``phi_k`` from the module's ``modes()`` (the
-shapes are checked against the reference's own eigenfunctions, ``beam_modes``, in the tests).
+Clamped ends (numeric modes): the data ``a``, ``b`` are coefficients on the evaluator's orthonormal modes;
+the reference (:func:`clamped_reference`) is the full problem (full tension, every coupling, exact in time)
+by Galerkin on those modes, self-converged to 1e-8, and cross-checked against the independent
+Legendre-Galerkin solver ``solve_beam(bc='clamped')`` (agreement 5e-7 at eps = 0.04, 8e-6 at 0.005, below
+1.3% of the first-order errors; benchmarks/beam_clamped.py).  The modes themselves are checked against
+that solver's own eigenproblem (``beam_modes``) in the tests.
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def sample_beam(spec, module, eps: float, *, params: dict[str, float], a, b, nt:
     if tol is None:   # a moving domain is integrated in time (DOP853): 1e-4 is <1% of its O(eps) errors
         tol = 1e-4 if spec.scaled().length.has(spec.scaled().s) else 1e-5
     if spec.boundary_rows() == ((0, 1), (0, 1)):
-        ref = clamped_reference(module, ref_problem, eps, params, a, b, t, xi, tol=tol)
+        ref = clamped_reference(module, ref_problem, eps, params, a, b, t, xi, tol=min(tol, 1e-8))
     else:
         ref = solve_beam_sine(ref_problem["length"], ref_problem["length_rate"], ref_problem["length_accel"],
                               ref_problem["tension"], ref_problem["eta"], a, b, t, xi,
@@ -100,15 +101,31 @@ def sample_beam(spec, module, eps: float, *, params: dict[str, float], a, b, nt:
                                                            modes=modes, **params)})
 
 
-def clamped_reference(module, ref_problem: dict, eps: float, params: dict, a, b, t, xi, *, tol: float = 1e-5,
-                      rtol: float = 1e-10):
-    """The full clamped beam (Legendre-Galerkin, DOP853 at ``rtol``, confirmed at ``rtol/10``) from the data
-    ``u(xi, 0) = sum a_k phi_k``, ``u_t(xi, 0) = sum b_k phi_k`` (``phi_k`` of ``module.modes``)."""
-    from ..numerics.beam import solve_beam
+def clamped_reference(module, ref_problem: dict, eps: float, params: dict, a, b, t, xi, *, tol: float = 1e-8,
+                      method: str = "modes", rtol: float = 1e-10, modes: int = 12):
+    """The full clamped beam from the data ``u(xi, 0) = sum a_k phi_k``, ``u_t(xi, 0) = sum b_k phi_k``
+    (``phi_k`` of ``module.modes``).
+
+    ``method="modes"`` (the default, the spec check's reference): Galerkin on the evaluator's orthonormal
+    clamped modes with the full tension (every coupling), exact in time
+    (:func:`perturb.numerics.beam.solve_beam_modes`; self-converged to ``tol`` = 1e-8 at 41-62 modes).
+    ``method="legendre"``: the independent Legendre-Galerkin solver ``solve_beam(bc='clamped')`` (its own
+    polynomial eigenproblem; exact in time for constant coefficients, ``tol`` 1e-5 at most: its condition
+    limits it to ~1e-6 over t = 1/eps), the cross-check of the first (benchmarks/beam_clamped.py)."""
+    from ..numerics.beam import solve_beam, solve_beam_modes
 
     a, b = np.atleast_1d(np.asarray(a, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
     K = max(a.size, b.size)
     a, b = np.concatenate([a, np.zeros(K - a.size)]), np.concatenate([b, np.zeros(K - b.size)])
+    if method == "modes":
+        def shapes(z, count, d):
+            om, _, ph = module.modes(z, eps=eps, count=count, derivative=d, **params)
+            return om, ph
+        ell = float(ref_problem["length"](np.zeros(1))[0])
+        return solve_beam_modes(shapes, ell, ref_problem["tension"], ref_problem["eta"], a, b, t, xi,
+                                damping=ref_problem["damping"], tol=tol)
+    if method != "legendre":
+        raise SpecError(f"unknown clamped reference method {method!r}", where="sample", hint="'modes' or 'legendre'")
 
     def data(c):
         def f(z):
@@ -118,4 +135,4 @@ def clamped_reference(module, ref_problem: dict, eps: float, params: dict, a, b,
 
     return solve_beam(ref_problem["length"], ref_problem["length_rate"], ref_problem["length_accel"],
                       ref_problem["tension"], ref_problem["eta"], data(a), data(b), t, xi, bc="clamped",
-                      damping=ref_problem["damping"], tol=tol, rtol=rtol)
+                      damping=ref_problem["damping"], tol=tol, rtol=rtol, modes=modes)

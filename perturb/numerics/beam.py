@@ -568,6 +568,91 @@ def solve_beam_sine(
         f"(history {history}); raise max_modes or tol, or shorten the run")
 
 
+def solve_beam_modes(
+    modes: Callable[[Array, int, int], tuple[Array, Array]],
+    ell: float,
+    tension: Callable[[Array, Array], Array],
+    eta: float,
+    a: ArrayLike,
+    b: ArrayLike,
+    t: ArrayLike,
+    xi: ArrayLike,
+    *,
+    damping: float = 0.0,
+    start: int = 8,
+    tol: float = 1e-8,
+    max_modes: int = 192,
+    nodes: int | None = None,
+) -> BeamSolution:
+    """The full beam on a fixed length ``ell`` with a time-independent tension, by Galerkin on given
+    orthonormal modes (e.g. the clamped modes of a generated evaluator), exact in time.
+
+    ``modes(z, K, d)`` returns ``(omega (K,), d-th derivatives of the shapes at z (K, len(z)))`` of K
+    L²(0, 1)-orthonormal functions meeting the end conditions.  The Galerkin matrices are computed
+    afresh by Gauss-Legendre on ``nodes`` (default 8K + 64) points: the mass ``(φ_i, φ_j)`` must be the
+    identity (to 1e-10, else refused: the modes are not orthonormal), the stiffness
+    ``S = l⁻² (P φ_i', φ_j') + η l⁻⁴ (φ_i'', φ_j'')`` with the full tension P (every coupling kept);
+    ``q'' + κ q' + S q = 0`` is solved exactly by the eigenvectors of S (:func:`_modal_solution`'s
+    formula).  The data ``a``, ``b`` are coefficients of ``w(ξ, 0)``, ``w_t(ξ, 0)`` on the modes.  K grows
+    ×1.5 from ``start`` until two solutions differ by <= ``tol``·max|u| (``change``).  No polynomial
+    eigenproblem is involved, so K is not limited by its conditioning (:func:`solve_beam`, ~60 modes).
+    """
+    t = np.asarray(t, dtype=float).ravel()
+    xi = np.asarray(xi, dtype=float).ravel()
+    if t.size < 2 or not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
+        raise _err("output times t must be finite, strictly increasing and start at t = 0",
+                   "e.g. np.linspace(0, 1/eps, 2001)", "solve_beam_modes")
+    if xi.size == 0 or not np.all(np.isfinite(xi)) or np.min(xi) < 0 or np.max(xi) > 1:
+        raise _err("output positions xi must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)", "solve_beam_modes")
+    if not (np.isfinite(ell) and ell > 0 and np.isfinite(eta) and eta > 0 and np.isfinite(damping)
+            and damping >= 0 and tol > 0):
+        raise _err(f"need ell > 0, eta > 0, damping >= 0, tol > 0 (got {ell}, {eta}, {damping}, {tol})",
+                   "pass the scaled fixed-length problem", "solve_beam_modes")
+    ts = np.linspace(0.0, float(t[-1]), 201)
+    z = np.linspace(0.0, float(ell), 17)
+    P0 = _f(tension, z[None, :], ts[:, None])
+    if not np.all(P0 == P0[:1]):
+        raise _err("the tension depends on t: solve_beam_modes is exact in time for constant coefficients only",
+                   "use solve_beam (DOP853)", "solve_beam_modes")
+    coef = [np.atleast_1d(np.asarray(c, dtype=float)) for c in (a, b)]
+    if any(c.ndim != 1 or not np.all(np.isfinite(c)) for c in coef) or not any(np.any(c) for c in coef):
+        raise _err("a, b must be finite 1-D mode coefficients, not all zero", "a[k-1] multiplies phi_k",
+                   "solve_beam_modes")
+    K = max(int(start), coef[0].size, coef[1].size, 4)
+    prev: Array | None = None
+    history: list[tuple[int, float]] = []
+    while K <= max_modes:
+        zq, wq = L.leggauss(nodes or 8 * K + 64)
+        xq, wq = (zq + 1) / 2, wq / 2
+        _, ph = modes(xq, K, 0)
+        _, d1 = modes(xq, K, 1)
+        _, d2 = modes(xq, K, 2)
+        mass = (ph * wq) @ ph.T
+        if np.max(np.abs(mass - np.eye(K))) > 1e-10:
+            raise _err(f"the given modes are not orthonormal on [0, 1] (mass matrix off by "
+                       f"{np.max(np.abs(mass - np.eye(K))):.2e})", "pass L2-orthonormal modes", "solve_beam_modes")
+        P = _f(tension, ell * (1 - xq), np.zeros_like(xq))
+        S = (d1 * (P * wq)) @ d1.T / ell**2 + (eta / ell**4) * (d2 * wq) @ d2.T
+        lam, Q = np.linalg.eigh(0.5 * (S + S.T))
+        y0 = [np.pad(c, (0, K - c.size)) for c in coef]
+        r0, v0 = Q.T @ y0[0], Q.T @ y0[1]
+        w = np.sqrt((lam - damping**2 / 4).astype(complex))
+        tt = t[:, None]
+        r = np.exp(-damping * tt / 2) * (r0 * np.cos(w * tt) + (v0 + damping * r0 / 2) * np.sin(w * tt) / w)
+        q = np.real(r) @ Q.T
+        u = q @ modes(xi, K, 0)[1]
+        if prev is not None:
+            sc = max(float(np.max(np.abs(u))), 1e-300)
+            ch = float(np.max(np.abs(u - prev))) / sc
+            history.append((K, ch))
+            if ch <= tol:
+                return BeamSolution(t, xi, u, q, K, ch, tuple(history))
+        prev = u
+        K = (3 * K) // 2 + (3 * K) % 2
+    raise ConvergenceError(f"the modal beam solver did not reach a relative change <= {tol:g} by {max_modes} "
+                           f"modes (history {history}); raise max_modes or tol")
+
+
 def beam_modes(
     eta: float,
     *,
@@ -604,4 +689,4 @@ def beam_modes(
     return np.sqrt(np.maximum(lam, 0.0)), shapes
 
 
-__all__ = ["BeamSolution", "SineBasis", "beam_modes", "solve_beam", "solve_beam_sine"]
+__all__ = ["BeamSolution", "SineBasis", "beam_modes", "solve_beam", "solve_beam_modes", "solve_beam_sine"]
