@@ -46,14 +46,36 @@ tau = 1 for the 2 pi cable at alpha_2 = 1, against e^{2 lam tau} = 5.1 and 230),
 error grows with ``eps k``: the approximation is claimed while ``eps e^{2 lam tau} <= SPREAD_BOUND``."""
 
 
+class SpreadingHorizon(sp.Function):
+    """``min(1/eps, log(SPREAD_BOUND/eps)/(2 lam_+ eps))``, ``lam_+ = sqrt(max(lam2, 0))`` (args ``lam2, eps``):
+    :meth:`numeric` for the evaluator (a Piecewise safe at every argument: ``|lam2|`` under the root, as
+    every branch is evaluated), printed short in the appendix and the docstrings."""
+
+    nargs = 2
+
+    def numeric(self) -> sp.Expr:
+        lam2, eps = self.args
+        reach, rate = sp.log(SPREAD_BOUND / eps), 2 * sp.sqrt(sp.Abs(lam2))
+        return sp.Piecewise((1 / eps, lam2 <= 0), (1 / eps, rate <= reach), (reach / (eps * rate), True))
+
+    def _numpycode(self, printer) -> str:
+        return printer._print(self.numeric())
+
+    def _latex(self, printer) -> str:
+        eps = printer._print(self.args[1])
+        c = printer._print(SPREAD_BOUND / self.args[1])
+        return (rf"\min\left(\frac{{1}}{{{eps}}}, \frac{{\log {c}}}{{2\lambda_{{+}} {eps}}}\right)"
+                r",\allowbreak\ \lambda_{+} = \sqrt{\max(0, \lambda^2)}")   # lambda^2: "Validity and regime"
+
+    def _sympystr(self, printer) -> str:
+        lam2, eps = (printer._print(a) for a in self.args)
+        return f"min(1/{eps}, log({SPREAD_BOUND}/{eps})/(2*lam*{eps})) with lam = sqrt(max(0, {lam2}))"
+
+
 def spreading_horizon(lam2: sp.Expr, eps: sp.Symbol) -> sp.Expr:
     """The validity time of a chain on the line: ``1/eps`` outside the band (``lam2 <= 0``), inside it
     ``min(1/eps, log(SPREAD_BOUND/eps)/(2 lam eps))``, ``lam = sqrt(lam2)`` (see :data:`SPREAD_BOUND`)."""
-    reach, rate = sp.log(SPREAD_BOUND / eps), 2 * sp.sqrt(sp.Abs(lam2))
-    # reach/(eps max(rate, reach)) = min(1/eps, reach/(2 lam eps)) for reach > 0, and never 1/0; max(a, b)
-    # as (a + b + |a - b|)/2 (the evaluator printer's Max needs functools, which modules do not import)
-    inside = 2 * reach / (eps * (rate + reach + sp.Abs(rate - reach)))
-    return sp.Piecewise((1 / eps, lam2 <= 0), (inside, True))
+    return SpreadingHorizon(lam2, eps)
 
 
 def parameter_domain(spec) -> tuple[tuple[sp.Basic, str], ...]:
@@ -227,8 +249,14 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     errors = tuple((c, m) for c, m in regime if m.startswith("error: "))
     warns = tuple((c, m) for c, m in regime if not m.startswith("error: "))
     errors = tuple((c, m[len("error: "):]) for c, m in errors)
+    claim = r"$0 \le t \le 1/\varepsilon$"
+    if kind == "line":   # the horizon inside the band: spreading_horizon
+        c = sp.latex(SPREAD_BOUND)
+        claim += (r" (inside the band, $\lambda^2 = " + sp.latex(sol.lam2) + r" > 0$, only up to $t = \log(" + c
+                  + r"/\varepsilon)/(2\lambda\varepsilon)$, where $\varepsilon e^{2\lambda\tau} = " + c
+                  + r"$: the energy spreads to modes $k \sim e^{2\lambda\tau}$, and $\varepsilon k$ must stay small)")
     log.add("Validity and regime",
-            r"The approximation is claimed for $0 \le t \le 1/\varepsilon$ while the scaled parameters stay "
+            "The approximation is claimed for " + claim + " while the scaled parameters stay "
             r"of order one; the evaluator refuses (first group) or warns (second group) when:",
             *[c for c, _ in errors + warns],
             labels=tuple(("refuses" if i < len(errors) else "warns") for i in range(len(errors + warns))))
@@ -269,10 +297,10 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     validity = 1 / eps
     if kind == "line":   # inside the band the claim ends where the spreading makes eps k large
         validity = spreading_horizon(sol.lam2, eps)
-        summary += (f" Inside the band (lam^2 = {sp.sstr(sol.lam2)} > 0) the energy spreads to modes "
-                    f"k ~ exp(2 lam tau): the approximation is claimed while eps exp(2 lam eps t) <= "
-                    f"{SPREAD_BOUND} (eps k small), t <= log(1/({1 / SPREAD_BOUND} eps))/(2 lam eps), at most "
-                    "1/eps (validity_time; ValidityWarning past it).")
+        summary += (" Inside the band (where the chain's rate lam is real) the energy spreads to modes k of order "
+                    "exp(2 lam tau), so the approximation is claimed only while eps exp(2 lam eps t) is at most "
+                    f"{SPREAD_BOUND} (eps k small), that is up to t = log(1/({1 / SPREAD_BOUND} eps))/(2 lam eps) and at "
+                    "most 1/eps (a ValidityWarning past it).")
     return ModuleIR(name=spec.name, title=spec.title, kind="continuum", eps=eps, params=params,
                     blocks=tuple(blocks), derivation=log, validity_time=validity, order=1 if so is None else 2,
                     summary=summary, constants=tuple(constants))
