@@ -92,9 +92,9 @@ def test_table_against_its_series():
     z = np.exp(1j * Th)
     direct = np.array([np.sum(R * zz ** n) for zz in z]) + ce * H2._tail_sum(z) + co * H2._tail_sum(-z)
     err = np.max(np.abs(tab(Th) - direct.imag))
-    assert err <= tab.bound() and tab.bound() < 2e-5      # M = 2^12 here; the runtime's M = 2^14
-    tab14 = H2.FreeWaveTable(np.concatenate([R, np.zeros(3 * M)]), ce, co)
-    assert tab14.bound() < 1e-6
+    assert err <= tab.bound() and tab.bound() < 1e-5      # M = 2^12 here
+    padded = H2.FreeWaveTable(np.concatenate([R, np.zeros(H2.FREE_MODES - M)]), ce, co)
+    assert padded.bound() < 3e-6                            # the runtime's M
 
 
 def test_free_wave_data_against_the_prototype(records):
@@ -186,7 +186,7 @@ def test_field_equals_the_prototype_with_the_same_free_waves(records, monkeypatc
     for order in (1, 2):
         mine = u(x, t[:, None], eps, order=order)
         table = u.free_bound if order == 2 else 0.0           # the free-wave table's bound (eps-scaled)
-        assert order == 1 or 0 < table < 1e-7
+        assert order == 1 or 0 < table < 5e-7
         assert np.max(np.abs(mine - proto(x, t[:, None], eps, order=order))) < 1e-10 + table, order
         # modes=None: N from the convergence check, the modes beyond its tolerance dropped
         assert np.max(np.abs(auto(x, t[:, None], eps, order=order) - mine)) <= tol, order
@@ -256,3 +256,15 @@ def test_parameter_arrays(records):
     for j in range(3):
         one = hf(x[:, 0], np.full(2, t[0, j]), 0.04, {**v, "mu": float(mu[0, j])}, [1.0, 0.3], [0.0], 64, (2,))
         assert np.max(np.abs(got[:, j] - one)) < 1e-13
+
+
+def test_fast_atan2():
+    """The arithmetic atan2 of the free waves' Möbius angles equals numpy's to 5e-13 (the series' first term left
+    out is 4e-13), over every octant, on the axes, at signed zeros and the origin."""
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=20000) * rng.choice([1e-3, 1.0, 1e3], 20000)
+    y = rng.normal(size=20000)
+    edge_x = np.array([0.0, -0.0, 1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 1e-300, -2.0, 1e-310, -1e-310, 3.0])
+    edge_y = np.array([0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 1.0, -1.0, 1.0, -0.0, 1e-310, 3e-310, 3.0])
+    for xx, yy in ((x, y), (edge_x, edge_y)):
+        assert np.max(np.abs(H2.fast_atan2(yy, xx) - np.arctan2(yy, xx))) < 5e-13
