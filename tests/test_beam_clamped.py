@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.bases.beam import NumericModes, frequency_condition, leading_basis
+from perturb.bases.beam import OMEGA, NumericModes, frequency_condition, leading_basis
 from perturb.errors import SpecError, UnsupportedError
 
 xi, T0 = sp.Symbol("xi", real=True), sp.Symbol("T_0", real=True)
@@ -53,7 +53,7 @@ def test_the_engine_derives_the_growth_as_a_projection_functional():
     from derivations import beam_clamped_damped as d
     an = d.problem.analyse()
     rate = an.generic.coefficient("A", 0)
-    assert rate.has(sp.Integral) and an.initial.has(sp.Function("omega")(an.k))
+    assert rate.has(sp.Integral) and an.initial.has(OMEGA(an.k))
     # -kappa/2 + i mu (int phi phi' + int xi phi phi'')/(2 omega int phi^2): the damping part is exact
     assert sp.simplify(rate.subs(sp.Symbol("mu", real=True), 0)) == -sp.Symbol("kappa", real=True) / 2
 

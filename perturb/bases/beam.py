@@ -227,8 +227,20 @@ PHI = sp.Function("phi")
 DPHI = tuple(sp.Function("phi" + ("_" + "x" * d if d else "")) for d in range(5))
 """``DPHI[d](n, xi)``: ``d^d phi/dxi^d`` inside the projection integrals (``DPHI[0] = PHI``; a function,
 not a ``Derivative``, so that the secular terms stay linear in one amplitude for the order loop)."""
-OMEGA = sp.Function("omega")
-"""``omega(n)``: the abstract frequency of a :class:`NumericModes` basis (a root found at run time)."""
+
+
+class omega(sp.Function):   # lower case: the class name is the printed name, omega(k)
+    """``omega(n)``: the abstract frequency of a :class:`NumericModes` basis (a root found at run time),
+    typeset ``omega_n``."""
+
+    nargs = 1
+
+    def _latex(self, printer, exp=None):
+        out = rf"\omega_{{{printer._print(self.args[0])}}}"
+        return out if exp is None else f"{out}^{{{exp}}}"
+
+
+OMEGA = omega
 
 
 @dataclass(frozen=True)
