@@ -258,13 +258,11 @@ def test_parameter_arrays(records):
         assert np.max(np.abs(got[:, j] - one)) < 1e-13
 
 
-def test_fast_atan2():
-    """The arithmetic atan2 of the free waves' Möbius angles equals numpy's to 5e-13 (the series' first term left
-    out is 4e-13), over every octant, on the axes, at signed zeros and the origin."""
-    rng = np.random.default_rng(5)
-    x = rng.normal(size=20000) * rng.choice([1e-3, 1.0, 1e3], 20000)
-    y = rng.normal(size=20000)
-    edge_x = np.array([0.0, -0.0, 1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 1e-300, -2.0, 1e-310, -1e-310, 3.0])
-    edge_y = np.array([0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 1.0, -1.0, 1.0, -0.0, 1e-310, 3e-310, 3.0])
-    for xx, yy in ((x, y), (edge_x, edge_y)):
-        assert np.max(np.abs(H2.fast_atan2(yy, xx) - np.arctan2(yy, xx))) < 5e-13
+def test_atan_small():
+    """The arithmetic atan of the free waves' Möbius angles (half-angle steps, then the Taylor series) equals
+    numpy's to 4e-13 times 2^steps/4 on |t| <= tan(2^steps pi/16), steps = 0..3."""
+    for steps in range(4):
+        top = np.tan(2.0**steps * np.pi / 16)
+        t = np.linspace(-top, top, 20001)
+        err = np.max(np.abs(H2._atan_small(t.copy(), steps) - np.arctan(t)))
+        assert err < 4e-13 * max(1, 2**steps / 4)

@@ -62,7 +62,7 @@ import numpy as np
 
 from .spectral import exp_flow
 
-__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain", "fast_atan2",
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
            "free_wave_data", "sine_coefficients"]
 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
@@ -87,39 +87,6 @@ def _fail(fname: str, msg: str) -> None:
 #: where the first term left out, 4 t^17/17, is below 4e-13 (the angle's error: it moves S_B by far less than
 #: the table's own bound)
 _ATAN = tuple((-1.0) ** n / (2 * n + 1) for n in range(8))
-
-
-def fast_atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``arctan2(y, x)`` to 4e-13 absolute, in some 45 elementwise passes of numpy arithmetic
-    (``numpy.arctan2`` costs as much as a few hundred additions per element): octant reduction to ``t = min/max`` in
-    ``[0, 1]``, two half-angle steps ``atan t = 2 atan(t/(1 + sqrt(1 + t^2)))`` to ``t <= tan(pi/16)``, the
-    Taylor series.  ``x = y = 0`` gives 0."""
-    ax, ay = np.abs(x), np.abs(y)
-    big = np.maximum(ax, ay)
-    big += big == 0                      # 0/1 at the origin
-    t = np.minimum(ax, ay)
-    t /= big
-    for _ in range(2):
-        r = t * t
-        r += 1
-        np.sqrt(r, out=r)
-        r += 1
-        t /= r
-    t2 = t * t
-    acc = np.full(t.shape, _ATAN[-1])
-    for c in _ATAN[-2::-1]:
-        acc *= t2
-        acc += c
-    acc *= t
-    acc *= 4
-    # the octants by arithmetic blends (numpy.where with an irregular mask costs some 60 ns per element)
-    for flip, turn in ((ay > ax, np.pi / 2), (np.signbit(x), np.pi)):
-        m = flip.astype(float)
-        d = acc * -2
-        d += turn
-        d *= m
-        acc += d
-    return np.copysign(acc, y, out=acc)
 
 
 def sine_coefficients(f: np.ndarray, count: int) -> np.ndarray:
@@ -557,30 +524,55 @@ class HarmonicField:
             _fail(fname, "the first-order chain's Moebius map is not in SU(1,1): it does not map the unit circle "
                   "to itself, so the free waves' table does not apply")
         arg_rot = g.imag * taus + np.pi * tu
-        beta = mB * np.exp(-1j * arg_rot)
-        return mA.real, mA.imag, beta.real, beta.imag, arg_rot
+        # z = A + B conj(rot) e^{-+ i pi xi} = A (1 + ...): with w = conj(A) z = |A|^2 + gam e^{-+ i pi xi},
+        # gam = conj(A) B conj(rot), Re w >= |A| (|A| - |B|) > 0 and |Im w / Re w| <= |B| (|A|^2 - |B|^2 = 1)
+        gam = np.conj(mA) * mB * np.exp(-1j * arg_rot)
+        return np.abs(mA) ** 2, gam.real, gam.imag, arg_rot + 2 * np.angle(mA), np.abs(mB)
 
     @staticmethod
     def _free(table, mob, xs):
-        """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``)."""
-        ar, ai, br, bi, arg_rot = mob
+        """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``, module
+        docstring): ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``."""
+        a2, gr, gi, base, bmax = mob
         c, s = np.cos(np.pi * xs), np.sin(np.pi * xs)
-        brc, bic, brs, bis = br * c, bi * c, br * s, bi * s
+        grc, gis, gic, grs = gr * c, gi * s, gi * c, gr * s
         scale = table.Q / (2 * np.pi)
-        rot, half = arg_rot * scale, xs * (np.pi * scale)
+        rot, half = base * scale, xs * (np.pi * scale)
+        # half-angle steps until |t| <= tan(pi/16) for |t| <= max |B| (at most 3: atan < pi/2)
+        top = float(np.max(bmax)) if np.size(bmax) else 0.0
+        steps = max(0, int(np.ceil(np.log2(max(16 * np.arctan(top) / np.pi, 1.0)))))
         out = None
         for sign in (1.0, -1.0):
-            # z = A + B conj(rot) e^{-+ i pi xi};  Theta = arg rot +- pi xi + 2 arg z (in table cells)
-            zr = brc + bis if sign > 0 else brc - bis
-            zr += ar
-            zi = bic - brs if sign > 0 else bic + brs
-            zi += ai
-            cells = fast_atan2(zi, zr)
+            re = grc + gis if sign > 0 else grc - gis
+            re += a2
+            t = gic - grs if sign > 0 else gic + grs
+            t /= re
+            cells = _atan_small(t, steps)
             cells *= 2 * scale
             cells += rot + half if sign > 0 else rot - half
             val = table.at_cells(cells)
             out = val if out is None else out - val
         return out
+
+
+def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
+    """``atan(t)`` (overwrites ``t``) for ``|t| <= tan(2^steps pi/16)``: ``steps`` half-angle steps, then the
+    Taylor series :data:`_ATAN` (error below 4e-13 times ``2^steps/4``)."""
+    for _ in range(steps):
+        r = t * t
+        r += 1
+        np.sqrt(r, out=r)
+        r += 1
+        t /= r
+    t2 = t * t
+    acc = np.full(t.shape, _ATAN[-1])
+    for c in _ATAN[-2::-1]:
+        acc *= t2
+        acc += c
+    acc *= t
+    if steps:
+        acc *= 2.0 ** steps
+    return acc
 
 
 def _keywords(f):
