@@ -1,10 +1,13 @@
 r"""Issue 10: the harmonic string (case ii) to O(eps^2) INSIDE the band, alpha = 1 -- is it uniform on t <= T/eps?
 
-    python benchmarks/second_order_band.py [--quick] [--records PICKLE]
+    python benchmarks/second_order_band.py [--quick] [--smaller] [--multi] [--grid-check] [--records PICKLE]
 
 Case (ii), l = 1 + eps beta sin(Omega t), Omega = pi + eps delta, beta = mu = 1, alpha = 1 (delta = pi/4),
-mode-1 data a = (1), b = 0.  The max error over 17 points xi = x/l(t) and the times t <= f/eps,
-f = 0.25, 0.5, 1 (321 times on [0, 1/eps]), of the first- and second-order approximations against the full
+mode-1 data a = (1), b = 0 (``--multi``: a = (1, 0.5), b_3 = 2).  The max error over 65 points xi = x/l(t) and
+the times t <= f/eps, f = 0.25, 0.5, 1 (step 0.05 on [0, 1/eps]; inside the band the field has fronts of width
+~ 1/k(tau), so a coarse grid under-samples the sup: ``--grid-check`` halves dt and xi's step at eps = 0.01),
+then against tau = eps t with the law err2 ~ (eps k(tau))^2, err1 ~ eps k(tau), k(tau) = e^{2 lambda tau},
+of the first- and second-order approximations against the full
 PDE (:func:`perturb.numerics.string.solve_string`, tol 1e-7; its change at tol 1e-9 is printed: the proof
 that the reference converged far below the errors), for eps = 0.04, 0.02, 0.01, 0.005.
 
@@ -20,8 +23,8 @@ truncation problems of the prototype evaluator inside the band:
   ``M_1`` EXACTLY, for every mode: the engine's first-order chain is ``p(n) = P (n + 1)``,
   ``q(n) = Q (n - 1)``, ``r(n) - i n delta = R n`` (checked on the records), so the generating function
   ``F(z, tau) = sum_n C_n z^n`` obeys ``F_tau = a(z) F_z``, ``a(z) = P + R z + Q z^2``, and
-  ``F(z, tau) = F_0(Z_tau(z))`` with ``Z`` the flow of ``dZ/dtau = a(Z)`` (RK4; it keeps ``|Z| = 1``,
-  checked).  The field is ``Im[F(w e^{i pi xi}) - F(w e^{-i pi xi})]``, ``w = e^{i(pi t + delta tau)}``.
+  ``F(z, tau) = F_0(Z_tau(z))`` with ``Z`` the flow of ``dZ/dtau = a(Z)`` (a Riccati equation: a Moebius map
+  in closed form, checked against RK4; it keeps ``|Z| = 1``, checked).  The field is ``Im[F(w e^{i pi xi}) - F(w e^{-i pi xi})]``, ``w = e^{i(pi t + delta tau)}``.
   ``F_0`` is the series of ``B_n(0)`` truncated at ``N_B`` (sup error ``~ sum_{n > N_B} |B_n|``, preserved by
   the flow): ``N_B`` and ``2 N_B`` are printed.  ``B_n(0)``: the projections of ``w_1``'s data
   (``w_1(xi, 0) = 0``, ``d_T0 w_1 + d_tau w_0 = V[w_0]``) by a sine transform with the end values of the
@@ -192,8 +195,21 @@ def free_waves(nb: Records, A0: np.ndarray, N: int) -> np.ndarray:
     return -g / 2 - 1j * hh / (2 * m * np.pi)
 
 
-def flow(nb: Records, z0: np.ndarray, tau: np.ndarray, steps: int = 400) -> np.ndarray:
-    """``Z_tau(z0)`` of ``dZ/dtau = P + R Z + Q Z^2`` (RK4 in s = tau_i s', ``steps`` steps), elementwise."""
+def flow(nb: Records, z0: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """``Z_tau(z0)`` of the Riccati equation ``dZ/dtau = P + R Z + Q Z^2``, elementwise, in closed form: ``Z = y1/y2``
+    with ``y' = A y``, ``A = [[R/2, P], [-Q, -R/2]]`` (traceless, ``A^2 = w^2 I``, ``w^2 = R^2/4 - P Q``), so
+    ``e^{tau A} = cosh(w tau) I + sinh(w tau)/w A``: a Moebius map (:func:`table` prints its difference from
+    :func:`flow_rk4`)."""
+    P, Q, R = nb.gP, nb.gQ, nb.gR
+    w = np.sqrt(complex(R * R / 4 - P * Q))
+    ch = np.cosh(w * tau)
+    sh = np.sinh(w * tau) / w if abs(w) > 0 else tau + 0j
+    m11, m12, m21, m22 = ch + sh * R / 2, sh * P, -sh * Q, ch - sh * R / 2
+    return (m11 * z0 + m12) / (m21 * z0 + m22)
+
+
+def flow_rk4(nb: Records, z0: np.ndarray, tau: np.ndarray, steps: int = 400) -> np.ndarray:
+    """The same flow by RK4 (``steps`` steps of ``tau/steps``): the check of :func:`flow`."""
     a = lambda Z: nb.gP + nb.gR * Z + nb.gQ * Z * Z
     Z = z0.astype(complex)
     h = tau / steps
@@ -207,7 +223,7 @@ def flow(nb: Records, z0: np.ndarray, tau: np.ndarray, steps: int = 400) -> np.n
 
 
 def series(c: np.ndarray, Z: np.ndarray, block: int = 2048) -> np.ndarray:
-    """``sum_{n=1}^{N} c_n Z^n`` for |Z| = 1 (by blocks of n; Z^n = exp(i n arg Z) |Z|^n)."""
+    """``sum_{n=1}^{N} c_n Z^n`` for |Z| = 1, directly (by blocks of n)."""
     out = np.zeros(Z.shape, complex)
     lnZ = np.log(Z)
     for j in range(0, c.size, block):
@@ -216,19 +232,34 @@ def series(c: np.ndarray, Z: np.ndarray, block: int = 2048) -> np.ndarray:
     return out
 
 
-def transported(nb: Records, c: np.ndarray, t: np.ndarray, xi: np.ndarray, eps: float, steps: int = 400
+def series_table(c: np.ndarray, Z: np.ndarray, over: int = 64) -> np.ndarray:
+    """The same sum from a table: the trigonometric polynomial on ``M = over N`` equispaced angles (one FFT) and
+    linear interpolation in the angle; error <= (2 pi/M)^2/8 sum n^2 |c_n| (printed by the callers' checks)."""
+    N = c.size
+    M = 1 << int(np.ceil(np.log2(over * N)))
+    coef = np.zeros(M, complex)
+    coef[1:N + 1] = c
+    table = np.fft.ifft(coef) * M                  # F(e^{2 pi i j/M}) = sum_n c_n e^{2 pi i n j/M}
+    theta = np.mod(np.angle(Z), 2 * np.pi) * (M / (2 * np.pi))
+    j0 = np.floor(theta).astype(int) % M
+    f = theta - np.floor(theta)
+    return table[j0] * (1 - f) + table[(j0 + 1) % M] * f
+
+
+def transported(nb: Records, c: np.ndarray, t: np.ndarray, xi: np.ndarray, eps: float, table: bool = True
                 ) -> np.ndarray:
     """``sum_n 2 Re[C_n(tau) e^{i n (pi t + delta tau)}] sin(n pi xi)`` for C under the exact first-order chain
-    with ``C(0) = c``: ``Im[F(w e^{i pi xi}) - F(w e^{-i pi xi})]`` (module docstring).  Shape (t, xi)."""
+    with ``C(0) = c``: ``Im[F(w e^{i pi xi}) - F(w e^{-i pi xi})]`` (module docstring; ``table``: F interpolated
+    from its FFT table, else summed directly).  Shape (t, xi)."""
     tau = eps * t
     w = np.exp(1j * (np.pi * t + nb.delta * tau))[:, None]
     Z = np.stack([w * np.exp(1j * np.pi * xi)[None, :], w * np.exp(-1j * np.pi * xi)[None, :]])
-    Zt = flow(nb, Z, np.broadcast_to(tau[:, None], Z.shape[1:])[None], steps)
+    Zt = flow(nb, Z, np.broadcast_to(tau[:, None], Z.shape[1:])[None])
     dev = float(np.max(np.abs(np.abs(Zt) - 1)))
     if dev > 1e-9:
         raise UnsupportedError(f"the flow leaves the unit circle by {dev:.1e}", where="second_order_band")
     Zt = Zt / np.abs(Zt)
-    F = series(c, Zt)
+    F = series_table(c, Zt) if table else series(c, Zt)
     return np.imag(F[0] - F[1])
 
 
@@ -305,16 +336,23 @@ def load_records(path: str | None):
     return h, time.perf_counter() - start
 
 
-def table(h, E=EPS, NA: int = 256, NB: int = 1 << 12, fine: bool = True) -> dict:
-    v, a, b = band_values(1.0), [1.0], [0.0]
+def grid(eps: float, dt: float, nxi: int) -> tuple[np.ndarray, np.ndarray]:
+    """Times ``0 .. 1/eps`` with step about ``dt`` (the fronts are ~1/k(tau) wide: the sup needs a fine grid), and
+    ``nxi`` points of xi."""
+    return np.linspace(0, 1 / eps, round(1 / (eps * dt)) + 1), np.linspace(0, 1, nxi)
+
+
+def table(h, E=EPS, NA: int = 256, NB: int = 1 << 11, fine: bool = True, dt: float = 0.05, nxi: int = 65,
+          data=((1.0,), (0.0,))) -> dict:
+    v, a, b = band_values(1.0), list(data[0]), list(data[1])
     ap = Approximation(h, v, a, b)
-    print(f"inside the band: alpha = 1, {v}, mode-1 data; N_A = {NA}, N_B = {NB} (changes at 2N printed)")
-    head = "  ".join(f"err2(t<={f}/e)  /e^2 " for f in FRACS)
-    print(f"  eps     {head}  " + "  ".join(f"err1(t<={f}/e)  /e " for f in FRACS))
+    z = np.exp(1j * np.linspace(0, 2 * np.pi, 41))
+    fl = float(np.max(np.abs(flow(ap.nb, z, np.linspace(0, 1, 41)) - flow_rk4(ap.nb, z, np.linspace(0, 1, 41)))))
+    print(f"inside the band: alpha = 1, {v}, data a = {a}, b = {b}; N_A = {NA}, N_B = {NB} (changes at 2N printed); "
+          f"grid: dt = {dt}, {nxi} points of xi; Moebius flow - RK4: {fl:.1e}")
     out = {}
     for eps in E:
-        t = np.linspace(0, 1 / eps, 321)
-        xi = np.linspace(0, 1, 17)
+        t, xi = grid(eps, dt, nxi)
         t0 = time.perf_counter()
         ref = reference(v, a, b, t, xi, eps, 1e-7)
         u2, dA, dB = ap.checked(t, xi, eps, 2, NA, NB)
@@ -329,7 +367,7 @@ def table(h, E=EPS, NA: int = 256, NB: int = 1 << 12, fine: bool = True) -> dict
         line = (f"  {eps:<6} " + "  ".join(f"{x:.3e} {x / eps**2:7.2f}" for x in c2) + "  "
                 + "  ".join(f"{x:.3e} {x / eps:6.2f}" for x in c1))
         extra = f"    N_A->2N_A {dA:.1e} (order 1 {d1:.1e}), N_B->2N_B {dB:.1e}; ref n={ref.n} change {ref.change:.1e}"
-        if fine:
+        if fine and eps == 0.005:
             r9 = reference(v, a, b, t, xi, eps, 1e-9)
             extra += f", |ref(1e-7) - ref(1e-9)| = {float(np.max(np.abs(ref.u - r9.u))):.1e}"
         print(line + "\n" + extra + f"  [{time.perf_counter() - t0:.1f} s]", flush=True)
@@ -358,16 +396,36 @@ def table(h, E=EPS, NA: int = 256, NB: int = 1 << 12, fine: bool = True) -> dict
     return out
 
 
+def grid_check(h, eps: float = 0.01, dt: float = 0.05, nxi: int = 65, NA: int = 256, NB: int = 1 << 11) -> None:
+    """The sampled sup against the grid: (dt, nxi), (dt/2, nxi), (dt, 2 nxi - 1) at one eps."""
+    v, a, b = band_values(1.0), [1.0], [0.0]
+    ap = Approximation(h, v, a, b)
+    print(f"grid check at eps = {eps}: max err2/eps^2 (err1/eps) over t <= tau/eps, tau = " + ", ".join(map(str, FRACS)))
+    for d, n in ((dt, nxi), (dt / 2, nxi), (dt, 2 * nxi - 1)):
+        t, xi = grid(eps, d, n)
+        ref = reference(v, a, b, t, xi, eps, 1e-7)
+        e2 = np.max(np.abs(ap.field(t, xi, eps, 2, NA, NB) - ref.u), axis=1)
+        e1 = np.max(np.abs(ap.field(t, xi, eps, 1, NA) - ref.u), axis=1)
+        c = [f"{np.max(e2[eps * t <= f + 1e-9]) / eps**2:.1f} ({np.max(e1[eps * t <= f + 1e-9]) / eps:.2f})" for f in FRACS]
+        print(f"  dt = {d:<6} nxi = {n:<4} " + "  ".join(c), flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="eps = 0.04, 0.02, 0.01 only, no tol-1e-9 references")
     ap.add_argument("--smaller", action="store_true", help="also eps = 0.0025 (the tau table's eps -> 0 limit)")
+    ap.add_argument("--multi", action="store_true", help="multi-mode data a = (1, 0.5), b = (0, 0, 2)")
+    ap.add_argument("--grid-check", action="store_true", help="only the sampled sup against the grid at eps = 0.01")
     ap.add_argument("--records", default=None, help="pickle of the derived records (read if present, else written)")
     ns = ap.parse_args()
     h, dt = load_records(ns.records)
     print(f"records: derive {dt:.1f} s")
+    if ns.grid_check:
+        grid_check(h)
+        return
     E = EPS[:3] if ns.quick else EPS + ((0.0025,) if ns.smaller else ())
-    table(h, E, fine=not ns.quick)
+    data = ((1.0, 0.5), (0.0, 0.0, 2.0)) if ns.multi else ((1.0,), (0.0,))
+    table(h, E, fine=not ns.quick, data=data)
 
 
 if __name__ == "__main__":
