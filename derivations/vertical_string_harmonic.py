@@ -47,6 +47,7 @@ problem = StringProblem(
     units={"length": l0, "time": T},
     ordering=resonance(1),
     eps=eps,
+    order=2,
     parameters=(
         Parameter(beta, "scaled length amplitude, beta_d/l0 = eps*beta"),
         Parameter(mu, "scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu"),
@@ -65,7 +66,10 @@ problem = StringProblem(
         (eps * sp.Abs(beta) > sp.Rational(3, 10), "eps*|beta| > 0.3: the length amplitude is not small"),
     ),
     check_eps=(0.005, 0.01, 0.02, 0.04),
-    sample_defaults={"params": {"beta": 1.0, "mu": 1.0, "delta": 0.0}, "a": [1.0, 0.5], "b": [0.0, 0.0, 2.0]},
+    # the sample data outside the band: alpha = (4 delta + pi mu)/(2 pi beta) = 3 (inside, |alpha| <= 2, the
+    # order-2 evaluator is refused)
+    sample_defaults={"params": {"beta": 1.0, "mu": 1.0, "delta": float(5 * sp.pi / 4)}, "a": [1.0, 0.5],
+                     "b": [0.0, 0.0, 2.0]},
     map_axes=(("alpha", "delta"),),
     map_compare=("growth_pde", "growth_theory"),
 )

@@ -7,6 +7,8 @@ must pair with their own points, and ``modes=None`` must converge for data sprea
 
 from __future__ import annotations
 
+import functools
+import types
 import warnings
 
 import numpy as np
@@ -16,11 +18,13 @@ import generated.vertical_string_harmonic as harmonic
 import generated.vertical_string_linear as linear
 
 EPS = 0.02
+# the harmonic module ships order 2 (refused inside the band, alpha = 1/2 here): these are its first-order tests
+harmonic_order1 = types.SimpleNamespace(u=functools.partial(harmonic.u, order=1), amplitudes=harmonic.amplitudes)
 A32 = 1.0 / np.arange(1, 33) ** 2
 B32 = np.zeros(32)
 CASES = [
     (linear, {"v": 1.0, "mu": 1.0, "l0": 0.5}, lambda t: 0.5 + EPS * t),
-    (harmonic, {"beta": 1.0, "mu": 1.0, "delta": 0.0}, lambda t: 1 + EPS * np.sin(np.pi * t)),
+    (harmonic_order1, {"beta": 1.0, "mu": 1.0, "delta": 0.0}, lambda t: 1 + EPS * np.sin(np.pi * t)),
 ]
 
 
@@ -61,7 +65,7 @@ def test_harmonic_modes_none_converges_for_data_in_many_modes():
         warnings.simplefilter("ignore")
         t = np.linspace(0, 1 / EPS, 41)[None, :]
         u = harmonic.u(np.linspace(0, 1, 17)[:, None] * (1 + EPS * np.sin(np.pi * t)), t, eps=EPS,
-                       beta=1.0, mu=1.0, delta=0.0, a=A32, b=B32)
+                       beta=1.0, mu=1.0, delta=0.0, a=A32, b=B32, order=1)
     assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 2.0
 
 
@@ -81,7 +85,7 @@ def test_many_times_interpolated_in_tau_agree_with_one_fft_each(delta):
 def test_harmonic_closed_form_sum_is_the_infinite_modal_sum():
     # modes=None sums every mode of the exact chain in closed form; modes=K sums K modes.  On a moving
     # tensor grid to tau = 1 (the solution then occupies ~2000 modes) and at scattered points.
-    p = {"eps": EPS, "beta": 1.0, "mu": 1.0, "delta": 0.7, "a": A32, "b": np.linspace(0.3, 0.0, 32)}
+    p = {"eps": EPS, "beta": 1.0, "mu": 1.0, "delta": 0.7, "a": A32, "b": np.linspace(0.3, 0.0, 32), "order": 1}
     t = np.linspace(0, 1 / EPS, 90)[None, :]
     x = np.linspace(0, 1, 64)[:, None] * (1 + EPS * np.sin((np.pi + EPS * 0.7) * t))
     closed = harmonic.u(x, t, **p)
@@ -111,12 +115,12 @@ def test_harmonic_closed_form_reaches_times_beyond_the_mode_cap():
         warnings.simplefilter("ignore")                  # t beyond the validity time 1/eps
         t3 = np.full(3, 2 / EPS)
         x3 = xs * (1 + EPS * np.sin(np.pi * t3))
-        np.testing.assert_allclose(harmonic.u(x3, t3, **p), harmonic.u(x3, t3, modes=32768, **p),
+        np.testing.assert_allclose(harmonic.u(x3, t3, order=1, **p), harmonic.u(x3, t3, modes=32768, order=1, **p),
                                    rtol=0, atol=1e-13)
         t6 = np.full(3, 6 / EPS)
         with pytest.raises(ValueError, match="occupies more than"):   # the modal route cannot
             harmonic.amplitudes(6.0, **p)
-        u6 = harmonic.u(xs * (1 + EPS * np.sin(np.pi * t6)), t6, **p)
+        u6 = harmonic.u(xs * (1 + EPS * np.sin(np.pi * t6)), t6, order=1, **p)
     assert np.all(np.isfinite(u6)) and np.max(np.abs(u6)) < 1.0
 
 
@@ -274,12 +278,12 @@ def test_harmonic_closed_form_refuses_beyond_its_floating_point_range():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", harmonic.ValidityWarning)      # t past 1/eps
         warnings.simplefilter("error", RuntimeWarning)                 # wave 1: ~27 numpy warnings
-        ok = harmonic.u(np.array([0.3, 0.6]), np.full(2, 10 / EPS), **p)   # tau = 10: inside the range
+        ok = harmonic.u(np.array([0.3, 0.6]), np.full(2, 10 / EPS), order=1, **p)   # tau = 10: inside the range
         assert np.all(np.isfinite(ok)) and np.max(np.abs(ok)) < 1e-9       # u -> 0 as energy spreads
         for tau in (11.0, 50.0):
             with pytest.raises(ValueError, match=r"beyond the floating-point range of its closed mode sum.*"
                                                  r"Re\(lambda\) tau exceeds about 16\.1, here for tau > ~10\.6"):
-                harmonic.u(np.array([0.3, 0.6]), np.full(2, tau / EPS), **p)
+                harmonic.u(np.array([0.3, 0.6]), np.full(2, tau / EPS), order=1, **p)
         with pytest.raises(ValueError, match="occupies more than 4194304 modes"):   # the modal route
             harmonic.amplitudes(10.0, **p)
 

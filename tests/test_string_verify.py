@@ -38,7 +38,7 @@ def test_cached_references_are_the_full_pde_solves_of_the_spec():
     error at eps = 0.04 for both strings, and one stored solve is reproduced."""
     eps = 0.04
     for problem, module, case, order in ((linear_problem, linear, "extend-mode1", 2),
-                                         (harmonic_problem, harmonic, "harmonic-mode1-alpha-outside", None)):
+                                         (harmonic_problem, harmonic, "harmonic-mode1-alpha-outside", 1)):
         c = STRING_SWEEPS[case]
         live = problem.sample(module, eps, params=c["params"], a=c["a"], b=c["b"], order=order)
         cached = cached_sample(case, module, eps, order)
@@ -69,7 +69,7 @@ def test_harmonic_string_error_is_order_eps(data, where):
     assert params["gamma"] == (1.5 if data == "multimode-gamma" else 0.0)
     alpha = harmonic.alpha(1.0, 1.0, params["delta"])
     assert (abs(alpha) < 2) == (params["delta"] == 0.0) == (where == "alpha-inside")
-    slope, samples = _cached_sweep(case, harmonic, None)
+    slope, samples = _cached_sweep(case, harmonic, 1)     # the first order (the module ships order 2)
     assert 0.8 <= slope <= 1.2, (slope, [(s.eps, s.error) for s in samples])
 
 
@@ -101,7 +101,7 @@ def test_exact_tension_breaks_the_first_order_theory():
     for eps in (0.04, 0.02):
         params = {"beta": beta, "mu": mu, "delta": delta, "gamma": exact_gamma(beta, mu, delta, eps)}
         with pytest.warns(harmonic.ValidityWarning, match="parametric instability"):
-            s = harmonic_problem.sample(harmonic, eps, params=params, a=[1.0], b=[0.0])
+            s = harmonic_problem.sample(harmonic, eps, params=params, a=[1.0], b=[0.0], order=1)
         assert s.converged
         errors.append(s.error)
         assert np.max(np.abs(s.traces["reference"])) > 3.0      # grown well beyond the initial amplitude 1

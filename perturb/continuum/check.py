@@ -208,7 +208,8 @@ def map_point(spec, eps: float, values: dict[str, float], *, tmax: float = 2.0, 
     ref = solve_string(length, rate, tension, a, b, t, xi, tol=tol, damping=reference_damping(spec, params, eps))
     ell = length(t)
     valid = t <= 1.0 / eps
-    approx = module.u(xi[None, :] * ell[valid, None], t[valid, None], eps=eps, a=a, b=b, **params)
+    order1 = {"order": 1} if getattr(module, "ORDER", 1) > 1 else {}   # the map crosses the band: first order
+    approx = module.u(xi[None, :] * ell[valid, None], t[valid, None], eps=eps, a=a, b=b, **params, **order1)
     first, last = t <= 2.0, t >= T - 2.0
     amp = module.amplitudes(np.array([0.0, tmax]), eps=eps, a=a, b=b,
                             **{k: v for k, v in params.items() if k in module.PARAMETERS})
