@@ -3,7 +3,9 @@ r"""The harmonic string to O(eps^2): the second-order chain (wider stencil) deri
 The order equations (:mod:`perturb.continuum.timescales`) read ``w_n,T0T0 - w_n,xixi = -R_n``; the O(eps)
 operator of the harmonic string has coefficients ``sin/cos(pi T0 + delta tau)`` (the length oscillates on
 the fast time), so the forcing of a mode ``j`` reaches the fast harmonics ``z^{j-1}, z^j, z^{j+1}``
-(``z = e^{i pi T0}``), each with its slow phase ``e^{i s delta tau}``.  :func:`derive` runs:
+(``z = e^{i pi T0}``), each with its slow phase ``e^{i s delta tau}``.  :func:`chain_orders` (from the
+pipeline's order equations; :func:`derive` from a spec) runs the shared order loop
+:func:`perturb.core.loop.order_loop` with the strategy :class:`HarmonicChainOrders`:
 
 1. **Order one, per source.**  With ``w_0 = A_j phi_j z^j`` (symbolic ``j``) the forcing splits as
    ``R_1 = sum_s f_{j,s}(xi) z^{j+s}``, ``s = -1, 0, 1``.  Each harmonic ``j + s`` is an eigenfrequency
@@ -25,11 +27,24 @@ the fast time), so the forcing of a mode ``j`` reaches the fast harmonics ``z^{j
 3. **Reconstituted**, ``Ahat = A + eps B`` obeys ``dAhat/dtau = M_1 Ahat + eps M_2 Ahat`` to O(eps^2); the gauge
    ``Ahat_k = e^{i k delta tau} C_k`` (the first-order chain's) makes it constant-coefficient.
 
-:func:`evaluator` (a verification tool, numpy via lambdify; not the shipped module) solves the reconstituted
-chain by ``exp(tau G)`` outside the band ``|alpha| > 2`` and refuses inside it by name.  Measured
+**Representation** (what keeps the derivation to seconds): the slow phases are integer powers of a symbol
+``zeta = e^{i delta tau}`` (``d/dtau`` acts on them as ``i delta zeta d/dzeta``), never exponentials; the forcing
+is never expanded as a whole: the O(eps) and O(eps^2) operators are tables of coefficients per fast harmonic
+and derivative (:func:`operator_table`), applied to each source term for the one harmonic a row needs
+(:func:`apply_table`); products are multiplied out term by term (:func:`_distribute`), xi-derivatives of the
+polynomial x trigonometric parts term by term (:func:`_dxi`), and each coefficient of the chain is summed
+in a sparse polynomial ring over ``QQ(i)`` on the least common multiple of its denominators, whose factors
+are divided out exactly (:func:`_rational_sum`); the one display simplification, ``factor`` of each final
+coefficient, is bounded (:func:`_display`).  The records are identical to those of the earlier derivation
+by SymPy expressions (``tests/data/harmonic_second_order_reference.json``).
+
+The shipped evaluator is generated code (``generated/vertical_string_harmonic.py``, ORDER 2: the records
+printed by ``continuum/templates/string.j2``, summed by the runtime ``harmonic2.HarmonicField``, the free waves
+of every mode by the first-order chain's Möbius flow).  :func:`evaluator` (a verification tool, numpy via
+lambdify) solves the reconstituted chain by ``exp(tau G)`` outside the band ``|alpha| > 2`` with the free waves
+truncated (their sup error decays like ``1/N``) and refuses inside it by name.  Measured
 (``python benchmarks/second_order_harmonic.py``; alpha = 3, beta = mu = 1, 64 modes): slopes 2.03 (mode 1)
-and 2.03 (a = (1, 0.5), b_3 = 2), err2/err1 = 0.06 and 0.13 at eps = 0.01.  Not derived: the closed-form
-sum of the free waves (they are truncated; their sup error decays like ``1/N``), the band.
+and 2.03 (a = (1, 0.5), b_3 = 2), err2/err1 = 0.06 and 0.13 at eps = 0.01.
 
 The free waves of ``w_1`` (``B_n(0)`` for every ``n``) are fixed by the data: ``w_1(xi, 0) = 0`` and the
 O(eps) velocity condition ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` with ``V`` the O(eps) part of

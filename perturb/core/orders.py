@@ -71,11 +71,11 @@ def _harmonic_part(R: sp.Expr, T0: sp.Symbol, E: sp.Expr) -> sp.Expr:
     part = sp.expand(sp.expand(R) / E)
     if part.has(T0):
         raise UnsupportedError(
-            "the forcing couples other fast harmonics (coefficients periodic in T0): this loop follows one "
-            "harmonic; the second-order chain of a harmonic coefficient is derived by "
-            "perturb.continuum.second_order_chain (verification evaluator; not shipped)", where="order loop",
-            hint="the order loop derives second order when the first-order operator has no fast time "
-                 "dependence (the linear string); use order=1 for the harmonic string's generated module")
+            "the forcing couples other fast harmonics (coefficients periodic in T0): this strategy follows one "
+            "harmonic; the second-order chain of a harmonic coefficient has its own strategy "
+            "(perturb.continuum.second_order_chain.HarmonicChainOrders, which second_order.derive chooses)",
+            where="order loop",
+            hint="derive the string to O(eps^2) through perturb.continuum.second_order.derive")
     return part
 
 
