@@ -273,3 +273,79 @@ def test_a_determinant_that_is_one_power_of_a_has_no_onset():
     mu, s2, al = sp.symbols("mu sigma alpha", positive=True)
     (root,) = _onset(sp.expand(mu**2 + s2**2 / 4 - al**2 * a**2 / 16), a, eps, 0, notes)
     assert sp.simplify(root - 2 * sp.sqrt(4 * mu**2 + s2**2) / al) == 0
+
+
+def three_one_to_two():
+    """x1 (frequency 2) drives x2 and x3 (frequency 1) parametrically; x2 and x3 are in 1:1 internal
+    resonance (omega3 = 1 + eps sigma) and coupled by a spring k: with x1 alone both are at zero, and
+    the transverse block couples them (a 4 x 4 matrix)."""
+    x3 = sp.Function("x3")
+    k, mu = sp.symbols("k mu", real=True)
+    w3 = sp.Symbol("omega3", positive=True)
+    return Oscillators(
+        equations=[x1(t).diff(t, 2) + 4 * x1(t) + eps * alpha * (x2(t) ** 2 + x3(t) ** 2),
+                   x2(t).diff(t, 2) + x2(t) + eps * (2 * mu * x2(t).diff(t) + alpha * x1(t) * x2(t)
+                                                    + k * (x2(t) - x3(t))),
+                   x3(t).diff(t, 2) + w3**2 * x3(t) + eps * (2 * mu * x3(t).diff(t) + alpha * x1(t) * x3(t)
+                                                            + k * (x3(t) - x2(t)))],
+        unknowns=[x1(t), x2(t), x3(t)], time=t, eps=eps, name="three_one_to_two",
+        parameters={alpha: ("coupling", 1.0), k: ("spring", 0.3), sigma: ("detuning", 0.2), mu: ("damping", 0.05)},
+        detuning={w3: 1 + eps * sigma})
+
+
+def test_coupled_zero_oscillators_eigenvalues_against_a_numerical_jacobian():
+    """Two oscillators at zero coupled in one transverse block: no closed-form eigenvalues; the evaluator
+    transverse_eigenvalues_1 computes them from M.  M against a central-difference Jacobian of the
+    generated slow_flow_rhs (Cartesian, not rotating) at the single mode, taken to the rotating frame
+    theta_k of the record, (P, Q) = R(-theta)(p, q): M = R^T J R - theta' S; the eigenvalues and the
+    verdict against numpy's of that Jacobian, at a stable and an unstable amplitude."""
+    p = three_one_to_two()
+    res = p.run()
+    (tv,) = res.steady.transverse
+    assert tv.dof == 0 and tv.zero == (1, 2) and tv.numeric and tv.blocks == () and tv.matrix.shape == (4, 4)
+    assert any(tv.matrix[r, s] != 0 for r in (0, 2) for s in (1, 3))           # x2 and x3 coupled
+    ir = p.derive()
+    (blk,) = [b for b in ir.blocks if b.name == "transverse_eigenvalues_1"]
+    assert blk.macro == "eigenvalues"
+    (step,) = [s for s in ir.derivation.steps if "transverse" in s.title]
+    assert "numerically" in step.prose and "transverse\\_eigenvalues\\_1" in step.prose
+    mod = load(p, ir=ir)
+    m = res.modulation
+    kw = {"alpha": 1.0, "k": 0.3, "sigma": 0.2, "mu": 0.05}
+    e, tau, b0 = 1e-9, 0.7, 0.4                        # the slow flow's O(eps) terms (1/omega3) out of the way
+    n = len(m.a)
+    pv = {s_: kw[s_.name] for s_ in p.parameters}
+    verdicts = []
+    for a1 in (0.1, 2.0):
+        nu = float(tv.phase_rate.xreplace({m.a[0]: a1}).xreplace(pv))
+        beta1 = b0 + nu * tau
+        y = np.zeros(2 * n)
+        y[0], y[n] = a1 * np.cos(beta1), a1 * np.sin(beta1)
+        zs = [1 + i for i in range(len(tv.zero))]          # the zero oscillators' p indices in y
+        cols = zs + [n + i for i in zs]
+        J = np.zeros((4, 4))
+        h = 1e-6
+        for c_, col in enumerate(cols):
+            up, dn = y.copy(), y.copy()
+            up[col] += h
+            dn[col] -= h
+            d = (np.asarray(mod.slow_flow_rhs(tau, up, eps=e, **kw)) - np.asarray(mod.slow_flow_rhs(tau, dn, eps=e, **kw)))
+            J[:, c_] = d[cols] / (2 * h)
+        th = [float(f.xreplace({m.beta[0]: beta1, m.tau: tau}).xreplace(pv)) for f in tv.frame]
+        dth = [float((sp.diff(f, m.tau) + sp.diff(f, m.beta[0]) * nu).xreplace(pv)) for f in tv.frame]
+        R, S = np.zeros((4, 4)), np.zeros((4, 4))
+        for i in range(2):                     # (p, q) = R (P, Q): p = P cos - Q sin, q = P sin + Q cos
+            R[i, i], R[i, 2 + i], R[2 + i, i], R[2 + i, 2 + i] = np.cos(th[i]), -np.sin(th[i]), np.sin(th[i]), np.cos(th[i])
+            S[i, 2 + i], S[2 + i, i] = dth[i], -dth[i]
+        M_fd = R.T @ J @ R + S
+        M = np.asarray(mod.transverse_matrix_1(a1, eps=e, **kw), dtype=float)
+        assert np.allclose(M, M_fd, atol=1e-7), (a1, M, M_fd)
+        lam, growth, verdict = mod.transverse_eigenvalues_1(a1, eps=e, **kw)
+        want = np.linalg.eigvals(M_fd)
+        assert max(min(abs(lam - w)) for w in want) < 1e-7 and max(min(abs(want - x)) for x in lam) < 1e-7, \
+            (lam, want)
+        assert abs(growth - max(want.real)) < 1e-7 and verdict == np.sign(max(want.real))
+        verdicts.append(float(verdict))
+    assert verdicts == [-1.0, 1.0]
+    lam, growth, verdict = mod.transverse_eigenvalues_1(np.array([0.1, 2.0]), eps=0.05, **kw)
+    assert lam.shape == (4, 2) and growth.shape == verdict.shape == (2,)

@@ -96,8 +96,11 @@ class _Ctx:
     constants: list = field(default_factory=list)
 
     def add(self, macro: str, name: str, doc: str, **data: Any) -> None:
-        """Append the typed block of kind ``macro`` ("expr", "ode" or "composite")."""
-        kind: type[Block] = {"expr": ExprBlock, "ode": OdeBlock, "composite": CompositeBlock}[macro]
+        """Append the typed block of kind ``macro`` ("expr", "ode", "composite" or "eigenvalues")."""
+        from .blocks import EigenvaluesBlock
+
+        kind: type[Block] = {"expr": ExprBlock, "ode": OdeBlock, "composite": CompositeBlock,
+                             "eigenvalues": EigenvaluesBlock}[macro]
         self.blocks.append(kind(name, doc, **data))
 
 

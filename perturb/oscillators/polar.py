@@ -13,6 +13,7 @@ Cartesian form A_j = (p_j + i q_j)/2 (regular at a_j = 0): p_j' = 2 Re F_j, q_j'
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -176,6 +177,19 @@ def modulation(ex: Expansion) -> Modulation:
                       **_autonomous(tau, a, beta, da, dbeta, nm))
 
 
+def _generates(basis: list, vecs: list) -> bool:
+    """Every phase of ``vecs`` is an integer combination of the (independent) phases of ``basis``, their
+    tau parts included."""
+    B = sp.Matrix([b[1] for b in basis]).T
+    if B.rank() < len(basis):
+        return False
+    for v in vecs:
+        sol = B.solve_least_squares(sp.Matrix(v[1])) if B.shape[0] != B.shape[1] else B.solve(sp.Matrix(v[1]))
+        if any(not c.is_integer for c in sol) or sp.expand(v[0] - sum(c * b[0] for c, b in zip(sol, basis))) != 0:
+            return False
+    return True
+
+
 def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
     """The phase combinations gamma_r that make the polar system autonomous: the Modulation fields
     ``phases, gammas, gamma_defs, auto_states, auto_rhs, quadratures, autonomous``."""
@@ -206,10 +220,13 @@ def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
         M = sp.Matrix([b[1] for b in basis] + [v[1]])
         if M.rank() > len(basis):
             basis.append(v)
-    B = sp.Matrix([b[1] for b in basis]).T
-    for v in vecs:
-        sol = B.solve_least_squares(sp.Matrix(v[1])) if B.shape[0] != B.shape[1] else B.solve(sp.Matrix(v[1]))
-        if any(not c.is_integer for c in sol) or sp.expand(v[0] - sum(c * b[0] for c, b in zip(sol, basis))) != 0:
+    if not _generates(basis, vecs):
+        # the first independent phases need not generate the others with integer coefficients (three
+        # oscillators: beta_1 - 2 beta_2 and beta_1 - 2 beta_3 miss beta_2 - beta_3): the first set of as
+        # many phases, in the same order, that does
+        basis = next((list(c) for c in itertools.combinations(vecs, len(basis)) if _generates(list(c), vecs)),
+                     None)
+        if basis is None:
             return not_autonomous
     r = len(basis)
     gammas = tuple(nm.fresh("gamma" if r == 1 else f"gamma_{i + 1}", real=True) for i in range(r))

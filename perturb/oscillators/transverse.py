@@ -71,6 +71,7 @@ class Transverse:
     blocks: tuple                     # per zero oscillator k (when M is block diagonal): (k, trace, det)
     eigenvalues: tuple                # per block, (lambda_-, lambda_+)
     onset: tuple                      # per block, the positive amplitudes a where det = 0
+    numeric: bool = False             # a coupled block: its eigenvalues are computed numerically (evaluator)
 
 
 def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
@@ -142,7 +143,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
         M = M.applyfunc(lambda e: _eps_truncate(L.expand(e), eps, N - 1))
         states = tuple(nm.fresh(f"P_{k + 1}", real=True) for k in Z) + \
             tuple(nm.fresh(f"Q_{k + 1}", real=True) for k in Z)
-        blocks, eigs, onsets = [], [], []
+        blocks, eigs, onsets, numeric = [], [], [], False
         if all(M[r, s] == 0 for r in range(2 * mz) for s in range(2 * mz) if r % mz != s % mz):
             for r, k in enumerate(Z):
                 b = M.extract([r, mz + r], [r, mz + r])
@@ -159,10 +160,11 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                     onsets.append(())
                     notes.append(f"oscillator {j + 1} alone: the transverse determinant depends on the "
                                  "branch's phase (its forcing), so no onset amplitude is solved")
-        else:
+        else:       # a characteristic polynomial of degree 2|Z| >= 4: no bounded closed form
+            numeric = True
             notes.append(f"oscillator {j + 1} alone: the transverse block couples several zero oscillators; "
-                         "only its matrix is given")
-        out.append(Transverse(j, a, Z, nu, theta, states, M, tuple(blocks), tuple(eigs), tuple(onsets)))
+                         f"its eigenvalues are computed numerically (transverse_eigenvalues_{j + 1})")
+        out.append(Transverse(j, a, Z, nu, theta, states, M, tuple(blocks), tuple(eigs), tuple(onsets), numeric))
     return tuple(out)
 
 
@@ -375,6 +377,12 @@ def transverse_blocks(c) -> None:
                   f"determinant of the transverse block of each oscillator at zero ({zeros}); stable transverse "
                   "to the branch when trace < 0 and det > 0, unstable (a saddle: a coupled branch "
                   "bifurcates) when det < 0.", args=args, outputs=outs, output_names=names)
+        if tv.numeric:
+            c.add("eigenvalues", f"transverse_eigenvalues_{J}", f"Oscillator {J} alone (amplitude {a}; {zeros} "
+                  "at zero, coupled): the eigenvalues of the transverse matrix M computed numerically, their "
+                  "largest real part (the growth rate transverse to the branch) and the verdict (-1 stable, "
+                  "0 neutral, 1 unstable).", args=args, outputs=(tv.matrix.applyfunc(fix),))
+            steps += [_Eq(sp.Symbol(r"\det(\lambda I - M)"), 0)]
         onsets = [(k, r) for (k, _tr, _d), roots in zip(tv.blocks, tv.onset) for r in roots]
         if onsets:
             star = [sp.Symbol(f"{a.name}^*" if len(onsets) == 1 else f"{a.name}^*_{i + 1}")
@@ -392,6 +400,11 @@ def transverse_blocks(c) -> None:
                 + " with $B_k = (P_k + i Q_k)/2$ the linearised slow flow of the zero oscillators, "
                 f"$y' = M y$ with $y = {_vec(tv.states)}$, is constant on the branch "
                 f"(${sp.latex(beta)}' = \\nu$ there); the real parts of its eigenvalues "
-                "$\\lambda$ are the growth rates transverse to the branch: stable when "
-                "$\\operatorname{tr} M < 0$ and $\\det M > 0$.  Where $\\det M = 0$ the branch changes "
-                "stability and a coupled branch starts.", *steps)
+                "$\\lambda$ are the growth rates transverse to the branch: stable when " + (
+                    "every $\\lambda$ has a negative real part.  The zero oscillators are coupled in $M$: its "
+                    f"characteristic polynomial has degree {2 * len(tv.zero)}, whose roots have no bounded "
+                    f"closed form, so the evaluator \\texttt{{transverse\\_eigenvalues\\_{J}}} computes the "
+                    "eigenvalues numerically from $M$ at each point (\\texttt{numpy.linalg.eigvals}), with the "
+                    "largest real part and the verdict." if tv.numeric else
+                    "$\\operatorname{tr} M < 0$ and $\\det M > 0$.  Where $\\det M = 0$ the branch changes "
+                    "stability and a coupled branch starts."), *steps)

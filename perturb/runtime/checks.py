@@ -25,8 +25,8 @@ import warnings
 
 import numpy
 
-__all__ = ["ARGUMENTS", "EPS_MAX", "REQUIRED", "Condition", "Module", "ValidityWarning", "array", "eps_value", "full",
-           "real_scalar", "shape", "stack"]
+__all__ = ["ARGUMENTS", "EPS_MAX", "REQUIRED", "Condition", "Module", "ValidityWarning", "array", "eigenvalues",
+           "eps_value", "full", "real_scalar", "shape", "stack"]
 
 #: eps above this is "not small": a ValidityWarning
 EPS_MAX = 0.3
@@ -123,6 +123,21 @@ def shape(*values) -> tuple:
 def stack(*rows) -> numpy.ndarray:
     """``rows`` broadcast together and stacked along a new first axis."""
     return numpy.stack(numpy.broadcast_arrays(*rows))
+
+
+def eigenvalues(matrix) -> tuple:
+    """``(lam, growth, verdict)`` of a real square matrix of shape ``(n, n) + shape`` (an evaluator's matrix
+    output): its n eigenvalues (``numpy.linalg.eigvals``), shape ``(n,) + shape``, by decreasing real
+    part (ties: increasing imaginary part); ``growth``, the largest real part; ``verdict`` 1 where
+    growth > tol (unstable), -1 where growth < -tol (stable), 0 in between (neutral at this order), with
+    tol = 1e-10 (1 + max |M_ij|)."""
+    m = numpy.asarray(matrix, dtype=float)
+    lam = numpy.linalg.eigvals(numpy.moveaxis(m, (0, 1), (-2, -1)))
+    lam = numpy.take_along_axis(lam, numpy.lexsort((lam.imag, -lam.real), axis=-1), axis=-1)
+    growth = lam.real[..., 0]
+    tol = 1e-10 * (1.0 + numpy.max(numpy.abs(m), axis=(0, 1)))
+    verdict = numpy.where(growth > tol, 1.0, numpy.where(growth < -tol, -1.0, 0.0))
+    return numpy.moveaxis(lam, -1, 0), growth, verdict
 
 
 class Condition:
