@@ -106,3 +106,86 @@ def test_an_oscillator_derivation_loads_no_numpy_and_no_field_stages():
             " 'perturb.continuum.pipeline') if m in sys.modules))\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_power_of_a_sum_is_the_evaluated_power():
+    """laurent.power builds a power of a sum with symbols unevaluated: the same expression as base**e."""
+    rng = random.Random(3)
+    x, y = sp.symbols("x y", positive=True)
+    for _ in range(60):
+        base = sp.Add(*[sp.Rational(rng.randint(-5, 5) or 1, rng.randint(1, 4)) * rng.choice([x, y, a, g, x * g, a**2])
+                        for _ in range(rng.randint(2, 4))])
+        for e in (2, -1, sp.S.Half, sp.Rational(-3, 2), 3):
+            got, want = L.power(base, e), base**e
+            assert got == want and sp.srepr(got) == sp.srepr(want), (base, e)
+    assert L.power(sp.Integer(4), sp.S.Half) == 2 and L.power(x + 1, 1) == x + 1
+
+
+def test_term_by_term_products_and_substitutions_match_expand():
+    rng = random.Random(5)
+    d, db = sp.symbols("dA1_0 dAb1_0")
+    for _ in range(20):
+        left, right = _random_sum(rng, 5), _random_sum(rng, 4)
+        assert L.product(left, right) == sp.expand(left * right)
+        assert L.expand(left) == sp.expand(left)
+        expr = sp.expand(left * d + right * db + _random_sum(rng, 3))
+        sub = {d: _random_sum(rng, 3), db: _random_sum(rng, 2)}
+        assert L.expand_xreplace(expr, sub) == sp.expand(expr.xreplace(sub))
+    assert L.product(sp.exp(sp.I * (a + g)), a) == sp.expand(sp.exp(sp.I * (a + g)) * a)    # exp of a sum: expand
+
+
+def test_factor_list_and_order_one_truncation_match_sympy():
+    from perturb.oscillators.steady import _eps_truncate, _factor_list, _truncated
+
+    rng = random.Random(7)
+    x, y, s = sp.symbols("a_1 a_2 sigma", real=True)
+    for _ in range(40):
+        e = sp.expand(sp.Add(*[sp.Rational(rng.choice([1, -1, 2, -3, 9]), rng.choice([1, 2, 4]))
+                               * x ** rng.randint(0, 3) * y ** rng.randint(0, 3) * g ** rng.randint(0, 2)
+                               for _ in range(rng.randint(1, 4))]) * rng.choice([1, x, y**2 - x**2, 3]))
+        if e.is_number:
+            continue
+        c1, f1 = sp.factor_list(e)
+        c2, f2 = _factor_list(e)
+        assert c1 == c2 and sorted(f1, key=sp.default_sort_key) == sorted(f2, key=sp.default_sort_key), e
+    eps, w1, w2 = sp.symbols("epsilon omega_1 omega_2", positive=True)
+    dep = {w2: w1 + eps * s}
+    for _ in range(10):
+        e = sp.expand(_random_sum(rng, 5) * (1 / w2 + eps * g / w2**2 + w2))
+        assert _truncated(e, dep, eps, 0) == _eps_truncate(sp.expand(e.xreplace(dep)), eps, 0)
+
+
+def test_phases_that_a_first_choice_does_not_generate():
+    """The forced Duffing oscillator at order 3 has the phases beta - sigma tau and 2 (beta - sigma tau);
+    the first independent one, sorted, was 2(beta - sigma tau), which does not generate the other with an
+    integer coefficient, so the flow was called non-autonomous.  The first phase set that generates
+    every phase is taken: gamma = sigma tau - beta."""
+    t, eps = sp.symbols("t epsilon", positive=True)
+    x = sp.Function("x")
+    w0, Om = sp.symbols("omega_0 Omega", positive=True)
+    gam, F, sigma = sp.symbols("gamma F sigma", real=True)
+    p = Oscillators(equations=[x(t).diff(t, 2) + w0**2 * x(t) + eps * gam * x(t) ** 3 - eps * F * sp.cos(Om * t)],
+                    unknowns=[x(t)], time=t, eps=eps, order=3, name="forced3",
+                    parameters={w0: ("w0", 1.0), gam: ("g", 1.0), F: ("F", 1.0), sigma: ("sigma", 0.0)},
+                    detuning={Om: w0 + eps * sigma})
+    from perturb.compiler import compile
+
+    m = compile(p, 3, stop_after="modulation")["modulation"]
+    assert m.autonomous and len(m.gammas) == 1
+    assert sp.expand(m.gamma_defs[0] - (sigma * m.tau - m.beta[0])) == 0
+    assert not any(e.has(m.tau, m.beta[0]) for e in m.auto_rhs)
+
+
+def test_runtime_eigenvalues_order_and_verdict():
+    import numpy as np
+
+    from perturb.runtime.checks import eigenvalues
+
+    stable = np.array([[-0.1, 1.0], [-2.0, -0.1]])            # -0.1 +- i sqrt(2): stable
+    centre = np.array([[0.0, 1.0], [-1.0, 0.0]])              # +- i: neutral
+    lam, growth, verdict = eigenvalues(np.stack([stable, centre], axis=-1))     # shape (2, 2) + (2,)
+    assert lam.shape == (2, 2) and list(verdict) == [-1.0, 0.0]
+    assert np.allclose(lam[:, 0], [-0.1 - np.sqrt(2) * 1j, -0.1 + np.sqrt(2) * 1j], atol=1e-14)
+    assert abs(growth[0] + 0.1) < 1e-14 and abs(growth[1]) < 1e-14
+    lam, growth, verdict = eigenvalues(np.array([[1.0, 2.0], [2.0, 1.0]]))
+    assert np.allclose(lam, [3.0, -1.0], rtol=1e-14) and abs(growth - 3.0) < 1e-14 and verdict == 1.0

@@ -59,10 +59,11 @@ def expanded(expr: sp.Expr) -> sp.Expr:
 
 
 def _strict_monomial(term: sp.Expr) -> bool:
-    """A monomial (:func:`_is_monomial`) that ``sp.expand`` leaves as it is: no exponential of a sum (expand
-    splits exp(a + b) into exp(a) exp(b)).  The product of two such monomials is one again (Mul combines
+    """A monomial (:func:`_is_monomial`) that ``sp.expand`` leaves as it is: exponentials only of monomials
+    (expand expands the argument and splits exp(a + b) into exp(a) exp(b)).  The product of two such monomials is one again (Mul combines
     powers of equal bases and numbers only), so sums of them multiply term by term."""
-    return _is_monomial(term) and not any(isinstance(f, sp.exp) and f.args[0].is_Add
+    return _is_monomial(term) and not any(isinstance(f, sp.exp) and (f.args[0].is_Add or not _is_monomial(f.args[0])
+                                                                  or f.args[0].has(sp.exp))
                                           for f in sp.Mul.make_args(term))
 
 

@@ -84,5 +84,15 @@ def _completed_square(expr: sp.Expr, x: sp.Symbol | None) -> sp.Expr:
     if x is None or not expr.is_polynomial(x) or sp.degree(expr, x) != 2:
         return expr
     c2, c1, c0 = sp.Poly(expr, x).all_coeffs()
-    b, c = sp.cancel(c1 / c2), sp.cancel(c0 / c2)
+    if _laurent_monomial(c2) and all(_laurent_monomial(t) for t in sp.Add.make_args(c1) + sp.Add.make_args(c0)):
+        # only monomial denominators: cancel's p/q and the term-by-term quotient expand alike
+        b, c = sp.expand(c1 / c2), sp.expand(c0 / c2)
+    else:
+        b, c = sp.cancel(c1 / c2), sp.cancel(c0 / c2)
     return sp.Add((x + sp.expand(b / 2)) ** 2, sp.expand(c - b**2 / 4), evaluate=False)
+
+
+def _laurent_monomial(term: sp.Expr) -> bool:
+    """A nonzero product of rationals and integer powers of symbols."""
+    return term != 0 and all(f.is_Rational or f.is_Symbol or f.is_Pow and f.base.is_Symbol and f.exp.is_Integer
+                             for f in sp.Mul.make_args(term))

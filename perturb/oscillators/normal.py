@@ -293,9 +293,8 @@ def normalize(spec: Oscillators, order: int) -> Normal:
         for p in range(1, order + 1):
             if coeffs[p] == 0:
                 continue
-            poly = sp.Poly(coeffs[p], *variables)
             lst = []
-            for mono, coef in sorted(poly.terms(), key=lambda mc: mc[0]):
+            for mono, coef in _terms(coeffs[p], variables):
                 key = sum((e * zkeys[z] for e, z in zip(mono[3 * n:], zkeys)), sp.Integer(0))
                 lst.append(({sp.expand(key): sp.expand(coef)}, tuple(mono[:3 * n])))
             terms[p] = lst
@@ -310,6 +309,39 @@ def normalize(spec: Oscillators, order: int) -> Normal:
                                 where="equations")
     return nm
 
+
+
+def _plain_factor(f: sp.Expr) -> bool:
+    """A number, a symbol, an integer power of a symbol, or an exponential of a monomial of such factors."""
+    if f.is_Rational or f.is_Symbol or f is sp.I:
+        return True
+    if f.is_Pow:
+        return f.base.is_Symbol and f.exp.is_Integer
+    if isinstance(f, sp.exp):
+        return all(_plain_factor(g) for g in sp.Mul.make_args(f.args[0]))
+    return False
+
+
+def _terms(expr: sp.Expr, variables: tuple) -> list:
+    """``sorted(Poly(expr, *variables).terms())`` with the coefficients as expressions: the terms of the
+    expanded ``expr`` grouped by their exponents of ``variables`` (term by term, no polynomial domain of
+    the parameters; the coefficients are expanded by the caller).  By ``Poly`` when a term has a factor
+    other than numbers, symbols, their integer powers and exponentials of monomials."""
+    index = {v: i for i, v in enumerate(variables)}
+    groups: dict = {}
+    for term in sp.Add.make_args(expr):
+        mono = [0] * len(variables)
+        rest = []
+        for f in sp.Mul.make_args(term):
+            b, e = f.as_base_exp()
+            if b in index and e.is_Integer and e > 0:
+                mono[index[b]] += int(e)
+            elif _plain_factor(f) and not f.has(*variables):
+                rest.append(f)
+            else:
+                return sorted(sp.Poly(expr, *variables).terms(), key=lambda mc: mc[0])
+        groups.setdefault(tuple(mono), []).append(sp.Mul(*rest))
+    return sorted(((m, sp.Add(*ts)) for m, ts in groups.items()), key=lambda mc: mc[0])
 
 
 def _display(expr: sp.Expr, spec: Oscillators, X, V, W, zkeys: dict) -> sp.Expr:
