@@ -2,8 +2,9 @@
 
 l = l0 + vbar t + beta_d sin(omega t) with omega = 1.5 pi/l0: against the stretched fast time the
 harmonic's index Q(tau) = 1.5 l(tau) drifts and equals 2 at l = 4/3 (modes two apart resonate).  The
-engine must see it (a silent wrong number before), refuse a certain passage by name at derive time,
-and let the evaluator refuse times past a parameter-dependent one.
+engine must see it (a silent wrong number before), refuse a certain passage by name at derive time (the
+hint naming the interval before it), let the evaluator refuse times past a parameter-dependent one, and
+derive and verify the interval before the passage when the spec claims only that (claimed_tau).
 """
 
 import pytest
@@ -56,8 +57,10 @@ def test_index_of_a_constant_frequency_drifts_and_its_passages_are_located():
 
 
 def test_combined_law_through_l_4_3_is_refused_with_its_location():
-    with pytest.raises(UnsupportedError, match=r"modes 2 apart.*l = 4/3, tau = 1/3"):
+    with pytest.raises(UnsupportedError, match=r"modes 2 apart.*l = 4/3, tau = 1/3") as exc:
         compile(spec(sp.Rational(3, 2) * sp.pi, speed=eps), 1, stop_after="resonance")
+    # the hint names the interval that can be claimed, and how
+    assert "on 0 <= tau < 1/3 (l between 1 and 4/3)" in str(exc.value) and "claimed_tau < 1/3" in str(exc.value)
 
 
 def test_combined_law_with_drift_parameter_states_the_passages():
@@ -89,3 +92,43 @@ def test_display_factor_is_bounded():
     assert bounded(sp.factor, small) == (y - 1) * (y + 1)
     big = sp.expand((y + 1) ** 200 - 1)        # factor would work hard; above the bound it is returned as is
     assert bounded(sp.factor, big, limit=50) is big
+
+
+def _module(ir):
+    """The evaluator of ``ir`` as a module (as perturb regen writes it, not written to disk)."""
+    import builtins
+    import types
+
+    import generated
+    from perturb.codegen.python import render_module
+
+    mod = types.ModuleType(f"generated.{ir.name}")
+    mod.__package__ = generated.__name__
+    src = render_module(ir, source=f"derivations/{ir.name}.py", sha256="0" * 64)
+    exec(builtins.compile(src, ir.name, "exec"), mod.__dict__)  # noqa: S102 (the generated module)
+    return mod
+
+
+def test_the_interval_before_the_passage_is_claimed_derived_and_verified():
+    """The law through l = 4/3 (tau = 1/3) with claimed_tau = 1/4: derived on 0 <= t <= 1/(4 eps), said so in
+    the log, the evaluator warns past it, and its eps-sweep against the full PDE on that interval has slope 1."""
+    import dataclasses
+
+    from perturb.errors import SpecError
+    from perturb.verify import fit_slope
+
+    with pytest.raises(SpecError, match="claimed_tau"):
+        dataclasses.replace(spec(sp.Rational(3, 2) * sp.pi, speed=eps), claimed_tau=2)
+    prob = dataclasses.replace(spec(sp.Rational(3, 2) * sp.pi, speed=eps), claimed_tau=sp.Rational(1, 4))
+    art = compile(prob, 1)
+    prose = " ".join(s.prose for s in art.steps if s.title == "Harmonics against the stretched fast time")
+    assert "claimed on this sub-interval only" in prose and r"\tau \le \frac{1}{4}" in prose
+    mod = _module(art.module_ir())
+    params = {"beta": 1.0, "mu": 1.0, "delta": 0.0}
+    assert abs(mod.validity_time(eps=0.04, **params) - 0.25 / 0.04) < 1e-12
+    with pytest.warns(mod.ValidityWarning, match="leaves the validity interval"):
+        mod.u(0.5, 0.3 / 0.04, eps=0.04, a=[1.0], b=[0.0], **params)
+    samples = [prob.sample(mod, e, params=params, a=[1.0], b=[0.0], tmax=0.25, nt=121) for e in (0.04, 0.02, 0.01)]
+    assert all(s.converged for s in samples), samples
+    slope, _ = fit_slope([s.eps for s in samples], [s.error for s in samples])
+    assert 0.8 <= slope <= 1.2, (slope, samples)

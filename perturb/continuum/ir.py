@@ -249,7 +249,8 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     errors = tuple((c, m) for c, m in regime if m.startswith("error: "))
     warns = tuple((c, m) for c, m in regime if not m.startswith("error: "))
     errors = tuple((c, m[len("error: "):]) for c, m in errors)
-    claim = r"$0 \le t \le 1/\varepsilon$"
+    claimed = sp.nsimplify(spec.claimed_tau)   # < 1: a sub-interval, e.g. the one before a passage
+    claim = r"$0 \le t \le 1/\varepsilon$" if claimed == 1 else rf"$0 \le t \le {sp.latex(claimed)}/\varepsilon$"
     if kind == "line":   # the horizon inside the band: spreading_horizon
         c = sp.latex(SPREAD_BOUND)
         claim += (r" (inside the band, $\lambda^2 = " + sp.latex(sol.lam2) + r" > 0$, only up to $t = \log(" + c
@@ -294,7 +295,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
                                   undefined=undefined_where(sol.alpha)))
     summary = (f"{spec.title}: {'first' if so is None else 'second'}-order multiple-timescales approximation; "
                f"{resonances}.")
-    validity = 1 / eps
+    validity = claimed / eps
     if kind == "line":   # inside the band the claim ends where the spreading makes eps k large
         validity = spreading_horizon(sol.lam2, eps)
         summary += (" Inside the band (where the chain's rate lam is real) the energy spreads to modes k of order "

@@ -180,14 +180,15 @@ def resonance_pass(r: Records) -> tuple[dict, Steps]:
         return {"harmonics": harmonics, "resonances": res}, w.steps
     drifting = None
     if ts.t_fast is not None and R.has(ts.t_fast):
-        drifting = drifting_harmonics(R, ts.t_fast, ts.rate, md.frequency_unit(), ts.tau, CLAIMED_TAU,
+        drifting = drifting_harmonics(R, ts.t_fast, ts.rate, md.frequency_unit(), ts.tau,
+                                      sp.nsimplify(r["problem"].claimed_tau),
                                       sp.simplify(oe.length.subs(r["problem"].eps, 0)))
         R = drifting.rest
     harmonics = split_harmonics(R, md.n, ts.T0, unit=md.frequency_unit())
     res = find_resonances(harmonics)
     if drifting is not None:
         res = dataclasses.replace(res, passage=drifting.passages)
-        _drifting_step(w, drifting, ts)
+        _drifting_step(w, drifting, ts, sp.nsimplify(r["problem"].claimed_tau))
     qs = sorted({h.q for h in harmonics}, key=sp.default_sort_key)
     w.add("Resonance analysis",
           r"The forcing of mode $n$ carries $e^{i(\pm n + q)\pi T_0}$ with coefficient harmonics "
@@ -196,7 +197,7 @@ def resonance_pass(r: Records) -> tuple[dict, Steps]:
     return {"harmonics": harmonics, "resonances": res}, w.steps
 
 
-def _drifting_step(w: StepWriter, d: Drifting, ts) -> None:
+def _drifting_step(w: StepWriter, d: Drifting, ts, claimed: sp.Expr = CLAIMED_TAU) -> None:
     tau = ts.tau
     lines = [sp.Eq(sp.Function(rf"Q_{{{i + 1}}}")(tau), q, evaluate=False) for i, q in enumerate(d.indices)]
     prose = (r"The fast time is stretched, so a coefficient harmonic $e^{i\nu t}$ of constant frequency is not a "
@@ -206,11 +207,15 @@ def _drifting_step(w: StepWriter, d: Drifting, ts) -> None:
              r"a nonzero integer; elsewhere its terms are not secular and do not enter the first-order "
              r"amplitude equations.")
     if d.passages:
-        prose += (r"  On $0 \le \tau \le 1$ that depends on the parameters: the evaluator refuses times past "
+        prose += (rf"  On $0 \le \tau \le {sp.latex(claimed)}$ that depends on the parameters: the evaluator "
+                  r"refuses times past "
                   r"a passage through resonance, where")
         lines += [p.condition for p in d.passages]
     else:
-        prose += r"  $Q(\tau)$ avoids the integers on $0 \le \tau \le 1$: no resonance is passed."
+        prose += rf"  $Q(\tau)$ avoids the integers on $0 \le \tau \le {sp.latex(claimed)}$: no resonance is passed."
+        if claimed != CLAIMED_TAU:   # the spec claims a sub-interval (e.g. the one before a passage)
+            prose += (rf"  The approximation is claimed on this sub-interval only (the spec's claimed\_tau), "
+                      rf"$0 \le t \le {sp.latex(claimed)}/\varepsilon$.")
     w.add("Harmonics against the stretched fast time", prose, *lines)
 
 

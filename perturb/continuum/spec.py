@@ -52,6 +52,7 @@ class StringProblem:
     check_eps: tuple[float, ...] = (0.005, 0.01, 0.02, 0.04)
     regime: tuple[tuple[str, Any], ...] = ()
     sample_defaults: dict = field(default_factory=dict)
+    claimed_tau: Any = 1  # the claim is 0 <= tau = eps t <= claimed_tau (< 1: e.g. to stop before a passage)
     check_cases: tuple[tuple[str, dict], ...] = ()  # further sweeps of `perturb check`: (label, sample options
     #                                                 over sample_defaults; tmax="validity": verify.validity_tmax)
     variants: tuple[tuple[str, dict], ...] = ()
@@ -173,6 +174,10 @@ class StringProblem:
                             f"l(t) = {self.length} are required", where="boundary",
                             hint="give boundary={0: 0, length: 0}")
         self.boundary_rows()
+        c = sp.sympify(self.claimed_tau)
+        if not (c.is_number and c.is_positive and c <= 1):
+            raise SpecError(f"claimed_tau = {self.claimed_tau} must be a number in (0, 1]", where="claimed_tau",
+                            hint="the approximation is claimed on 0 <= eps t <= claimed_tau (default 1)")
         if not self.ordering:
             raise SpecError("no ordering given", where="ordering",
                             hint="map every dimensionless group to eps*parameter or an O(1) parameter")

@@ -116,7 +116,11 @@ def _numeric(nu, Q, tau, tau_max, slow, slow_name) -> tuple[Passage, ...]:
                   key=lambda s: float(s))
     ts = sols[0] if sols else sp.nsolve(Q - m, tau, float(tau_max) / 2)
     at = sp.nsimplify(sp.simplify(slow.subs(tau, ts)))
-    raise UnsupportedError(_describe(m, sp.nsimplify(ts), at, slow_name, nu)
+    ts = sp.nsimplify(ts)
+    raise UnsupportedError(_describe(m, ts, at, slow_name, nu)
                            + f" (on the claimed interval 0 <= tau <= {tau_max})", where="ordering",
-                           hint="shorten the slow change so that it never reaches the resonance, or move "
-                                "the frequency")
+                           hint=f"before the passage, on 0 <= tau < {ts} ({slow_name} between "
+                                f"{sp.nsimplify(sp.simplify(slow.subs(tau, 0)))} and {at}), the first-order "
+                                f"approximation holds: claim only that interval (the spec's claimed_tau < {ts}, "
+                                "t <= claimed_tau/eps), or shorten the slow change so that it never reaches the "
+                                "resonance, or move the frequency")
