@@ -6,9 +6,15 @@ Run:  python benchmarks/string_sweeps_resonances.py [2pi|3pi ...] [--band-tmax T
 delta is set from the module's own alpha(beta, mu, delta) (linear in delta), so the cases are stated by
 alpha_p, not by a typed formula.  Inside the band the exact solution occupies ~e^{2 lambda tau} modes,
 lambda = p (pi beta/2) sqrt(1 - alpha_p^2/4) (2.7 at 2pi, 4.1 at 3pi for alpha_p = 1, against 1.4 at pi):
-the first-order error constant grows with it and the full-PDE reference needs ever finer grids, so the
-in-band sweeps run on t <= T/eps (``--band-tmax``, default 1; 0.5 at 2pi and 0.25 at 3pi reach the
-asymptotic regime at eps >= 0.005).
+the first-order error constant grows with it, so the evaluator claims only t <= log(1/(10 eps))/(2 lambda
+eps) there (its validity_time: eps e^{2 lambda tau} <= 1/10).  The in-band sweeps run on t <= T/eps with
+T = min over the sweep's eps of eps * validity_time (``perturb.verify.validity_tmax``; 0.168 at 2pi and
+0.112 at 3pi for eps <= 0.04), or on ``--band-tmax T`` to look past the claim.
+
+Measured (``python benchmarks/string_sweeps_resonances.py 2pi 3pi``, eps = 0.04 ... 0.005, every reference
+converged): 2pi in the band (T = 0.168) mode 1 0.969, multi-mode 0.992, outside (alpha_2 = 3, T = 1) 1.000,
+0.996; 3pi in the band (T = 0.112, the same bound, not tuned there) 1.034, 1.012, outside 0.932, 0.994.
+2pi past the claim: ``--band-tmax 0.3``: 1.044, 0.861; ``0.5``: 0.935, 0.797; ``1``: 0.38, 0.26.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from perturb import registry
-from perturb.verify import fit_slope
+from perturb.verify import fit_slope, validity_tmax
 
 DATA = {"mode 1": ([1.0], [0.0]), "multi-mode": ([1.0, 0.5], [0.0, 0.0, 2.0])}
 
@@ -35,7 +41,7 @@ def delta_for(module, alpha: float, beta: float = 1.0, mu: float = 1.0) -> float
 def main(argv: list[str]) -> None:
     names = [a for a in argv if not a.startswith("-") and a in ("2pi", "3pi")] or ["2pi"]
     eps_values = (0.04, 0.02, 0.01, 0.005)
-    band_tmax = float(argv[argv.index("--band-tmax") + 1]) if "--band-tmax" in argv else 1.0
+    band_tmax = float(argv[argv.index("--band-tmax") + 1]) if "--band-tmax" in argv else None
     if "--eps" in argv:
         eps_values = tuple(float(v) for v in argv[argv.index("--eps") + 1:] if not v.startswith("-"))
     for tag in names:
@@ -44,9 +50,11 @@ def main(argv: list[str]) -> None:
         problem = registry.load(name, Path("."))
         for alpha in (1.0, 3.0):
             params = {"beta": 1.0, "mu": 1.0, "delta": delta_for(module, alpha)}
-            tmax = band_tmax if abs(alpha) <= 2 else 1.0
+            tmax = 1.0
+            if abs(alpha) <= 2:   # the evaluator's own horizon unless --band-tmax says otherwise
+                tmax = band_tmax or validity_tmax(problem, module, eps_values, {"params": params})
             for label, (a, b) in DATA.items():
-                print(f"{name}: alpha = {alpha:g} (delta = {params['delta']:.6g}), {label}, t <= {tmax:g}/eps",
+                print(f"{name}: alpha = {alpha:g} (delta = {params['delta']:.6g}), {label}, t <= {tmax:.4g}/eps",
                       flush=True)
                 errs = []
                 for eps in eps_values:
