@@ -163,23 +163,22 @@ def test_band_is_refused_by_name(harmonic):
         evaluator(spec, h, _vals(1.0), [1.0], [0.0])
 
 
-def _sweep(spec, h, vals, a, b, E):
-    u = evaluator(spec, h, vals, a, b, modes=64)
+def _sweep(spec, h, case, E):
+    """Both orders of the verification evaluator (64 modes) against the stored full-PDE solves."""
+    c = HARMONIC2_SWEEPS[case]
+    u = evaluator(spec, h, c["params"], c["a"], c["b"], modes=64)
     errs = {1: [], 2: []}
     for eps in E:
-        L, Ld, P = paper_case_ii(eps, **vals)
-        t = np.linspace(0, 1 / eps, 121)
-        xi = np.linspace(0, 1, 17)
-        ref = solve_string(L, Ld, P, a, b, t, xi, tol=1e-7)
-        x = xi[None, :] * L(t)[:, None]
+        ref = harmonic2_reference(case, eps)
+        x = ref["xi"][None, :] * ref["length"][:, None]
         for o in (1, 2):
-            errs[o].append(float(np.max(np.abs(u(x, t[:, None], eps, order=o) - ref.u))))
+            errs[o].append(float(np.max(np.abs(u(x, ref["t"][:, None], eps, order=o) - ref["u"]))))
     return {o: (np.polyfit(np.log(E), np.log(errs[o]), 1)[0], errs[o]) for o in (1, 2)}
 
 
 def test_eps_sweep_outside_the_band_mode_one(harmonic):
     spec, h = harmonic
-    out = _sweep(spec, h, _vals(3.0), [1.0], [0.0], [0.04, 0.02, 0.01])
+    out = _sweep(spec, h, "alpha3-mode1", [0.04, 0.02, 0.01])
     assert 0.9 <= out[1][0] <= 1.2
     assert out[2][0] >= 1.8
     assert out[2][1][2] <= out[1][1][2] / 4
@@ -187,6 +186,6 @@ def test_eps_sweep_outside_the_band_mode_one(harmonic):
 
 def test_eps_sweep_outside_the_band_multimode(harmonic):
     spec, h = harmonic
-    out = _sweep(spec, h, _vals(3.0), [1.0, 0.5], [0.0, 0.0, 2.0], [0.04, 0.02, 0.01])
+    out = _sweep(spec, h, "alpha3-multimode", [0.04, 0.02, 0.01])
     assert out[2][0] >= 1.8
     assert out[2][1][2] <= out[1][1][2] / 4
