@@ -142,9 +142,11 @@ class FreeWaveTable:
         coef = np.zeros(Q, dtype=complex)
         coef[1:M + 1] = R
         S = Q * np.fft.ifft(coef)
+        self.E = None
         if ce != 0 or co != 0:
             E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))     # E(-zeta_j) = E(zeta_{j + Q/2})
             S += ce * E + co * np.roll(E, -(Q // 2))
+            self.E = np.append(E, E[0])
         self.table = np.append(S.imag, S.imag[0])
         self.slope = np.diff(self.table)
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
@@ -177,11 +179,10 @@ class FreeWaveTable:
             near = np.nonzero(((j - (centre - NEAR)) & (Q - 1)) < 2 * NEAR)
             if not near[0].size:
                 continue
-            jn, fn = j[near].astype(float), s[near]
-            z0 = sign * np.exp(1j * h * jn)
-            z1 = sign * np.exp(1j * h * (jn + 1))
-            z = sign * np.exp(1j * h * (jn + fn))
-            err = _tail_sum(z) - (_tail_sum(z0) * (1 - fn) + _tail_sum(z1) * fn)
+            jn, fn = j[near], s[near]
+            e0 = self.E[(jn + centre) & (Q - 1)]          # E(sign zeta) at the cell's nodes
+            e1 = self.E[((jn + centre) & (Q - 1)) + 1]
+            err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
             out[near] += np.imag(c * err)
         return out
 
