@@ -149,6 +149,26 @@ def _numer(expr: sp.Expr) -> sp.Expr:
     return sp.expand(expr * sp.Mul(sp.Integer(q), *[b**k for b, k in dens.items()]))
 
 
+def _lcm_denominator(*sums: sp.Expr) -> sp.Expr | None:
+    """The least common multiple of the denominators of the terms of ``sums`` (each term a rational times
+    integer powers of symbols): the lcm of the rational denominators times each symbol to its most
+    negative power; None when a term is not of that form."""
+    q, pw = 1, {}
+    for e in sums:
+        for t in sp.Add.make_args(e):
+            for f in sp.Mul.make_args(t):
+                if f.is_Rational:
+                    q = sp.ilcm(q, f.q)
+                elif f.is_Symbol:
+                    continue
+                elif f.is_Pow and f.base.is_Symbol and f.exp.is_Integer:
+                    if f.exp < 0:
+                        pw[f.base] = max(pw.get(f.base, 0), -int(f.exp))
+                else:
+                    return None
+    return sp.Mul(sp.Integer(q), *[b**k for b, k in sorted(pw.items(), key=lambda bk: sp.default_sort_key(bk[0]))])
+
+
 def _small(expr: sp.Expr, limit: int = MAX_OPS) -> bool:
     return sp.count_ops(expr) <= limit
 
@@ -210,7 +230,12 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     out: dict = {}
     if not det.has(*mod.a, *mod.gammas) and len(sp.Add.make_args(det)) == 1:
         S, C = sp.expand(Snum / det), sp.expand(Cnum / det)
-        response = sp.expand(sp.numer(sp.together(S**2 + C**2 - 1)))
+        den = _lcm_denominator(S, C)
+        if den is None:
+            response = sp.expand(sp.numer(sp.together(S**2 + C**2 - 1)))
+        else:           # together puts S^2 + C^2 - 1 over den^2: its numerator, term by term
+            SL, CL = L.product(S, den), L.product(C, den)
+            response = sp.Add(L.product(SL, SL), L.product(CL, CL), -L.product(den, den))
     else:   # no cancel(): the numerators and det^2 are polynomials, S^2 + C^2 = 1 is their relation
         S, C = Snum / det, Cnum / det
         response = _primitive(sp.expand(Snum**2 + Cnum**2 - det**2), mod.a)
@@ -640,17 +665,48 @@ def _quadratic_roots(expr: sp.Expr, x: sp.Symbol) -> tuple:
     """Roots of a polynomial of degree 1 or 2 in x (formula, no solve); () otherwise."""
     if not expr.has(x) or not expr.is_polynomial(x):
         return ()
-    poly = sp.Poly(expr, x)
-    if poly.degree() == 1:
-        a1, a0 = poly.all_coeffs()
+    coeffs = _polynomial_coeffs(expr, x)
+    if coeffs is None:
+        coeffs = sp.Poly(expr, x).all_coeffs()
+    if len(coeffs) == 2:
+        a1, a0 = coeffs
         return (sp.cancel(-a0 / a1),)
-    if poly.degree() != 2:
+    if len(coeffs) != 3:
         return ()
-    a2, a1, a0 = poly.all_coeffs()
-    disc = sp.factor_terms(sp.expand(a1**2 - 4 * a2 * a0))      # common factors out (no factor(): cost)
+    a2, a1, a0 = coeffs
+    if all(L._strict_sum(e) for e in coeffs):          # expand(a1^2 - 4 a2 a0), term by term
+        disc = sp.factor_terms(sp.Add(L.product(a1, a1), -4 * L.product(a2, a0)))
+    else:
+        disc = sp.factor_terms(sp.expand(a1**2 - 4 * a2 * a0))      # common factors out (no factor(): cost)
     mid = -a1 / (2 * a2)
     mid = sp.expand(sp.cancel(mid)) if _small(mid, 400) else mid
-    return tuple(mid + sgn * sp.sqrt(disc) / (2 * a2) for sgn in (-1, 1))
+    root, den = L.power(disc, sp.S.Half), L.power(2 * a2, -1)      # sqrt(disc), 1/(2 a2)
+    return tuple(mid + sgn * root * den for sgn in (-1, 1))
+
+
+def _polynomial_coeffs(expr: sp.Expr, x: sp.Symbol) -> list | None:
+    """``Poly(expr, x).all_coeffs()`` of an expanded polynomial whose terms are rationals times nonnegative
+    integer powers of symbols (the coefficient domain a polynomial ring, whose elements print as the
+    expanded sums built here), term by term; None otherwise."""
+    groups: dict = {}
+    for t in sp.Add.make_args(expr):
+        k, rest = 0, []
+        for f in sp.Mul.make_args(t):
+            b, e = f.as_base_exp()
+            if f.is_Rational or f.is_Symbol and f is not x:
+                rest.append(f)
+            elif b.is_Symbol and e.is_Integer and e > 0:
+                if b is x:
+                    k += int(e)
+                else:
+                    rest.append(f)
+            elif f is x:
+                k += 1
+            else:
+                return None
+        groups.setdefault(k, []).append(sp.Mul(*rest))
+    deg = max(groups)
+    return [sp.Add(*groups.get(k, [])) for k in range(deg, -1, -1)]
 
 
 def _transition(nm: Normal, mod: Modulation) -> dict:
