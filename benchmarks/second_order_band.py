@@ -30,6 +30,14 @@ truncation problems of the prototype evaluator inside the band:
   (``w_1(xi, 0) = 0``, ``d_T0 w_1 + d_tau w_0 = V[w_0]``) by a sine transform with the end values of the
   velocity datum subtracted in closed form (so ``n`` up to 2^15 is exact to round-off).
 * order 1: the same with ``M_2 = K_2 = 0``, no ``w_1``; for mode-1 data it is exactly ``A_1(0) Z_tau(z)``.
+
+**Measured** (``python benchmarks/second_order_band.py --smaller``, 1 min 55 s at load 9 without ``--smaller``;
+details and the statement for the README in /work/notes/issue10_band_tension.md): max err2/eps^2 on t <= T/eps
+converges as eps -> 0 for each T (T = 0.25: 9.1, 10.4, 11.4, 11.7, 11.8 for eps = 0.04 .. 0.0025; T = 1: 310,
+318, 370, 412, 425), so the correction is O(eps^2) uniformly on t <= T/eps for fixed T, but not uniformly in T:
+err2 = (0.9 .. 4.1) (eps k(tau))^2 and err1 = (1.2 .. 1.55) eps k(tau) at every tau <= 1, k(tau) = e^{2 lambda tau},
+2 lambda = pi beta sqrt(1 - alpha^2/4) = 2.72: the expansion is in eps k(tau), and err2/err1 ~ 1.2 eps k(tau).
+Slopes over eps = 0.04 .. 0.005: 1.88, 1.86, 1.86 (order 1: 0.91, 1.00, 0.91) on t <= 0.25, 0.5, 1 /eps.
 """
 
 from __future__ import annotations

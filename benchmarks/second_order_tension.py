@@ -31,6 +31,13 @@ from the O(eps^2) chain restricted to mode 1 and its conjugate (``eps * max Re e
 ``C' = (r_1 - i delta + eps c_0(1)) C + eps c_conj conj(C)``), from the full truncated chain, and the Floquet
 exponent of the full PDE (:func:`floquet_growth`: a sine-Galerkin of the PDE on the fixed domain
 xi = x/l(t), monodromy over one period 2 pi/Omega by RK4; independent of the engine).
+
+**Measured** (``python benchmarks/second_order_tension.py``, 1 min 28 s at load 10; details in
+/work/notes/issue10_band_tension.md): slopes of the second-order error 1.944 (delta = -pi/4) and 1.965
+(delta = 0), err2/eps^2 = 3.0 .. 3.35, err2/err1 = 0.021 and 0.016 at eps = 0.01; first order 1.008 and 0.960;
+the second order without its gamma terms 1.016 and 0.981.  Tongue (b2 = mu = 1): the 24-mode chain's growth
+differs from the PDE's Floquet growth by 6.8e-3, 3.6e-3, 1.85e-3 of the peak for eps = 0.02, 0.01, 0.005 (slope
+0.94); restricted to mode 1 the difference levels off at the ~3e-3 that the band coupling beta = eps b2 adds.
 """
 
 from __future__ import annotations

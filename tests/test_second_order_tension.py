@@ -6,13 +6,14 @@ The second-order chain of the harmonic string (:func:`perturb.continuum.second_o
 
     C' = (r_1 - i delta + eps c_0(1)) C + eps c_conj conj(C),
 
-whose growth ``eps sqrt(|c_conj|^2 - (delta - Im(r_1 + eps c_0))^2)`` per unit tau is the second Mathieu tongue at
-``Omega = omega_1``.  Checked here against
+whose growth ``sqrt(eps^2 |c_conj|^2 - (delta - Im(r_1 + eps c_0))^2)`` per unit tau (``r_1 + eps c_0`` imaginary) is
+the second Mathieu tongue at ``Omega = omega_1``.  Checked here against
 
 * the textbook: with ``beta = mu = 0`` mode 1 obeys ``x'' + pi^2 (1 + h sin Omega t) x = 0`` (``h = eps gamma``),
   a Mathieu equation ``x_ss + (a - 2 q cos 2s) x = 0`` with ``a = 4 pi^2/Omega^2``, ``q = 2 pi^2 h/Omega^2``, whose
-  second tongue lies between ``a = 4 - q^2/12`` and ``a = 4 + 5 q^2/12`` (e.g. Nayfeh & Mook, *Nonlinear
-  Oscillations*, sec. 5.2): ``eps delta`` in ``[-5 pi h^2/24, pi h^2/24]`` to leading order;
+  second tongue lies between the classical transition curves ``a = 4 - q^2/12`` and ``a = 4 + 5 q^2/12`` (e.g. the
+  chapter on parametrically excited systems of Nayfeh & Mook, *Nonlinear Oscillations*): ``eps delta`` in
+  ``[-5 pi h^2/24, pi h^2/24]`` to leading order;
 * the full PDE with the EXACT tension (``b_a = beta_d``), in the ordering where it fits the engine's: length
   amplitude ``B = eps^2 b2``, i.e. ``beta = eps b2``, ``gamma = b2 Omega^2/mu``: the Floquet exponent of mode 1 from
   an independent sine-Galerkin monodromy of the PDE (``benchmarks/second_order_tension.py::floquet_growth``), at
