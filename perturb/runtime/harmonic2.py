@@ -45,8 +45,8 @@ form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
 ``zeta = +-1`` of ``E`` the interpolation error of ``E`` replaced by ``E`` itself.  Bound (``M`` =
 FREE_MODES, ``h = 2 pi/Q``, ``R_3 = max_n n^3 |R_n|``): truncation ``R_3/(2 M^2)``, interpolation of the
 ``R`` part ``h^2/8 sum_n n^2 |R_n| <= h^2 R_3 (1 + ln M)/8``, of ``E`` outside the near cells
-``(|c_e| + |c_o|) h/(8 NEAR)``: with the defaults about ``2e-7 R_3 + 4e-7 (|c_e| + |c_o|)`` in ``S_B``
-(``R_3 = 4.5``, ``|c_o| = 1`` for mode-1 data at alpha = 3: 1.2e-6), twice that times ``eps`` in the field
+``(|c_e| + |c_o|) h/(8 NEAR)``: with the defaults about ``2e-7 R_3 + 7.5e-7 (|c_e| + |c_o|)`` in ``S_B``
+(``R_3 = 4.5``, ``|c_o| = 1`` for mode-1 data at alpha = 3: 1.6e-6), twice that times ``eps`` in the field
 (:meth:`FreeWaveTable.bound` returns the first, ``HarmonicField.free_bound`` the second after a call): at
 ``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
 
@@ -68,7 +68,7 @@ __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
 FREE_MODES = 1 << 13
 #: cells around zeta = +-1 where the closed tail E is evaluated exactly
-NEAR = 128
+NEAR = 64
 #: the most modes of the truncated chain
 MAX_MODES = 1024
 #: the truncated chain's N: its amplitudes change by at most this times eps^2 sum|A(0)| from N to 2N
