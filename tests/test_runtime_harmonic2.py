@@ -53,6 +53,12 @@ def records():
     return spec, h
 
 
+@pytest.fixture(scope="module")
+def hfield(records):
+    """The runtime's HarmonicField of the stored records (lambdified once for the module)."""
+    return field(*records)
+
+
 def test_sine_coefficients_of_a_polynomial():
     """Trapezoid sine transform of xi(1 - xi) (odd extension C^1): s_n = 2(1 - (-1)^n)/(n pi)^3, up to the
     aliased coefficients s_{2L-n} + s_{2L+n} + ... <= 2 s_{2L-n} (plus round-off 1e-15)."""
@@ -97,7 +103,7 @@ def test_table_against_its_series():
     assert padded.bound() < 3e-6                            # the runtime's M
 
 
-def test_free_wave_data_against_the_prototype(records):
+def test_free_wave_data_against_the_prototype(records, hfield):
     """B_n(0) of the runtime (trapezoid FFT of G, H; 1/(n(n+1)) tail) equals the prototype's Gauss-quadrature
     projections, n <= 96, multi-mode data with b != 0, to 1e-12 (a = (1, 0.3): with a = (1, 0.5) the data's
     slope at the car end vanishes, and with it the kink)."""
@@ -106,7 +112,7 @@ def test_free_wave_data_against_the_prototype(records):
     a, b = np.array([1.0, 0.3]), np.array([0.0, 0.0, 2.0])
     nb = soc._Numbers(spec, h, v)
     *_, A0, B0 = soc._system(nb, a, b, 96)
-    hf = field(spec, h)
+    hf = hfield
     G, H = hf.free_data(A0[:3], 0.04, v)
     R, ce, co = H2.free_wave_data(G, H, H2.FREE_MODES)
     n = np.arange(1, H2.FREE_MODES + 1)
@@ -115,14 +121,13 @@ def test_free_wave_data_against_the_prototype(records):
     assert abs(ce) < 1e-14 and abs(co) > 0.1       # H(0) = 0, H(1) != 0: the kink starts at the car end
 
 
-def test_moebius_sum_of_free_waves_equals_the_truncated_chain(records):
+def test_moebius_sum_of_free_waves_equals_the_truncated_chain(hfield):
     """The free waves by the Möbius mode sum (table of B_n, n <= 24) equal sum_k 2 Re[B^h_k e^{ik phi}] sin(k pi xi)
     with B^h = exp(tau M_1) B(0) on 320 modes (the elliptic flow keeps them there), at alpha = 3 on t <= 1/eps,
     on a tensor grid and at scattered points, to twice the table's error bound (a table of 2^18 points here:
     below 1e-7)."""
-    spec, h = records
     v = _vals(3.0)
-    hf = field(spec, h)
+    hf = hfield
     eps = 0.05
     rng = np.random.default_rng(1)
     B = np.zeros(1 << 17, complex)
@@ -195,11 +200,10 @@ def test_field_equals_the_prototype_with_the_same_free_waves(records, monkeypatc
     assert np.max(np.abs(pts - u(x, t[:, None], eps).ravel()[::7])) < 1e-12
 
 
-def test_refusals(records):
+def test_refusals(hfield):
     """Inside the band, non-finite input (also in a parameter array), x outside the domain, too few modes:
     refused by name."""
-    spec, h = records
-    hf = field(spec, h)
+    hf = hfield
     v = _vals(3.0)
     x, t = np.array([0.3]), np.array([1.0])
     with pytest.raises(ValueError, match="inside the band"):
@@ -218,15 +222,14 @@ def test_refusals(records):
         hf(x, t, 0.04, v, [1.0], [0.0], None, (1,), order=3)
 
 
-def test_generated_first_order_functions_plug_in(records):
+def test_generated_first_order_functions_plug_in(hfield):
     """The generated module's printed first-order functions (l(t), the chain's Möbius numbers, A_k(0), the
     parameter refusals; some without gamma in their signature) give the same field as the records' (the API
     of /work/notes/harmonic2_api.md), to 1e-12."""
     import generated.vertical_string_harmonic as gen
 
-    spec, h = records
     v = _vals(3.0)
-    hf = field(spec, h)
+    hf = hfield
     plugged = H2.HarmonicField(
         "u", length=gen._u_length, chain=gen._amplitudes_chain, initial=gen._amplitudes_initial,
         first=hf.first, second=hf.second, row1=hf.row1, conj1=hf.conj1, particular=hf.particular, edge=hf.edge,
@@ -244,11 +247,10 @@ def test_generated_first_order_functions_plug_in(records):
         plugged(x, t[:, None] + 0 * x, eps, {**v, "beta": -1.0}, a, b, None, x.shape)
 
 
-def test_parameter_arrays(records):
+def test_parameter_arrays(hfield):
     """Parameter arrays broadcasting with x, t: each point gets the field of its own parameter values (modes=64
     fixed: with modes=None the truncation is chosen per group of points, within its tolerance)."""
-    spec, h = records
-    hf = field(spec, h)
+    hf = hfield
     v = _vals(3.0)
     x, t = np.array([[0.2], [0.5]]), np.array([[1.0, 7.0, 20.0]])
     mu = np.array([[1.0, 1.2, 1.0]])

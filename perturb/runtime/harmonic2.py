@@ -316,7 +316,7 @@ class HarmonicField:
         return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``C`` at ``taus`` on the modes that matter: ``N`` doubled from ``max(32, 2 J + 16)`` until the
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from ``max(32, 2 J + 16)`` until the
         modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
@@ -334,7 +334,7 @@ class HarmonicField:
             if modes < J:
                 _fail(fname, f"modes = {modes} is fewer than the {J} modes of the data")
             self.modes_used = (modes, modes)
-            return build(modes)(taus)
+            return build(modes), modes
         tol = TRUNCATION * eps**2 * max(float(np.sum(np.abs(a0))), 1e-300)
         lo, hi = float(np.min(taus)), float(np.max(taus))
         count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
@@ -355,7 +355,7 @@ class HarmonicField:
         n = int(np.argmax(tail <= tol / 2))
         n = max(n, J, 1)
         self.modes_used = (N, n)
-        return tc(taus, rows=n)
+        return tc, n
 
     # -- the call -------------------------------------------------------------------------------------
     def __call__(self, x, t, eps, p: dict, a, b, modes, shape, order: int = 2, band: bool | None = None):
@@ -432,13 +432,9 @@ class HarmonicField:
             tu, tid = np.unique(tflat, return_inverse=True)
             tid = tid.ravel()
         taus = eps * tu
-        C = self.truncated(a0, taus, eps, p, order, modes, band)
-        N = C.shape[0]
+        tc, Nl = self.truncated(a0, taus, eps, p, order, modes, band)
         phi = delta * taus + np.pi * tu
-        kk = np.arange(1.0, N + 1)
-        live = np.max(np.abs(C), axis=1) > 1e-17 * np.max(np.abs(C))
-        Nl = int(np.nonzero(live)[0][-1]) + 1
-        C, kk = C[:Nl], kk[:Nl]
+        kk = np.arange(1.0, Nl + 1)
         shifts = (-1, 0, 1) if order == 2 else (0,)
         table, mob = None, None
         if order == 2:
@@ -455,7 +451,7 @@ class HarmonicField:
             step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
             for r in range(0, tu.size, step):
                 sl = slice(r, r + step)
-                E = C[:, sl] * np.exp(1j * np.outer(kk, phi[sl]))
+                E = tc(taus[sl], rows=Nl) * np.exp(1j * np.outer(kk, phi[sl]))
                 rows = []
                 for s in shifts:
                     Es = E * np.exp(1j * s * phi[sl])[None, :]
@@ -469,12 +465,15 @@ class HarmonicField:
                         res[:, sq] += eps * self._free(table, [m[sq][None, :] for m in mob], xs[:, None])
             res = res if axis == 1 else res.T
             return res.reshape(shape)
+        # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
         res = np.empty(tflat.size)
+        order_ = np.argsort(tid, kind="stable")
         step = max(256, BLOCK_BYTES // (16 * 8 * Nl))
         for r in range(0, tflat.size, step):
-            sl = slice(r, r + step)
-            ti, xv = tid[sl], xflat[sl]
-            E = C[:, ti] * np.exp(1j * np.outer(kk, phi[ti]))
+            where = order_[r:r + step]
+            ti, xv = tid[where], xflat[where]
+            lo, hi = int(ti[0]), int(ti[-1]) + 1
+            E = tc(taus[lo:hi], rows=Nl)[:, ti - lo] * np.exp(1j * np.outer(kk, phi[ti]))
             val = np.sum(2 * E.real * np.sin(np.pi * kk[:, None] * xv[None, :]), axis=0)
             if order == 2:
                 P = self._particular(kk, xv[None, :], eps, p)
@@ -483,7 +482,7 @@ class HarmonicField:
                 for q in range(0, xv.size, FREE_BLOCK):
                     sq = slice(q, q + FREE_BLOCK)
                     val[sq] += eps * self._free(table, [m[ti[sq]] for m in mob], xv[sq])
-            res[sl] = val
+            res[where] = val
         return res.reshape(shape)
 
     def _particular(self, kk, xs, eps, p):
