@@ -110,3 +110,28 @@ def test_other_orders_are_refused_by_name(bad):
     p = {"beta": 1.0, "mu": 1.0, "delta": _delta(3.0)}
     with pytest.raises(ValueError, match="order must be an int from 1 to 2"):
         har.u(0.1, 1.0, eps=0.02, a=[1.0], b=[0.0], order=bad, **p)
+
+
+def test_the_ir_block_validates_its_records():
+    """``HarmonicSecondOrderTerms`` (the typed block the template prints) refuses records of the wrong shape
+    or with stray symbols; the shipped field block carries it (and imports the runtime harmonic2)."""
+    import sympy as sp
+
+    from perturb.ir.blocks import IRError
+    from perturb.ir.field import HarmonicSecondOrderTerms
+
+    xi, k, d, b = sp.symbols("xi k delta beta")
+    good = {"xi": xi, "k": k, "delta": d, "first": (b * k, -b * k, sp.I * k), "second": (k,) * 5,
+            "row1": (b, b, b), "conj1": (b, 0), "particular": (xi * sp.sin(sp.pi * k * xi),) * 3,
+            "edge": xi * sp.cos(sp.pi * xi), "velocity": sp.pi * b * xi, "alpha": d / b}
+    terms = HarmonicSecondOrderTerms(**good)
+    assert terms.exprs()[-1] == d / b and terms.bound() == {xi, k}
+    for change, match in (({"second": (k,) * 4}, "second needs 5 entries"),
+                          ({"row1": (b * k, b, b)}, "row1 depends on"),
+                          ({"edge": k * xi}, "edge depends on"),
+                          ({"velocity": sp.Function("w")(xi)}, "velocity is not a closed form"),
+                          ({"k": k + 1}, "k must be a Symbol")):
+        with pytest.raises(IRError, match=match):
+            HarmonicSecondOrderTerms(**{**good, **change})
+    block = next(bl for bl in problem.derive().blocks if bl.name == "u")
+    assert block.order == 2 and block.harmonic2 is not None and block.runtime == ("field", "harmonic2")

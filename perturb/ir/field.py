@@ -18,6 +18,10 @@
 :class:`SecondOrderTerms`
     the O(eps^2) data a :class:`ModalFieldBlock` carries at order 2 (diagonal string): closed forms in
     the symbolic mode index ``k``, summed over the data modes at run time (``field.SecondOrderField``).
+:class:`HarmonicSecondOrderTerms`
+    the O(eps^2) records of the harmonic string's chain (``ModalFieldBlock.harmonic2``): the first- and
+    second-order chain coefficients in ``k``, row 1, the particular parts of ``w_1`` and the velocity
+    operator of the data, summed at run time by ``harmonic2.HarmonicField``.
 
 Conditions are ``(SymPy condition, message)`` pairs: ``refuse`` raises ``ValueError`` where the condition
 holds anywhere, ``warn`` a ``ValidityWarning``.
