@@ -412,13 +412,15 @@ def _coupled_modes(nm: Normal, mod: Modulation, notes: list) -> tuple:
         lock = {sp.sin(g): 0, sp.cos(g): cs}
         if any(sp.expand(e.xreplace(lock)) != 0 for e in rhs[:2]) or rhs[2].xreplace(lock).has(g):
             continue
-        rel = _numer(sp.expand(rhs[2].xreplace(lock)))
+        rel = _numer(L.expand(rhs[2].xreplace(lock)))
         if not rel.is_polynomial(sig) or _degree(rel, sig) != 1:
             continue
-        s_of_a = sp.expand(-rel.coeff(sig, 0) / rel.coeff(sig, 1))
-        omega = sp.expand(w1 + eps * beta1_rate.xreplace(lock))
+        c1 = rel.coeff(sig, 1)
+        s_of_a = (L.product(-rel.coeff(sig, 0), 1 / c1) if len(sp.Add.make_args(c1)) == 1
+                  else sp.expand(-rel.coeff(sig, 0) / c1))        # (a monomial divisor: term by term)
+        omega = sp.Add(L.expand(w1), L.product(eps, L.expand(beta1_rate.xreplace(lock))))
         branches, freqs = [], []
-        tuned = sp.expand(rel.xreplace({sig: 0}))
+        tuned = L.expand(rel.xreplace({sig: 0}))
         if _small(tuned, 300) and tuned != 0:
             for fac, _m in sorted(_factor_list(tuned)[1], key=lambda fm: sp.default_sort_key(fm[0])):
                 if not fac.has(a2) or not fac.is_polynomial(a2):

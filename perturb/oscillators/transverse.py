@@ -96,7 +96,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
             for m in Z:
                 for conj, var in ((False, mod.A[m]), (True, mod.Ab[m])):
                     cf = _truncated(lin.get(var, sp.Integer(0)), dep, eps, N - 1)
-                    cf = sp.expand(cf.xreplace(polar))
+                    cf = L.expand(cf.xreplace(polar))
                     split = _phases(cf, beta, mod.tau)
                     if split is None:
                         break
@@ -127,13 +127,13 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
         D = {(k, m): sp.Add(*[c * sp.exp(sp.I * (n - kap[m] - kap[k]) * b0) for c, n, _w in terms[(k, m, True)]])
              for k in Z for m in Z}
         for k in Z:
-            C[(k, k)] = sp.expand(C[(k, k)] - sp.I * phi[k])
+            C[(k, k)] = sp.Add(L.expand(C[(k, k)]), L.product(-sp.I, phi[k]))
         mz = len(Z)
         M = sp.zeros(2 * mz, 2 * mz)
         for r, k in enumerate(Z):
             for s, m in enumerate(Z):
-                re_p, im_p = L.real_imag(sp.expand(C[(k, m)] + D[(k, m)]))
-                re_m, im_m = L.real_imag(sp.expand(C[(k, m)] - D[(k, m)]))
+                re_p, im_p = L.real_imag(L.expand(C[(k, m)] + D[(k, m)]))
+                re_m, im_m = L.real_imag(L.expand(C[(k, m)] - D[(k, m)]))
                 M[r, s], M[r, mz + s] = re_p, -im_m
                 M[mz + r, s], M[mz + r, mz + s] = im_p, re_m
         if b0 != 0:                             # sin, cos of the branch phase from its steady state
@@ -151,7 +151,7 @@ def analyse(nm, mod, single_modes: tuple, notes: list) -> tuple:
                 det = _eps_truncate(sp.Add(L.product(b[0, 0], b[1, 1]), -L.product(b[0, 1], b[1, 0])),
                                     eps, N - 1)      # expand(b00 b11 - b01 b10), term by term
                 blocks.append((k, tr, det))
-                disc = sp.expand(tr**2 / 4 - det)
+                disc = sp.Add(L.product(sp.Rational(1, 4), L.product(tr, tr)), L.product(-1, det))   # expand(tr^2/4 - det)
                 root = _sqrt(_tidy(sp.together(disc), 60) if _small_tree(disc, 40) else disc)
                 eigs.append((tr / 2 - root, tr / 2 + root))
                 if b0 == 0:
@@ -173,7 +173,7 @@ def _linear_part(F: sp.Expr, zvars: list) -> dict:
     zero oscillators' amplitudes, divided by that amplitude (term by term: no diff of the whole F)."""
     out: dict = {}
     zs = set(zvars)
-    for term in sp.Add.make_args(sp.expand(F)):
+    for term in sp.Add.make_args(L.expand(F)):
         pw = term.as_powers_dict()
         hit = [(z, e) for z, e in pw.items() if z in zs]
         if len(hit) == 1 and hit[0][1] == 1:
