@@ -149,3 +149,22 @@ def test_clamped_sweep_against_the_stored_full_solve(mod):
     t_, x_ = np.linspace(0.0, 1.0 / e, 241), np.linspace(0.0, 1.0, 17)
     live = clamped_reference(mod, reference_beam(d.problem, params, e), e, params, opts["a"], opts["b"], t_, x_)
     assert np.max(np.abs(live.u - data[f"u_{e}"])) < 1e-9
+
+
+def test_a_missed_root_is_refused_by_the_oscillation_count(mod):
+    """Mode n has n - 1 zeros in (0, 1): a scan that lost the first root (as a pair inside one scan cell would
+    be lost) numbers mode 2 as mode 1, which has one zero: refused, not a wrong mode numbering."""
+    from perturb.runtime.beam import NumericModes as Runtime
+    m = mod._modes_model
+
+    class Lossy(Runtime):
+        def _scan(self, K, h, eps, p, fname):
+            return super()._scan(K + 1, h, eps, p, fname)[1:]
+
+    lossy = Lossy("lossy", m.params, beta=m.beta, omega=m.omega, condition=m.condition, matrix=m.matrix,
+                  functions=m.functions, integrands=m.integrands, growth=m.growth, initial=m.initial,
+                  refuse=m.refuse)
+    with pytest.raises(ValueError, match="mode 1 .* has 1 zeros in .0, 1., not 0: a root of the frequency"):
+        lossy.table(3, 0.01, PARAMS)
+    tb = m.table(40, 0.01, PARAMS)       # the real modes pass: mode n has n - 1 zeros
+    assert tb["alpha"].size == 40

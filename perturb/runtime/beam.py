@@ -17,7 +17,12 @@ The engine (:func:`perturb.bases.beam.numeric_modes`) prints, for the leading op
   sampled on ``alpha = alpha_0 + j h``, ``h = pi/16``, from ``alpha_0 = h/64`` until ``K`` sign changes
   are found; each bracket is bisected to round-off (the final bracket width <= 4 ulp is checked).  The
   scan is repeated at ``h/2``: the same ``K`` roots (to 1e-12, relative) or the evaluator refuses (two roots
-  closer than the grid, which a sign-change scan could miss);
+  closer than the grid, which a sign-change scan could miss).  A pair of roots inside one cell gives no
+  sign change at either step; it is caught by the **oscillation check**: the n-th mode of
+  ``c_4 phi'''' + c_2 phi'' = omega^2 phi`` (``c_4 > 0 >= c_2``) with ends that fix ``phi`` has exactly
+  ``n - 1`` simple zeros in (0, 1) (the oscillation theorem of Leighton and Nehari for fourth-order
+  self-adjoint problems), so each shape's sign changes on a grid of 48 points per mode are counted and a
+  count other than ``n - 1`` (a missed or spurious root shifts the numbering) is refused;
 * **shapes**: the null vector of ``M'(alpha_n)`` by SVD; the smallest singular value must be below 1e-9 of
   the largest (a true root) and the second above 1e-8 (a simple mode); ``phi_n = sum_j c_j f_j``,
   normalised to ``int_0^1 phi_n^2 = 1`` and signed so that its first non-vanishing derivative at
@@ -154,6 +159,14 @@ class NumericModes:
             _fail(fname, f"the Gauss-Legendre projections on {nq} and {nq + 32} nodes differ by more than 1e-11")
         coef = coef / np.sqrt(norm2)[:, None]
         coef *= self._signs(al, be, coef, eps, p)[:, None]
+        grid = np.linspace(0.0, 1.0, 48 * K + 2)[1:-1]
+        ph = self._derivatives(grid, al, be, coef, eps, p)[0]
+        zeros = np.sum(np.signbit(ph[:, 1:]) != np.signbit(ph[:, :-1]), axis=1)
+        bad = np.nonzero(zeros != np.arange(K))[0]
+        if bad.size:
+            i = int(bad[0])
+            _fail(fname, f"mode {i + 1} (alpha = {al[i]!r}) has {zeros[i]} zeros in (0, 1), not {i}: a root of the "
+                         "frequency condition was missed (two roots closer than the scan) or is spurious")
         _, I = self._integrals(nq + 32, al, be, coef, eps, p)
         g = np.array([complex(self.growth(*I[:, i], om[i], eps, **p)) for i in range(K)])
         return {"alpha": al, "beta": be, "omega": om, "coef": coef, "growth": g, "nodes": nq + 32,
