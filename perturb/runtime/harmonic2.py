@@ -20,16 +20,21 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
 
 * ``C = exp(tau G) C(0)`` on ``k <= N`` (``G`` the real form of ``M_1 + eps M_2`` with row 1's
   ``conj(C_1)``; eigen-decomposition, checked); outside the band ``|alpha| > 2`` the amplitudes decay
-  geometrically in ``k`` and ``N`` is doubled until ``max_tau sum_k |C^{(N)}_k - C^{(2N)}_k|`` is below
-  ``TRUNCATION * eps^2 * sum_k |A_k(0)|`` (:data:`MAX_MODES` at most).  Inside the band
+  geometrically in ``k``: ``N`` is doubled from ``max(32, 2J + 16)`` until the modes above ``3N/4`` carry at
+  most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
+  max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
+  with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  Inside the band
   (``|alpha| <= 2``) the first-order chain carries the energy to modes ``~ e^{2 lambda tau}``: refused unless
-  ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met);
+  ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met).  The mode
+  spreading of the elliptic flow is multiplicative (mode ``j`` reaches modes ``~ j/ln(1/|C/D|)``), so data
+  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps ~210 of N = 320;
 * the free waves by the chain's closed mode sum (``ChainSolution.mode_sum_formula``, ``k c_k = 1``,
   ``nu = 2``, ``kappa = 0``): ``sum_k B^h_k zeta^k = S_B(Phi_tau(e^{i delta tau} zeta)) - S_B(B/D)``,
   ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
   is in SU(1,1) (checked; ``D = conj(A)``, ``C = conj(B)``), so it maps the unit circle to itself:
-  ``arg Phi(u) = arg u + 2 arg(A + B conj(u))``, and only ``Im S_B`` on the circle is needed
-  (:class:`FreeWaveTable`).
+  ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``, ``Re w > 0``
+  (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`), and only ``Im S_B`` on
+  the circle is needed (:class:`FreeWaveTable`), evaluated in blocks of :data:`FREE_BLOCK` points.
 
 **The free-wave data.**  ``w_1(xi, 0) = 0`` and ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` give
 ``B_n(0) = -s_n(G) - i s_n(H)/(n pi)``, ``s_n(f) = int_0^1 f sin(n pi xi) dxi``, with ``G`` the particular
