@@ -21,6 +21,7 @@ the second Mathieu tongue at ``Omega = omega_1``.  Checked here against
   The first-order chain has no gamma and no growth there.
 """
 
+import importlib
 import importlib.util
 import sys
 from pathlib import Path
@@ -28,8 +29,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-
-from perturb.continuum.second_order_chain import derive
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,7 +42,12 @@ def _load(path: Path, name: str):
 
 @pytest.fixture(scope="module")
 def records():
-    return derive(_load(ROOT / "derivations" / "vertical_string_harmonic.py", "_h4_harmonic_spec").problem)
+    """The harmonic string's O(eps^2) records, memoised on the session's shared spec (tests/conftest.py)
+    under the key tests/test_second_order_harmonic.py uses, so the suite derives them once."""
+    from perturb.continuum import second_order
+
+    spec = importlib.import_module("derivations.vertical_string_harmonic").problem
+    return spec._memoised("second_order", lambda: second_order.derive(spec))
 
 
 @pytest.fixture(scope="module")
