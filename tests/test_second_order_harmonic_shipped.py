@@ -135,3 +135,12 @@ def test_the_ir_block_validates_its_records():
             HarmonicSecondOrderTerms(**{**good, **change})
     block = next(bl for bl in problem.derive().blocks if bl.name == "u")
     assert block.order == 2 and block.harmonic2 is not None and block.runtime == ("field", "harmonic2")
+
+
+def test_the_parameter_map_crosses_the_band_at_first_order():
+    """``perturb sweep --grid alpha=...`` (check.map_point) evaluates ``u(order=1)``: inside the band order 2
+    is refused, and the map's error column is the first-order one there and outside."""
+    from perturb.continuum.check import map_point
+
+    inside = map_point(problem, 0.04, {"alpha": 1.0}, tmax=0.5, nt=21, nxi=17)
+    assert abs(inside["param_delta"] - _delta(1.0)) < 1e-9 and 0 < inside["error"] < 1.0
