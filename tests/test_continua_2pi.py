@@ -301,3 +301,40 @@ def test_stored_record_holds_every_check_case():
         if case.label in horizon:
             assert abs(case.tmax - horizon[case.label]) < 1e-6 * horizon[case.label], (case.tmax, horizon)
     assert rec.ok and not rec.failures
+
+
+def test_check_cases_run_as_sweeps_of_their_own():
+    """verify.check runs a spec's check_cases after its own sweep (generic: a stand-in problem): each case
+    has its own table and verdict, tmax="validity" becomes min over eps of eps * validity_time, and a
+    failing case fails the check, named by its label."""
+    import io
+    import types
+
+    from perturb.verify import Sample, check, record_from_sweep
+
+    seen = []
+
+    class Problem:
+        check_eps = (0.04, 0.02, 0.01)
+        check_cases = (("good", {"slope": 1.0, "tmax": "validity"}), ("bad", {"slope": 0.5, "tmax": 0.5}))
+
+        def expected_slope(self, order):
+            return 1.0
+
+        def sample(self, module, eps, order=None, slope=1.0, tmax=1.0):
+            seen.append((eps, tmax))
+            return Sample(eps=eps, error=3.0 * eps**slope, ref_change=0.0, resolution="exact", seconds=0.0)
+
+    module = types.SimpleNamespace(PARAMETERS={}, validity_time=lambda eps: 0.2 / eps - 1.0)
+    out = io.StringIO()
+    sweep = check(Problem(), module, progress=False, out=out)
+    T = min(e * (0.2 / e - 1.0) for e in Problem.check_eps)               # 0.16, at eps = 0.04
+    assert [(label, tmax) for label, tmax, _ in sweep.cases] == [("good", T), ("bad", 0.5)]
+    assert {tm for e, tm in seen[3:6]} == {T} and {tm for e, tm in seen[6:]} == {0.5}
+    assert sweep.cases[0][2].ok and not sweep.cases[1][2].ok and not sweep.ok
+    assert any(f.startswith("[bad] fitted slope 0.500") for f in sweep.failures)
+    assert "[good], t <= 0.16/eps" in out.getvalue()
+    rec = record_from_sweep(sweep, name="stand_in", sha256="0" * 64, order=1)
+    assert [(c.label, c.ok) for c in rec.cases] == [("good", True), ("bad", False)] and not rec.ok
+    assert abs(rec.cases[0].tmax - T) < 1e-6 and rec.cases[1].tmax == 0.5
+    assert any(f.startswith("[bad] fitted slope") for f in rec.failures)
