@@ -20,7 +20,7 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
 
 * ``C = exp(tau G) C(0)`` on ``k <= N`` (``G`` the real form of ``M_1 + eps M_2`` with row 1's
   ``conj(C_1)``; eigen-decomposition, checked); outside the band ``|alpha| > 2`` the amplitudes decay
-  geometrically in ``k``: ``N`` is doubled from ``max(32, 2J + 16)`` until the modes above ``3N/4`` carry at
+  geometrically in ``k``: ``N`` is doubled from ``max(64, 2J + 16)`` until the modes above ``3N/4`` carry at
   most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
   max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
   with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  Inside the band
@@ -321,7 +321,7 @@ class HarmonicField:
         return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from ``max(32, 2 J + 16)`` until the
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from ``max(64, 2 J + 16)`` until the
         modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
@@ -344,7 +344,7 @@ class HarmonicField:
         lo, hi = float(np.min(taus)), float(np.max(taus))
         count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
         sample = taus if count == taus.size else np.linspace(lo, hi, count)
-        N = max(32, 2 * J + 16)
+        N = max(64, 2 * J + 16)
         while True:
             if N > MAX_MODES:
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -398,10 +398,12 @@ class HarmonicField:
         if a.ndim != 1 or b.ndim != 1 or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             _fail(fname, "a and b must be 1-D sequences of finite sine coefficients")
         x, t = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float))
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(t))):
+        # t on its distinct layout (a broadcast t repeats its values along stride-0 axes)
+        tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(tc))):
             _fail(fname, "x and t must be finite")
         if self.refuse is not None:
-            for cond, msg in self.refuse(t, eps, **p):
+            for cond, msg in self.refuse(tc, eps, **p):
                 if np.any(cond):
                     _fail(fname, msg)
         al = float(np.real(self.alpha(eps, **p)))
@@ -422,8 +424,6 @@ class HarmonicField:
         out = np.zeros(x.shape)
         if not np.any(a0) or x.size == 0:
             return out.reshape(shape)
-        # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
-        tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
         ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
         xi = x / ell
         if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
