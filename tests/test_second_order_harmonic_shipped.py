@@ -144,3 +144,20 @@ def test_the_parameter_map_crosses_the_band_at_first_order():
 
     inside = map_point(problem, 0.04, {"alpha": 1.0}, tmax=0.5, nt=21, nxi=17)
     assert abs(inside["param_delta"] - _delta(1.0)) < 1e-9 and 0 < inside["error"] < 1.0
+
+
+def test_every_pass_at_order_two_is_pure_and_gives_the_shipped_blocks():
+    """The harmonic string through every pass at order 2 with the purity check (the order-2 pass runs the
+    chain's order loop; its record is the spec's memoised one), and again through the problem's own entry
+    point: the same log and the same blocks."""
+    from perturb.compiler import compile
+    from perturb.methods.multiple_scales import MULTIPLE_SCALES
+
+    art = compile(problem, 2, check_pure=True)
+    assert [n for n, _ in art.pass_steps] == [p.name for p in MULTIPLE_SCALES.for_kind("field")]
+    ir = problem.derive()
+    assert ir.order == 2 and art.ir.blocks == ir.blocks
+    titles = [s.title for s in ir.derivation.steps]
+    for title in (r"The $O(\varepsilon)$ problem", r"The $O(\varepsilon)$ field $w_1$", "Second-order secular terms",
+                  r"Amplitude equations to $O(\varepsilon^2)$"):
+        assert title in titles
