@@ -62,6 +62,8 @@ def logistic_ir(name: str = "logistic") -> ModuleIR:
 # --- independent referee: the IR's expressions evaluated by mpmath ---------------------------------
 
 import functools
+import io
+import pickle
 import sys
 from pathlib import Path
 
@@ -179,8 +181,44 @@ def snapshot(directory: Path) -> dict[str, bytes]:
 
 # --- the real derivations, derived once per test session in a subprocess with a fixed hash seed -----
 
+#: The pickling of the build: SymPy rebuilds an unpickled ``Eq`` with evaluation, so an equation logged
+#: unevaluated (``Eq(N, Matrix(...))`` in a chain's steps) comes back ``False``; :class:`BuildPickler`
+#: writes every ``Eq`` as ``Eq(lhs, rhs, evaluate=False)`` and, given a spec, writes the spec itself as a
+#: reference (a persistent id) that :func:`build_loads` binds to the loader's own spec object, so that a
+#: memoised compile() run (which holds its spec, and ``resume=`` wants that very object) can be shared.
+class BuildPickler(pickle.Pickler):
+    """See above: every ``Eq`` unevaluated, and ``problem`` (if given) as a persistent reference."""
+
+    def __init__(self, file, problem=None):
+        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
+        self.problem = problem
+
+    def persistent_id(self, obj):
+        return "problem" if self.problem is not None and obj is self.problem else None
+
+    def reducer_override(self, obj):
+        if type(obj) is sp.Equality:
+            return functools.partial(sp.Eq, evaluate=False), (obj.lhs, obj.rhs)
+        return NotImplemented
+
+
+def build_dumps(value, problem=None) -> bytes:
+    out = io.BytesIO()
+    BuildPickler(out, problem).dump(value)
+    return out.getvalue()
+
+
+def build_loads(data: bytes, problem=None):
+    """Unpickle what :func:`build_dumps` wrote, its spec reference bound to ``problem``."""
+    loader = pickle.Unpickler(io.BytesIO(data))
+    loader.persistent_load = lambda pid: problem
+    return loader.load()
+
+
 _BUILD_SCRIPT = r'''
-import multiprocessing, pickle, sys
+import multiprocessing, sys
+sys.path.insert(0, sys.argv[3])    # tests/: the pickling of codegen_fixtures
+from codegen_fixtures import build_dumps, build_loads
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from perturb import registry
@@ -193,17 +231,16 @@ def one(name):   # exactly what `perturb regen` does for one derivation, keeping
     files = render(ir, source=registry.relative_source(name), sha256=registry.sha256(name, root), root=root)
     problem = registry.load(name, root)     # with what it memoised while deriving (analysis, IR)
     memo = getattr(problem, "_memo", None) or getattr(problem, "_runs", None) or {}
-    faithful = []       # the entries a pickle round trip gives back equal (SymPy re-evaluates on unpickling:
-    for key, value in list(memo.items()):   # an unevaluated `l0 <= 0` of a positive l0 comes back False),
-        if getattr(value, "problem", None) is problem:   # and not compile() runs: resume= wants the spec itself
-            continue
+    entries = {}        # the entries a pickle round trip gives back equal (a SymPy object can re-evaluate
+    for key, value in list(memo.items()):   # on unpickling: an unevaluated `l0 <= 0` of a positive l0)
         try:
-            if pickle.loads(pickle.dumps(value)) == value:
-                faithful.append(key)
+            data = build_dumps(value, problem)
+            if build_loads(data, problem) == value:
+                entries[key] = data
         except Exception:                   # noqa: BLE001 - an entry that does not pickle is not shared
             pass
     try:
-        spec = pickle.dumps((problem, faithful))
+        spec = build_dumps((problem, entries))
     except Exception:                       # noqa: BLE001 - a spec that does not pickle is not shared
         spec = None
     return name, ir, files, spec
@@ -211,7 +248,7 @@ def one(name):   # exactly what `perturb regen` does for one derivation, keeping
 names = registry.names(root)
 with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pool:
     results = list(pool.map(one, names))
-out.write_bytes(pickle.dumps({n: (ir, files, spec) for n, ir, files, spec in results}))
+out.write_bytes(build_dumps({n: (ir, files, spec) for n, ir, files, spec in results}))
 '''
 
 
@@ -222,23 +259,20 @@ def real_build(root: str, seed: str = "1") -> dict:
 
 
 def real_specs(root: str, seed: str = "1") -> dict:
-    """``{name: (problem, keys)}``: the specs of :func:`real_build` as its workers left them, pickled with
-    what they memoised while deriving, and the memo keys whose values survive a pickle round trip equal
-    (a spec that does not pickle is missing).  ``tests/conftest.py`` copies those entries into the
-    session's own spec objects, so in-process tests do not derive again what the build derived."""
-    import pickle
-
-    return {name: pickle.loads(spec) for name, (_ir, _files, spec) in _build(root, seed).items()
+    """``{name: (problem, entries)}``: the specs of :func:`real_build` as its workers left them (a spec
+    that does not pickle is missing), and ``{memo key: pickled value}`` for what they memoised while
+    deriving, where a round trip gives the value back equal; each value refers to its spec by reference
+    (:func:`build_loads` ``(data, spec)`` binds it to ``spec``).  ``tests/conftest.py`` loads them into
+    the session's own spec objects, so in-process tests do not derive again what the build derived."""
+    return {name: build_loads(spec) for name, (_ir, _files, spec) in _build(root, seed).items()
             if spec is not None}
 
 
 @functools.cache
 def _build(root: str, seed: str) -> dict:
-    import pickle
-
-    proc = background([sys.executable, "-c", _BUILD_SCRIPT, root, "build.pickle"], seed)
+    proc = background([sys.executable, "-c", _BUILD_SCRIPT, root, "build.pickle", str(TESTS_DIR)], seed)
     assert proc.returncode == 0, proc.stderr
-    return pickle.loads((Path(proc.cwd) / "build.pickle").read_bytes())
+    return build_loads((Path(proc.cwd) / "build.pickle").read_bytes())
 
 
 # --- subprocesses started early, in the background ----------------------------------------------------
@@ -295,7 +329,7 @@ def stop_background() -> None:
 
 def start_build(root: str, seed: str = "1") -> None:
     """Start :func:`real_build`'s subprocess now (see :func:`start_background`)."""
-    start_background([sys.executable, "-c", _BUILD_SCRIPT, root, "build.pickle"], seed)
+    start_background([sys.executable, "-c", _BUILD_SCRIPT, root, "build.pickle", str(TESTS_DIR)], seed)
 
 
 # --- cached full-PDE references of the strings' eps-sweeps (tests/data) ----------------------------

@@ -15,9 +15,11 @@ In a session that also runs the full build (``codegen_fixtures.real_build``: eve
 worker processes, for test_codegen_generated and test_regen; the whole suite), that build and
 test_regen's ``perturb regen --check`` start at collection, in the background, and the records the build's
 workers memoised are copied into the shared specs before the first test that uses them
-(:func:`_hydrate`): those the build derived (the linear string's order-2 record, the scaled problems) are
-then not derived again in this process.  Records that a pickle round trip does not give back equal, and
-compile() runs (``resume=`` wants the spec object itself), are not copied: the analyses run here, once.
+(:func:`_hydrate`): those the build derived (the analyses and lowered IRs of compile(), the linear
+string's order-2 record, the scaled problems) are then not derived again in this process.  A memoised
+compile() run holds its spec (``resume=`` wants that very object): it is pickled with the spec as a
+reference and loaded bound to the shared spec (``codegen_fixtures.build_loads``).  Records that a pickle
+round trip does not give back equal are not copied: those run here, once.
 
 Tests that check purity or repeatability still derive afresh where that is their subject (they call
 :func:`perturb.compiler.compile` themselves, or load a separate copy of the spec file).
@@ -62,14 +64,15 @@ _hydrated: list[bool] = []
 def _hydrate() -> None:
     """Copy what the session's build (:func:`codegen_fixtures.real_specs`: every derivation, derived once
     in two worker processes, shared with ``test_codegen_generated`` and ``test_regen``) memoised into the
-    shared spec objects: a test's ``problem.derive()`` then reuses the build's records (the order-2 pass,
-    the scaled problem) instead of deriving them again.  Only entries the build marked faithful (equal
-    after a pickle round trip, not a compile() run) and the shared spec does not hold yet are copied, and
-    only into a spec equal to the build's (same file content); anything else is derived in-process."""
+    shared spec objects: a test's ``problem.derive()`` or ``analyse()`` then reuses the build's records
+    (the compile() runs, the order-2 pass, the scaled problem) instead of deriving them again.  Only
+    entries the build found faithful (equal after a pickle round trip) and the shared spec does not hold
+    yet are loaded, and only into a spec equal to the build's (same file content); anything else is
+    derived in-process."""
     if _hydrated:
         return
     _hydrated.append(True)
-    from codegen_fixtures import real_specs
+    from codegen_fixtures import build_loads, real_specs
 
     from perturb import registry
     from perturb.errors import PerturbError
@@ -78,19 +81,19 @@ def _hydrate() -> None:
         built_specs = real_specs(str(ROOT))
     except AssertionError:              # the build failed: its own tests report it; derive in-process
         return
-    for name, (built, faithful) in built_specs.items():
+    for name, (built, entries) in built_specs.items():
         try:
             shared = registry.load(name, ROOT)
         except PerturbError:            # a spec that no longer loads: nothing to share
             continue
         if type(shared) is not type(built) or shared != built:
             continue
-        for attr in ("_memo", "_runs"):     # StringProblem._memo, Oscillators._runs
-            mine, theirs = getattr(shared, attr, None), getattr(built, attr, None)
-            if isinstance(mine, dict) and isinstance(theirs, dict):
-                for key in faithful:        # only what a pickle round trip gives back equal
-                    if key in theirs:
-                        mine.setdefault(key, theirs[key])
+        memo = getattr(shared, "_memo", None)       # StringProblem._memo, Oscillators._runs
+        memo = getattr(shared, "_runs", None) if memo is None else memo
+        if isinstance(memo, dict):
+            for key, data in entries.items():      # bound to the shared spec (compile() runs hold it)
+                if key not in memo:
+                    memo[key] = build_loads(data, shared)
 
 
 _build_collected: list[bool] = []
