@@ -152,6 +152,12 @@ class FreeWaveTable:
             E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))     # E(-zeta_j) = E(zeta_{j + Q/2})
             S += ce * E + co * np.roll(E, -(Q // 2))
             self.E = np.append(E, E[0])
+            cell = np.arange(Q)
+            self.near = np.zeros(Q, dtype=np.uint8)
+            if ce != 0:
+                self.near[((cell + NEAR) & (Q - 1)) < 2 * NEAR] = 1
+            if co != 0:
+                self.near[((cell - (Q // 2 - NEAR)) & (Q - 1)) < 2 * NEAR] = 2
         self.table = np.append(S.imag, S.imag[0])
         self.slope = np.diff(self.table)
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
@@ -176,12 +182,16 @@ class FreeWaveTable:
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
         j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
-        out = self.table[j]
-        out += s * self.slope[j]
-        for c, centre, sign in ((self.ce, 0, 1.0), (self.co, Q // 2, -1.0)):
+        out = self.slope[j]
+        out *= s
+        out += self.table[j]
+        if self.E is None:
+            return out
+        flags = self.near[j]                        # 1: near zeta = 1, 2: near zeta = -1
+        for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
             if c == 0:
                 continue
-            near = np.nonzero(((j - (centre - NEAR)) & (Q - 1)) < 2 * NEAR)
+            near = np.nonzero(flags == flag)
             if not near[0].size:
                 continue
             jn, fn = j[near], s[near]
