@@ -39,7 +39,9 @@ renamed): ``name``, ``sha256`` (of ``derivations/NAME.py``), ``order`` (checked 
 the spec did not say), ``ref_factor`` (reference converged when ``ref_change < ref_factor * error``),
 ``version`` (perturb's), ``rows`` — one :class:`RecordRow` per ε in sweep order with ``eps``,
 ``error`` (max |approximation − reference|), ``ratio`` (error/ε^expected), ``ref_change`` (the
-reference's own change under refinement), ``converged`` and ``resolution`` (text).  Convenience:
+reference's own change under refinement), ``converged`` and ``resolution`` (text); ``cases`` — the
+records of the spec's further ``check_cases`` (each with its ``label`` and ``tmax``; ``ok`` holds only
+when they hold too; both keys are written only when used).  Convenience:
 ``record.eps``, ``record.errors`` (tuples in row order), ``record.failures`` (why not ok).
 Wall times are not stored: re-running the same check rewrites the same bytes.
 """
@@ -524,6 +526,10 @@ def check(
     the imported generated evaluator.  Figures (when ``outdir`` is given): ``NAME_sweep.png`` (error
     vs ε with the fitted slope) and ``NAME_traces.png`` (approximation vs reference at the smallest
     ε). Extra keyword arguments (e.g. ``tmax``) are passed to ``problem.sample``.
+
+    ``problem.check_cases`` (optional): ``(label, options)`` pairs, each a further sweep with those sample
+    options over the spec's defaults (its own table and ``NAME_<label>_sweep.png``; ``tmax="validity"``:
+    :func:`validity_tmax`, the evaluator's own horizon), returned in ``Sweep.cases``.
     """
     eps_values = (
         tuple(getattr(problem, "check_eps", ())) if eps_values is None else tuple(eps_values)
