@@ -12,6 +12,11 @@ The evaluator is the shipped runtime ``perturb.runtime.harmonic2`` fed from the 
 (``perturb.continuum.harmonic2_numeric``): the free waves of w_1 summed in closed form (Möbius flow of
 their generating function, tabulated once per call; ``u.free_bound`` its error bound, printed), the
 truncated part on N modes from its convergence check (printed); the time of each evaluation is printed.
+Measured (2026-12-17, load ~7): mode 1: slope 2.023 (order 1: 1.018), err2/err1 = 0.0631 at eps = 0.01,
+err2/eps^2 = 35-37; a = (1, 0.5), b_3 = 2: slope 2.030 (0.975), err2/err1 = 0.1321, err2/eps^2 = 110-120;
+at eps = 0.005 the reference moves by 2.2e-8 / 1.4e-8 from tol 1e-7 to 1e-9 (errors 8.8e-4 / 2.7e-3); the
+free-wave bound 1e-7..2e-8; order-2 calls 0.07-0.7 s on this grid (N of the truncated part 64-128).
+
 ``--prototype``: the verification prototype ``second_order_chain.evaluator`` instead, truncated at
 N = 64 modes with the change at 2N printed (``--auto``: its own convergence check, slow: its free waves
 converge like 1/N).
