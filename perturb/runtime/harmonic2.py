@@ -420,8 +420,9 @@ class HarmonicField:
         if abs(al) <= 2 and not band:
             _fail(fname, f"alpha = {al:.4g} is inside the band |alpha| <= 2: the first-order chain carries the "
                   "energy to ever higher modes (~ e^{2 lambda tau}), so the truncated part of the second-order "
-                  "field is not uniformly valid; take |alpha| > 2 (or band=True: the truncation's convergence "
-                  "check then decides, up to MAX_MODES)")
+                  "field is not uniformly valid; take |alpha| > 2, or order=1 (the first-order approximation, "
+                  "every mode of the exact chain), or band=True in the runtime (the truncation's convergence check "
+                  "then decides, up to MAX_MODES)")
         J = max(a.size, b.size)
         aa = np.zeros(J)
         bb = np.zeros(J)
