@@ -367,7 +367,7 @@ def test_leading_problem_must_be_a_wave_equation():
 def test_evaluator_inputs_are_checked():
     import generated.vertical_string_harmonic as m
     import generated.vertical_string_linear as lin
-    kw = {"eps": 0.01, "beta": 1.0, "mu": 1.0, "delta": 0.0, "a": [1.0], "b": [0.0]}
+    kw = {"eps": 0.01, "beta": 1.0, "mu": 1.0, "delta": 5 * np.pi / 4, "a": [1.0], "b": [0.0]}   # alpha = 3
     with pytest.raises(ValueError, match="domain"):
         m.u(1.5, 0.0, **kw)
     with pytest.raises(TypeError, match="unknown parameter"):
