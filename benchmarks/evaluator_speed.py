@@ -116,6 +116,12 @@ def baseline(mod, new, call) -> str:
     return f"   [alternating: new {t_new:.4f}s, wave 1 {t_old:.4f}s, new/wave1 = {t_new / t_old:.2f}]"
 
 
+def first(module) -> dict:
+    """``{"order": 1}`` for a module of higher order (the harmonic case here is alpha = 1/2, inside the band,
+    where only the first order answers; the wave-1 module has no ``order``)."""
+    return {"order": 1} if getattr(module, "ORDER", 1) > 1 else {}
+
+
 def main() -> None:
     import warnings
 
@@ -164,29 +170,31 @@ def main() -> None:
     t_ref = time.perf_counter() - t0
     f, t_build = naive_lambdify_closed(p2, eps, a)
     t_lam, u_lam = best_of(lambda: f(X, T), repeat=1)
-    t_gen, u_gen = best_of(lambda: harmonic.u(X, T, eps=eps, a=a, b=b, **p2))
+    t_gen, u_gen = best_of(lambda: harmonic.u(X, T, eps=eps, a=a, b=b, **p2, **first(harmonic)))
     print(
         f"{'harmonic':<10} {t_gen:10.4f} {t_ref:10.2f} {t_ref / t_gen:9.0f} "
         f"{t_lam:10.3f} {t_lam / t_gen:7.1f} "
         f"{np.max(np.abs(u_gen - ref.u)):10.2e} {np.max(np.abs(u_gen - u_lam)):10.2e}  N={ref.n}, "
         f"{ref.change:.1e}   (modes=None: every mode, closed form; lambdify build {t_build:.1f}s)"
-        + baseline(old_harmonic, harmonic, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p2))
+        + baseline(old_harmonic, harmonic, lambda m: m.u(X, T, eps=eps, a=a, b=b, **p2, **first(m)))
     )
     for modes in (64, 2048):
-        t_k, u_k = best_of(lambda m=modes: harmonic.u(X, T, eps=eps, a=a, b=b, modes=m, **p2), repeat=1)
+        t_k, u_k = best_of(lambda m=modes: harmonic.u(X, T, eps=eps, a=a, b=b, modes=m, **p2, **first(harmonic)),
+                           repeat=1)
         print(f"{'  modes=' + str(modes):<10} {t_k:10.4f} {t_ref:10.2f} {t_ref / t_k:9.0f} {'-':>10} {'-':>7} "
               f"{np.max(np.abs(u_k - ref.u)):10.2e} {'-':>10}  truncation |u_K - u_exact| = "
               f"{np.max(np.abs(u_k - u_gen)):.1e}"
-              + baseline(old_harmonic, harmonic, lambda m, mm=modes: m.u(X, T, eps=eps, a=a, b=b, modes=mm, **p2)))
+              + baseline(old_harmonic, harmonic,
+                         lambda m, mm=modes: m.u(X, T, eps=eps, a=a, b=b, modes=mm, **p2, **first(m))))
     a1 = np.zeros(1) + 1.0
     t0 = time.perf_counter()
     ref1 = solve_string(*paper_case_ii(eps, **p2), a1, b, t, xi)
     t_ref1 = time.perf_counter() - t0
-    t_gen1, u_gen1 = best_of(lambda: harmonic.u(X, T, eps=eps, a=a1, b=b, **p2))
+    t_gen1, u_gen1 = best_of(lambda: harmonic.u(X, T, eps=eps, a=a1, b=b, **p2, **first(harmonic)))
     print(f"{'  mode 1':<10} {t_gen1:10.4f} {t_ref1:10.2f} {t_ref1 / t_gen1:9.0f} {'-':>10} {'-':>7} "
           f"{np.max(np.abs(u_gen1 - ref1.u)):10.2e} {'-':>10}  N={ref1.n}, {ref1.change:.1e}   "
           "(data in mode 1 only: S_0 of degree 1)"
-          + baseline(old_harmonic, harmonic, lambda m: m.u(X, T, eps=eps, a=a1, b=b, **p2)))
+          + baseline(old_harmonic, harmonic, lambda m: m.u(X, T, eps=eps, a=a1, b=b, **p2, **first(m))))
 
 
 def naive_lambdify_closed(params: dict[str, float], eps: float, a: np.ndarray):

@@ -45,7 +45,7 @@ print(json.dumps({{"base_mb": base / 1024, "peak_mb": peak / 1024, "seconds": se
 """
 
 LINEAR = {"module": "vertical_string_linear", "params": {"v": 1.0, "mu": 1.0, "l0": 0.5}, "length": "(0.5 + eps * t)"}
-HARMONIC = {"module": "vertical_string_harmonic", "params": {"beta": 1.0, "mu": 1.0, "delta": 0.0},
+HARMONIC = {"module": "vertical_string_harmonic", "params": {"beta": 1.0, "mu": 1.0, "delta": 0.0, "order": 1},
             "length": "(1 + eps * np.sin(np.pi * t))"}
 
 CASES = [

@@ -38,7 +38,8 @@ def main(argv: list[str]) -> None:
         errs = []
         for eps in eps_values:
             t0 = time.perf_counter()
-            s = problem.sample(module, eps, params=params, a=a, b=b, **opts)
+            first = {"order": 1} if module is harmonic else {}    # the harmonic cases include the band
+            s = problem.sample(module, eps, params=params, a=a, b=b, **opts, **first)
             errs.append(s.error)
             print(f"  eps={eps:<6} error={s.error:.4e} error/eps={s.error / eps:7.3f} ref_change={s.ref_change:.1e} "
                   f"{s.resolution} converged={s.converged} {time.perf_counter() - t0:.1f}s", flush=True)
