@@ -160,7 +160,7 @@ def drifting_harmonics(R: sp.Expr, S: sp.Symbol, rate: sp.Expr, unit: sp.Expr, t
     from ..core.resonance import drifting_index, passage_conditions
 
     R = R.replace(lambda e: isinstance(e, (sp.sin, sp.cos)) and e.has(S), lambda e: e.rewrite(sp.exp))
-    R = sp.expand(sp.powsimp(sp.expand(R)))
+    R = sp.expand(R)   # no powsimp: the rest is normalised by split_harmonics, the rates are per factor
     rest, freqs = [], set()
     for term in sp.Add.make_args(R):
         if not term.has(S):
