@@ -291,6 +291,9 @@ def start_background(args: list[str], seed: str, cwd: str | None = None) -> None
     key = (tuple(args), seed, cwd)
     if key in _STARTED:
         return
+    if os.environ.get(SHARED_ENV):          # pytest-xdist: one run for all workers
+        _start_shared(key, os.environ[SHARED_ENV])
+        return
     tmp = tempfile.TemporaryDirectory()
     where = cwd or tmp.name
     out, err = open(Path(tmp.name) / "stdout", "w+"), open(Path(tmp.name) / "stderr", "w+")   # noqa: SIM115
@@ -306,6 +309,8 @@ def background(args: list[str], seed: str, cwd: str | None = None, timeout: floa
 
     key = (tuple(args), seed, cwd)
     start_background(args, seed, cwd)
+    if _STARTED[key][0] == "shared":
+        return _shared_result(key, timeout)
     proc, _tmp, out, err, where = _STARTED[key]
     proc.wait(timeout=timeout)
     out.seek(0)
@@ -316,8 +321,14 @@ def background(args: list[str], seed: str, cwd: str | None = None, timeout: floa
 
 
 def stop_background() -> None:
-    """End what was started and never collected (a deselected test), and remove the temporary files."""
-    for proc, tmp, out, err, _where in _STARTED.values():
+    """End what was started and never collected (a deselected test), and remove the temporary files.
+    A run shared between pytest-xdist workers is waited for, not ended (another worker may need it)."""
+    for entry in _STARTED.values():
+        if entry[0] == "shared":
+            if entry[1] is not None:
+                entry[1].wait(timeout=900)
+            continue
+        proc, tmp, out, err, _where = entry
         if proc.poll() is None:
             proc.kill()
             proc.wait()
@@ -325,6 +336,58 @@ def stop_background() -> None:
         err.close()
         tmp.cleanup()
     _STARTED.clear()
+
+
+# --- the same runs shared by the workers of one pytest-xdist session (python -m pytest -n 2) ---------
+
+#: the environment variable that names the directory the workers of one xdist run share (set by
+#: tests/conftest.py in the controller; unset without xdist)
+SHARED_ENV = "PERTURB_TESTS_SHARED"
+
+#: runs ``args`` in ``where`` with stdout/stderr into ``d``, then writes ``d/rc`` (atomically)
+_SHARED_RUNNER = r'''
+import os, subprocess, sys
+d, where, *args = sys.argv[1:]
+with open(os.path.join(d, "stdout"), "w") as out, open(os.path.join(d, "stderr"), "w") as err:
+    rc = subprocess.run(args, cwd=where, stdout=out, stderr=err).returncode
+with open(os.path.join(d, "rc.tmp"), "w") as f:
+    f.write(str(rc))
+os.replace(os.path.join(d, "rc.tmp"), os.path.join(d, "rc"))
+'''
+
+
+def _start_shared(key: tuple, shared: str) -> None:
+    """The first worker to create the run's directory starts it; the others find it there."""
+    import hashlib
+    import os
+    import subprocess
+
+    args, seed, cwd = key
+    d = Path(shared) / hashlib.sha256(repr(key).encode()).hexdigest()[:16]
+    try:
+        d.mkdir()
+    except FileExistsError:
+        _STARTED[key] = ("shared", None, d, cwd or str(d))
+        return
+    proc = subprocess.Popen([sys.executable, "-c", _SHARED_RUNNER, str(d), cwd or str(d), *args],
+                            env={**os.environ, "PYTHONHASHSEED": seed})
+    _STARTED[key] = ("shared", proc, d, cwd or str(d))
+
+
+def _shared_result(key: tuple, timeout: float):
+    import subprocess
+    import time
+
+    _tag, _proc, d, where = _STARTED[key]
+    end = time.monotonic() + timeout
+    while not (d / "rc").exists():
+        if time.monotonic() > end:
+            raise TimeoutError(f"{key[0][:3]}...: no result in {d} after {timeout} s")
+        time.sleep(0.2)
+    done = subprocess.CompletedProcess(list(key[0]), int((d / "rc").read_text()), (d / "stdout").read_text(),
+                                       (d / "stderr").read_text())
+    done.cwd = where
+    return done
 
 
 def start_build(root: str, seed: str = "1") -> None:

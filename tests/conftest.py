@@ -129,6 +129,32 @@ def pytest_collection_modifyitems(items) -> None:
         start_background(*REGEN_CHECK)
 
 
+def pytest_configure(config) -> None:
+    """Under pytest-xdist (``python -m pytest -n 2``), the controller makes one directory that its workers
+    share (``codegen_fixtures.SHARED_ENV``): the first worker to collect the build (or ``regen --check``)
+    starts it there and every worker reads the same result, so each full derivation still runs once."""
+    import os
+    import tempfile
+
+    from codegen_fixtures import SHARED_ENV
+
+    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+        os.environ[SHARED_ENV] = tempfile.mkdtemp(prefix="perturb-tests-")
+        config._perturb_shared = os.environ[SHARED_ENV]
+
+
+def pytest_unconfigure(config) -> None:
+    import os
+    import shutil
+
+    from codegen_fixtures import SHARED_ENV
+
+    shared = getattr(config, "_perturb_shared", None)
+    if shared:
+        shutil.rmtree(shared, ignore_errors=True)
+        os.environ.pop(SHARED_ENV, None)
+
+
 def pytest_sessionfinish(session) -> None:
     from codegen_fixtures import stop_background
     stop_background()
