@@ -128,7 +128,8 @@ def test_the_interval_before_the_passage_is_claimed_derived_and_verified():
     assert abs(mod.validity_time(eps=0.04, **params) - 0.25 / 0.04) < 1e-12
     with pytest.warns(mod.ValidityWarning, match="leaves the validity interval"):
         mod.u(0.5, 0.3 / 0.04, eps=0.04, a=[1.0], b=[0.0], **params)
-    samples = [prob.sample(mod, e, params=params, a=[1.0], b=[0.0], tmax=0.25, nt=121) for e in (0.04, 0.02, 0.01)]
+    samples = [prob.sample(mod, e, params=params, a=[1.0], b=[0.0], nt=121) for e in (0.04, 0.02, 0.01)]
     assert all(s.converged for s in samples), samples
+    assert all(abs(s.traces["t"][-1] * s.eps - 0.25) < 1e-12 for s in samples)    # the check's default: the claim
     slope, _ = fit_slope([s.eps for s in samples], [s.error for s in samples])
     assert 0.8 <= slope <= 1.2, (slope, samples)

@@ -253,10 +253,14 @@ class StringProblem:
         """Error of ``module.u`` against the full PDE (see :func:`perturb.continuum.check.sample`).
 
         ``opts``: ``params`` (dict) or parameters by name, ``a``, ``b`` (sine coefficients), ``nt``, ``nxi``,
-        ``tmax``, ``tol``, ``modes``; missing ones come from the spec's ``sample_defaults``.
+        ``tmax``, ``tol``, ``modes``; missing ones come from the spec's ``sample_defaults`` (``tmax``: the
+        claimed interval, ``claimed_tau``, when it is shorter than 1).
         """
         from .check import sample
-        return sample(self, module, eps, order=order, **self._split_opts(opts))
+        opts = self._split_opts(opts)
+        if sp.sympify(self.claimed_tau) != 1:
+            opts.setdefault("tmax", float(self.claimed_tau))
+        return sample(self, module, eps, order=order, **opts)
 
     def map_point(self, *, eps: float, **values: float) -> dict[str, float]:
         """One point of a parameter map (``perturb sweep``): see :func:`perturb.continuum.check.map_point`."""
