@@ -227,3 +227,17 @@ def test_difference_of_logs_is_one_log1p_and_its_quotient_a_log1p_ratio():
             ref = float(exact(mpmath.mpf(0.5), mpmath.mpf(vv), mpmath.mpf(2), 3))
             assert abs(new(0.5, vv, 2.0, 3) - ref) <= 1e-14 * abs(ref)
         assert abs(old(0.5, 1e-11, 2.0, 3) - ref) > 1e-8 * abs(ref)      # the unstable form loses digits
+
+
+def test_max_and_min_print_as_numpy_only_code():
+    """Generated modules import numpy only: Max/Min must not print as functools.reduce."""
+    x, y, z = sp.symbols("x y z", real=True)
+    names = {x: "x", y: "y", z: "z"}
+    for expr in (sp.Max(x, y), sp.Min(x, y, z), sp.Max(x, sp.Min(y, z) + 1)):
+        code = print_numpy(expr, names)
+        assert "functools" not in code
+        f = eval(f"lambda x, y, z: {code}", {"numpy": np})
+        rng = np.random.default_rng(2)
+        vx, vy, vz = rng.normal(size=(3, 50))
+        expect = sp.lambdify((x, y, z), expr, "numpy")(vx, vy, vz)
+        assert np.array_equal(f(vx, vy, vz), expect)

@@ -106,6 +106,21 @@ class NumpyCodePrinter(NumPyPrinter):
     def _print_Integer(self, expr: sp.Integer) -> str:
         return str(expr.p)
 
+    def _nested(self, fn: str, expr: sp.Expr) -> str:
+        # numpy.maximum(a, numpy.maximum(b, c)): SymPy's printer uses functools.reduce, which the
+        # generated modules do not import (they import numpy only)
+        args = sorted(expr.args, key=sp.default_sort_key)
+        out = self._print(args[-1])
+        for arg in reversed(args[:-1]):
+            out = f"{self._module_format(fn)}({self._print(arg)}, {out})"
+        return out
+
+    def _print_Max(self, expr: sp.Expr) -> str:
+        return self._nested("numpy.maximum", expr)
+
+    def _print_Min(self, expr: sp.Expr) -> str:
+        return self._nested("numpy.minimum", expr)
+
     def _print_log1p_ratio(self, expr: sp.Expr) -> str:
         # removable singularities in stable form (perturb/codegen/stable.py, perturb/runtime/stable.py)
         return f"_stable.log1p_ratio({self._print(expr.args[0])})"
