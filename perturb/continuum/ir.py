@@ -277,7 +277,7 @@ def build_ir(spec, d, so=None) -> ModuleIR:
         raise d.solution.refuse("a second-order evaluator of coupled modes")
     if harmonic2 is not None and not (kind == "chain" and closed):
         raise d.solution.refuse("a second-order evaluator of the harmonic chain without its closed mode sum")
-    what = ("First-order approximation" if second is None else
+    what = ("First-order approximation" if second is None and harmonic2 is None else
             "Second-order approximation (the default; the keyword order set to 1 gives the first order)")
     field = ModalFieldBlock("u", f"{what} of u at positions x (0 <= x <= l(t)) and times t.",
                             args=(("x", X), ("t", t)), k=k, tau_expr=eps * t, length=length, phase=phase,
