@@ -338,7 +338,7 @@ def stop_background() -> None:
     _STARTED.clear()
 
 
-# --- the same runs shared by the workers of one pytest-xdist session (python -m pytest -n 2) ---------
+# --- the same runs shared by the workers of one pytest-xdist session (python -m pytest -n auto) ------
 
 #: the environment variable that names the directory the workers of one xdist run share (set by
 #: tests/conftest.py in the controller; unset without xdist)

@@ -130,7 +130,7 @@ def pytest_collection_modifyitems(items) -> None:
 
 
 def pytest_configure(config) -> None:
-    """Under pytest-xdist (``python -m pytest -n 2``), the controller makes one directory that its workers
+    """Under pytest-xdist (``python -m pytest -n auto``), the controller makes one directory that its workers
     share (``codegen_fixtures.SHARED_ENV``): the first worker to collect the build (or ``regen --check``)
     starts it there and every worker reads the same result, so each full derivation still runs once."""
     import os
