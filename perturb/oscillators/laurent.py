@@ -251,7 +251,7 @@ def conj_map(pairs: Iterable[tuple[sp.Symbol, sp.Symbol]]) -> dict:
 
 def conjugate(expr: sp.Expr, swap: Mapping) -> sp.Expr:
     """Complex conjugate of a coefficient: swap the amplitude symbols and I -> -I (parameters real)."""
-    return sp.expand(expr.xreplace(dict(swap)).xreplace({sp.I: -sp.I}))
+    return expand(expr.xreplace(dict(swap)).xreplace({sp.I: -sp.I}))     # (a sum of monomials stays one)
 
 
 def sorted_keys(term: Laurent) -> list:

@@ -177,11 +177,11 @@ def modulation(ex: Expansion) -> Modulation:
                       **_autonomous(tau, a, beta, da, dbeta, nm))
 
 
-def _generates(basis: list, vecs: list) -> bool:
-    """Every phase of ``vecs`` is an integer combination of the (independent) phases of ``basis``, their
-    tau parts included."""
+def _generates(basis: list, vecs: list, independent: bool = False) -> bool:
+    """Every phase of ``vecs`` is an integer combination of the phases of ``basis`` (``independent``: known
+    to be linearly independent, else checked), their tau parts included."""
     B = sp.Matrix([b[1] for b in basis]).T
-    if B.rank() < len(basis):
+    if not independent and B.rank() < len(basis):
         return False
     for v in vecs:
         sol = B.solve_least_squares(sp.Matrix(v[1])) if B.shape[0] != B.shape[1] else B.solve(sp.Matrix(v[1]))
@@ -220,7 +220,7 @@ def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
         M = sp.Matrix([b[1] for b in basis] + [v[1]])
         if M.rank() > len(basis):
             basis.append(v)
-    if not _generates(basis, vecs):
+    if not _generates(basis, vecs, independent=True):
         # the first independent phases need not generate the others with integer coefficients (three
         # oscillators: beta_1 - 2 beta_2 and beta_1 - 2 beta_3 miss beta_2 - beta_3): the first set of as
         # many phases, in the same order, that does

@@ -85,11 +85,11 @@ class MultipleScalesOrders:
         nm, R, d, db = self.nm, F["R"], F["d"], F["db"]
         w = self.basis.frequency(j)
         wr = nm.reduce(w)
-        S = sp.Integer(0)
+        S = []
         for k in L.sorted_keys(R[j]):
-            if sp.expand(nm.reduce(k) - wr) == 0:
-                S += R[j][k] * sp.exp(sp.I * nm.detuned_phase(k - w))
-        return Secular(sp.expand(S), Unknown(d[j], f"D_{n}A_{j + 1}", f"solvability condition at order {n}",
+            if sp.expand(nm.reduce(k) - wr) == 0:        # expand(sum of R_k e^{i phase}), term by term
+                S.append(L.product(R[j][k], sp.exp(sp.I * nm.detuned_phase(k - w))))
+        return Secular(sp.Add(*S), Unknown(d[j], f"D_{n}A_{j + 1}", f"solvability condition at order {n}",
                                             others=(*d, *db), where="equations"))
 
     def slow(self, n: int, j: int, a: sp.Expr, rest: sp.Expr, secular: Secular) -> sp.Expr:

@@ -215,18 +215,27 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     s, c = sp.Symbol("S"), sp.Symbol("C")
     eqs = []
     for e in mod.auto_rhs:
-        num = sp.expand(_numer(e).xreplace({sp.sin(g): s, sp.cos(g): c}))
+        num = L.expand(_numer(e).xreplace({sp.sin(g): s, sp.cos(g): c}))
         if num.has(g) or _degree(num, s) > 1 or _degree(num, c) > 1 or num.coeff(s).has(c):
             notes.append("steady state not linear in sin(gamma), cos(gamma): no frequency-response relation")
             return {}
         eqs.append(num)
     M = sp.Matrix([[e.coeff(s), e.coeff(c)] for e in eqs])
-    rhs = sp.Matrix([-sp.expand(e - e.coeff(s) * s - e.coeff(c) * c) for e in eqs])
-    det = sp.expand(M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0])
+    if all(L._strict_sum(x) for x in list(M) + eqs):      # sums of monomials: the same expansions term by term
+        rhs = sp.Matrix([sp.Add(*[-t for t in sp.Add.make_args(e) if not t.has(s, c)]) for e in eqs])
+
+        def minor(p, q, u, v):
+            return sp.Add(L.product(p, q), L.product(-1, L.product(u, v)))          # expand(p q - u v)
+    else:
+        rhs = sp.Matrix([-sp.expand(e - e.coeff(s) * s - e.coeff(c) * c) for e in eqs])
+
+        def minor(p, q, u, v):
+            return sp.expand(p * q - u * v)
+    det = minor(M[0, 0], M[1, 1], M[0, 1], M[1, 0])
     if det == 0:
         return {}
-    Snum = sp.expand(rhs[0] * M[1, 1] - rhs[1] * M[0, 1])      # Cramer's rule: S = Snum/det, C = Cnum/det
-    Cnum = sp.expand(M[0, 0] * rhs[1] - M[1, 0] * rhs[0])
+    Snum = minor(rhs[0], M[1, 1], rhs[1], M[0, 1])      # Cramer's rule: S = Snum/det, C = Cnum/det
+    Cnum = minor(M[0, 0], rhs[1], M[1, 0], rhs[0])
     out: dict = {}
     if not det.has(*mod.a, *mod.gammas) and len(sp.Add.make_args(det)) == 1:
         S, C = sp.expand(Snum / det), sp.expand(Cnum / det)
@@ -266,8 +275,18 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
     J = L.jacobian(mod.auto_rhs, mod.auto_states)          # term by term (the same expressions)
     J = J.xreplace({sp.sin(g): S, sp.cos(g): C})
     out["trace"] = _compact(J[0, 0] + J[1, 1])
-    out["det"] = _compact(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
+    det_J = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    out["det"] = _compact(det_J, lambda: _expanded_det(J))
     return out
+
+
+def _expanded_det(J: sp.Matrix) -> sp.Expr | None:
+    """``expand(J00 J11 - J01 J10)`` from the expanded entries, term by term, when they expand to sums of
+    monomials (None otherwise)."""
+    e = [L.expand(J[i, j]) for i in range(2) for j in range(2)]
+    if not all(L._strict_sum(x) for x in e):
+        return None
+    return sp.Add(L.product(e[0], e[3]), L.product(-1, L.product(e[1], e[2])))
 
 
 def _limit_cycles(nm: Normal, mod: Modulation, backbone: sp.Expr) -> dict:
@@ -654,12 +673,14 @@ def _common_cancel(*exprs: sp.Expr) -> tuple:
     return tuple(sp.expand(p.as_expr() / num) for p in polys)
 
 
-def _compact(expr: sp.Expr) -> sp.Expr:
-    """The expanded form when it is not much larger than the expression itself."""
+def _compact(expr: sp.Expr, expanded=None) -> sp.Expr:
+    """The expanded form when it is not much larger than the expression itself (``expanded``: a function
+    giving ``sp.expand(expr)`` faster, or None where it cannot)."""
     ops = sp.count_ops(expr)
     if ops > 400:
         return expr
-    ex = sp.expand(expr)
+    ex = expanded() if expanded is not None else None
+    ex = sp.expand(expr) if ex is None else ex
     return ex if sp.count_ops(ex) <= 2 * ops + 10 else expr
 
 

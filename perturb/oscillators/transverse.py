@@ -44,6 +44,11 @@ transverse to the branch when tr < 0 and det > 0; det < 0 a saddle (the zero osc
 coupled branch bifurcates); tr = 0 < det neutral (a centre) at this order.  The *onset* is where det
 changes sign along the branch, the positive roots a of det(a) = 0 (det polynomial in a^2 of degree 1 or
 2: by formula at first order, as eps-series a^2 = u_0 + eps u_1 + ... above; otherwise none is given).
+With several oscillators at zero coupled in M (entries between them: e.g. two of them in 1:1 internal
+resonance, driven parametrically by the branch) the characteristic polynomial has degree 2|Z| >= 4,
+whose roots have no bounded closed form: the record says so (``numeric``) and the evaluator
+``transverse_eigenvalues_J`` computes the eigenvalues of M numerically at each point, with the largest
+real part and the stable/neutral/unstable verdict (:class:`.blocks.EigenvaluesBlock`).
 For two oscillators in 1:2 resonance with the second forced (Nayfeh & Mook sec. 6.5) the single-mode
 response a_2 loses stability there, at the amplitude where the saturated branch starts.
 """
