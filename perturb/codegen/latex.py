@@ -128,6 +128,11 @@ def verification(name: str, order: int, sha256: str, root: Path | None) -> dict:
             f"full problem ({command}, stored with this spec's hash): it scales as "
             f"$\\varepsilon^{{{record.slope:.3f}}}$ (least-squares slope), against $\\varepsilon^{{{expected}}}$ "
             f"expected at order {record.order}, {verdict}.")
+    if record.cases:
+        text += "  Further sweeps stored in the same record: " + "; ".join(
+            f"{escape(c.label)}, on $0 \\le t \\le {'1' if c.tmax in (None, 1.0) else f'{c.tmax:.3g}'}/\\varepsilon$, "
+            f"slope {c.slope:.3f} ({'within' if c.ok else 'outside'} $[{c.band[0]:g}, {c.band[1]:g}]$)"
+            for c in record.cases) + "."
     if not record.ok:
         text += "  The check failed: " + escape("; ".join(record.failures)) + "."
     plot = error_plot(record.eps, record.errors, record.slope, record.intercept, record.expected)
