@@ -407,11 +407,11 @@ def expand_subs(x: sp.Expr, sub: Mapping, fix=None) -> sp.Expr:
         for fac in trig:
             arg = fac.args[0]
             if arg not in phases:
-                phases[arg] = sp.expand(fix(arg.xreplace(sub)))
+                phases[arg] = expand(fix(arg.xreplace(sub)))
             new.append(fac.func(phases[arg]))
         c = sp.Mul(*rest)
         if c not in coeffs:
-            coeffs[c] = sp.expand(fix(c.xreplace(sub)))
+            coeffs[c] = expand(fix(c.xreplace(sub)))
         out.append(distribute(coeffs[c], sp.Mul(*new)) if new else coeffs[c])
     return sp.Add(*out)
 

@@ -250,7 +250,8 @@ def _autonomous(tau, a, beta, da_, dbeta, nm) -> dict:
     db = tuple(L.expand_subs(e, sol) for e in dbeta)
     if any(e.has(*beta, tau) for e in da + db):
         return not_autonomous
-    dg = tuple(sp.expand(sum((c * db[j] for j, c in enumerate(nvec)), sp.Integer(0)) + w) for _, nvec, w in basis)
+    dg = tuple(L.expand(sp.Add(*[L.product(c, db[j]) for j, c in enumerate(nvec) if c != 0], w))
+               for _, nvec, w in basis)        # expand(sum_j c_j beta_j' + w): the rates are expanded sums
     return {"phases": phases, "gammas": gammas, "gamma_defs": tuple(b[0] for b in basis),
             "auto_states": a + gammas, "auto_rhs": da + dg,
             "quadratures": tuple((beta[j], db[j]) for j in range(len(beta)) if j not in pivots)}
