@@ -94,6 +94,7 @@ class _Ctx:
     names: tuple[str, ...]
     blocks: list = field(default_factory=list)
     constants: list = field(default_factory=list)
+    dep: dict = field(default_factory=dict)    # what ``fix`` substitutes (one xreplace with others)
 
     def add(self, macro: str, name: str, doc: str, **data: Any) -> None:
         """Append the typed block of kind ``macro`` ("expr", "ode", "composite" or "eigenvalues")."""
@@ -270,7 +271,7 @@ def _slow_flow_blocks(c: _Ctx, xs: list) -> list:
         ex = L.expanded(x)
         d = L.diff(ex, t) + eps * L.diff(ex, tau)
         d += eps * sp.Add(*[sp.Mul(L.diff(ex, s), r) for s, r in zip(states, rates)])
-        xd.append(fix(d.xreplace({tau: eps * t})))
+        xd.append(d.xreplace({tau: eps * t} | c.dep))      # tau = eps t and fix in one pass (disjoint)
     common = {"args": (("t", t),), "states": states, "source": "slow_flow", "tau_expr": eps * t}
     c.add("composite", "x", "The approximation x(t) = x_0 + eps x_1 + ..., amplitudes from the slow flow.",
           outputs=tuple(xt), output_names=c.names, **common)
@@ -466,7 +467,7 @@ def build_ir(res) -> ModuleIR:
         return e.xreplace(dep) if dep else e
 
     params, a0, b0 = _params(nm, nm.n == 1)
-    c = _Ctx(res, fix, a0, b0, tuple(u.func.__name__ for u in spec.unknowns))
+    c = _Ctx(res, fix, a0, b0, tuple(u.func.__name__ for u in spec.unknowns), dep=dep)
     xs = _approx_laurent(res)
     cf = closed_form(mod, a0, b0)
     xr = _closed_form_blocks(c, cf, xs) if cf is not None else _slow_flow_blocks(c, xs)
