@@ -222,6 +222,22 @@ def test_refusals(hfield):
         hf(x, t, 0.04, v, [1.0], [0.0], None, (1,), order=3)
 
 
+def test_beta_zero_is_outside_the_band(hfield):
+    """beta = 0 (no length oscillation): the chain's alpha = (4 delta + pi mu)/(2 pi |beta|) divides by zero;
+    the runtime takes |alpha| = inf (outside the band), so order 2 gives a finite value within O(eps) of order 1
+    (no bare ZeroDivisionError)."""
+    p = {"beta": 0.0, "mu": 1.0, "delta": 1.0, "gamma": 0.0}
+    x, t = np.array([0.3]), np.array([1.0])
+    diff = {}
+    for eps in (0.02, 0.01):
+        one = hfield(x, t, eps, p, [1.0], [0.0], None, (1,), order=1)
+        two = hfield(x, t, eps, p, [1.0], [0.0], None, (1,), order=2)
+        assert np.all(np.isfinite(two))
+        diff[eps] = abs(float(two[0] - one[0]))
+        assert 0 < diff[eps] < 0.35 * eps
+    assert 0.4 < diff[0.01] / diff[0.02] < 0.6
+
+
 def test_generated_first_order_functions_plug_in(hfield):
     """The generated module's printed first-order functions (l(t), the chain's Möbius numbers, A_k(0), the
     parameter refusals; some without gamma in their signature) give the same field as the records' (the API

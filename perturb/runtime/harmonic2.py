@@ -372,6 +372,17 @@ class HarmonicField:
         self.modes_used = (N, n)
         return tc, n
 
+    def _alpha(self, eps, p) -> float:
+        """``Re alpha`` of the chain; a zero denominator (``beta = 0``: no length oscillation, no coupling)
+        is ``|alpha| = inf``, far outside the band (the printed ``alpha`` divides Python floats, so
+        ``beta = 0`` raises ZeroDivisionError; in numpy it is ``inf`` or ``nan``)."""
+        try:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                al = float(np.real(self.alpha(eps, **p)))
+        except ZeroDivisionError:
+            return np.inf
+        return al if np.isfinite(al) else np.inf
+
     # -- the call -------------------------------------------------------------------------------------
     def __call__(self, x, t, eps, p: dict, a, b, modes, shape, order: int = 2, band: bool | None = None):
         """``u`` at the broadcast arrays ``x, t``; float array of ``shape``.  ``p``: parameter values, scalars
@@ -416,7 +427,7 @@ class HarmonicField:
             for cond, msg in self.refuse(tc, eps, **p):
                 if np.any(cond):
                     _fail(fname, msg)
-        al = float(np.real(self.alpha(eps, **p)))
+        al = self._alpha(eps, p)
         if abs(al) <= 2 and not band:
             _fail(fname, f"alpha = {al:.4g} is inside the band |alpha| <= 2: the first-order chain carries the "
                   "energy to ever higher modes (~ e^{2 lambda tau}), so the truncated part of the second-order "
