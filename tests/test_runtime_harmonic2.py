@@ -238,6 +238,20 @@ def test_beta_zero_is_outside_the_band(hfield):
     assert 0.4 < diff[0.01] / diff[0.02] < 0.6
 
 
+def test_modes_refused_by_name(hfield):
+    """modes= is checked as at order 1 (None or a positive int; not a bool, float, string, zero or negative),
+    and an explicit modes above MAX_MODES is refused before the N^2 chain is allocated."""
+    v = _vals(3.0)
+    x, t = np.array([0.3]), np.array([1.0])
+    for bad in (2.5, True, "x", 0, -3, [4]):
+        with pytest.raises(ValueError, match="modes must be None or a positive int"):
+            hfield(x, t, 0.02, v, [1.0], [0.0], bad, (1,))
+    for order in (1, 2):
+        with pytest.raises(ValueError, match=f"more than MAX_MODES = {H2.MAX_MODES}"):
+            hfield(x, t, 0.02, v, [1.0], [0.0], 10**6, (1,), order=order)
+    assert np.isfinite(hfield(x, t, 0.02, v, [1.0], [0.0], np.int64(8), (1,))[0])
+
+
 def test_generated_first_order_functions_plug_in(hfield):
     """The generated module's printed first-order functions (l(t), the chain's Möbius numbers, A_k(0), the
     parameter refusals; some without gamma in their signature) give the same field as the records' (the API

@@ -61,10 +61,12 @@ Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`
 from __future__ import annotations
 
 import inspect
+import numbers
 from collections.abc import Callable
 
 import numpy as np
 
+from .field import check_modes
 from .spectral import exp_flow
 
 __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
@@ -346,6 +348,9 @@ class HarmonicField:
             return TruncatedChain(M, K, C0, fname)
 
         if modes is not None:
+            if modes > MAX_MODES:
+                _fail(fname, f"modes = {modes} is more than MAX_MODES = {MAX_MODES} (the second-order chain "
+                      f"holds N^2 complex numbers); pass modes <= {MAX_MODES} or modes=None (automatic)")
             if modes < J:
                 _fail(fname, f"modes = {modes} is fewer than the {J} modes of the data")
             self.modes_used = (modes, modes)
@@ -391,6 +396,9 @@ class HarmonicField:
         band = self.band if band is None else band
         if order not in (1, 2):
             _fail(fname, f"order must be 1 or 2, got {order!r}")
+        if modes is not None and not isinstance(modes, numbers.Real):   # check_modes: int('x') is a bare error
+            _fail(fname, f"modes must be None or a positive int (got {modes!r})")
+        modes = check_modes(fname, modes)
         if not (np.ndim(eps) == 0 and np.isfinite(eps) and eps > 0):
             _fail(fname, f"eps must be a finite positive number (got {eps!r})")
         if any(np.ndim(v) != 0 for v in p.values()):
