@@ -168,3 +168,48 @@ def test_a_missed_root_is_refused_by_the_oscillation_count(mod):
         lossy.table(3, 0.01, PARAMS)
     tb = m.table(40, 0.01, PARAMS)       # the real modes pass: mode n has n - 1 zeros
     assert tb["alpha"].size == 40
+
+
+def _runtime(mod, cls=None):
+    from perturb.runtime.beam import NumericModes as Runtime
+    m = mod._modes_model
+    return (cls or Runtime)("modes", m.params, beta=m.beta, omega=m.omega, condition=m.condition, matrix=m.matrix,
+                            functions=m.functions, integrands=m.integrands, growth=m.growth, initial=m.initial,
+                            refuse=m.refuse)
+
+
+def test_a_small_stiffness_is_refused_by_the_node_budget_before_any_work(mod, monkeypatch):
+    """eta = 1e-9 needs ~2/sqrt(eta) = 63000 Gauss-Legendre nodes (leggauss is O(n^3): hours): refused by name
+    (eta, the boundary-layer width, the fix) before the root scan and before any rule is built."""
+    from perturb.runtime import beam as B
+    rt = _runtime(mod)
+
+    def never(*args, **kw):
+        raise AssertionError("built something before the node budget was checked")
+
+    monkeypatch.setattr(rt, "_scan", never)
+    monkeypatch.setattr(np.polynomial.legendre, "leggauss", never)
+    for eta in (1e-9, 1e-7):
+        with pytest.raises(ValueError, match=rf"more than the budget {B._MAX_NODES} .*eta = {eta:.6g}, .*"
+                                             r"width 1/beta = .*larger stiffness eta"):
+            rt.table(2, 0.01, {**PARAMS, "eta": eta})
+
+
+def test_each_gauss_legendre_rule_is_built_once_and_values_are_unchanged(mod, monkeypatch):
+    """An accepted eta (0.1): the projections build the rules nq and nq + 32 once each (three builds before), and
+    the table is identical to one with a fresh rule per projection."""
+    from perturb.runtime.beam import NumericModes as Runtime
+
+    class Fresh(Runtime):
+        def _integrals(self, nq, al, be, coef, eps, p, rules=None):
+            return super()._integrals(nq, al, be, coef, eps, p, None)
+
+    built = []
+    leggauss = np.polynomial.legendre.leggauss
+    monkeypatch.setattr(np.polynomial.legendre, "leggauss", lambda n: built.append(n) or leggauss(n))
+    new = _runtime(mod).table(6, 0.01, PARAMS)
+    assert len(built) == 2 and built[1] == built[0] + 32 == new["nodes"]
+    old = _runtime(mod, Fresh).table(6, 0.01, PARAMS)
+    assert len(built) == 5
+    for key in ("alpha", "beta", "omega", "coef", "growth"):
+        assert np.array_equal(new[key], old[key]), key

@@ -47,6 +47,7 @@ __all__ = ["NumericModes", "check_conditions"]
 
 _H = math.pi / 16
 _MAX_MODES = 256
+_MAX_NODES = 3072   # Gauss-Legendre nodes of the projections (leggauss is O(n^3): ~5 s at 3072 under load 7)
 
 
 def _fail(fname: str, msg: str) -> None:
@@ -131,6 +132,9 @@ class NumericModes:
         for cond, msg in self.refuse(eps, **p):
             if np.any(cond):
                 _fail(fname, msg)
+        with np.errstate(over="ignore", under="ignore"):
+            be0 = float(np.asarray(self.beta(np.array([_H / 64]), eps, **p), dtype=float).ravel()[0])
+        self._node_budget(int(2 * be0) + 48, be0, p, fname)     # before the scan: the boundary layers alone
         al = self._scan(K, _H, eps, p, fname)
         al2 = self._scan(K, _H / 2, eps, p, fname)
         if np.max(np.abs(al2 - al) / al) > 1e-12:
@@ -152,7 +156,9 @@ class NumericModes:
                              "not a simple root")
             coef[i] = vt[-1]
         nq = int(2 * (al[-1] + be[-1])) + 48
-        ints = [self._integrals(nq + extra, al, be, coef, eps, p) for extra in (0, 32)]
+        self._node_budget(nq, float(be[-1]), p, fname)
+        rules: dict = {}                                          # each Gauss-Legendre rule built once
+        ints = [self._integrals(nq + extra, al, be, coef, eps, p, rules) for extra in (0, 32)]
         (norm, I), (norm2, I2) = ints
         if np.any(np.abs(I2 - I) > 1e-11 * np.maximum(1.0, np.abs(I2))) or \
                 np.any(np.abs(norm2 - norm) > 1e-11 * norm2):
@@ -167,7 +173,7 @@ class NumericModes:
             i = int(bad[0])
             _fail(fname, f"mode {i + 1} (alpha = {al[i]!r}) has {zeros[i]} zeros in (0, 1), not {i}: a root of the "
                          "frequency condition was missed (two roots closer than the scan) or is spurious")
-        _, I = self._integrals(nq + 32, al, be, coef, eps, p)
+        _, I = self._integrals(nq + 32, al, be, coef, eps, p, rules)
         g = np.array([complex(self.growth(*I[:, i], om[i], eps, **p)) for i in range(K)])
         return {"alpha": al, "beta": be, "omega": om, "coef": coef, "growth": g, "nodes": nq + 32,
                 "quadrature_change": float(np.max(np.abs(ints[1][1] - ints[0][1]), initial=0.0))}
@@ -179,8 +185,25 @@ class NumericModes:
         return [sum(coef[:, j][:, None] * (np.asarray(F[d][j]) + 0 * xi[None, :] + 0 * al[:, None])
                     for j in range(4)) for d in range(5)]
 
-    def _integrals(self, nq: int, al, be, coef, eps, p) -> tuple[np.ndarray, np.ndarray]:
-        z, w = np.polynomial.legendre.leggauss(nq)
+    @staticmethod
+    def _node_budget(nq: int, be: float, p: dict, fname: str) -> None:
+        """Refuse projections that need more than :data:`_MAX_NODES` Gauss-Legendre nodes (``nq`` and
+        ``nq + 32`` are compared; ``nq = 2 (alpha_K + beta_K) + 48``): the boundary layers
+        ``exp(-beta xi)``, ``exp(-beta (1 - xi))`` have width ``1/beta`` (``beta ~ 1/sqrt(stiffness)``)."""
+        if nq + 32 > _MAX_NODES:
+            at = ", ".join(f"{n} = {v:.6g}" for n, v in sorted(p.items()))
+            _fail(fname, f"the mode projections need {nq + 32} Gauss-Legendre nodes, more than the budget "
+                         f"{_MAX_NODES} (O(n^3) to build): at {at} the boundary layers at the ends have width "
+                         f"1/beta = {1 / be:.3g} (beta = {be:.4g}); take a larger stiffness eta (wider boundary "
+                         "layers) or fewer modes; a small stiffness is the small-stiffness ordering (the string's "
+                         "modes with boundary layers of width sqrt(eps*eta)), which these numeric modes do not "
+                         "resolve")
+
+    def _integrals(self, nq: int, al, be, coef, eps, p, rules: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+        rules = {} if rules is None else rules
+        if nq not in rules:
+            rules[nq] = np.polynomial.legendre.leggauss(nq)
+        z, w = rules[nq]
         x, w = 0.5 * (z + 1), 0.5 * w
         ph = self._derivatives(x, al, be, coef, eps, p)
         parts = self.integrands(x[None, :], *ph, eps, **p)
