@@ -6,14 +6,14 @@ Run:  python benchmarks/string_sweeps_resonances.py [2pi|3pi ...] [--band-tmax T
 delta is set from the module's own alpha(beta, mu, delta) (linear in delta), so the cases are stated by
 alpha_p, not by a typed formula.  Inside the band the exact solution occupies ~e^{2 lambda tau} modes,
 lambda = p (pi beta/2) sqrt(1 - alpha_p^2/4) (2.7 at 2pi, 4.1 at 3pi for alpha_p = 1, against 1.4 at pi):
-the first-order error constant grows with it, so the evaluator claims only t <= log(1/(10 eps))/(2 lambda
-eps) there (its validity_time: eps e^{2 lambda tau} <= 1/10).  The in-band sweeps run on t <= T/eps with
-T = min over the sweep's eps of eps * validity_time (``perturb.verify.validity_tmax``; 0.168 at 2pi and
-0.112 at 3pi for eps <= 0.04), or on ``--band-tmax T`` to look past the claim.
+the first-order error grows like eps e^{2 lambda tau}, so the evaluator claims only the fixed slow-time
+interval tau <= log(3)/(2 lambda) there (its validity_time: e^{2 lambda tau} <= 3).  The in-band sweeps run on
+t <= T/eps with T = min over the sweep's eps of eps * validity_time (``perturb.verify.validity_tmax``; the
+same for every eps: 0.202 at 2pi and 0.135 at 3pi), or on ``--band-tmax T`` to look past the claim.
 
 Measured (``python benchmarks/string_sweeps_resonances.py 2pi 3pi``, eps = 0.04 ... 0.005, every reference
-converged): 2pi in the band (T = 0.168) mode 1 0.969, multi-mode 0.992, outside (alpha_2 = 3, T = 1) 1.000,
-0.996; 3pi in the band (T = 0.112, the same bound, not tuned there) 1.034, 1.012, outside 0.932, 0.994.
+converged): 2pi in the band (T = 0.202) mode 1 1.001, multi-mode 0.976, outside (alpha_2 = 3, T = 1) 1.000,
+0.996; 3pi in the band (T = 0.135) 1.033, 0.989, outside 0.932, 0.994.
 2pi past the claim: ``--band-tmax 0.3``: 1.044, 0.861; ``0.5``: 0.935, 0.797; ``1``: 0.38, 0.26.
 """
 

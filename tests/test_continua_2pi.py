@@ -213,18 +213,24 @@ def write_band_references() -> Path:
 
 
 def test_in_band_horizon_is_the_chains_spreading_time():
-    """validity_time inside the band: eps e^{2 lam tau} <= 1/10 with lam = (p pi beta/2) sqrt(1 - alpha^2/4)
-    (the textbook rate of the circle flow); 1/eps outside; u warns past it.  And the reason, measured: the
-    energy-weighted mean mode number of the exact chain grows like e^{2 lam tau}."""
+    """validity_time inside the band: a fixed slow-time interval, e^{2 lam tau} <= 3 (SPREAD_MODES), with
+    lam = (p pi beta/2) sqrt(1 - alpha^2/4) (the textbook rate of the circle flow), the same tau for every
+    eps (a horizon growing with log(1/eps) let the error at its end stay O(1)); 1/eps outside; u warns past
+    it; no warning from numpy at the band's edge.  And the reason, measured: the energy-weighted mean mode
+    number of the exact chain grows like e^{2 lam tau}."""
+    import warnings
+
     import generated.vertical_string_harmonic_2pi as mod
-    from perturb.errors import SpecError
     from perturb.verify import validity_tmax
 
     lam = np.pi * np.sqrt(1 - 1 / 4)                         # p = 2, beta = 1, alpha_2 = 1
-    for eps in (0.04, 0.005):
+    for eps in (0.2, 0.04, 0.005):
         T = eps * mod.validity_time(eps=eps, beta=1.0, mu=1.0, delta=np.pi / 2)
-        assert abs(T - np.log(0.1 / eps) / (2 * lam)) < 1e-12, T
+        assert abs(T - np.log(3.0) / (2 * lam)) < 1e-12, T
     assert abs(0.04 * mod.validity_time(eps=0.04, beta=1.0, mu=1.0, delta=5 * np.pi / 2) - 1.0) < 1e-15
+    with warnings.catch_warnings():                      # the band's edge alpha_2 = 2 (delta = 3 pi/2): lam = 0
+        warnings.simplefilter("error")
+        assert abs(0.04 * mod.validity_time(eps=0.04, beta=1.0, mu=1.0, delta=1.5 * np.pi) - 1.0) < 1e-12
     with pytest.warns(mod.ValidityWarning, match="leaves the validity interval"):
         mod.u(0.5, 0.3 / 0.04, eps=0.04, beta=1.0, mu=1.0, delta=np.pi / 2, a=[1.0], b=[0.0])
     tau = np.array([0.5, 1.0])
@@ -235,8 +241,8 @@ def test_in_band_horizon_is_the_chains_spreading_time():
     rate = np.log(k_mean[1] / k_mean[0]) / (tau[1] - tau[0])
     assert abs(rate / (2 * lam) - 1) < 0.05, (k_mean, rate, 2 * lam)
     from derivations import vertical_string_harmonic_2pi as spec
-    with pytest.raises(SpecError, match="claims no interval"):   # eps = 0.2 > 1/10: nothing claimed inside
-        validity_tmax(spec.problem, mod, (0.2, 0.1), {"params": {"beta": 1.0, "mu": 1.0, "delta": np.pi / 2}})
+    T = validity_tmax(spec.problem, mod, (0.2, 0.1, 0.005), {"params": {"beta": 1.0, "mu": 1.0, "delta": np.pi / 2}})
+    assert abs(T - np.log(3.0) / (2 * lam)) < 1e-12
 
 
 def test_in_band_sweeps_on_the_horizon_against_stored_references():

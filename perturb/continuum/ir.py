@@ -37,44 +37,50 @@ from ..ir.line import LineAmplitudesBlock
 from ..log import Derivation
 from .modes import A
 
-__all__ = ["SPREAD_BOUND", "build_ir", "parameter_domain", "resonance_text", "spreading_horizon", "undefined_where"]
+__all__ = ["SPREAD_MODES", "build_ir", "parameter_domain", "resonance_text", "spreading_horizon", "undefined_where"]
 
-SPREAD_BOUND = sp.Rational(1, 10)
+SPREAD_MODES = sp.Integer(3)
 """Inside the band of a chain on the whole line (``lam^2 = -det N > 0``) its solution occupies modes
 ``k ~ e^{2 lam tau}`` (the circle map contracts by ``e^{-2 lam tau}``; measured: 6.3 at tau = 0.3 and 312 at
 tau = 1 for the 2 pi cable at alpha_2 = 1, against e^{2 lam tau} = 5.1 and 230), and the first-order
-error grows with ``eps k``: the approximation is claimed while ``eps e^{2 lam tau} <= SPREAD_BOUND``."""
+error grows like ``C eps e^{2 lam tau}`` (benchmarks/second_order_band.py measures C = 1.2-1.55 at
+Omega = pi).  The approximation is claimed on the slow-time interval where ``e^{2 lam tau} <= SPREAD_MODES``,
+``tau <= log(SPREAD_MODES)/(2 lam)``: a fixed interval, so the error there is O(eps) with a constant at most
+``SPREAD_MODES`` times its value at ``tau = 0``.  (A horizon that grew with ``log(1/eps)`` would let the
+error at its end stay of order one: review of session 4.)"""
 
 
 class SpreadingHorizon(sp.Function):
-    """``min(1/eps, log(SPREAD_BOUND/eps)/(2 lam_+ eps))``, ``lam_+ = sqrt(max(lam2, 0))`` (args ``lam2, eps``):
-    :meth:`numeric` for the evaluator (a Piecewise safe at every argument: ``|lam2|`` under the root, as
-    every branch is evaluated), printed short in the appendix and the docstrings."""
+    """``min(1, log(SPREAD_MODES)/(2 lam_+))/eps``, ``lam_+ = sqrt(max(lam2, 0))`` (args ``lam2, eps``):
+    :meth:`numeric` for the evaluator (a Piecewise safe at every argument, as every branch is evaluated:
+    ``|lam2|`` under the root, and no division by a vanishing rate), printed short in the appendix and the
+    docstrings."""
 
     nargs = 2
 
     def numeric(self) -> sp.Expr:
         lam2, eps = self.args
-        reach, rate = sp.log(SPREAD_BOUND / eps), 2 * sp.sqrt(sp.Abs(lam2))
-        return sp.Piecewise((1 / eps, lam2 <= 0), (1 / eps, rate <= reach), (reach / (eps * rate), True))
+        reach, rate = sp.log(SPREAD_MODES), 2 * sp.sqrt(sp.Abs(lam2))
+        return sp.Piecewise((1 / eps, lam2 <= 0), (1 / eps, rate <= reach),
+                            (reach / (eps * sp.Max(rate, reach)), True))
 
     def _numpycode(self, printer) -> str:
         return printer._print(self.numeric())
 
     def _latex(self, printer) -> str:
         eps = printer._print(self.args[1])
-        c = printer._print(SPREAD_BOUND / self.args[1])
-        return (rf"\min\left(\frac{{1}}{{{eps}}}, \frac{{\log {c}}}{{2\lambda_{{+}} {eps}}}\right)"
+        c = printer._print(SPREAD_MODES)
+        return (rf"\min\left(1, \frac{{\log {c}}}{{2\lambda_{{+}}}}\right)\Big/{eps}"
                 r",\allowbreak\ \lambda_{+} = \sqrt{\max(0, \lambda^2)}")   # lambda^2: "Validity and regime"
 
     def _sympystr(self, printer) -> str:
         lam2, eps = (printer._print(a) for a in self.args)
-        return f"min(1/{eps}, log({SPREAD_BOUND}/{eps})/(2*lam*{eps})) with lam = sqrt(max(0, {lam2}))"
+        return f"min(1, log({SPREAD_MODES})/(2*lam))/{eps} with lam = sqrt(max(0, {lam2}))"
 
 
 def spreading_horizon(lam2: sp.Expr, eps: sp.Symbol) -> sp.Expr:
     """The validity time of a chain on the line: ``1/eps`` outside the band (``lam2 <= 0``), inside it
-    ``min(1/eps, log(SPREAD_BOUND/eps)/(2 lam eps))``, ``lam = sqrt(lam2)`` (see :data:`SPREAD_BOUND`)."""
+    ``min(1, log(SPREAD_MODES)/(2 lam))/eps``, ``lam = sqrt(lam2)`` (see :data:`SPREAD_MODES`)."""
     return SpreadingHorizon(lam2, eps)
 
 
@@ -252,10 +258,11 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     claimed = sp.nsimplify(spec.claimed_tau)   # < 1: a sub-interval, e.g. the one before a passage
     claim = r"$0 \le t \le 1/\varepsilon$" if claimed == 1 else rf"$0 \le t \le {sp.latex(claimed)}/\varepsilon$"
     if kind == "line":   # the horizon inside the band: spreading_horizon
-        c = sp.latex(SPREAD_BOUND)
-        claim += (r" (inside the band, $\lambda^2 = " + sp.latex(sol.lam2) + r" > 0$, only up to $t = \log(" + c
-                  + r"/\varepsilon)/(2\lambda\varepsilon)$, where $\varepsilon e^{2\lambda\tau} = " + c
-                  + r"$: the energy spreads to modes $k \sim e^{2\lambda\tau}$, and $\varepsilon k$ must stay small)")
+        c = sp.latex(SPREAD_MODES)
+        claim += (r" (inside the band, $\lambda^2 = " + sp.latex(sol.lam2) + r" > 0$, only up to $t = \log " + c
+                  + r"/(2\lambda\varepsilon)$, where $e^{2\lambda\tau} = " + c
+                  + r"$: the energy spreads to modes $k \sim e^{2\lambda\tau}$ and the error grows like "
+                  r"$\varepsilon e^{2\lambda\tau}$, so the claim is a fixed slow-time interval)")
     log.add("Validity and regime",
             "The approximation is claimed for " + claim + " while the scaled parameters stay "
             r"of order one; the evaluator refuses (first group) or warns (second group) when:",
@@ -299,9 +306,9 @@ def build_ir(spec, d, so=None) -> ModuleIR:
     if kind == "line":   # inside the band the claim ends where the spreading makes eps k large
         validity = spreading_horizon(sol.lam2, eps)
         summary += (" Inside the band (where the chain's rate lam is real) the energy spreads to modes k of order "
-                    "exp(2 lam tau), so the approximation is claimed only while eps exp(2 lam eps t) is at most "
-                    f"{SPREAD_BOUND} (eps k small), that is up to t = log(1/({1 / SPREAD_BOUND} eps))/(2 lam eps) and at "
-                    "most 1/eps (a ValidityWarning past it).")
+                    "exp(2 lam tau) and the first-order error grows like eps exp(2 lam tau); the approximation "
+                    f"is claimed only while exp(2 lam tau) is at most {SPREAD_MODES}, that is up to "
+                    f"t = log({SPREAD_MODES})/(2 lam eps) and at most 1/eps (a ValidityWarning past it).")
     return ModuleIR(name=spec.name, title=spec.title, kind="continuum", eps=eps, params=params,
                     blocks=tuple(blocks), derivation=log, validity_time=validity, order=1 if so is None else 2,
                     summary=summary, constants=tuple(constants))
