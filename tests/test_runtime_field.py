@@ -154,8 +154,9 @@ def test_string_field_refuses_by_name():
         u(x, np.array([2e6]), 0.1, {"mu": 1.0}, [1.0], [0.0], None, (1,))
     with pytest.raises(ValueError, match=r"x must lie in the domain"):
         u(np.array([1.5]), t, 0.1, {"mu": 1.0}, [1.0], [0.0], None, (1,))
-    with pytest.raises(ValueError, match="modes must be None or a positive int"):
-        u(x, t, 0.1, {"mu": 1.0}, [1.0], [0.0], 1.5, (1,))
+    for bad in (1.5, "x", [4], np.inf, np.nan, True, 0):    # a string raised a bare int() error
+        with pytest.raises(ValueError, match="modes must be None or a positive int"):
+            u(x, t, 0.1, {"mu": 1.0}, [1.0], [0.0], bad, (1,))
     assert np.array_equal(u(x, t, 0.1, {"mu": 1.0}, [], [], None, (1,)), [0.0])
     with pytest.raises(ValueError, match=r"f\(\): undefined"):
         field.refuse_where("f", ((np.array([False, True]), "undefined"),))
