@@ -59,9 +59,10 @@ problem = StringProblem(
         (eps * sp.Abs(gamma) >= 1, ("error: eps*|gamma| >= 1: the tension factor 1 + eps*gamma*sin(Omega t) turns "
          "negative (slack cable, the car accelerates faster than g); the problem is ill-posed")),
         (eps * gamma**2 > sp.Rational(1, 3), ("the car-acceleration tension amplitude eps*gamma is not O(eps): the full "
-         "problem then has a parametric instability of mode 1 (the second Mathieu tongue, growth rate about "
-         "0.29 (eps*gamma)^2 per unit t) that the first-order theory does not contain; the approximation fails "
-         "once 0.29 eps*gamma^2 is not small (exact model gamma = beta (pi + eps delta)^2/(eps mu): needs "
+         "problem then has a parametric instability of mode 1 (the second Mathieu tongue, growth rate up to "
+         "pi/8 (eps*gamma)^2 = 0.39 (eps*gamma)^2 per unit t at its centre, 0.29 (eps*gamma)^2 at Omega = pi "
+         "exactly) that the first-order theory does not contain; the first-order approximation fails "
+         "once 0.39 eps*gamma^2 is not small (exact model gamma = beta (pi + eps delta)^2/(eps mu): needs "
          "beta << eps mu^2/18; see the README)")),
         (eps * sp.Abs(beta) > sp.Rational(3, 10), "eps*|beta| > 0.3: the length amplitude is not small"),
     ),
