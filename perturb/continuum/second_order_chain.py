@@ -674,7 +674,25 @@ def steps(h: HarmonicSecondOrder) -> Steps:
           r"localised); the free waves, which fill every mode, move under the first-order chain by its exact "
           r"mode sum.",
           sp.Eq(sp.Derivative(Ah(k), tau), chain(Ah, k) + e * hat))
+    growth = {s_: _degree_at_infinity(h.c2[s_], k) for s_ in STENCIL}
+    top = max(growth.values())
+    w.add(r"Inside the band",
+          r"The second-order coefficients grow with the mode number: $c_s(k) = O(k^{d_s})$ as "
+          r"$k \to \infty$ with " + ", ".join(rf"$d_{{{s_}}} = {growth[s_]}$" for s_ in STENCIL)
+          + r" (their degrees in $k$). Inside the band $|\alpha| \le 2$ the first-order chain carries the "
+          r"energy to modes $k \sim e^{2\lambda\tau}$, so its $O(\varepsilon)$ terms are of size "
+          + (rf"$\varepsilon k^{{{top}}}$" if top != 1 else r"$\varepsilon k$")
+          + r": there the expansion parameter is $\varepsilon e^{2\lambda\tau}$, not $\varepsilon$. The "
+          r"second-order approximation is then $O(\varepsilon^2)$ on each fixed interval $\tau \le T$, with a "
+          r"constant that grows with $T$ (as $e^{4\lambda T}$ when $d_s = 1$), not uniformly in $T$; the "
+          r"order-2 evaluator answers outside the band only (inside it, \texttt{order=1}).")
     return w.steps
+
+
+def _degree_at_infinity(expr: sp.Expr, k: sp.Symbol) -> int:
+    """``d`` with ``expr = O(k^d)`` as ``k -> oo`` (degree of the numerator minus that of the denominator)."""
+    num, den = sp.fraction(sp.together(expr))
+    return int(sp.degree(sp.expand(num), k) - sp.degree(sp.expand(den), k))
 
 
 def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
