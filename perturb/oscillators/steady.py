@@ -247,7 +247,11 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
             response = sp.Add(L.product(SL, SL), L.product(CL, CL), -L.product(den, den))
     else:   # no cancel(): the numerators and det^2 are polynomials, S^2 + C^2 = 1 is their relation
         S, C = Snum / det, Cnum / det
-        response = _primitive(sp.expand(Snum**2 + Cnum**2 - det**2), mod.a)
+        if all(L._strict_sum(x) for x in (Snum, Cnum, det)):     # expand(Snum^2 + Cnum^2 - det^2), term by term
+            rel = sp.Add(L.product(Snum, Snum), L.product(Cnum, Cnum), L.product(-1, L.product(det, det)))
+        else:
+            rel = sp.expand(Snum**2 + Cnum**2 - det**2)
+        response = _primitive(rel, mod.a)
     out["sin_cos"] = (S, C)
     out["response"] = response
     forcing = _forcing_sigmas(nm)
