@@ -143,6 +143,30 @@ def pytest_configure(config) -> None:
         config._perturb_shared = os.environ[SHARED_ENV]
 
 
+def _importable(cls: type) -> bool:
+    """Whether a fresh interpreter finds the module of ``cls`` (builtins, or a top-level package on sys.path)."""
+    import importlib.machinery
+
+    top = cls.__module__.split(".")[0]
+    return top in sys.builtin_module_names or importlib.machinery.PathFinder.find_spec(top, sys.path) is not None
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_warning_recorded(warning_message, when, nodeid, location) -> None:
+    """pytest-xdist sends a worker's recorded warning to the controller by the module and name of its class,
+    and the controller imports that module.  The ValidityWarning of a module loaded from memory (a ``perturb
+    export`` file: its runtime is private) has no importable module, and the controller crashed on it.  Such
+    a warning goes on as its nearest importable base class (UserWarning for a ValidityWarning), same text."""
+    if not hasattr(warning_message, "category") or warning_message.category is None:
+        return
+    if _importable(warning_message.category):
+        return
+    base = next(c for c in warning_message.category.__mro__ if _importable(c))
+    warning_message.category = base
+    if isinstance(warning_message.message, Warning):
+        warning_message.message = base(*warning_message.message.args)
+
+
 def pytest_unconfigure(config) -> None:
     import os
     import shutil
