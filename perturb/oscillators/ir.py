@@ -26,6 +26,7 @@ import sympy as sp
 from ..core.linear import constant_matrix
 from ..ir import Block, CompositeBlock, Condition, ExprBlock, ModuleIR, OdeBlock, Param
 from . import laurent as L
+from .blocks import EigenvaluesBlock
 from .polar import cartesian_power, monomials
 from .solve import closed_form
 
@@ -98,8 +99,6 @@ class _Ctx:
 
     def add(self, macro: str, name: str, doc: str, **data: Any) -> None:
         """Append the typed block of kind ``macro`` ("expr", "ode", "composite" or "eigenvalues")."""
-        from .blocks import EigenvaluesBlock
-
         kind: type[Block] = {"expr": ExprBlock, "ode": OdeBlock, "composite": CompositeBlock,
                              "eigenvalues": EigenvaluesBlock}[macro]
         self.blocks.append(kind(name, doc, **data))
