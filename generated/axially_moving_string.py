@@ -3,16 +3,7 @@ r"""Axially moving string with time-varying speed.
 
 Axially moving string with time-varying speed: first-order multiple-timescales approximation; mode k
 is forced secularly by mode k-1 (from k = 2 on), by itself, by mode k+1 (from k = 1 on). Every mode
-couples to its neighbours: the amplitude equations form an infinite chain..  Derived by perturb
-0.1.0 from derivations/axially_moving_string.py (multiple timescales, order 1; every step in
-generated/axially_moving_string.tex).
-
-Functions: amplitudes, u, alpha, validity_time (help() gives the formulas).  Small parameter eps in
-(0, 0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb
-export axially_moving_string`: one file).
-
-Parameters: v0 = scaled mean belt speed, V_0/c = eps*v0; v1 = scaled speed oscillation amplitude,
-V_a/c = eps*v1; delta = detuning of the speed frequency, Omega = pi + eps*delta (default 0.0).
+couples to its neighbours: the amplitude equations form an infinite chain.
 """
 
 import numpy
@@ -22,15 +13,10 @@ from ._runtime import checks as _checks
 from ._runtime import field as _field
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'alpha', 'amplitudes', 'u', 'validity_time']
-__all__ += ['ALPHA', 'AMPLITUDE_EQUATION', 'CHAIN_P', 'CHAIN_Q', 'CHAIN_R', 'CONSERVED_WEIGHT', 'RESONANCES']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'axially_moving_string', 'Axially moving string with time-varying speed', 1, '1/eps', ()
-PARAMETERS = {'v0': 'scaled mean belt speed, V_0/c = eps*v0', 'v1': 'scaled speed oscillation amplitude, V_a/c = eps*v1', 'delta': 'detuning of the speed frequency, Omega = pi + eps*delta'}
-DEFAULTS = {'delta': 0.0}
-AMPLITUDE_EQUATION, RESONANCES, CHAIN_P, CHAIN_Q, CHAIN_R, ALPHA, CONSERVED_WEIGHT = 'Eq(Derivative(A(k, tau), tau), I*v1*(k - 1)*A(k - 1, tau)*exp(I*delta*tau) + I*v1*(k + 1)*A(k + 1, tau)*exp(-I*delta*tau))', 'mode k is forced secularly by mode k-1 (from k = 2 on), by itself, by mode k+1 (from k = 1 on). Every mode couples to its neighbours: the amplitude equations form an infinite chain', 'I*v1*(k + 1)*exp(-I*delta*tau)', 'I*v1*(k - 1)*exp(I*delta*tau)', '0', 'delta/Abs(v1)', 'k'
+PARAMETERS, DEFAULTS = {'v0': 'scaled mean belt speed, V_0/c = eps*v0', 'v1': 'scaled speed oscillation amplitude, V_a/c = eps*v1', 'delta': 'detuning of the speed frequency, Omega = pi + eps*delta'}, {'delta': 0.0}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['ALPHA', 'AMPLITUDE_EQUATION', 'CHAIN_P', 'CHAIN_Q', 'CHAIN_R', 'CONSERVED_WEIGHT', 'DEFAULTS', 'PARAMETERS', 'RESONANCES', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'alpha', 'amplitudes', 'u', 'validity_time']
 
 
 def _amplitudes_initial(k, a_k, b_k, eps, v1, delta):
@@ -54,9 +40,7 @@ def _amplitudes_refuse(eps, v1, delta):
     return ((numpy.less(v1, 0), 'v1 must be >= 0: the spec orders V_a/c = epsilon*v1, a positive group'), )
 
 
-_amplitudes_model = _field.ChainModes('amplitudes', ('v1', 'delta', ), _amplitudes_initial, _amplitudes_chain, _amplitudes_weights, refuse=_amplitudes_refuse)
-
-
+@_M.documented('tau', 'eps', 'PARAMETERS', 'a, b', 'modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at the evaluated tau, doubled until sum_k w_k |A_k|^2 over k <= K holds the conserved total to 1e-10 (relative) at every tau (at most 32768 modes); the FFT resolves the conserved sum to round-off, about 1e-13; the method: help(_chain), the chain runtime module) or an int K', returns='Returns a complex array of shape (K,) + shape(tau).')
 def amplitudes(tau, *, eps, v1=_checks.REQUIRED, delta=0.0, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau): exact solution of the infinite chain (no truncation).
 
@@ -65,20 +49,12 @@ def amplitudes(tau, *, eps, v1=_checks.REQUIRED, delta=0.0, a, b, modes=None, **
     N = (-I*delta/2, I*v1, -I*v1, I*delta/2)
     lam^2 = -delta**2/4 + v1**2
     kappa = 0, nu = 2, gauge = I*delta, c_k = 1/k, w_k = k
-
-    Parameters
-    ----------
-    tau : array_like, slow time eps*t
-    eps : float, the small parameter
-    v1 : scaled speed oscillation amplitude, V_a/c = eps*v1
-    delta : detuning of the speed frequency, Omega = pi + eps*delta (default 0.0)
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at the evaluated tau, doubled until sum_k w_k |A_k|^2 over k <= K holds the conserved total to 1e-10 (relative) at every tau (at most 32768 modes); the FFT resolves the conserved sum to round-off, about 1e-13; the method: help(_chain), the chain runtime module) or an int K
-
-    Returns a complex array of shape (K,) + shape(tau).
     """
     eps, (v1, delta), _, _ = _M.inputs('amplitudes', eps, {'v1': v1, 'delta': delta}, other)
     return _amplitudes_model.amplitudes(tau, eps, {'v1': v1, 'delta': delta, }, a, b, modes)
+
+
+_amplitudes_model = _field.ChainModes('amplitudes', ('v1', 'delta', ), _amplitudes_initial, _amplitudes_chain, _amplitudes_weights, refuse=_amplitudes_refuse)
 
 
 def _u_length(t, eps, v0, v1, delta):
@@ -106,29 +82,15 @@ _u_model = _field.StringField('u', length=_u_length, phase=_u_phase,
                                      rate=_u_rate, warning=ValidityWarning)
 
 
+@_M.documented('x, t', 'PARAMETERS', 'eps', 'a, b', 'modes : None (exact: the closed mode sum above) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)', returns='Returns an array of the broadcast shape of x and t.')
 def u(x, t, *, eps, v0=_checks.REQUIRED, v1=_checks.REQUIRED, delta=0.0, a, b, modes=None, **other):
     r"""First-order approximation of u at positions x (0 <= x <= l(t)) and times t.
 
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
     l(t) = 1, phase_k(t) = pi*k*t
     modes=None: every mode of the exact chain by its closed mode sum u = Im exp(kappa tau) [S_0(w+) - S_0(w-)]
-
-    Parameters
-    ----------
-    x, t : array_like, physical positions 0 <= x <= l(t) and times (broadcast together)
-    v0 : scaled mean belt speed, V_0/c = eps*v0
-    v1 : scaled speed oscillation amplitude, V_a/c = eps*v1
-    delta : detuning of the speed frequency, Omega = pi + eps*delta (default 0.0)
-    eps : float, the small parameter
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (exact: the closed mode sum above) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
-
-    Returns an array of the broadcast shape of x and t.
     """
-    eps, (v0, v1, delta), _, _ = _M.inputs('u', eps, {'v0': v0, 'v1': v1, 'delta': delta}, other)
-    (x, t) = _M.broadcast('u', {'x': x, 't': t}, {'v0': v0, 'v1': v1, 'delta': delta})
-    _M.check_time('u', t, eps, {'v0': v0, 'v1': v1, 'delta': delta})
-    _shape = _checks.shape(x, t, v0, v1, delta)
+    eps, (v0, v1, delta), (x, t), _shape = _M.inputs('u', eps, {'v0': v0, 'v1': v1, 'delta': delta}, other, {'x': x, 't': t}, time='t')
     return _u_model(x, t, eps, {'v0': v0, 'v1': v1, 'delta': delta, }, a, b, modes, _shape)
 
 
@@ -144,3 +106,8 @@ def alpha(v1, delta):
     v1, delta = _field.real_arrays('alpha', ('v1', 'delta'), (v1, delta))
     _field.refuse_where('alpha', ((numpy.equal(v1, 0), 'undefined where v1 = 0 (division by zero in delta/Abs(v1))'), ))
     return delta/abs(v1)
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+AMPLITUDE_EQUATION, RESONANCES, CHAIN_P, CHAIN_Q, CHAIN_R, ALPHA, CONSERVED_WEIGHT = 'Eq(Derivative(A(k, tau), tau), I*v1*(k - 1)*A(k - 1, tau)*exp(I*delta*tau) + I*v1*(k + 1)*A(k + 1, tau)*exp(-I*delta*tau))', 'mode k is forced secularly by mode k-1 (from k = 2 on), by itself, by mode k+1 (from k = 1 on). Every mode couples to its neighbours: the amplitude equations form an infinite chain', 'I*v1*(k + 1)*exp(-I*delta*tau)', 'I*v1*(k - 1)*exp(I*delta*tau)', '0', 'delta/Abs(v1)', 'k'
+__doc__ = _M.module_doc(__doc__, ('amplitudes', 'u', 'alpha', ), 'perturb 0.1.0 from derivations/axially_moving_string.py', ORDER)

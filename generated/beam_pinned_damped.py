@@ -3,16 +3,7 @@ r"""Vertical cable of fixed length with bending stiffness and viscous damping, p
 
 Vertical cable of fixed length with bending stiffness and viscous damping, pinned ends: first-order
 multiple-timescales approximation; the amplitude equations are diagonal: the modes decouple and each
-amplitude equation integrates in closed form..  Derived by perturb 0.1.0 from
-derivations/beam_pinned_damped.py (multiple timescales, order 1; every step in
-generated/beam_pinned_damped.tex).
-
-Functions: amplitudes, u, validity_time (help() gives the formulas).  Small parameter eps in (0,
-0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
-beam_pinned_damped`: one file).
-
-Parameters: mu = scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu; kappa = scaled
-viscous damping, c*T/rho = eps*kappa; eta = bending stiffness EI/((m + rho*l0) g l0^2) (order one).
+amplitude equation integrates in closed form.
 """
 
 import numpy
@@ -21,15 +12,10 @@ from ._runtime import checks as _checks
 from ._runtime import field as _field
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
-__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'beam_pinned_damped', 'Vertical cable of fixed length with bending stiffness and viscous damping, pinned ends', 1, '1/eps', ()
-PARAMETERS = {'mu': 'scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu', 'kappa': 'scaled viscous damping, c*T/rho = eps*kappa', 'eta': 'bending stiffness EI/((m + rho*l0) g l0^2) (order one)'}
-DEFAULTS = {}
-AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), -I*(pi*k*mu - 2*kappa*sqrt(-pi**2*eta*k**2 - 1))*A(k, tau)/(4*sqrt(pi**2*eta*k**2 + 1)))', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
+PARAMETERS, DEFAULTS = {'mu': 'scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu', 'kappa': 'scaled viscous damping, c*T/rho = eps*kappa', 'eta': 'bending stiffness EI/((m + rho*l0) g l0^2) (order one)'}, {}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['AMPLITUDE_EQUATION', 'DEFAULTS', 'PARAMETERS', 'RESONANCES', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
 
 
 def _amplitudes_initial(k, a_k, b_k, eps, mu, kappa, eta):
@@ -44,29 +30,18 @@ def _amplitudes_refuse(eps, mu, kappa, eta):
     return ((numpy.less_equal(eta, 0), 'eta must be > 0 (the derivation assumes eta positive: bending stiffness EI/((m + rho*l0) g l0^2) (order one))'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a positive group'), (numpy.less(kappa, 0), 'kappa must be >= 0: the spec orders c*l_0/(sqrt(g)*sqrt(rho)*sqrt(l_0*rho + m)) = epsilon*kappa, a positive group'), )
 
 
-_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'kappa', 'eta', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
-
-
+@_M.documented('tau', 'eps', 'PARAMETERS', 'a, b', 'modes : None (converged: the given modes, which do not couple) or an int K', returns='Returns a complex array of shape (K,) + shape(tau).')
 def amplitudes(tau, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, eta=_checks.REQUIRED, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).
 
     A_k(0) = a_k/2 - I*b_k/(2*pi*k*sqrt(pi**2*eta*k**2 + 1))
     A_k(tau)/A_k(0) = -I*pi*k*mu*tau/(4*sqrt(pi**2*eta*k**2 + 1)) - kappa*tau/2
-
-    Parameters
-    ----------
-    tau : array_like, slow time eps*t
-    eps : float, the small parameter
-    mu : scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu
-    kappa : scaled viscous damping, c*T/rho = eps*kappa
-    eta : bending stiffness EI/((m + rho*l0) g l0^2) (order one)
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: the given modes, which do not couple) or an int K
-
-    Returns a complex array of shape (K,) + shape(tau).
     """
     eps, (mu, kappa, eta), _, _ = _M.inputs('amplitudes', eps, {'mu': mu, 'kappa': kappa, 'eta': eta}, other)
     return _amplitudes_model.amplitudes(tau, eps, {'mu': mu, 'kappa': kappa, 'eta': eta, }, a, b, modes)
+
+
+_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'kappa', 'eta', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
 
 
 def _u_length(t, eps, mu, kappa, eta):
@@ -90,26 +65,17 @@ _u_model = _field.StringField('u', length=_u_length, phase=_u_phase,
                                      rate=None, warning=ValidityWarning)
 
 
+@_M.documented('x, t', 'PARAMETERS', 'eps', 'a, b', 'modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)', returns='Returns an array of the broadcast shape of x and t.')
 def u(x, t, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, eta=_checks.REQUIRED, a, b, modes=None, **other):
     r"""First-order approximation of u at positions x (0 <= x <= l(t)) and times t.
 
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
     l(t) = 1, phase_k(t) = pi*k*t*sqrt(pi**2*eta*k**2 + 1)
-
-    Parameters
-    ----------
-    x, t : array_like, physical positions 0 <= x <= l(t) and times (broadcast together)
-    mu : scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu
-    kappa : scaled viscous damping, c*T/rho = eps*kappa
-    eta : bending stiffness EI/((m + rho*l0) g l0^2) (order one)
-    eps : float, the small parameter
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
-
-    Returns an array of the broadcast shape of x and t.
     """
-    eps, (mu, kappa, eta), _, _ = _M.inputs('u', eps, {'mu': mu, 'kappa': kappa, 'eta': eta}, other)
-    (x, t) = _M.broadcast('u', {'x': x, 't': t}, {'mu': mu, 'kappa': kappa, 'eta': eta})
-    _M.check_time('u', t, eps, {'mu': mu, 'kappa': kappa, 'eta': eta})
-    _shape = _checks.shape(x, t, mu, kappa, eta)
+    eps, (mu, kappa, eta), (x, t), _shape = _M.inputs('u', eps, {'mu': mu, 'kappa': kappa, 'eta': eta}, other, {'x': x, 't': t}, time='t')
     return _u_model(x, t, eps, {'mu': mu, 'kappa': kappa, 'eta': eta, }, a, b, modes, _shape)
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), (-I*pi*k*mu/(4*sqrt(pi**2*eta*k**2 + 1)) - kappa/2)*A(k, tau))', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
+__doc__ = _M.module_doc(__doc__, ('amplitudes', 'u', ), 'perturb 0.1.0 from derivations/beam_pinned_damped.py', ORDER)

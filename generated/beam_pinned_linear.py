@@ -3,17 +3,7 @@ r"""Vertical cable with small bending stiffness, pinned ends, linearly varying l
 
 Vertical cable with small bending stiffness, pinned ends, linearly varying length: first-order
 multiple-timescales approximation; the amplitude equations are diagonal: the modes decouple and each
-amplitude equation integrates in closed form..  Derived by perturb 0.1.0 from
-derivations/beam_pinned_linear.py (multiple timescales, order 1; every step in
-generated/beam_pinned_linear.tex).
-
-Functions: amplitudes, u, validity_time (help() gives the formulas).  Small parameter eps in (0,
-0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
-beam_pinned_linear`: one file).
-
-Parameters: v = scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting); mu =
-scaled cable/car mass ratio, rho*L/m = eps*mu; l0 = initial length over the largest length L (order
-one); eta = scaled bending stiffness, EI/(m g L^2) = eps*eta.
+amplitude equation integrates in closed form.
 """
 
 import numpy
@@ -23,15 +13,10 @@ from ._runtime import field as _field
 from ._runtime import stable as _stable
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
-__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'beam_pinned_linear', 'Vertical cable with small bending stiffness, pinned ends, linearly varying length', 1, '1/eps', ()
-PARAMETERS = {'v': 'scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)', 'mu': 'scaled cable/car mass ratio, rho*L/m = eps*mu', 'l0': 'initial length over the largest length L (order one)', 'eta': 'scaled bending stiffness, EI/(m g L^2) = eps*eta'}
-DEFAULTS = {}
-AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), I*pi*k*(2*pi**2*eta*k**2 + l0**3*mu + 3*l0**2*mu*tau*v + 3*l0*mu*tau**2*v**2 + mu*tau**3*v**3)*A(k, tau)/(4*(l0 + tau*v)**3))', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
+PARAMETERS, DEFAULTS = {'v': 'scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)', 'mu': 'scaled cable/car mass ratio, rho*L/m = eps*mu', 'l0': 'initial length over the largest length L (order one)', 'eta': 'scaled bending stiffness, EI/(m g L^2) = eps*eta'}, {}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['AMPLITUDE_EQUATION', 'DEFAULTS', 'PARAMETERS', 'RESONANCES', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
 
 
 def _amplitudes_initial(k, a_k, b_k, eps, v, mu, l0, eta):
@@ -46,31 +31,19 @@ def _amplitudes_refuse(eps, v, mu, l0, eta):
     return ((numpy.less_equal(l0, 0), 'l0 must be > 0 (the derivation assumes l0 positive: initial length over the largest length L (order one))'), (numpy.less(eta, 0), 'eta must be >= 0 (the derivation assumes it: scaled bending stiffness, EI/(m g L^2) = eps*eta)'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders L*rho/m = epsilon*mu, a positive group'), )
 
 
-_amplitudes_model = _field.DiagonalModes('amplitudes', ('v', 'mu', 'l0', 'eta', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
-
-
+@_M.documented('tau', 'eps', 'PARAMETERS', 'a, b', 'modes : None (converged: the given modes, which do not couple) or an int K', returns='Returns a complex array of shape (K,) + shape(tau).')
 def amplitudes(tau, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED, eta=_checks.REQUIRED, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).
 
     A_k(0) = a_k/2 - I*b_k*l0/(2*pi*k)
     A_k(tau)/A_k(0) = I*pi*k*tau*(2*pi**2*eta*k**2*l0 + pi**2*eta*k**2*tau*v + l0**4*mu +
         2*l0**3*mu*tau*v + l0**2*mu*tau**2*v**2)/(4*l0**2*(l0**2 + 2*l0*tau*v + tau**2*v**2))
-
-    Parameters
-    ----------
-    tau : array_like, slow time eps*t
-    eps : float, the small parameter
-    v : scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)
-    mu : scaled cable/car mass ratio, rho*L/m = eps*mu
-    l0 : initial length over the largest length L (order one)
-    eta : scaled bending stiffness, EI/(m g L^2) = eps*eta
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: the given modes, which do not couple) or an int K
-
-    Returns a complex array of shape (K,) + shape(tau).
     """
     eps, (v, mu, l0, eta), _, _ = _M.inputs('amplitudes', eps, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta}, other)
     return _amplitudes_model.amplitudes(tau, eps, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta, }, a, b, modes)
+
+
+_amplitudes_model = _field.DiagonalModes('amplitudes', ('v', 'mu', 'l0', 'eta', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
 
 
 def _u_length(t, eps, v, mu, l0, eta):
@@ -94,27 +67,17 @@ _u_model = _field.StringField('u', length=_u_length, phase=_u_phase,
                                      rate=None, warning=ValidityWarning)
 
 
+@_M.documented('x, t', 'PARAMETERS', 'eps', 'a, b', 'modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)', returns='Returns an array of the broadcast shape of x and t.')
 def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED, eta=_checks.REQUIRED, a, b, modes=None, **other):
     r"""First-order approximation of u at positions x (0 <= x <= l(t)) and times t.
 
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
     l(t) = eps*t*v + l0, phase_k(t) = pi*k*Piecewise((t/l0, Eq(v, 0)), (log((eps*t*v + l0)/l0)/(eps*v), True))
-
-    Parameters
-    ----------
-    x, t : array_like, physical positions 0 <= x <= l(t) and times (broadcast together)
-    v : scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)
-    mu : scaled cable/car mass ratio, rho*L/m = eps*mu
-    l0 : initial length over the largest length L (order one)
-    eta : scaled bending stiffness, EI/(m g L^2) = eps*eta
-    eps : float, the small parameter
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
-
-    Returns an array of the broadcast shape of x and t.
     """
-    eps, (v, mu, l0, eta), _, _ = _M.inputs('u', eps, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta}, other)
-    (x, t) = _M.broadcast('u', {'x': x, 't': t}, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta})
-    _M.check_time('u', t, eps, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta})
-    _shape = _checks.shape(x, t, v, mu, l0, eta)
+    eps, (v, mu, l0, eta), (x, t), _shape = _M.inputs('u', eps, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta}, other, {'x': x, 't': t}, time='t')
     return _u_model(x, t, eps, {'v': v, 'mu': mu, 'l0': l0, 'eta': eta, }, a, b, modes, _shape)
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), I*pi*k*(2*pi**2*eta*k**2 + l0**3*mu + 3*l0**2*mu*tau*v + 3*l0*mu*tau**2*v**2 + mu*tau**3*v**3)*A(k, tau)/(4*(l0 + tau*v)**3))', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
+__doc__ = _M.module_doc(__doc__, ('amplitudes', 'u', ), 'perturb 0.1.0 from derivations/beam_pinned_linear.py', ORDER)

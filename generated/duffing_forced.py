@@ -2,19 +2,7 @@
 r"""Forced damped Duffing oscillator at primary resonance.
 
 Forced damped Duffing oscillator at primary resonance: multiple scales to order 1; slow flow
-integrated numerically.  Derived by perturb 0.1.0 from derivations/duffing_forced.py (multiple
-timescales, order 1; every step in generated/duffing_forced.tex).
-
-Functions: slow_flow, amplitudes, x, xdot, modulation, modulation_autonomous, jacobian, backbone,
-frequency_response, detuning_branches, stability, validity_time (help() gives the formulas).  Small
-parameter eps in (0, 0.3] (warns above); valid for t in [0, 1/eps] in the parameter domain
-(VALIDITY_CONDITIONS).  Needs numpy and generated/_runtime/ (`perturb export duffing_forced`: one
-file).
-
-Parameters: mu = damping coefficient (scaled) (default 0.5); alpha = cubic stiffness coefficient
-(default 1.0); k = forcing amplitude (scaled) (default 1.0); sigma = detuning of the forcing
-frequency (default 0.5); a0 = initial first-harmonic amplitude a(0) (default 0.0); beta0 = initial
-phase beta(0) (default 0.0).
+integrated numerically.
 """
 
 import numpy
@@ -23,15 +11,10 @@ from ._runtime import checks as _checks
 from ._runtime import collocation as _collocation
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone', 'detuning_branches', 'frequency_response', 'jacobian', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'stability', 'validity_time', 'x', 'xdot']
-__all__ += ['FREQUENCY']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'duffing_forced', 'Forced damped Duffing oscillator at primary resonance', 1, '1/eps', ('a0**2*eps*Abs(alpha) = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', )
-PARAMETERS = {'mu': 'damping coefficient (scaled)', 'alpha': 'cubic stiffness coefficient', 'k': 'forcing amplitude (scaled)', 'sigma': 'detuning of the forcing frequency', 'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}
-DEFAULTS = {'mu': 0.5, 'alpha': 1.0, 'k': 1.0, 'sigma': 0.5, 'a0': 0.0, 'beta0': 0.0}
-FREQUENCY = ('3*a**2*alpha*epsilon/8 + 1',)
+PARAMETERS, DEFAULTS = {'mu': 'damping coefficient (scaled)', 'alpha': 'cubic stiffness coefficient', 'k': 'forcing amplitude (scaled)', 'sigma': 'detuning of the forcing frequency', 'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}, {'mu': 0.5, 'alpha': 1.0, 'k': 1.0, 'sigma': 0.5, 'a0': 0.0, 'beta0': 0.0}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (_checks.Condition(('eps', 'alpha', 'a0'), lambda eps, alpha, a0: numpy.greater(a0**2*eps*abs(alpha), 3/10), 'a0**2*eps*Abs(alpha) = {value} is not small (> 0.3): the expansion treats the degree-3 terms of order eps^1 as small against the linear ones at the initial amplitude (a0); lower the amplitude or eps', False, lambda eps, alpha, a0: a0**2*eps*abs(alpha)), ), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['DEFAULTS', 'FREQUENCY', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone', 'detuning_branches', 'frequency_response', 'jacobian', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'stability', 'validity_time', 'x', 'xdot']
 
 
 @_M.checked('slow_flow_rhs', free=('y',))
@@ -227,3 +210,8 @@ def stability(a, *, eps, mu=0.5, alpha=1.0, sigma=0.5, **other):
     _shape = _checks.shape(a, mu, alpha, sigma)
     return (_checks.full(-2*mu, _shape), _checks.full((27/64)*a**4*alpha**2 - 3/2*a**2*alpha*sigma +
         mu**2 + sigma**2, _shape))
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+FREQUENCY = ('3*a**2*alpha*epsilon/8 + 1',)
+__doc__ = _M.module_doc(__doc__, ('slow_flow', 'amplitudes', 'x', 'xdot', 'modulation', 'modulation_autonomous', 'jacobian', 'backbone', 'frequency_response', 'detuning_branches', 'stability', ), 'perturb 0.1.0 from derivations/duffing_forced.py', ORDER)

@@ -2,22 +2,7 @@
 r"""Quadratically coupled oscillators in 1:2 internal resonance.
 
 Quadratically coupled oscillators in 1:2 internal resonance: multiple scales to order 1; slow flow
-integrated numerically.  Derived by perturb 0.1.0 from derivations/internal_resonance_12.py
-(multiple timescales, order 1; every step in generated/internal_resonance_12.tex).
-
-Functions: slow_flow, amplitudes, x, xdot, modulation, modulation_autonomous, jacobian, backbone_2,
-transverse_matrix_2, transverse_stability_2, transverse_onset_2, mode_in_phase, backbone_in_phase,
-mode_anti_phase, backbone_anti_phase, validity_time (help() gives the formulas).  Small parameter
-eps in (0, 0.3] (warns above); valid for t in [0, 1/eps] in the parameter domain
-(VALIDITY_CONDITIONS).  Needs numpy and generated/_runtime/ (`perturb export internal_resonance_12`:
-one file).
-
-Parameters: omega_1 = natural frequency of the first oscillator (default 1.0); alpha_1 = coupling
-coefficient in the first equation (default 1.0); alpha_2 = coupling coefficient in the second
-equation (default 1.0); sigma = internal detuning, omega_2 = 2 omega_1 + eps sigma (default 0.5);
-a1_0 = initial first-harmonic amplitude a1(0) (default 1.0); beta1_0 = initial phase beta1(0)
-(default 0.0); a2_0 = initial first-harmonic amplitude a2(0) (default 0.5); beta2_0 = initial phase
-beta2(0) (default 0.0).
+integrated numerically.
 """
 
 import numpy
@@ -26,13 +11,10 @@ from ._runtime import checks as _checks
 from ._runtime import collocation as _collocation
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone_2', 'backbone_anti_phase', 'backbone_in_phase', 'jacobian', 'mode_anti_phase', 'mode_in_phase', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'transverse_matrix_2', 'transverse_onset_2', 'transverse_stability_2', 'validity_time', 'x', 'xdot']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'internal_resonance_12', 'Quadratically coupled oscillators in 1:2 internal resonance', 1, '1/eps', ('omega_1 must be > 0: the spec declares omega_1 positive (natural frequency of the first oscillator)', 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_1)/omega_1**2 = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_2)/(4*omega_1**2) = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', )
-PARAMETERS = {'omega_1': 'natural frequency of the first oscillator', 'alpha_1': 'coupling coefficient in the first equation', 'alpha_2': 'coupling coefficient in the second equation', 'sigma': 'internal detuning, omega_2 = 2 omega_1 + eps sigma', 'a1_0': 'initial first-harmonic amplitude a1(0)', 'beta1_0': 'initial phase beta1(0)', 'a2_0': 'initial first-harmonic amplitude a2(0)', 'beta2_0': 'initial phase beta2(0)'}
-DEFAULTS = {'omega_1': 1.0, 'alpha_1': 1.0, 'alpha_2': 1.0, 'sigma': 0.5, 'a1_0': 1.0, 'beta1_0': 0.0, 'a2_0': 0.5, 'beta2_0': 0.0}
+PARAMETERS, DEFAULTS = {'omega_1': 'natural frequency of the first oscillator', 'alpha_1': 'coupling coefficient in the first equation', 'alpha_2': 'coupling coefficient in the second equation', 'sigma': 'internal detuning, omega_2 = 2 omega_1 + eps sigma', 'a1_0': 'initial first-harmonic amplitude a1(0)', 'beta1_0': 'initial phase beta1(0)', 'a2_0': 'initial first-harmonic amplitude a2(0)', 'beta2_0': 'initial phase beta2(0)'}, {'omega_1': 1.0, 'alpha_1': 1.0, 'alpha_2': 1.0, 'sigma': 0.5, 'a1_0': 1.0, 'beta1_0': 0.0, 'a2_0': 0.5, 'beta2_0': 0.0}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (_checks.Condition(('omega_1',), lambda omega_1: numpy.less_equal(omega_1, 0), 'omega_1 must be > 0: the spec declares omega_1 positive (natural frequency of the first oscillator)', True, None), _checks.Condition(('eps', 'omega_1', 'alpha_1', 'a1_0', 'a2_0'), lambda eps, omega_1, alpha_1, a1_0, a2_0: numpy.greater(eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_1)/omega_1**2, 3/10), 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_1)/omega_1**2 = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', False, lambda eps, omega_1, alpha_1, a1_0, a2_0: eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_1)/omega_1**2), _checks.Condition(('eps', 'omega_1', 'alpha_2', 'a1_0', 'a2_0'), lambda eps, omega_1, alpha_2, a1_0, a2_0: numpy.greater((1/4)*eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_2)/omega_1**2, 3/10), 'eps*sqrt(a1_0**2 + a2_0**2)*Abs(alpha_2)/(4*omega_1**2) = {value} is not small (> 0.3): the expansion treats the degree-2 terms of order eps^1 as small against the linear ones at the initial amplitude (sqrt(a1_0**2 + a2_0**2)); lower the amplitude or eps', False, lambda eps, omega_1, alpha_2, a1_0, a2_0: (1/4)*eps*numpy.sqrt(a1_0**2 + a2_0**2)*abs(alpha_2)/omega_1**2), ), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'backbone_2', 'backbone_anti_phase', 'backbone_in_phase', 'jacobian', 'mode_anti_phase', 'mode_in_phase', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'transverse_matrix_2', 'transverse_onset_2', 'transverse_stability_2', 'validity_time', 'x', 'xdot']
 
 
 @_M.checked('slow_flow_rhs', free=('y',))
@@ -404,3 +386,7 @@ def backbone_anti_phase(a_1, *, eps, omega_1=1.0, alpha_1=1.0, alpha_2=1.0, **ot
     _x0 = a_1*numpy.sqrt(alpha_2/alpha_1)
     return (_checks.full((1/2)*_x0, _shape), _checks.full(-1/8*_x0*alpha_1*eps/omega_1 + omega_1,
         _shape))
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__doc__ = _M.module_doc(__doc__, ('slow_flow', 'amplitudes', 'x', 'xdot', 'modulation', 'modulation_autonomous', 'jacobian', 'backbone_2', 'transverse_matrix_2', 'transverse_stability_2', 'transverse_onset_2', 'mode_in_phase', 'backbone_in_phase', 'mode_anti_phase', 'backbone_anti_phase', ), 'perturb 0.1.0 from derivations/internal_resonance_12.py', ORDER)

@@ -2,17 +2,7 @@
 r"""Mathieu equation near the first parametric resonance.
 
 Mathieu equation near the first parametric resonance: multiple scales to order 2; slow flow solved
-in closed form, linear with constant coefficients.  Derived by perturb 0.1.0 from
-derivations/mathieu.py (multiple timescales, order 2; every step in generated/mathieu.tex).
-
-Functions: slow_flow, amplitudes, x, xdot, modulation, modulation_autonomous, jacobian,
-transition_curves, validity_time (help() gives the formulas).  Small parameter eps in (0, 0.3]
-(warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
-mathieu`: one file).
-
-Parameters: delta_1 = first-order detuning of delta from 1 (default 1.0); delta_2 = second-order
-detuning of delta from 1 (default 0.0); a0 = initial first-harmonic amplitude a(0) (default 1.0);
-beta0 = initial phase beta(0) (default 0.3).
+in closed form, linear with constant coefficients.
 """
 
 import numpy
@@ -21,15 +11,10 @@ from ._runtime import checks as _checks
 from ._runtime import collocation as _collocation
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'jacobian', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'transition_curves', 'validity_time', 'x', 'xdot']
-__all__ += ['TRANSITION_CURVES']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'mathieu', 'Mathieu equation near the first parametric resonance', 2, '1/eps', ()
-PARAMETERS = {'delta_1': 'first-order detuning of delta from 1', 'delta_2': 'second-order detuning of delta from 1', 'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}
-DEFAULTS = {'delta_1': 1.0, 'delta_2': 0.0, 'a0': 1.0, 'beta0': 0.3}
-TRANSITION_CURVES = ('-epsilon**2/32 - epsilon/2 + 1', '-epsilon**2/32 + epsilon/2 + 1')
+PARAMETERS, DEFAULTS = {'delta_1': 'first-order detuning of delta from 1', 'delta_2': 'second-order detuning of delta from 1', 'a0': 'initial first-harmonic amplitude a(0)', 'beta0': 'initial phase beta(0)'}, {'delta_1': 1.0, 'delta_2': 0.0, 'a0': 1.0, 'beta0': 0.3}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['DEFAULTS', 'PARAMETERS', 'TRANSITION_CURVES', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'jacobian', 'modulation', 'modulation_autonomous', 'slow_flow', 'slow_flow_rhs', 'transition_curves', 'validity_time', 'x', 'xdot']
 
 
 @_M.checked('slow_flow_rhs', free=('y',))
@@ -187,3 +172,8 @@ def transition_curves(*, eps, **other):
     _x0 = (1/2)*eps
     _x1 = (1/32)*eps**2
     return (_checks.full(-_x0 - _x1 + 1, _shape), _checks.full(_x0 - _x1 + 1, _shape))
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+TRANSITION_CURVES = ('-epsilon**2/32 - epsilon/2 + 1', '-epsilon**2/32 + epsilon/2 + 1')
+__doc__ = _M.module_doc(__doc__, ('slow_flow', 'amplitudes', 'x', 'xdot', 'modulation', 'modulation_autonomous', 'jacobian', 'transition_curves', ), 'perturb 0.1.0 from derivations/mathieu.py', ORDER)

@@ -5,18 +5,10 @@ Vertical string with harmonically varying length near three times the fundamenta
 first-order multiple-timescales approximation; mode k is forced secularly by mode k-3 (from k = 4
 on), by itself, by mode k+3 (from k = 1 on); low modes also by conjugate amplitudes: mode 1 by the
 conjugate of mode 2, mode 2 by the conjugate of mode 1. Every mode couples to its neighbours: the
-amplitude equations form an infinite chain..  Derived by perturb 0.1.0 from
-derivations/vertical_string_harmonic_3pi.py (multiple timescales, order 1; every step in
-generated/vertical_string_harmonic_3pi.tex).
-
-Functions: amplitudes, u, alpha, validity_time (help() gives the formulas).  Small parameter eps in
-(0, 0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb
-export vertical_string_harmonic_3pi`: one file).
-
-Parameters: beta = scaled length amplitude, beta_d/l0 = eps*beta; mu = scaled string/total mass
-ratio, rho*l0/(m + rho*l0) = eps*mu; delta = detuning of the length frequency, Omega = 3*pi +
-eps*delta; gamma = scaled car-acceleration tension amplitude, beta_d*omega^2/g = eps*gamma (default
-0.0).
+amplitude equations form an infinite chain. Inside the band (where the chain's rate lam is real) the
+energy spreads to modes k of order exp(2 lam tau) and the first-order error grows like eps exp(2 lam
+tau); the approximation is claimed only while exp(2 lam tau) is at most 3, that is up to t =
+log(3)/(2 lam eps) and at most 1/eps (a ValidityWarning past it).
 """
 
 import numpy
@@ -26,15 +18,10 @@ from ._runtime import field as _field
 from ._runtime import line as _line
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'alpha', 'amplitudes', 'u', 'validity_time']
-__all__ += ['ALPHA', 'AMPLITUDE_EQUATION', 'CHAIN_P', 'CHAIN_Q', 'CHAIN_R', 'CHAIN_STEP', 'RESONANCES']
-
-NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'vertical_string_harmonic_3pi', 'Vertical string with harmonically varying length near three times the fundamental frequency', 1, '1/eps', ()
-PARAMETERS = {'beta': 'scaled length amplitude, beta_d/l0 = eps*beta', 'mu': 'scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu', 'delta': 'detuning of the length frequency, Omega = 3*pi + eps*delta', 'gamma': 'scaled car-acceleration tension amplitude, beta_d*omega^2/g = eps*gamma'}
-DEFAULTS = {'gamma': 0.0}
-AMPLITUDE_EQUATION, RESONANCES, CHAIN_P, CHAIN_Q, CHAIN_R, CHAIN_STEP, ALPHA = 'Eq(Derivative(A(k, tau), tau), -pi*beta*(k - 3)*A(k - 3, tau)*exp(I*delta*tau)/2 + pi*beta*(k + 3)*A(k + 3, tau)*exp(-I*delta*tau)/2 - I*pi*k*mu*A(k, tau)/4)', 'mode k is forced secularly by mode k-3 (from k = 4 on), by itself, by mode k+3 (from k = 1 on); low modes also by conjugate amplitudes: mode 1 by the conjugate of mode 2, mode 2 by the conjugate of mode 1. Every mode couples to its neighbours: the amplitude equations form an infinite chain', 'pi*beta*(k + 3)*exp(-I*delta*tau)/2', '-pi*beta*(k - 3)*exp(I*delta*tau)/2', '-I*pi*k*mu/4', 3, '(4*delta + 3*pi*mu)/(6*pi*Abs(beta))'
+NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'vertical_string_harmonic_3pi', 'Vertical string with harmonically varying length near three times the fundamental frequency', 1, 'min(1, log(3)/(2*lam))/eps with lam = sqrt(max(0, 9*pi**2*beta**2/4 - (4*delta + 3*pi*mu)**2/64))', ()
+PARAMETERS, DEFAULTS = {'beta': 'scaled length amplitude, beta_d/l0 = eps*beta', 'mu': 'scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu', 'delta': 'detuning of the length frequency, Omega = 3*pi + eps*delta', 'gamma': 'scaled car-acceleration tension amplitude, beta_d*omega^2/g = eps*gamma'}, {'gamma': 0.0}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['ALPHA', 'AMPLITUDE_EQUATION', 'CHAIN_P', 'CHAIN_Q', 'CHAIN_R', 'CHAIN_STEP', 'DEFAULTS', 'PARAMETERS', 'RESONANCES', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'alpha', 'amplitudes', 'u', 'validity_time']
 
 
 def _amplitudes_initial(k, a_k, b_k, eps, beta, mu, delta):
@@ -57,6 +44,7 @@ _amplitudes_model = _line.LineModes('amplitudes', ('beta', 'mu', 'delta', ), _am
                                     _amplitudes_line, refuse=_amplitudes_refuse)
 
 
+@_M.documented('tau', 'eps', 'PARAMETERS', 'a, b', 'modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at every evaluated tau) or an int K', returns='Returns a complex array of shape (K,) + shape(tau).')
 def amplitudes(tau, *, eps, beta=_checks.REQUIRED, mu=_checks.REQUIRED, delta=_checks.REQUIRED, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau): exact solution of the chain on the whole line (every mode, no truncation).
 
@@ -72,18 +60,6 @@ def amplitudes(tau, *, eps, beta=_checks.REQUIRED, mu=_checks.REQUIRED, delta=_c
     exp(i 3 Theta) = (A z + B)/(C z + D), z = exp(i 3 theta), [[A, B], [C, D]] = exp(tau N) (the branch
     continuous from the identity); B_k(tau) are its Fourier coefficients, by FFT with enough points that
     the aliasing error is below round-off.
-
-    Parameters
-    ----------
-    tau : array_like, slow time eps*t
-    eps : float, the small parameter
-    beta : scaled length amplitude, beta_d/l0 = eps*beta
-    mu : scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu
-    delta : detuning of the length frequency, Omega = 3*pi + eps*delta
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: K = the modes holding all but 1e-13 of sum_k |A_k|^2 at every evaluated tau) or an int K
-
-    Returns a complex array of shape (K,) + shape(tau).
     """
     eps, (beta, mu, delta), _, _ = _M.inputs('amplitudes', eps, {'beta': beta, 'mu': mu, 'delta': delta}, other)
     return _amplitudes_model.amplitudes(tau, eps, {'beta': beta, 'mu': mu, 'delta': delta, }, a, b, modes)
@@ -110,29 +86,14 @@ _u_model = _field.StringField('u', length=_u_length, phase=_u_phase,
                                      rate=None, warning=ValidityWarning)
 
 
+@_M.documented('x, t', 'PARAMETERS', 'eps', 'a, b', 'modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)', returns='Returns an array of the broadcast shape of x and t.')
 def u(x, t, *, eps, beta=_checks.REQUIRED, mu=_checks.REQUIRED, delta=_checks.REQUIRED, gamma=0.0, a, b, modes=None, **other):
     r"""First-order approximation of u at positions x (0 <= x <= l(t)) and times t.
 
     u(x, t) = sum_k 2 Re(A_k(tau) exp(i phase_k(t))) sin(k pi x / l(t)), A_k from amplitudes(), tau = eps*t
     l(t) = beta*eps*sin(t*(delta*eps + 3*pi)) + 1, phase_k(t) = pi*k*t
-
-    Parameters
-    ----------
-    x, t : array_like, physical positions 0 <= x <= l(t) and times (broadcast together)
-    beta : scaled length amplitude, beta_d/l0 = eps*beta
-    mu : scaled string/total mass ratio, rho*l0/(m + rho*l0) = eps*mu
-    delta : detuning of the length frequency, Omega = 3*pi + eps*delta
-    gamma : scaled car-acceleration tension amplitude, beta_d*omega^2/g = eps*gamma (default 0.0)
-    eps : float, the small parameter
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
-
-    Returns an array of the broadcast shape of x and t.
     """
-    eps, (beta, mu, delta, gamma), _, _ = _M.inputs('u', eps, {'beta': beta, 'mu': mu, 'delta': delta, 'gamma': gamma}, other)
-    (x, t) = _M.broadcast('u', {'x': x, 't': t}, {'beta': beta, 'mu': mu, 'delta': delta, 'gamma': gamma})
-    _M.check_time('u', t, eps, {'beta': beta, 'mu': mu, 'delta': delta, 'gamma': gamma})
-    _shape = _checks.shape(x, t, beta, mu, delta, gamma)
+    eps, (beta, mu, delta, gamma), (x, t), _shape = _M.inputs('u', eps, {'beta': beta, 'mu': mu, 'delta': delta, 'gamma': gamma}, other, {'x': x, 't': t}, time='t')
     return _u_model(x, t, eps, {'beta': beta, 'mu': mu, 'delta': delta, 'gamma': gamma, }, a, b, modes, _shape)
 
 
@@ -148,3 +109,8 @@ def alpha(beta, mu, delta):
     beta, mu, delta = _field.real_arrays('alpha', ('beta', 'mu', 'delta'), (beta, mu, delta))
     _field.refuse_where('alpha', ((numpy.equal(beta, 0), 'undefined where beta = 0 (division by zero in (4*delta + 3*pi*mu)/(6*pi*Abs(beta)))'), ))
     return (1/6)*(4*delta + 3*numpy.pi*mu)/(numpy.pi*abs(beta))
+
+
+validity_time = _M.validity_function(lambda eps, beta, mu, delta: numpy.select([numpy.logical_or.reduce((numpy.less_equal((9/4)*numpy.pi**2*beta**2 - 1/64*(4*delta + 3*numpy.pi*mu)**2, 0),numpy.less_equal(numpy.sqrt(abs((9/4)*numpy.pi**2*beta**2 - 1/64*(4*delta + 3*numpy.pi*mu)**2)), (1/2)*numpy.log(3)))),True], [eps**(-1.0),numpy.log(3)/(eps*numpy.maximum(numpy.log(3), 2*numpy.sqrt(abs((9/4)*numpy.pi**2*beta**2 - 1/64*(4*delta + 3*numpy.pi*mu)**2))))], default=numpy.nan))
+AMPLITUDE_EQUATION, RESONANCES, CHAIN_P, CHAIN_Q, CHAIN_R, CHAIN_STEP, ALPHA = 'Eq(Derivative(A(k, tau), tau), -pi*beta*(k - 3)*A(k - 3, tau)*exp(I*delta*tau)/2 + pi*beta*(k + 3)*A(k + 3, tau)*exp(-I*delta*tau)/2 - I*pi*k*mu*A(k, tau)/4)', 'mode k is forced secularly by mode k-3 (from k = 4 on), by itself, by mode k+3 (from k = 1 on); low modes also by conjugate amplitudes: mode 1 by the conjugate of mode 2, mode 2 by the conjugate of mode 1. Every mode couples to its neighbours: the amplitude equations form an infinite chain', 'pi*beta*(k + 3)*exp(-I*delta*tau)/2', '-pi*beta*(k - 3)*exp(I*delta*tau)/2', '-I*pi*k*mu/4', 3, '(4*delta + 3*pi*mu)/(6*pi*Abs(beta))'
+__doc__ = _M.module_doc(__doc__, ('amplitudes', 'u', 'alpha', ), 'perturb 0.1.0 from derivations/vertical_string_harmonic_3pi.py', ORDER)

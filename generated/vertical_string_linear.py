@@ -3,16 +3,7 @@ r"""Vertical string with linearly varying length.
 
 Vertical string with linearly varying length: second-order multiple-timescales approximation; the
 amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in
-closed form..  Derived by perturb 0.1.0 from derivations/vertical_string_linear.py (multiple
-timescales, order 2; every step in generated/vertical_string_linear.tex).
-
-Functions: amplitudes, u, validity_time (help() gives the formulas).  Small parameter eps in (0,
-0.3] (warns above); valid for t in [0, 1/eps].  Needs numpy and generated/_runtime/ (`perturb export
-vertical_string_linear`: one file).
-
-Parameters: v = scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting); mu =
-scaled cable/car mass ratio, rho*L/m = eps*mu; l0 = initial length over the largest length L (order
-one).
+closed form.
 """
 
 import numpy
@@ -22,15 +13,10 @@ from ._runtime import field as _field
 from ._runtime import stable as _stable
 from ._runtime.checks import ValidityWarning
 
-__all__ = ['DEFAULTS', 'PARAMETERS', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
-__all__ += ['AMPLITUDE_EQUATION', 'RESONANCES']
-
 NAME, TITLE, ORDER, VALIDITY, VALIDITY_CONDITIONS = 'vertical_string_linear', 'Vertical string with linearly varying length', 2, '1/eps', ()
-PARAMETERS = {'v': 'scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)', 'mu': 'scaled cable/car mass ratio, rho*L/m = eps*mu', 'l0': 'initial length over the largest length L (order one)'}
-DEFAULTS = {}
-AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), I*pi*k*mu*A(k, tau)/4)', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
+PARAMETERS, DEFAULTS = {'v': 'scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)', 'mu': 'scaled cable/car mass ratio, rho*L/m = eps*mu', 'l0': 'initial length over the largest length L (order one)'}, {}
 _M = _checks.Module(NAME, PARAMETERS, VALIDITY, (), DEFAULTS)
-validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+__all__ = ['AMPLITUDE_EQUATION', 'DEFAULTS', 'PARAMETERS', 'RESONANCES', 'VALIDITY', 'VALIDITY_CONDITIONS', 'ValidityWarning', 'amplitudes', 'u', 'validity_time']
 
 
 def _amplitudes_initial(k, a_k, b_k, eps, mu, l0):
@@ -45,28 +31,18 @@ def _amplitudes_refuse(eps, mu, l0):
     return ((numpy.less_equal(l0, 0), 'l0 must be > 0 (the derivation assumes l0 positive: initial length over the largest length L (order one))'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders L*rho/m = epsilon*mu, a positive group'), )
 
 
-_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'l0', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
-
-
+@_M.documented('tau', 'eps', 'PARAMETERS', 'a, b', 'modes : None (converged: the given modes, which do not couple) or an int K', returns='Returns a complex array of shape (K,) + shape(tau).')
 def amplitudes(tau, *, eps, mu=_checks.REQUIRED, l0=_checks.REQUIRED, a, b, modes=None, **other):
     r"""Slow mode amplitudes A_k(tau) (closed form; the modes do not couple).
 
     A_k(0) = a_k/2 - I*b_k*l0/(2*pi*k)
     A_k(tau)/A_k(0) = I*pi*k*mu*tau/4
-
-    Parameters
-    ----------
-    tau : array_like, slow time eps*t
-    eps : float, the small parameter
-    mu : scaled cable/car mass ratio, rho*L/m = eps*mu
-    l0 : initial length over the largest length L (order one)
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged: the given modes, which do not couple) or an int K
-
-    Returns a complex array of shape (K,) + shape(tau).
     """
     eps, (mu, l0), _, _ = _M.inputs('amplitudes', eps, {'mu': mu, 'l0': l0}, other)
     return _amplitudes_model.amplitudes(tau, eps, {'mu': mu, 'l0': l0, }, a, b, modes)
+
+
+_amplitudes_model = _field.DiagonalModes('amplitudes', ('mu', 'l0', ), _amplitudes_initial, _amplitudes_growth, refuse=_amplitudes_refuse)
 
 
 def _u_length(t, eps, v, mu, l0):
@@ -133,6 +109,7 @@ _u_second = _field.SecondOrderField('u', length=_u_length, phase=_u_phase,
                                                   _u_free_parts, numpy.pi))
 
 
+@_M.documented('x, t', 'PARAMETERS', 'eps', 'a, b', 'modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)', 'order : 1 (first order, error O(eps)) or 2 (the default, error O(eps^2)) on 0 <= t <= 1/eps', returns='Returns an array of the broadcast shape of x and t.')
 def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED, a, b, modes=None, order=2, **other):
     r"""Second-order approximation (the default; the keyword order set to 1 gives the first order) of u at positions x (0 <= x <= l(t)) and times t.
 
@@ -157,25 +134,14 @@ def u(x, t, *, eps, v=_checks.REQUIRED, mu=_checks.REQUIRED, l0=_checks.REQUIRED
     I_k = -I*pi*k*l0*mu*xi**2*sin(pi*k*xi)/4 + I*pi*k*l0*mu*xi*sin(pi*k*xi)/4 +
         pi*k*v*xi**2*cos(pi*k*xi)/2 - pi*k*v*xi*cos(pi*k*xi) - I*l0*mu*xi*cos(pi*k*xi)/4 +
         I*l0*mu*cos(pi*k*xi)/2 - I*l0*mu/2 + v*sin(pi*k*xi) + I*l0*mu*sin(pi*k*xi)/(4*pi*k)
-
-    Parameters
-    ----------
-    x, t : array_like, physical positions 0 <= x <= l(t) and times (broadcast together)
-    v : scaled cable velocity, V = vbar*sqrt(rho/(m g)) = eps*v (v < 0: retracting)
-    mu : scaled cable/car mass ratio, rho*L/m = eps*mu
-    l0 : initial length over the largest length L (order one)
-    eps : float, the small parameter
-    a, b : 1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain
-    modes : None (converged, see amplitudes()) or an int (truncation to the first modes); summed in blocks by the runtime, help(_field.StringField) (memory, range)
-    order : 1 (first order, error O(eps)) or 2 (the default, error O(eps^2)) on 0 <= t <= 1/eps
-
-    Returns an array of the broadcast shape of x and t.
     """
-    eps, (v, mu, l0), _, _ = _M.inputs('u', eps, {'v': v, 'mu': mu, 'l0': l0}, other)
-    (x, t) = _M.broadcast('u', {'x': x, 't': t}, {'v': v, 'mu': mu, 'l0': l0})
-    _M.check_time('u', t, eps, {'v': v, 'mu': mu, 'l0': l0})
-    _shape = _checks.shape(x, t, v, mu, l0)
+    eps, (v, mu, l0), (x, t), _shape = _M.inputs('u', eps, {'v': v, 'mu': mu, 'l0': l0}, other, {'x': x, 't': t}, time='t')
     if _field.check_order('u', order, 2) == 2:
         _p = {'v': v, 'mu': mu, 'l0': l0, }
         return _u_model2(x, t, eps, _p, a, b, modes, _shape) + eps * _u_second(x, t, eps, _p, a, b, modes, _shape)
     return _u_model(x, t, eps, {'v': v, 'mu': mu, 'l0': l0, }, a, b, modes, _shape)
+
+
+validity_time = _M.validity_function(lambda eps: eps**(-1.0))
+AMPLITUDE_EQUATION, RESONANCES = 'Eq(Derivative(A(k, tau), tau), I*pi*k*mu*A(k, tau)/4)', 'the amplitude equations are diagonal: the modes decouple and each amplitude equation integrates in closed form'
+__doc__ = _M.module_doc(__doc__, ('amplitudes', 'u', ), 'perturb 0.1.0 from derivations/vertical_string_linear.py', ORDER)

@@ -20,15 +20,24 @@ from __future__ import annotations
 
 import functools
 import inspect
+import textwrap
 import warnings
 
 import numpy
 
-__all__ = ["EPS_MAX", "REQUIRED", "Condition", "Module", "ValidityWarning", "array", "eps_value", "full",
-           "real_scalar", "shape", "stack"]
+__all__ = ["ARGUMENTS", "EPS_MAX", "REQUIRED", "Condition", "Module", "ValidityWarning", "array", "eigenvalues",
+           "eps_value", "full", "real_scalar", "shape", "stack"]
 
 #: eps above this is "not small": a ValidityWarning
 EPS_MAX = 0.3
+
+#: the docstring lines of arguments that many evaluators share (entries of :meth:`Module.documented`)
+ARGUMENTS = {
+    "tau": "array_like, slow time eps*t",
+    "eps": "float, the small parameter",
+    "x, t": "array_like, physical positions 0 <= x <= l(t) and times (broadcast together)",
+    "a, b": "1-D sequences of finite sine coefficients of u(x, 0) and u_t(x, 0) on the initial domain",
+}
 
 
 class ValidityWarning(UserWarning):
@@ -114,6 +123,21 @@ def shape(*values) -> tuple:
 def stack(*rows) -> numpy.ndarray:
     """``rows`` broadcast together and stacked along a new first axis."""
     return numpy.stack(numpy.broadcast_arrays(*rows))
+
+
+def eigenvalues(matrix) -> tuple:
+    """``(lam, growth, verdict)`` of a real square matrix of shape ``(n, n) + shape`` (an evaluator's matrix
+    output): its n eigenvalues (``numpy.linalg.eigvals``), shape ``(n,) + shape``, by decreasing real
+    part (ties: increasing imaginary part); ``growth``, the largest real part; ``verdict`` 1 where
+    growth > tol (unstable), -1 where growth < -tol (stable), 0 in between (neutral at this order), with
+    tol = 1e-10 (1 + max |M_ij|)."""
+    m = numpy.asarray(matrix, dtype=float)
+    lam = numpy.linalg.eigvals(numpy.moveaxis(m, (0, 1), (-2, -1)))
+    lam = numpy.take_along_axis(lam, numpy.lexsort((lam.imag, -lam.real), axis=-1), axis=-1)
+    growth = lam.real[..., 0]
+    tol = 1e-10 * (1.0 + numpy.max(numpy.abs(m), axis=(0, 1)))
+    verdict = numpy.where(growth > tol, 1.0, numpy.where(growth < -tol, -1.0, 0.0))
+    return numpy.moveaxis(lam, -1, 0), growth, verdict
 
 
 class Condition:
@@ -265,3 +289,50 @@ class Module:
             text = f"eps*({self.validity})" if slow else self.validity
             warnings.warn(f"{fname}(): {name} in [{t_min:.6g}, {t_max:.6g}] leaves the validity interval "
                           f"0 <= {name} <= {text} = {limit:.6g}", ValidityWarning, stacklevel=3)
+
+    def module_doc(self, doc: str | None, functions: tuple[str, ...], derived: str, order: int) -> str | None:
+        """The module docstring: ``doc`` (the title and the summary, as the module writes them) and two
+        paragraphs assembled from this record: where it was ``derived`` (``"perturb VERSION from
+        derivations/NAME.py"``) to which ``order``, the ``functions`` with the validity range; and every
+        parameter with its meaning and default (``PARAMETERS``, ``DEFAULTS``)."""
+        if doc is None:                 # python -OO
+            return None
+        where = " in the parameter domain (VALIDITY_CONDITIONS)" if self.conditions else ""
+        names = ", ".join((*functions, "validity_time"))
+        meanings = [f"{n} = {m}" + (f" (default {self.defaults[n]!r})" if n in self.defaults else "")
+                    for n, m in self.parameters.items()]
+        listing = (f"Derived by {derived} (multiple timescales, order {order}; every step in generated/"
+                   f"{self.name}.tex).  "
+                   f"Functions: {names} (help() gives the formulas).  Small parameter eps in (0, {EPS_MAX:g}] "
+                   f"(warns above); valid for t in [0, {self.validity}]{where}.  Needs numpy and "
+                   f"generated/_runtime/ (`perturb export {self.name}`: one file).")
+        paragraphs = (listing, f"Parameters: {'; '.join(meanings) or 'none'}.")
+        wrapped = (textwrap.fill(p, 100, break_long_words=False, break_on_hyphens=False) for p in paragraphs)
+        return doc.rstrip() + "\n\n" + "\n\n".join(wrapped) + "\n"
+
+    def documented(self, *entries: str, returns: str = ""):
+        """Decorator: completes the function's docstring with its numpydoc ``Parameters`` section and
+        the ``returns`` line.  Each entry, in order, is a key of :data:`ARGUMENTS`, ``"PARAMETERS"``
+        (the function's keyword-only arguments that are module parameters, in signature order, with
+        their meanings and defaults) or a whole ``"name : text"`` line.  The function is returned
+        itself (nothing wraps it)."""
+        def wrap(fn):
+            if fn.__doc__ is None:      # python -OO
+                return fn
+            lines = ["Parameters", "----------"]
+            for entry in entries:
+                if entry == "PARAMETERS":
+                    for n, p in inspect.signature(fn).parameters.items():
+                        if p.kind is p.KEYWORD_ONLY and n in self.parameters:
+                            default = "" if p.default is REQUIRED else f" (default {p.default!r})"
+                            lines.append(f"{n} : {self.parameters[n]}{default}")
+                else:
+                    lines.append(f"{entry} : {ARGUMENTS[entry]}" if entry in ARGUMENTS else entry)
+            lines += ["", returns] if returns else []
+            body = [line for line in fn.__doc__.splitlines()[1:] if line.strip()]
+            pad = " " * min((len(line) - len(line.lstrip()) for line in body), default=4)   # the docstring's own
+            fn.__doc__ = (fn.__doc__.rstrip() + "\n\n" + "\n".join(pad + line if line else "" for line in lines)
+                          + "\n" + pad)
+            return fn
+
+        return wrap

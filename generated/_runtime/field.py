@@ -33,6 +33,7 @@ over a :class:`DiagonalModes` of that exponent.
 
 from __future__ import annotations
 
+import numbers
 import os
 import warnings
 from collections.abc import Callable
@@ -80,7 +81,8 @@ def check_modes(fname: str, modes) -> int | None:
     """``None`` or a positive int."""
     if modes is None:
         return None
-    if isinstance(modes, bool) or not np.isscalar(modes) or int(modes) != modes or modes < 1:
+    if (isinstance(modes, bool) or not isinstance(modes, numbers.Real) or not np.isfinite(modes)
+            or int(modes) != modes or modes < 1):
         _fail(fname, f"modes must be None or a positive int (got {modes!r})")
     return int(modes)
 

@@ -1,0 +1,639 @@
+r"""The harmonic string (case ii, ``Omega = pi + eps delta``) to O(eps^2), evaluated with numpy.
+
+The engine (:mod:`perturb.continuum.second_order_chain`) derives, for a symbolic mode ``k``, the first-order
+chain ``dA_k/dtau = p(k) e^{-i delta tau} A_{k+1} + q(k) e^{i delta tau} A_{k-1} + r(k) A_k``, the
+particular parts ``P_{k,s}(xi)`` of ``w_1`` (harmonic ``z^{k+s}``, ``z = e^{i pi t}``; ``P_{1,-1}`` the
+harmonic ``z^0``), the second-order chain ``c_s(k)`` (``s = -2..2``, row 1 with ``conj(A_1)``) and the
+O(eps) velocity operator ``V[w] = v(xi) w_xi`` of the data.  A generated module prints them as small
+functions and hands them to :class:`HarmonicField`; everything numerical happens here.
+
+**The field.**  Reconstituted, ``Ahat = A + eps B`` obeys ``dAhat/dtau = (M_1 + eps M_2) Ahat`` to
+O(eps^2); in the gauge ``Ahat_k = e^{i k delta tau} C_k`` the coefficients are constant.  Split
+``B = B^h + B^f``: ``B^h = exp(tau M_1) B(0)`` carries the free waves of ``w_1`` (every mode,
+``|B_n(0)| ~ 1/n^2``: the kink of the exact solution), and ``Atilde = A + eps B^f =
+exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi = delta tau + pi t``,
+
+.. math::
+    u_2 = \sum_k 2\mathrm{Re}[C_k e^{ik\phi}] \sin k\pi\xi
+          + \varepsilon \sum_{k,s} 2\mathrm{Re}[C_k e^{i(k+s)\phi} P_{k,s}(\xi)]
+          + \varepsilon\, \mathrm{Im}[S_B(w_+) - S_B(w_-)],\qquad \xi = x/l(t),
+
+* ``C = exp(tau G) C(0)`` on ``k <= N`` (``G`` the real form of ``M_1 + eps M_2`` with row 1's
+  ``conj(C_1)``; eigen-decomposition, checked); outside the band ``|alpha| > 2`` the amplitudes decay
+  geometrically in ``k``: ``N`` is doubled from ``max(64, 2J + 16)`` until the modes above ``3N/4`` carry at
+  most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
+  max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
+  with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  Inside the band
+  (``|alpha| <= 2``) the first-order chain carries the energy to modes ``~ e^{2 lambda tau}``: refused unless
+  ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met).  The mode
+  spreading of the elliptic flow is multiplicative (mode ``j`` reaches modes ``~ j/ln(1/|C/D|)``), so data
+  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps ~210 of N = 320;
+* the free waves by the chain's closed mode sum (``ChainSolution.mode_sum_formula``, ``k c_k = 1``,
+  ``nu = 2``, ``kappa = 0``): ``sum_k B^h_k zeta^k = S_B(Phi_tau(e^{i delta tau} zeta)) - S_B(B/D)``,
+  ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
+  is in SU(1,1) (checked; ``D = conj(A)``, ``C = conj(B)``), so it maps the unit circle to itself:
+  ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``, ``Re w > 0``
+  (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`), and only ``Im S_B`` on
+  the circle is needed (:class:`FreeWaveTable`), evaluated in blocks of :data:`FREE_BLOCK` points.
+
+**The free-wave data.**  ``w_1(xi, 0) = 0`` and ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` give
+``B_n(0) = -s_n(G) - i s_n(H)/(n pi)``, ``s_n(f) = int_0^1 f sin(n pi xi) dxi``, with ``G`` the particular
+part of ``w_1`` at ``t = 0`` and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}``.  Writing
+``H = H(0)(1 - xi) + H(1) xi + h``: ``B_n = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``,
+``c_e = -i H(0)/pi^2``, ``c_o = i H(1)/pi^2``, ``R_n = O(n^{-3})`` computed from the trapezoid sine transform
+(FFT) of ``G`` and ``h`` on :data:`FREE_MODES` ``x 2`` intervals (aliasing error ``O(L^{-3})`` per
+coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  The ``1/(n(n+1))`` tail is summed in closed
+form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
+
+**The table.**  ``Im S_B`` at ``Q = 2 FREE_MODES`` points of the circle (one inverse FFT of ``R_n`` plus
+``E`` at the nodes), linear interpolation, and in the :data:`NEAR` cells around the logarithmic points
+``zeta = +-1`` of ``E`` the interpolation error of ``E`` replaced by ``E`` itself.  Bound (``M`` =
+FREE_MODES, ``h = 2 pi/Q``, ``R_3 = max_n n^3 |R_n|``): truncation ``R_3/(2 M^2)``, interpolation of the
+``R`` part ``h^2/8 sum_n n^2 |R_n| <= h^2 R_3 (1 + ln M)/8``, of ``E`` outside the near cells
+``(|c_e| + |c_o|) h/(8 NEAR)``: with the defaults about ``2e-7 R_3 + 7.5e-7 (|c_e| + |c_o|)`` in ``S_B``
+(``R_3 = 4.5``, ``|c_o| = 1`` for mode-1 data at alpha = 3: 1.6e-6), twice that times ``eps`` in the field
+(:meth:`FreeWaveTable.bound` returns the first, ``HarmonicField.free_bound`` the second after a call): at
+``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
+
+Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`BLOCK_BYTES` at a time.
+"""
+
+from __future__ import annotations
+
+import inspect
+import numbers
+from collections.abc import Callable
+
+import numpy as np
+
+from .field import check_modes
+from .spectral import exp_flow
+
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
+           "free_wave_data", "sine_coefficients"]
+
+#: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
+FREE_MODES = 1 << 13
+#: cells around zeta = +-1 where the closed tail E is evaluated exactly
+NEAR = 64
+#: the most modes of the truncated chain
+MAX_MODES = 1024
+#: the truncated chain's N: its amplitudes change by at most this times eps^2 sum|A(0)| from N to 2N
+TRUNCATION = 1e-3
+#: bytes per block of evaluation
+BLOCK_BYTES = 1 << 25
+#: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
+FREE_BLOCK = 1 << 15
+
+
+def _fail(fname: str, msg: str) -> None:
+    raise ValueError(f"{fname}(): {msg}")
+
+
+#: Taylor coefficients (-1)^n/(2n+1) of atan(t)/t, n = 0..7: after two half-angle reductions t <= tan(pi/16),
+#: where the first term left out, 4 t^17/17, is below 4e-13 (the angle's error: it moves S_B by far less than
+#: the table's own bound)
+_ATAN = tuple((-1.0) ** n / (2 * n + 1) for n in range(8))
+
+
+def sine_coefficients(f: np.ndarray, count: int) -> np.ndarray:
+    """``s_n = int_0^1 f sin(n pi xi) dxi``, ``n = 1..count``, by the trapezoid rule on the samples
+    ``f[m] = f(m/L)``, ``m = 0..L`` (``f(0) = f(1) = 0``; one real FFT of the odd extension)."""
+    L = f.size - 1
+    if count >= L:
+        raise ValueError(f"sine_coefficients: {count} coefficients need more than {L} intervals")
+    y = np.concatenate([f[:L], [0.0], -f[L - 1:0:-1]])
+    y[0] = 0.0
+    Y = np.fft.rfft(y)
+    return -Y.imag[1:count + 1] / (2 * L)
+
+
+def _tail_sum(zeta: np.ndarray) -> np.ndarray:
+    """``E(zeta) = sum_{n>=1} zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta`` on ``|zeta| <= 1``
+    (``E(1) = 1``)."""
+    zeta = np.asarray(zeta, dtype=complex)
+    one = zeta == 1
+    w = np.where(one, 0.5, 1 - zeta)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = 1 + w * np.log(w) / np.where(zeta == 0, 1, zeta)
+    out = np.where(zeta == 0, 0, out)
+    return np.where(one, 1.0 + 0j, out)
+
+
+def free_wave_data(G: np.ndarray, H: np.ndarray, count: int) -> tuple[np.ndarray, complex, complex]:
+    """``(R, c_e, c_o)`` of ``B_n(0) = -s_n(G) - i s_n(H)/(n pi) = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``
+    (module docstring) from the samples of ``G``, ``H`` at ``m/L``, ``m = 0..L``."""
+    L = G.size - 1
+    xi = np.arange(L + 1) / L
+    H0, H1 = float(H[0]), float(H[-1])
+    h = H - (H0 * (1 - xi) + H1 * xi)
+    h[0] = h[-1] = 0.0
+    n = np.arange(1, count + 1, dtype=float)
+    sgn = np.where(np.arange(1, count + 1) % 2 == 0, 1.0, -1.0)
+    ce, co = -1j * H0 / np.pi**2, 1j * H1 / np.pi**2
+    R = (-sine_coefficients(G, count) - 1j * sine_coefficients(h, count) / (n * np.pi)
+         + (ce + co * sgn) / (n * n * (n + 1)))
+    return R, complex(ce), complex(co)
+
+
+class FreeWaveTable:
+    """``Im S_B(e^{i Theta})`` for ``S_B(zeta) = sum_n B_n zeta^n``, ``B_n = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``
+    (``R`` given for ``n = 1..M``): a table of ``Q = 2M`` points, linear interpolation, ``E`` exact near
+    ``zeta = +-1`` (module docstring; :meth:`bound` the error bound)."""
+
+    def __init__(self, R: np.ndarray, ce: complex, co: complex) -> None:
+        M = R.size
+        Q = 2 * M
+        if M < 2 * NEAR or M & (M - 1):
+            raise ValueError(f"FreeWaveTable: the number of modes {M} must be a power of two >= {2 * NEAR}")
+        coef = np.zeros(Q, dtype=complex)
+        coef[1:M + 1] = R
+        S = Q * np.fft.ifft(coef)
+        self.E = None
+        if ce != 0 or co != 0:
+            E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))     # E(-zeta_j) = E(zeta_{j + Q/2})
+            S += ce * E + co * np.roll(E, -(Q // 2))
+            self.E = np.append(E, E[0])
+            cell = np.arange(Q)
+            self.near = np.zeros(Q, dtype=np.uint8)
+            if ce != 0:
+                self.near[((cell + NEAR) & (Q - 1)) < 2 * NEAR] = 1
+            if co != 0:
+                self.near[((cell - (Q // 2 - NEAR)) & (Q - 1)) < 2 * NEAR] = 2
+        self.table = np.append(S.imag, S.imag[0])
+        self.slope = np.diff(self.table)
+        self.Q, self.M, self.ce, self.co = Q, M, ce, co
+        n = np.arange(1, M + 1, dtype=float)
+        self.R3 = float(np.max(np.abs(R) * n**3)) if M else 0.0
+
+    def bound(self) -> float:
+        """The error bound of :meth:`__call__` (module docstring)."""
+        h = 2 * np.pi / self.Q
+        return (self.R3 / (2 * self.M**2) + h * h * self.R3 * (1 + np.log(self.M)) / 8
+                + (abs(self.ce) + abs(self.co)) * h / (8 * NEAR))
+
+    def __call__(self, Theta: np.ndarray) -> np.ndarray:
+        """``Im S_B(e^{i Theta})``."""
+        return self.at_cells(Theta * (self.Q / (2 * np.pi)))
+
+    def at_cells(self, s: np.ndarray) -> np.ndarray:
+        """``Im S_B(e^{2 pi i s/Q})`` (``s`` in table cells; overwritten)."""
+        Q = self.Q
+        h = 2 * np.pi / Q
+        jf = np.floor(s)
+        s -= jf                                     # the fraction within the cell
+        j = jf.astype(np.intp)
+        j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
+        out = self.slope[j]
+        out *= s
+        out += self.table[j]
+        if self.E is None:
+            return out
+        flags = self.near[j]                        # 1: near zeta = 1, 2: near zeta = -1
+        for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
+            if c == 0:
+                continue
+            near = np.nonzero(flags == flag)
+            if not near[0].size:
+                continue
+            jn, fn = j[near], s[near]
+            e0 = self.E[(jn + centre) & (Q - 1)]          # E(sign zeta) at the cell's nodes
+            e1 = self.E[((jn + centre) & (Q - 1)) + 1]
+            err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
+            out[near] += np.imag(c * err)
+        return out
+
+
+class TruncatedChain:
+    """``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes, by the eigen-decomposition
+    of the real form ``G`` (checked: ``V Lambda V^{-1} = G`` to 1e-8); a conjugate pair of eigenvalues is
+    summed as twice the real part of one of them."""
+
+    def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
+        G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
+        lam, V = np.linalg.eig(G)
+        Vi = np.linalg.inv(V)
+        err = np.max(np.abs((V * lam) @ Vi - G)) / max(np.max(np.abs(G)), 1.0)
+        if not err < 1e-8:
+            _fail(fname, f"the truncated second-order chain's matrix is not diagonalised to 1e-8 ({err:.1e}); "
+                  "pass another modes=")
+        c0 = Vi @ np.concatenate([C0.real, C0.imag])
+        # for real G the eigenvalues come in conjugate pairs (eigenvectors and c0 conjugate too)
+        up = lam.imag > 0
+        real = lam.imag == 0
+        self.weight = np.where(up, 2.0, 1.0)[up | real]
+        self.N, self.lam, self.V, self.c0 = M.shape[0], lam[up | real], V[:, up | real], c0[up | real]
+
+    def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
+        """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
+        rows = self.N if rows is None else rows
+        V = self.V[np.r_[0:rows, self.N:self.N + rows]]
+        Y = np.real(V @ (np.exp(np.outer(self.lam, taus)) * (self.weight * self.c0)[:, None]))
+        return Y[:rows] + 1j * Y[rows:]
+
+
+class HarmonicField:
+    """``u(x, t)`` of the harmonic string to O(eps^2) (module docstring); the callables are the printed
+    records of the derivation (parameters as keywords, arrays broadcasting):
+
+    ``length(t, eps, **p)`` ``l(t)``; ``chain(eps, **p)`` the first-order chain's
+    :class:`.chain.Chain` (Möbius numbers); ``initial(k, a_k, b_k, eps, **p)`` ``A_k(0)``;
+    ``first(k, eps, **p)`` ``(p, q, r)(k)``; ``second(k, eps, **p)`` ``(c_-2, .., c_2)(k)`` (rows
+    ``k >= 2``); ``row1(eps, **p)`` ``(c_0, c_1, c_2)`` of row 1; ``conj1(eps, **p)`` ``(d_0, d_1)``, the
+    coefficients of ``e^{i(2+s) delta tau} conj(A_{1+s})`` in row 1; ``particular(k, xi, eps, **p)``
+    ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
+    ``v(xi)``; ``detuning`` the name of ``delta``; ``alpha(eps, **p)`` the chain parameter (band);
+    ``refuse(t, eps, **p)`` ``((condition, message), ...)``.
+    """
+
+    def __init__(self, name: str, *, length: Callable, chain: Callable, initial: Callable, first: Callable,
+                 second: Callable, row1: Callable, conj1: Callable, particular: Callable, edge: Callable,
+                 velocity: Callable, detuning: str, alpha: Callable, refuse: Callable | None = None,
+                 band: bool = False) -> None:
+        length, chain, initial, first, second, row1, conj1, particular, edge, velocity, alpha, refuse = (
+            _keywords(f) for f in (length, chain, initial, first, second, row1, conj1, particular, edge, velocity,
+                                   alpha, refuse))
+        self.name, self.length, self.chain, self.initial = name, length, chain, initial
+        self.first, self.second, self.row1, self.conj1 = first, second, row1, conj1
+        self.particular, self.edge, self.velocity = particular, edge, velocity
+        self.detuning, self.alpha, self.refuse, self.band = detuning, alpha, refuse, band
+        self.modes_used = None
+        self.free_bound = None
+
+    # -- the pieces -----------------------------------------------------------------------------------
+    def _vec(self, f, k, eps, p):
+        return [np.broadcast_to(np.asarray(c, dtype=complex), k.shape).copy() for c in f(k, eps, **p)]
+
+    def matrices(self, N: int, eps: float, p: dict, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(M, K)``: gauged ``M_1 + eps M_2`` and the conjugate coupling of row 1 (``order=1``: ``M_1``, 0)."""
+        delta = float(p[self.detuning])
+        k = np.arange(1.0, N + 1)
+        pk, qk, rk = self._vec(self.first, k, eps, p)
+        M = np.diag(rk - 1j * k * delta) + np.diag(pk[:-1], 1) + np.diag(qk[1:], -1)
+        K = np.zeros((N, N), dtype=complex)
+        if order == 2:
+            c = self._vec(self.second, k, eps, p)
+            rows = np.arange(N)
+            for s, cs in zip(range(-2, 3), c):
+                ok = (rows >= 1) & (rows + s >= 0) & (rows + s < N)
+                M[rows[ok], rows[ok] + s] += eps * cs[ok]
+            for s, cs in enumerate(self.row1(eps, **p)):
+                if s < N:
+                    M[0, s] += eps * complex(cs)
+            for s, ds in enumerate(self.conj1(eps, **p)):
+                if s < N:
+                    K[0, s] = eps * complex(ds)
+        return M, K
+
+    def free_data(self, a0: np.ndarray, eps: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring)."""
+        L = 2 * FREE_MODES
+        xi = np.arange(L + 1) / L
+        J = a0.size
+        k = np.arange(1.0, J + 1)
+        G = np.zeros(L + 1)
+        dT = np.zeros(L + 1)
+        for j in np.nonzero(a0)[0]:
+            kj = k[j]
+            P = [np.broadcast_to(np.asarray(v, dtype=complex), xi.shape)
+                 for v in self.particular(np.array(kj), xi, eps, **p)]
+            if kj == 1:
+                P[0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+            for s, Ps in zip((-1, 0, 1), P):
+                G += 2 * np.real(a0[j] * Ps)
+                dT += 2 * np.real(a0[j] * 1j * np.pi * (kj + s) * Ps)
+        # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
+        kk = np.arange(1.0, J + 2)
+        A = np.concatenate([a0, [0]])
+        pk, qk, rk = self._vec(self.first, kk, eps, p)
+        dA = rk * A
+        dA[:-1] += pk[:-1] * A[1:]
+        dA[1:] += qk[1:] * A[:-1]
+        ang = np.pi * xi[None, :] * kk[:, None]
+        dw0 = 2 * np.real(dA) @ np.sin(ang)
+        wx = (2 * np.real(A) * np.pi * kk) @ np.cos(ang)
+        v = np.broadcast_to(np.asarray(self.velocity(xi, eps, **p), dtype=float), xi.shape)
+        H = v * wx - dw0 - dT
+        scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
+        if not (abs(G[0]) <= 1e-10 * scale and abs(G[-1]) <= 1e-10 * scale):
+            _fail(self.name, f"the particular part of w_1 does not vanish at the ends (G(0) = {G[0]:.3g}, "
+                  f"G(1) = {G[-1]:.3g}): the records are inconsistent")
+        G[0] = G[-1] = 0.0
+        return G, H
+
+    def free_table(self, a0, eps, p) -> FreeWaveTable:
+        G, H = self.free_data(a0, eps, p)
+        return FreeWaveTable(*free_wave_data(G, H, FREE_MODES))
+
+    def _weights(self, N, eps, p, order):
+        """``w_k`` with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s max |P_{k,s}|)``)."""
+        if order == 1:
+            return np.full(N, 2.0)
+        P = self._particular(np.arange(1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
+        return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
+
+    def truncated(self, a0, taus, eps, p, order, modes, band):
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from ``max(64, 2 J + 16)`` until the
+        modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
+        (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
+        ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
+        kept).  ``self.modes_used = (N, n)``."""
+        fname = self.name
+        J = a0.size
+
+        def build(N):
+            M, K = self.matrices(N, eps, p, order)
+            C0 = np.zeros(N, dtype=complex)
+            C0[:J] = a0
+            return TruncatedChain(M, K, C0, fname)
+
+        if modes is not None:
+            if modes > MAX_MODES:
+                _fail(fname, f"modes = {modes} is more than MAX_MODES = {MAX_MODES} (the second-order chain "
+                      f"holds N^2 complex numbers); pass modes <= {MAX_MODES} or modes=None (automatic)")
+            if modes < J:
+                _fail(fname, f"modes = {modes} is fewer than the {J} modes of the data")
+            self.modes_used = (modes, modes)
+            return build(modes), modes
+        tol = TRUNCATION * eps**2 * max(float(np.sum(np.abs(a0))), 1e-300)
+        lo, hi = float(np.min(taus)), float(np.max(taus))
+        count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
+        sample = taus if count == taus.size else np.linspace(lo, hi, count)
+        N = max(64, 2 * J + 16)
+        while True:
+            if N > MAX_MODES:
+                why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
+                       if band else "")
+                _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
+                      "evaluate at smaller t or pass modes= explicitly")
+            tc = build(N)
+            w = self._weights(N, eps, p, order)
+            tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w)[::-1])[::-1]   # tail[n] = sum_{k>n}
+            if tail[(3 * N) // 4] <= tol / 4:
+                break
+            N *= 2
+        n = int(np.argmax(tail <= tol / 2))
+        n = max(n, J, 1)
+        self.modes_used = (N, n)
+        return tc, n
+
+    def _alpha(self, eps, p) -> float:
+        """``Re alpha`` of the chain; a zero denominator (``beta = 0``: no length oscillation, no coupling)
+        is ``|alpha| = inf``, far outside the band (the printed ``alpha`` divides Python floats, so
+        ``beta = 0`` raises ZeroDivisionError; in numpy it is ``inf`` or ``nan``)."""
+        try:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                al = float(np.real(self.alpha(eps, **p)))
+        except ZeroDivisionError:
+            return np.inf
+        return al if np.isfinite(al) else np.inf
+
+    # -- the call -------------------------------------------------------------------------------------
+    def __call__(self, x, t, eps, p: dict, a, b, modes, shape, order: int = 2, band: bool | None = None):
+        """``u`` at the broadcast arrays ``x, t``; float array of ``shape``.  ``p``: parameter values, scalars
+        or arrays broadcasting with ``x, t`` (then one evaluation per distinct set of values, at its points)."""
+        fname = self.name
+        band = self.band if band is None else band
+        if order not in (1, 2):
+            _fail(fname, f"order must be 1 or 2, got {order!r}")
+        if modes is not None and not isinstance(modes, numbers.Real):   # check_modes: int('x') is a bare error
+            _fail(fname, f"modes must be None or a positive int (got {modes!r})")
+        modes = check_modes(fname, modes)
+        if not (np.ndim(eps) == 0 and np.isfinite(eps) and eps > 0):
+            _fail(fname, f"eps must be a finite positive number (got {eps!r})")
+        if any(np.ndim(v) != 0 for v in p.values()):
+            # parameter arrays: one evaluation per distinct row of parameter values, at its points
+            arrays = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
+                                         *(np.asarray(v, dtype=float) for v in p.values()))
+            names = list(p)
+            values = np.stack([arr.ravel() for arr in arrays[2:]], axis=-1)
+            if not np.all(np.isfinite(values)):
+                _fail(fname, "the parameters must be finite")
+            rows, which = np.unique(values, axis=0, return_inverse=True)
+            which = np.ravel(which)
+            xr, tr = arrays[0].ravel(), arrays[1].ravel()
+            out = np.empty(xr.size)
+            for g, row in enumerate(rows):
+                idx = np.nonzero(which == g)[0]
+                out[idx] = self(xr[idx], tr[idx], eps, dict(zip(names, row.tolist())), a, b, modes, (idx.size,),
+                                order, band)
+            return out.reshape(shape)
+        for n, v in p.items():
+            if not np.isfinite(v):
+                _fail(fname, f"{n} must be finite (got {v!r})")
+        p = {n: float(v) for n, v in p.items()}
+        a = np.atleast_1d(np.asarray(a, dtype=float))
+        b = np.atleast_1d(np.asarray(b, dtype=float))
+        if a.ndim != 1 or b.ndim != 1 or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            _fail(fname, "a and b must be 1-D sequences of finite sine coefficients")
+        x, t = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float))
+        # t on its distinct layout (a broadcast t repeats its values along stride-0 axes)
+        tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(tc))):
+            _fail(fname, "x and t must be finite")
+        if self.refuse is not None:
+            for cond, msg in self.refuse(tc, eps, **p):
+                if np.any(cond):
+                    _fail(fname, msg)
+        al = self._alpha(eps, p)
+        if abs(al) <= 2 and not band:
+            _fail(fname, f"alpha = {al:.4g} is inside the band |alpha| <= 2: the first-order chain carries the "
+                  "energy to ever higher modes (~ e^{2 lambda tau}), so the truncated part of the second-order "
+                  "field is not uniformly valid; take |alpha| > 2, or order=1 (the first-order approximation, "
+                  "every mode of the exact chain), or band=True in the runtime (the truncation's convergence check "
+                  "then decides, up to MAX_MODES)")
+        J = max(a.size, b.size)
+        aa = np.zeros(J)
+        bb = np.zeros(J)
+        aa[:a.size], bb[:b.size] = a, b
+        k = np.arange(1.0, J + 1)
+        a0 = np.asarray(self.initial(k, aa, bb, eps, **p), dtype=complex) + 0j * k
+        a0 = np.where((aa != 0) | (bb != 0), a0, 0)
+        if not np.all(np.isfinite(a0)):
+            _fail(fname, "the initial amplitudes are not finite")
+        out = np.zeros(x.shape)
+        if not np.any(a0) or x.size == 0:
+            return out.reshape(shape)
+        ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
+        xi = x / ell
+        if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
+            _fail(fname, "x must lie in the domain 0 <= x <= l(t)")
+        delta = p[self.detuning]
+        tensor = _tensor(t, xi)
+        if tensor is not None:
+            axis, tu, xs = tensor
+        else:
+            tflat, xflat = t.ravel(), xi.ravel()
+            tu, tid = np.unique(tflat, return_inverse=True)
+            tid = tid.ravel()
+        taus = eps * tu
+        tc, Nl = self.truncated(a0, taus, eps, p, order, modes, band)
+        phi = delta * taus + np.pi * tu
+        kk = np.arange(1.0, Nl + 1)
+        shifts = (-1, 0, 1) if order == 2 else (0,)
+        table, mob = None, None
+        if order == 2:
+            table = self.free_table(a0, eps, p)
+            self.free_bound = eps * 2 * table.bound()
+            mob = self._mobius(taus, tu, eps, p)
+        if tensor is not None:
+            res = np.empty((xs.size, tu.size))
+            left = self._left(kk, xs, eps, p, order)
+            # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
+            nblk = left.shape[1] // Nl
+            live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
+            left = np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks], axis=1)
+            step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
+            for r in range(0, tu.size, step):
+                sl = slice(r, r + step)
+                E = tc(taus[sl], rows=Nl) * np.exp(1j * np.outer(kk, phi[sl]))
+                rows = []
+                for s in shifts:
+                    Es = E * np.exp(1j * s * phi[sl])[None, :]
+                    rows += [Es.real, Es.imag]
+                res[:, sl] = left @ np.concatenate([rows[i] for i in live_blocks])
+                if order == 2:
+                    # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
+                    sub = max(1, FREE_BLOCK // xs.size)
+                    for q in range(sl.start, min(sl.stop, tu.size), sub):
+                        sq = slice(q, min(q + sub, sl.stop, tu.size))
+                        res[:, sq] += eps * self._free(table, [m[sq][None, :] for m in mob], xs[:, None])
+            res = res if axis == 1 else res.T
+            return res.reshape(shape)
+        # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
+        res = np.empty(tflat.size)
+        order_ = np.argsort(tid, kind="stable")
+        step = max(256, BLOCK_BYTES // (16 * 8 * Nl))
+        for r in range(0, tflat.size, step):
+            where = order_[r:r + step]
+            ti, xv = tid[where], xflat[where]
+            lo, hi = int(ti[0]), int(ti[-1]) + 1
+            E = tc(taus[lo:hi], rows=Nl)[:, ti - lo] * np.exp(1j * np.outer(kk, phi[ti]))
+            val = np.sum(2 * E.real * np.sin(np.pi * kk[:, None] * xv[None, :]), axis=0)
+            if order == 2:
+                P = self._particular(kk, xv[None, :], eps, p)
+                for s, Ps in zip(shifts, P):
+                    val += eps * np.sum(2 * np.real(Ps * E * np.exp(1j * s * phi[ti])[None, :]), axis=0)
+                for q in range(0, xv.size, FREE_BLOCK):
+                    sq = slice(q, q + FREE_BLOCK)
+                    val[sq] += eps * self._free(table, [m[ti[sq]] for m in mob], xv[sq])
+            res[where] = val
+        return res.reshape(shape)
+
+    def _particular(self, kk, xs, eps, p):
+        """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge: three complex arrays ``(N,) + xs.shape[1:]``."""
+        shape = (kk.size,) + np.shape(xs)[1:]
+        P = [np.broadcast_to(np.asarray(v, dtype=complex), shape).copy()
+             for v in self.particular(kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1)), xs, eps, **p)]
+        P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
+        return P
+
+    def _left(self, kk, xs, eps, p, order):
+        """``(len(xs), 2 N len(shifts))``: the matrix of the modal sum on a tensor grid (module docstring)."""
+        lead = 2 * np.sin(np.pi * xs[:, None] * kk[None, :])
+        if order == 1:
+            return np.concatenate([lead, np.zeros_like(lead)], axis=1)
+        P = self._particular(kk, xs[None, :], eps, p)
+        cols = []
+        for s, Ps in zip((-1, 0, 1), P):
+            re, im = 2 * eps * Ps.real.T, -2 * eps * Ps.imag.T
+            if s == 0:
+                re = re + lead
+            cols += [re, im]
+        return np.concatenate(cols, axis=1)
+
+    def _mobius(self, taus, tu, eps, p):
+        """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
+        fname = self.name
+        ch = self.chain(eps, **p)
+        if not (ch.nu == 2 and ch.shift is not None and complex(ch.shift) == 1 and complex(ch.kappa) == 0):
+            _fail(fname, "the first-order chain has no closed mode sum (needs nu = 2, k c_k = 1, kappa = 0): the "
+                  "free waves of w_1 cannot be summed")
+        g = complex(ch.gauge)
+        if g.real != 0:
+            _fail(fname, f"the chain's gauge {g} is not a pure phase: the free waves leave the unit circle")
+        lam = np.sqrt(complex(ch.lam2))
+        mA, mB, mC, mD = exp_flow(lam, ch.gen, taus)
+        scale = np.maximum(np.abs(mA), 1.0)
+        if not (np.all(np.abs(mD - np.conj(mA)) <= 1e-10 * scale) and np.all(np.abs(mC - np.conj(mB)) <= 1e-10 * scale)):
+            _fail(fname, "the first-order chain's Moebius map is not in SU(1,1): it does not map the unit circle "
+                  "to itself, so the free waves' table does not apply")
+        arg_rot = g.imag * taus + np.pi * tu
+        # z = A + B conj(rot) e^{-+ i pi xi} = A (1 + ...): with w = conj(A) z = |A|^2 + gam e^{-+ i pi xi},
+        # gam = conj(A) B conj(rot), Re w >= |A| (|A| - |B|) > 0 and |Im w / Re w| <= |B| (|A|^2 - |B|^2 = 1)
+        gam = np.conj(mA) * mB * np.exp(-1j * arg_rot)
+        return np.abs(mA) ** 2, gam.real, gam.imag, arg_rot + 2 * np.angle(mA), np.abs(mB)
+
+    @staticmethod
+    def _free(table, mob, xs):
+        """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``, module
+        docstring): ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``."""
+        a2, gr, gi, base, bmax = mob
+        c, s = np.cos(np.pi * xs), np.sin(np.pi * xs)
+        grc, gis, gic, grs = gr * c, gi * s, gi * c, gr * s
+        scale = table.Q / (2 * np.pi)
+        rot, half = base * scale, xs * (np.pi * scale)
+        # half-angle steps until |t| <= tan(pi/16) for |t| <= max |B| (at most 3: atan < pi/2)
+        top = float(np.max(bmax)) if np.size(bmax) else 0.0
+        steps = max(0, int(np.ceil(np.log2(max(16 * np.arctan(top) / np.pi, 1.0)))))
+        out = None
+        for sign in (1.0, -1.0):
+            re = grc + gis if sign > 0 else grc - gis
+            re += a2
+            t = gic - grs if sign > 0 else gic + grs
+            t /= re
+            cells = _atan_small(t, steps)
+            cells *= 2 * scale
+            cells += rot + half if sign > 0 else rot - half
+            val = table.at_cells(cells)
+            out = val if out is None else out - val
+        return out
+
+
+def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
+    """``atan(t)`` (overwrites ``t``) for ``|t| <= tan(2^steps pi/16)``: ``steps`` half-angle steps, then the
+    Taylor series :data:`_ATAN` (error below 4e-13 times ``2^steps/4``)."""
+    for _ in range(steps):
+        r = t * t
+        r += 1
+        np.sqrt(r, out=r)
+        r += 1
+        t /= r
+    t2 = t * t
+    acc = np.full(t.shape, _ATAN[-1])
+    for c in _ATAN[-2::-1]:
+        acc *= t2
+        acc += c
+    acc *= t
+    if steps:
+        acc *= 2.0 ** steps
+    return acc
+
+
+def _keywords(f):
+    """``f`` called with only the keyword parameters its signature names (all of them if it takes ``**kw``), so
+    that a printed function of some of the parameters (e.g. the chain's, without ``gamma``) can be passed."""
+    if f is None:
+        return None
+    try:
+        params = inspect.signature(f).parameters.values()
+    except (TypeError, ValueError):
+        return f
+    if any(q.kind == q.VAR_KEYWORD for q in params):
+        return f
+    names = {q.name for q in params if q.kind in (q.POSITIONAL_OR_KEYWORD, q.KEYWORD_ONLY)}
+    return lambda *args, **kw: f(*args, **{n: v for n, v in kw.items() if n in names})
+
+
+def _tensor(t, xi):
+    """``(axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid only (``axis``) and ``xi``
+    along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``: ``axis = 0``)."""
+    if t.ndim != 2 or t.size < 16:
+        return None
+    for ax in (0, 1):
+        if np.all(np.ptp(t, axis=1 - ax) == 0) and np.all(np.ptp(xi, axis=ax) <= 1e-14):
+            tu = t[:, 0] if ax == 0 else t[0]
+            xs = xi[0] if ax == 0 else xi[:, 0]
+            if np.unique(tu).size == tu.size:
+                return (0 if ax == 0 else 1), np.ascontiguousarray(tu), np.ascontiguousarray(xs)
+    return None
