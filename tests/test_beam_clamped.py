@@ -148,7 +148,9 @@ def test_clamped_sweep_against_the_stored_full_solve(mod):
     e = float(data["eps"][0])
     t_, x_ = np.linspace(0.0, 1.0 / e, 241), np.linspace(0.0, 1.0, 17)
     live = clamped_reference(mod, reference_beam(d.problem, params, e), e, params, opts["a"], opts["b"], t_, x_)
-    assert np.max(np.abs(live.u - data[f"u_{e}"])) < 1e-9
+    # current: the live solve agrees with the stored one within the reference's own convergence change
+    # (4.8e-9 at K = 62; BLAS threading moves the exact-in-time solve by ~1e-9), far below the error
+    assert np.max(np.abs(live.u - data[f"u_{e}"])) < float(data[f"change_{e}"]) < 1e-3 * errs[0]
 
 
 def test_a_missed_root_is_refused_by_the_oscillation_count(mod):

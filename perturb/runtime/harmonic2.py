@@ -66,7 +66,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .field import check_modes
+from .field import check_data, check_modes
 from .spectral import exp_flow
 
 __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
@@ -422,10 +422,7 @@ class HarmonicField:
             if not np.isfinite(v):
                 _fail(fname, f"{n} must be finite (got {v!r})")
         p = {n: float(v) for n, v in p.items()}
-        a = np.atleast_1d(np.asarray(a, dtype=float))
-        b = np.atleast_1d(np.asarray(b, dtype=float))
-        if a.ndim != 1 or b.ndim != 1 or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-            _fail(fname, "a and b must be 1-D sequences of finite sine coefficients")
+        a, b = check_data(fname, "a", a), check_data(fname, "b", b)   # the messages of every evaluator
         x, t = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float))
         # t on its distinct layout (a broadcast t repeats its values along stride-0 axes)
         tc = t[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(t.strides, t.shape))]
