@@ -189,3 +189,23 @@ def test_runtime_eigenvalues_order_and_verdict():
     assert abs(growth[0] + 0.1) < 1e-14 and abs(growth[1]) < 1e-14
     lam, growth, verdict = eigenvalues(np.array([[1.0, 2.0], [2.0, 1.0]]))
     assert np.allclose(lam, [3.0, -1.0], rtol=1e-14) and abs(growth - 3.0) < 1e-14 and verdict == 1.0
+
+
+def test_polynomial_coefficients_compare_symbols_by_value_not_identity():
+    """Equal SymPy symbols need not be one object: once SymPy's cache has evicted a symbol, a new
+    ``Symbol('sigma', real=True)`` is a different object.  The term-by-term coefficients of the steady
+    states compared with ``is`` and then read sigma**2 as a constant, so the order-1 hard-forcing branch
+    came out as a function of sigma in a long test session (regression)."""
+    from perturb.oscillators import laurent
+    from perturb.oscillators.steady import _polynomial_coeffs, _quadratic_roots
+
+    sigma = sp.Symbol("sigma", real=True)
+    twin = sp.Symbol.__xnew__(sp.Symbol, "sigma", real=True)    # equal, not identical (uncached)
+    assert twin == sigma and twin is not sigma
+    a, K = sp.symbols("a K", real=True)
+    expr = 3 * twin**2 - 2 * K * a * twin + a**2 - 1
+    assert _polynomial_coeffs(expr, sigma) == [3, -2 * K * a, a**2 - 1]
+    roots = _quadratic_roots(expr, sigma)
+    assert len(roots) == 2 and not any(r.has(sigma) for r in roots)
+    assert all(sp.simplify(expr.subs(twin, r)) == 0 for r in roots)
+    assert laurent.diff(5 * twin**3 * a, sigma) == 15 * sigma**2 * a

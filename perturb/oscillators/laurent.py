@@ -160,9 +160,9 @@ def diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
         i = hits[0]
         f = facs[i]
         rest = facs[:i] + facs[i + 1:]
-        if f is sym:
+        if f == sym:      # ==, not `is`: equal symbols need not be one object (SymPy's cache evicts)
             out.append(sp.Mul(*rest))
-        elif f.is_Pow and f.base is sym and f.exp.is_Integer:
+        elif f.is_Pow and f.base == sym and f.exp.is_Integer:
             out.append(sp.Mul(f.exp, sym ** (f.exp - 1), *rest))
         elif isinstance(f, sp.exp):
             out.append(distribute(expanded(sp.diff(f.args[0], sym)), term))

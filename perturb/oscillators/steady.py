@@ -720,14 +720,15 @@ def _polynomial_coeffs(expr: sp.Expr, x: sp.Symbol) -> list | None:
         k, rest = 0, []
         for f in sp.Mul.make_args(t):
             b, e = f.as_base_exp()
-            if f.is_Rational or f.is_Symbol and f is not x:
+            # == and not `is`: equal symbols need not be one object once SymPy's cache has evicted them
+            if f.is_Rational or f.is_Symbol and f != x:
                 rest.append(f)
             elif b.is_Symbol and e.is_Integer and e > 0:
-                if b is x:
+                if b == x:
                     k += int(e)
                 else:
                     rest.append(f)
-            elif f is x:
+            elif f == x:
                 k += 1
             else:
                 return None
