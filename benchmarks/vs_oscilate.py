@@ -330,6 +330,20 @@ def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
     return res
 
 
+def _current_bytecode() -> None:
+    """Both packages start from current bytecode: the process time of a worker would otherwise count the
+    compilation of every module edited since its .pyc was written (with PYTHONDONTWRITEBYTECODE set, as on
+    this machine, on every run), whereas an installed OSCILATE was compiled by pip."""
+    import compileall
+    import importlib.util
+
+    for package in ("perturb", "oscilate"):
+        spec = importlib.util.find_spec(package)
+        if spec is not None and spec.submodule_search_locations:
+            for folder in spec.submodule_search_locations:
+                compileall.compile_dir(folder, quiet=1)
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["--worker"]:       # a worker: TOOL PROBLEM (no argparse, numpy or subprocess imported)
@@ -348,6 +362,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write the measured numbers to this file")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per worker process (then a lower bound)")
     args = ap.parse_args(argv)
+    _current_bytecode()
     print("in-process: derivation alone; process: the worker up to the end of the derivation (interpreter, "
           "imports, derivation); stages: perturb without the log and the evaluators' IR")
     print(f"{'problem':15s} {'perturb':>8s} {'stages':>7s} {'oscilate':>8s} {'speed-up':>8s} {'(stages)':>8s} "
