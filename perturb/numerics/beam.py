@@ -93,6 +93,19 @@ def _err(msg: str, hint: str, where: str = "solve_beam") -> SpecError:
     return SpecError(msg, hint=hint, where=where)
 
 
+def _output_grid(t: ArrayLike, xi: ArrayLike, where: str) -> tuple[Array, Array]:
+    """``(t, xi)`` as flat float arrays, refused by name unless ``t`` is finite, strictly increasing from 0
+    and ``xi = x/l(t)`` lies in [0, 1] (the output grid of every beam solver)."""
+    t = np.asarray(t, dtype=float).ravel()
+    if t.size < 2 or not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
+        raise _err("output times t must be finite, strictly increasing and start at t = 0",
+                   "e.g. np.linspace(0, 1/eps, 2001)", where)
+    xi = np.asarray(xi, dtype=float).ravel()
+    if xi.size == 0 or not np.all(np.isfinite(xi)) or np.min(xi) < 0 or np.max(xi) > 1:
+        raise _err("output positions xi = x/l(t) must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)", where)
+    return t, xi
+
+
 def _ends(bc: str | tuple[str, str]) -> tuple[str, str]:
     ends = (bc, bc) if isinstance(bc, str) else tuple(bc)
     if len(ends) != 2 or any(e not in ENDS for e in ends):
@@ -372,15 +385,7 @@ def solve_beam(
     solve is repeated at rtol/10).
     """
     ends = _ends(bc)
-    t = np.asarray(t, dtype=float).ravel()
-    if t.size < 2 or not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
-        raise _err(
-            "output times t must be finite, strictly increasing and start at t = 0",
-            "e.g. np.linspace(0, 1/eps, 2001)",
-        )
-    xi = np.asarray(xi, dtype=float).ravel()
-    if xi.size == 0 or not np.all(np.isfinite(xi)) or np.min(xi) < 0 or np.max(xi) > 1:
-        raise _err("output positions xi = x/l(t) must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)")
+    t, xi = _output_grid(t, xi, "solve_beam")
     if not tol > 0 or not 0 < rtol <= 1e-8:
         raise _err(
             f"need tol > 0 and 0 < rtol <= 1e-8 (got tol={tol:g}, rtol={rtol:g})",
@@ -480,12 +485,21 @@ def _modal_solution(ops: _Operators, ell: float, tension: Callable, eta: float, 
     ``w = sqrt(lambda - kappa^2/4)``; the over-damped case through complex ``w``)."""
     n = ops.c1.shape[0]
     P = _f(tension, ell * (1 - ops.xq), np.zeros_like(ops.xq))
-    lam, Q = np.linalg.eigh(0.5 * (_stiffness(ops, P, ell, eta) + _stiffness(ops, P, ell, eta).T))
-    r0, v0 = Q.T @ y0[:n], Q.T @ y0[n:]
+    K = _stiffness(ops, P, ell, eta)
+    return _damped_modes(K, kappa, y0[:n], y0[n:], t)
+
+
+def _damped_modes(K: Array, kappa: float, q0: Array, v0: Array, t: Array) -> Array:
+    """q(t) of ``q'' + kappa q' + K q = 0``, ``q(0) = q0``, ``q'(0) = v0``, for a constant symmetric ``K``:
+    ``K = Q diag(lambda) Q^T`` decouples it into damped oscillators, each in closed form
+    ``e^{-kappa t/2}(r0 cos(w t) + (r0' + kappa r0/2) sin(w t)/w)``, ``w = sqrt(lambda - kappa^2/4)``
+    (complex when over-damped; ``sin(w t)/w -> t`` at ``w = 0``)."""
+    lam, Q = np.linalg.eigh(0.5 * (K + K.T))
+    r0, r1 = Q.T @ q0, Q.T @ v0
     w = np.sqrt((lam - kappa**2 / 4).astype(complex))
     tt = t[:, None]
     sinc = np.where(np.abs(w) > 0, np.sin(w * tt) / np.where(np.abs(w) > 0, w, 1), tt)
-    r = np.exp(-kappa * tt / 2) * (r0 * np.cos(w * tt) + (v0 + kappa * r0 / 2) * sinc)
+    r = np.exp(-kappa * tt / 2) * (r0 * np.cos(w * tt) + (r1 + kappa * r0 / 2) * sinc)
     return np.real(r) @ Q.T
 
 
@@ -519,14 +533,7 @@ def solve_beam_sine(
     (``u_t`` at fixed ``x`` would not on a moving domain: ``u_t + l' u_x = 0`` at ``x = l``).  For sine
     data the coefficients of the solution decay fast (measured in benchmarks/beam_sine.py).
     """
-    t = np.asarray(t, dtype=float).ravel()
-    if t.size < 2 or not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
-        raise _err("output times t must be finite, strictly increasing and start at t = 0",
-                   "e.g. np.linspace(0, 1/eps, 2001)", "solve_beam_sine")
-    xi = np.asarray(xi, dtype=float).ravel()
-    if xi.size == 0 or not np.all(np.isfinite(xi)) or np.min(xi) < 0 or np.max(xi) > 1:
-        raise _err("output positions xi = x/l(t) must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)",
-                   "solve_beam_sine")
+    t, xi = _output_grid(t, xi, "solve_beam_sine")
     if not tol > 0 or not 0 < rtol <= 1e-8:
         raise _err(f"need tol > 0 and 0 < rtol <= 1e-8 (got tol={tol:g}, rtol={rtol:g})",
                    "defaults: tol = 1e-6, rtol = 1e-10", "solve_beam_sine")
@@ -592,18 +599,12 @@ def solve_beam_modes(
     afresh by Gauss-Legendre on ``nodes`` (default 8K + 64) points: the mass ``(φ_i, φ_j)`` must be the
     identity (to 1e-10, else refused: the modes are not orthonormal), the stiffness
     ``S = l⁻² (P φ_i', φ_j') + η l⁻⁴ (φ_i'', φ_j'')`` with the full tension P (every coupling kept);
-    ``q'' + κ q' + S q = 0`` is solved exactly by the eigenvectors of S (:func:`_modal_solution`'s
-    formula).  The data ``a``, ``b`` are coefficients of ``w(ξ, 0)``, ``w_t(ξ, 0)`` on the modes.  K grows
+    ``q'' + κ q' + S q = 0`` is solved exactly by the eigenvectors of S (:func:`_damped_modes`, as
+    :func:`_modal_solution`).  The data ``a``, ``b`` are coefficients of ``w(ξ, 0)``, ``w_t(ξ, 0)`` on the modes.  K grows
     ×1.5 from ``start`` until two solutions differ by <= ``tol``·max|u| (``change``).  No polynomial
     eigenproblem is involved, so K is not limited by its conditioning (:func:`solve_beam`, ~60 modes).
     """
-    t = np.asarray(t, dtype=float).ravel()
-    xi = np.asarray(xi, dtype=float).ravel()
-    if t.size < 2 or not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
-        raise _err("output times t must be finite, strictly increasing and start at t = 0",
-                   "e.g. np.linspace(0, 1/eps, 2001)", "solve_beam_modes")
-    if xi.size == 0 or not np.all(np.isfinite(xi)) or np.min(xi) < 0 or np.max(xi) > 1:
-        raise _err("output positions xi must lie in [0, 1]", "e.g. np.linspace(0, 1, 33)", "solve_beam_modes")
+    t, xi = _output_grid(t, xi, "solve_beam_modes")
     if not (np.isfinite(ell) and ell > 0 and np.isfinite(eta) and eta > 0 and np.isfinite(damping)
             and damping >= 0 and tol > 0):
         raise _err(f"need ell > 0, eta > 0, damping >= 0, tol > 0 (got {ell}, {eta}, {damping}, {tol})",
@@ -633,13 +634,7 @@ def solve_beam_modes(
                        f"{np.max(np.abs(mass - np.eye(K))):.2e})", "pass L2-orthonormal modes", "solve_beam_modes")
         P = _f(tension, ell * (1 - xq), np.zeros_like(xq))
         S = (d1 * (P * wq)) @ d1.T / ell**2 + (eta / ell**4) * (d2 * wq) @ d2.T
-        lam, Q = np.linalg.eigh(0.5 * (S + S.T))
-        y0 = [np.pad(c, (0, K - c.size)) for c in coef]
-        r0, v0 = Q.T @ y0[0], Q.T @ y0[1]
-        w = np.sqrt((lam - damping**2 / 4).astype(complex))
-        tt = t[:, None]
-        r = np.exp(-damping * tt / 2) * (r0 * np.cos(w * tt) + (v0 + damping * r0 / 2) * np.sin(w * tt) / w)
-        q = np.real(r) @ Q.T
+        q = _damped_modes(S, damping, *(np.pad(c, (0, K - c.size)) for c in coef), t)
         u = q @ modes(xi, K, 0)[1]
         if prev is not None:
             sc = max(float(np.max(np.abs(u))), 1e-300)
