@@ -61,7 +61,6 @@ Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`
 from __future__ import annotations
 
 import inspect
-import numbers
 from collections.abc import Callable
 
 import numpy as np
@@ -396,8 +395,6 @@ class HarmonicField:
         band = self.band if band is None else band
         if order not in (1, 2):
             _fail(fname, f"order must be 1 or 2, got {order!r}")
-        if modes is not None and not isinstance(modes, numbers.Real):   # check_modes: int('x') is a bare error
-            _fail(fname, f"modes must be None or a positive int (got {modes!r})")
         modes = check_modes(fname, modes)
         if not (np.ndim(eps) == 0 and np.isfinite(eps) and eps > 0):
             _fail(fname, f"eps must be a finite positive number (got {eps!r})")
