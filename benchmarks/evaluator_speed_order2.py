@@ -68,10 +68,16 @@ def table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: fl
     gen = {}
     for order in (2, 1):
         gen[order] = best_of(lambda o=order: linear.u(X, T, eps=eps, a=a, b=b, order=o, **p))
+    compare(title, p, a, b, eps, gen, lambda tol: solve_string(*paper_case_i(eps, **p), a, b, t, xi, tol=tol), tols)
+
+
+def compare(title: str, p: dict, a, b, eps: float, gen: dict, solve, tols) -> None:
+    """Time ``solve(tol)`` (the full PDE) at each tolerance and print the table of the evaluator times
+    ``gen[order] = (seconds, u)`` against it, with the errors and the order-2 ratio against the goal."""
     refs = []
     for tol in tols:
         t0 = time.perf_counter()
-        ref = solve_string(*paper_case_i(eps, **p), a, b, t, xi, tol=tol)
+        ref = solve(tol)
         refs.append((tol, time.perf_counter() - t0, ref))
     print(f"\n{title}: {NX} positions x {NT} times, t in [0, 1/eps], eps = {eps}, "
           f"{np.count_nonzero(a)} + {np.count_nonzero(b)} nonzero a_k, b_k; "
@@ -119,25 +125,7 @@ def harmonic_table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray
     L, Ld, P = paper_case_ii(eps, **p)
     X, T = xi[None, :] * L(t)[:, None], t[:, None]
     gen = {order: best_of(lambda o=order: ev(X, T, eps, o)) for order in (2, 1)}
-    refs = []
-    for tol in tols:
-        t0 = time.perf_counter()
-        ref = solve_string(L, Ld, P, a, b, t, xi, tol=tol)
-        refs.append((tol, time.perf_counter() - t0, ref))
-    print(f"\n{title} ({label}): {NX} positions x {NT} times, t in [0, 1/eps], eps = {eps}, "
-          f"{np.count_nonzero(a)} + {np.count_nonzero(b)} nonzero a_k, b_k; "
-          + ", ".join(f"{k} = {v:g}" for k, v in p.items()))
-    print(f"{'evaluator':<14} {'time':>9} {'reference tol':>14} {'ref time':>9} {'ratio':>8} "
-          f"{'max|u-u_ref|':>13}  reference N, change")
-    for order in (2, 1):
-        t_gen, u_gen = gen[order]
-        for tol, t_ref, ref in refs:
-            print(f"{'u, order=' + str(order):<14} {t_gen * 1e3:7.1f}ms {tol:>14.0e} {t_ref:8.2f}s "
-                  f"{t_ref / t_gen:7.0f}x {np.max(np.abs(u_gen - ref.u)):13.2e}  N={ref.n}, "
-                  f"{ref.change:.1e}")
-    ratio = min(t_ref for _, t_ref, _ in refs) / gen[2][0]
-    print(f"order 2 vs the fastest reference solve: {ratio:.0f}x (goal >= 100x): "
-          + ("OK" if ratio >= 100 else "BELOW GOAL"))
+    compare(f"{title} ({label})", p, a, b, eps, gen, lambda tol: solve_string(L, Ld, P, a, b, t, xi, tol=tol), tols)
 
 
 def main() -> None:
