@@ -60,6 +60,7 @@ Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`
 
 from __future__ import annotations
 
+import functools
 import inspect
 from collections.abc import Callable
 
@@ -83,6 +84,10 @@ TRUNCATION = 1e-3
 BLOCK_BYTES = 1 << 25
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
+#: half the stencil of the free-wave data's upsampling (Lagrange interpolation on 2 x this many points)
+UPSAMPLE_PAD = 6
+#: direct evaluations that check the upsampled free-wave data
+UPSAMPLE_CHECKS = 16
 
 
 def _fail(fname: str, msg: str) -> None:
@@ -204,11 +209,42 @@ class FreeWaveTable:
 
 
 class TruncatedChain:
-    """``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes, by the eigen-decomposition
-    of the real form ``G`` (checked: ``V Lambda V^{-1} = G`` to 1e-8); a conjugate pair of eigenvalues is
-    summed as twice the real part of one of them."""
+    r"""``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes (``G`` the real form).
+
+    **The structured decomposition** (used when its checks hold; module docstring).  With
+    ``d_1 = 1``, ``d_{k+1}^2/d_k^2 = -M_{k,k+1}/conj(M_{k+1,k})`` (real and positive, checked) the weighted
+    ``W = D M D^{-1}`` is skew-Hermitian (checked to 1e-12), and with the phases ``ph_{k+1}/ph_k`` that make
+    ``i W_{k,k+1} conj(ph_k) ph_{k+1}`` real, ``H_r = conj(ph) (i W) ph`` is real symmetric (checked): one
+    real ``eigh`` ``H_r = Q diag(theta) Q^T`` (residual checked) gives ``M = V diag(Lambda) V^{-1}``,
+    ``V = D^{-1} ph Q``, ``Lambda = -i theta``.  The conjugate coupling must be ``K = kappa e_1 e_1^T``
+    (row 1's ``conj(C_1)``); in ``y = V^{-1} C`` it reads ``y' = Lambda y + kappa' q q^T conj(y)``,
+    ``q = Q_{1,:}`` (real), ``kappa' = kappa conj(ph_1)^2``: the doubled matrix
+    ``[[Lambda, kappa' q q^T], [conj(kappa') q q^T, conj(Lambda)]]`` is diagonal plus rank two.  Its
+    eigenvalues solve the secular equation ``|kappa'|^2 f(lam) g(lam) = 1``, ``f = sum_l q_l^2/(lam - Lambda_l)``,
+    ``g = sum_l q_l^2/(lam - conj(Lambda_l))``; the root next to ``Lambda_j`` is the fixed point of
+    ``lam = Lambda_j + q_j^2 X_j``, ``X_j = |kappa'|^2 g/(1 - |kappa'|^2 f_j g)`` (``f_j``: ``f`` without the
+    term ``l = j``), with the eigenvectors ``y_j = 1``, ``y_l = q_j q_l X_j/(lam - Lambda_l)``,
+    ``z_l = conj(kappa') q_j (1 + X_j f_j) q_l/(lam - conj(Lambda_l))`` (left: ``kappa'`` for
+    ``conj(kappa')``), and their conjugate partners at ``conj(lam)``.  Checked: the fixed point converged, the
+    secular residual, the ``2N`` eigenvalues distinct, and the expansion of ``C(0)`` reproduces it (1e-10).
+    Then ``C(tau) = A E(tau) + conj(B E(tau))``, ``A = D^{-1} ph (Q Y)``, ``B = D^{-1} conj(ph) (Q Z)``,
+    ``E_j = c_j e^{lam_j tau}``.
+
+    **The dense decomposition** (otherwise): ``eig`` of the real ``2N`` form (checked: ``V Lambda V^{-1} = G``
+    to 1e-8), a conjugate pair of eigenvalues summed as twice the real part of one of them.
+
+    Either way ``[Re C; Im C] = R [Re E; Im E]`` with one real matrix ``R`` (``self.method`` says which)."""
 
     def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
+        self.N = M.shape[0]
+        got = _structured(M, K, C0)
+        if got is not None:
+            self.method = "structured"
+            self.lam, self.c, A, B = got
+            # [Re C; Im C] = [[Re A + Re B, -(Im A + Im B)], [Im A - Im B, Re A - Re B]] [Re E; Im E]
+            self._R = np.block([[A.real + B.real, -(A.imag + B.imag)], [A.imag - B.imag, A.real - B.real]])
+            return
+        self.method = "dense"
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
         lam, V = np.linalg.eig(G)
         Vi = np.linalg.inv(V)
@@ -219,16 +255,123 @@ class TruncatedChain:
         c0 = Vi @ np.concatenate([C0.real, C0.imag])
         # for real G the eigenvalues come in conjugate pairs (eigenvectors and c0 conjugate too)
         up = lam.imag > 0
-        real = lam.imag == 0
-        self.weight = np.where(up, 2.0, 1.0)[up | real]
-        self.N, self.lam, self.V, self.c0 = M.shape[0], lam[up | real], V[:, up | real], c0[up | real]
+        keep = up | (lam.imag == 0)
+        weight = np.where(up, 2.0, 1.0)[keep]
+        self.lam, self.c = lam[keep], (weight * c0[keep])
+        V = V[:, keep]
+        self._R = np.concatenate([V.real, -V.imag], axis=1)      # Re(V E) = Re V Re E - Im V Im E
 
     def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
         """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
-        rows = self.N if rows is None else rows
-        V = self.V[np.r_[0:rows, self.N:self.N + rows]]
-        Y = np.real(V @ (np.exp(np.outer(self.lam, taus)) * (self.weight * self.c0)[:, None]))
+        N = self.N
+        rows = N if rows is None else rows
+        R = self._R[np.r_[0:rows, N:N + rows]]
+        Y = R @ _exp_table(self.lam, self.c, taus)
         return Y[:rows] + 1j * Y[rows:]
+
+
+def _exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
+    """``[Re E; Im E]``, ``E_j(tau) = c_j e^{lam_j tau}`` (real arithmetic: ``e^{Re lam tau}`` only where
+    ``Re lam != 0``)."""
+    taus = np.asarray(taus, dtype=float)
+    arg = np.outer(lam.imag, taus)
+    cs, sn = np.cos(arg), np.sin(arg)
+    if np.any(lam.real != 0):
+        g = np.exp(np.outer(lam.real, taus))
+        cs *= g
+        sn *= g
+    cr, ci = c.real[:, None], c.imag[:, None]
+    return np.concatenate([cr * cs - ci * sn, cr * sn + ci * cs])
+
+
+def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
+    """``(lam, c, A, B)`` of :class:`TruncatedChain`'s structured decomposition, or None when one of its
+    checks fails (then the dense decomposition is used)."""
+    N = M.shape[0]
+    scale = max(float(np.max(np.abs(M))), 1.0)
+    if N < 2 or np.any(K.ravel()[1:] != 0):
+        return None
+    up, lo = np.diag(M, 1), np.diag(M, -1)
+    if np.any(lo == 0):
+        return None
+    ratio = -up / np.conj(lo)
+    if not (np.all(np.isfinite(ratio)) and np.all(np.abs(ratio.imag) <= 1e-13 * np.abs(ratio))
+            and np.all(ratio.real > 0)):
+        return None
+    d = np.sqrt(np.concatenate([[1.0], np.cumprod(ratio.real)]))
+    if not (np.all(np.isfinite(d)) and np.all(d > 0)):
+        return None
+    W = (d[:, None] * M) / d[None, :]
+    if not np.max(np.abs(W + W.conj().T)) <= 1e-12 * max(float(np.max(np.abs(W))), 1.0):
+        return None
+    off = 1j * np.diag(W, 1)
+    rot = np.where(off == 0, 1.0, np.exp(-1j * np.angle(off)))
+    ph = np.concatenate([[1j], 1j * np.cumprod(rot)])            # ph_1 = i (any unit phase works)
+    Hc = (np.conj(ph)[:, None] * (1j * W)) * ph[None, :]
+    hs = max(float(np.max(np.abs(Hc))), 1.0)
+    if not np.max(np.abs(Hc.imag)) <= 1e-12 * hs:
+        return None
+    Hr = 0.5 * (Hc.real + Hc.real.T)
+    theta, Q = np.linalg.eigh(Hr)
+    if not np.max(np.abs(Hr @ Q - Q * theta)) <= 1e-11 * hs:
+        return None
+    Lam = -1j * theta
+    q = Q[0].copy()
+    kap = complex(K[0, 0]) * np.conj(ph[0]) ** 2
+    y0 = Q.T @ (np.conj(ph) * d * C0)
+    idx = np.arange(N)
+    if kap == 0:
+        lam, Y, Z, c = Lam, np.eye(N, dtype=complex), np.zeros((N, N), complex), y0
+    else:
+        k2 = abs(kap) ** 2
+        q2 = q * q
+        lam = Lam.copy()
+        for _ in range(40):
+            Rf = 1.0 / np.where(idx[:, None] == idx[None, :], np.inf, lam[:, None] - Lam[None, :])
+            fj = Rf @ q2
+            g = (1.0 / (lam[:, None] - np.conj(Lam)[None, :])) @ q2
+            X = k2 * g / (1 - k2 * fj * g)
+            new = Lam + q2 * X
+            change = np.max(np.abs(new - lam))
+            lam = new
+            if change <= 1e-15 * scale:
+                break
+        else:
+            return None
+        Rf = 1.0 / np.where(idx[:, None] == idx[None, :], np.inf, lam[:, None] - Lam[None, :])
+        fj = Rf @ q2
+        Rg = 1.0 / (lam[:, None] - np.conj(Lam)[None, :])
+        g = Rg @ q2
+        X = k2 * g / (1 - k2 * fj * g)
+        # secular residual: (lam - Lambda_j)(1 - k2 f_j g) = q_j^2 k2 g
+        if not np.max(np.abs((lam - Lam) * (1 - k2 * fj * g) - q2 * k2 * g)) <= 1e-12 * scale:
+            return None
+        allr = np.concatenate([lam, np.conj(lam)])
+        allr = allr[np.argsort(allr.imag)]                      # the roots lie near the imaginary axis
+        if not np.min(np.abs(np.diff(allr))) > 1e-9 * scale:
+            return None
+        # columns j: y^(j), z^(j) (right), z'^(j) (left)
+        Yt = (q * X)[:, None] * q[None, :] * Rf                 # row j: y^(j)_l, l != j
+        Yt[idx, idx] = 1.0
+        s = q * (1 + X * fj)
+        Zt = (np.conj(kap) * s)[:, None] * q[None, :] * Rg      # row j: z^(j)_l
+        Zl = (kap * s)[:, None] * q[None, :] * Rg               # row j: left z'^(j)_l
+        norm = np.sum(Yt * Yt, axis=1) + np.sum(Zl * Zt, axis=1)
+        if not np.min(np.abs(norm)) > 0.5:
+            return None
+        c = (Yt @ y0 + Zl @ np.conj(y0)) / norm
+        Y, Z = Yt.T, Zt.T
+        back = Y @ c + np.conj(Z @ c)
+        if not np.max(np.abs(back - y0)) <= 1e-10 * max(float(np.max(np.abs(y0))), 1e-300):
+            return None
+    A = (ph / d)[:, None] * _real_times(Q, Y)
+    B = (np.conj(ph) / d)[:, None] * _real_times(Q, Z)
+    return lam, c, A, B
+
+
+def _real_times(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
+    """``Q Z`` for real ``Q`` and complex ``Z`` by two real products (numpy would promote ``Q`` to complex)."""
+    return Q @ Z.real + 1j * (Q @ Z.imag)
 
 
 class HarmonicField:
@@ -285,22 +428,54 @@ class HarmonicField:
         return M, K
 
     def free_data(self, a0: np.ndarray, eps: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
-        """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring)."""
+        """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring): evaluated on the
+        coarse grid of :func:`_coarse_grid` (a few points beyond the ends too: the records are entire in
+        ``xi``) and upsampled by :func:`_upsample`; checked against direct evaluations at
+        :data:`UPSAMPLE_CHECKS` points between the coarse nodes (1e-11 of the largest value), else evaluated
+        on the whole grid."""
         L = 2 * FREE_MODES
-        xi = np.arange(L + 1) / L
         J = a0.size
-        k = np.arange(1.0, J + 1)
-        G = np.zeros(L + 1)
-        dT = np.zeros(L + 1)
-        for j in np.nonzero(a0)[0]:
-            kj = k[j]
-            P = [np.broadcast_to(np.asarray(v, dtype=complex), xi.shape)
-                 for v in self.particular(np.array(kj), xi, eps, **p)]
-            if kj == 1:
-                P[0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
-            for s, Ps in zip((-1, 0, 1), P):
-                G += 2 * np.real(a0[j] * Ps)
-                dT += 2 * np.real(a0[j] * 1j * np.pi * (kj + s) * Ps)
+        Lc = _coarse_grid(J, L)
+        G = H = None
+        if Lc < L:
+            up = L // Lc
+            xc = np.arange(-UPSAMPLE_PAD, Lc + UPSAMPLE_PAD + 1) / Lc
+            with np.errstate(all="ignore"):
+                Gc, Hc = self._free_fields(a0, eps, p, xc)
+                G, H = _upsample(Gc, up), _upsample(Hc, up)
+                m = (np.arange(UPSAMPLE_CHECKS) * (2 * L // UPSAMPLE_CHECKS + 1) + up // 2 + 1) % L
+                Gd, Hd = self._free_fields(a0, eps, p, m / L)
+            scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
+            if not (np.all(np.isfinite(G)) and np.all(np.isfinite(H))
+                    and max(np.max(np.abs(G[m] - Gd)), np.max(np.abs(H[m] - Hd))) <= 1e-11 * scale):
+                G = H = None
+        if G is None:
+            G, H = self._free_fields(a0, eps, p, np.arange(L + 1) / L)
+        scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
+        if not (abs(G[0]) <= 1e-10 * scale and abs(G[-1]) <= 1e-10 * scale):
+            _fail(self.name, f"the particular part of w_1 does not vanish at the ends (G(0) = {G[0]:.3g}, "
+                  f"G(1) = {G[-1]:.3g}): the records are inconsistent")
+        G[0] = G[-1] = 0.0
+        return G, H
+
+    def _free_fields(self, a0: np.ndarray, eps: float, p: dict, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``G`` (the particular part of ``w_1`` at ``t = 0``) and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}`` at
+        the points ``xi`` (module docstring)."""
+        J = a0.size
+        live = np.nonzero(a0)[0]
+        kj = np.arange(1.0, J + 1)[live][:, None]
+        P = [np.broadcast_to(np.asarray(v, dtype=complex), (live.size, xi.size))
+             for v in self.particular(kj, xi[None, :], eps, **p)]
+        if live.size and live[0] == 0:
+            P[0] = P[0].copy()
+            P[0][0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+        aj = a0[live][:, None]
+        G = np.zeros(xi.size)
+        dT = np.zeros(xi.size)
+        for s, Ps in zip((-1, 0, 1), P):
+            aP = aj * Ps
+            G += 2 * np.sum(aP.real, axis=0)
+            dT -= 2 * np.pi * np.sum(((kj + s) * aP).imag, axis=0)      # 2 Re(i pi (k + s) a P)
         # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
         kk = np.arange(1.0, J + 2)
         A = np.concatenate([a0, [0]])
@@ -312,13 +487,7 @@ class HarmonicField:
         dw0 = 2 * np.real(dA) @ np.sin(ang)
         wx = (2 * np.real(A) * np.pi * kk) @ np.cos(ang)
         v = np.broadcast_to(np.asarray(self.velocity(xi, eps, **p), dtype=float), xi.shape)
-        H = v * wx - dw0 - dT
-        scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
-        if not (abs(G[0]) <= 1e-10 * scale and abs(G[-1]) <= 1e-10 * scale):
-            _fail(self.name, f"the particular part of w_1 does not vanish at the ends (G(0) = {G[0]:.3g}, "
-                  f"G(1) = {G[-1]:.3g}): the records are inconsistent")
-        G[0] = G[-1] = 0.0
-        return G, H
+        return G, v * wx - dw0 - dT
 
     def free_table(self, a0, eps, p) -> FreeWaveTable:
         G, H = self.free_data(a0, eps, p)
@@ -602,6 +771,44 @@ def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
     if steps:
         acc *= 2.0 ** steps
     return acc
+
+
+def _coarse_grid(J: int, L: int) -> int:
+    """Intervals of the coarse grid of :meth:`HarmonicField.free_data` for data in ``J`` modes: a power of two
+    with ``(J + 2) pi h <= 0.2`` (``G``, ``H`` have frequencies up to ``(J + 1) pi``, times polynomials), at least
+    256 and at most ``L``."""
+    need = 5 * (J + 2) * np.pi
+    Lc = 256
+    while Lc < need and Lc < L:
+        Lc *= 2
+    return min(Lc, L)
+
+
+@functools.cache
+def _upsample_weights(up: int) -> np.ndarray:
+    """``(2 UPSAMPLE_PAD, up)``: the Lagrange weights of the nodes ``-PAD+1..PAD`` at ``r/up``, ``r = 0..up-1``."""
+    nodes = np.arange(-UPSAMPLE_PAD + 1, UPSAMPLE_PAD + 1, dtype=float)
+    u = np.arange(up) / up
+    w = np.ones((nodes.size, up))
+    for i, xi_ in enumerate(nodes):
+        for j, xj in enumerate(nodes):
+            if i != j:
+                w[i] *= (u - xj) / (xi_ - xj)
+    return w
+
+
+def _upsample(fc: np.ndarray, up: int) -> np.ndarray:
+    """Values at ``m/(up Lc)``, ``m = 0..up Lc``, from ``fc`` at ``i/Lc``, ``i = -PAD..Lc+PAD``, by the
+    ``2 PAD``-point Lagrange interpolation centred on each cell (error ``<= h^{2 PAD} max|f^{(2 PAD)}|
+    max|omega|/(2 PAD)!``, ``max|omega| / (2 PAD)! = 5.5e-5`` for PAD = 6: ``2e-13 max|f|`` at ``T h = 0.2`` for a
+    function of exponential type ``T``; checked by :meth:`HarmonicField.free_data`)."""
+    P = UPSAMPLE_PAD
+    Lc = fc.size - 2 * P - 1
+    win = np.lib.stride_tricks.sliding_window_view(fc[1:Lc + 2 * P], 2 * P)[:Lc]   # cell i: nodes i-P+1..i+P
+    out = np.empty(Lc * up + 1)
+    out[:-1] = (win @ _upsample_weights(up)).ravel()
+    out[-1] = fc[P + Lc]
+    return out
 
 
 def _keywords(f):
