@@ -222,6 +222,7 @@ from codegen_fixtures import build_dumps, build_loads
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from perturb import registry
+from perturb.codegen.build import expected_seconds
 from perturb.codegen.writer import render
 
 root, out = Path(sys.argv[1]), Path(sys.argv[2])
@@ -247,8 +248,9 @@ def one(name):   # exactly what `perturb regen` does for one derivation, keeping
 
 names = registry.names(root)
 with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pool:
-    results = list(pool.map(one, names))
-out.write_bytes(build_dumps({n: (ir, files, spec) for n, ir, files, spec in results}))
+    cost = expected_seconds(root, names)      # longest first: the build ends soonest (tests wait for it)
+    results = {r[0]: r[1:] for r in pool.map(one, sorted(names, key=lambda n: (-cost[n], n)))}
+out.write_bytes(build_dumps({n: results[n] for n in names}))
 '''
 
 
