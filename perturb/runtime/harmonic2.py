@@ -240,9 +240,7 @@ class TruncatedChain:
         got = _structured(M, K, C0)
         if got is not None:
             self.method = "structured"
-            self.lam, self.c, A, B = got
-            # [Re C; Im C] = [[Re A + Re B, -(Im A + Im B)], [Im A - Im B, Re A - Re B]] [Re E; Im E]
-            self._R = np.block([[A.real + B.real, -(A.imag + B.imag)], [A.imag - B.imag, A.real - B.real]])
+            self.lam, self.c, self._Q, self._pd, self._S, self._YS, self._ZS = got
             return
         self.method = "dense"
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
@@ -258,30 +256,48 @@ class TruncatedChain:
         keep = up | (lam.imag == 0)
         weight = np.where(up, 2.0, 1.0)[keep]
         self.lam, self.c = lam[keep], (weight * c0[keep])
-        V = V[:, keep]
-        self._R = np.concatenate([V.real, -V.imag], axis=1)      # Re(V E) = Re V Re E - Im V Im E
+        self._V = V[:, keep]
 
     def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
         """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
         N = self.N
         rows = N if rows is None else rows
-        R = self._R[np.r_[0:rows, N:N + rows]]
-        Y = R @ _exp_table(self.lam, self.c, taus)
-        return Y[:rows] + 1j * Y[rows:]
+        E = exp_table(self.lam, self.c, taus)
+        if self.method == "dense":
+            V = self._V[np.r_[0:rows, N:N + rows]]
+            Y = V.real @ E.real - V.imag @ E.imag             # Re(V E)
+            return Y[:rows] + 1j * Y[rows:]
+        S = self._S
+        if S.size:
+            ES = E[S]
+            E[S] += self._YS @ ES + np.conj(self._ZS @ ES)
+        return self._pd[:rows, None] * _real_times(self._Q[:rows], E)
 
 
-def _exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
-    """``[Re E; Im E]``, ``E_j(tau) = c_j e^{lam_j tau}`` (real arithmetic: ``e^{Re lam tau}`` only where
-    ``Re lam != 0``)."""
+def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
+    """``E_j(tau) = c_j e^{lam_j tau}``, complex ``(len(lam), len(taus))``.  On a uniform grid
+    ``tau_n = tau_0 + n h`` (to 1e-14 of its largest value) as the products ``e^{lam (tau_0 + m b h)} e^{lam r h}``,
+    ``n = m b + r``, ``b ~ sqrt(n)`` (one complex multiplication per entry instead of an exponential); else by
+    ``cos``, ``sin`` (and ``exp`` of ``Re lam`` where it is not zero)."""
     taus = np.asarray(taus, dtype=float)
-    arg = np.outer(lam.imag, taus)
-    cs, sn = np.cos(arg), np.sin(arg)
-    if np.any(lam.real != 0):
-        g = np.exp(np.outer(lam.real, taus))
-        cs *= g
-        sn *= g
-    cr, ci = c.real[:, None], c.imag[:, None]
-    return np.concatenate([cr * cs - ci * sn, cr * sn + ci * cs])
+    T = taus.size
+
+    def direct(ts):
+        arg = np.outer(lam.imag, ts)
+        out = np.cos(arg) + 1j * np.sin(arg)
+        if np.any(lam.real != 0):
+            out *= np.exp(np.outer(lam.real, ts))
+        return out
+
+    if T >= 64:
+        h = (taus[-1] - taus[0]) / (T - 1)
+        if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
+            b = int(np.ceil(np.sqrt(T)))
+            m = -(-T // b)
+            coarse = direct(taus[0] + h * b * np.arange(m)) * c[:, None]
+            fine = direct(h * np.arange(b))
+            return (coarse[:, :, None] * fine[:, None, :]).reshape(lam.size, m * b)[:, :T]
+    return direct(taus) * c[:, None]
 
 
 def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
@@ -320,12 +336,13 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
     kap = complex(K[0, 0]) * np.conj(ph[0]) ** 2
     y0 = Q.T @ (np.conj(ph) * d * C0)
     idx = np.arange(N)
-    if kap == 0:
-        lam, Y, Z, c = Lam, np.eye(N, dtype=complex), np.zeros((N, N), complex), y0
-    else:
+    S = np.zeros(0, dtype=np.intp)
+    YS = ZS = np.zeros((0, 0), complex)
+    c = y0
+    lam = Lam
+    if kap != 0:
         k2 = abs(kap) ** 2
         q2 = q * q
-        lam = Lam.copy()
         for _ in range(40):
             Rf = 1.0 / np.where(idx[:, None] == idx[None, :], np.inf, lam[:, None] - Lam[None, :])
             fj = Rf @ q2
@@ -350,23 +367,27 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
         allr = allr[np.argsort(allr.imag)]                      # the roots lie near the imaginary axis
         if not np.min(np.abs(np.diff(allr))) > 1e-9 * scale:
             return None
-        # columns j: y^(j), z^(j) (right), z'^(j) (left)
-        Yt = (q * X)[:, None] * q[None, :] * Rf                 # row j: y^(j)_l, l != j
-        Yt[idx, idx] = 1.0
+        # row j: y^(j)_l - delta_jl, z^(j)_l (right eigenvectors), z'^(j)_l (left)
+        Y1 = (q * X)[:, None] * q[None, :] * Rf
         s = q * (1 + X * fj)
-        Zt = (np.conj(kap) * s)[:, None] * q[None, :] * Rg      # row j: z^(j)_l
-        Zl = (kap * s)[:, None] * q[None, :] * Rg               # row j: left z'^(j)_l
-        norm = np.sum(Yt * Yt, axis=1) + np.sum(Zl * Zt, axis=1)
+        Zt = (np.conj(kap) * s)[:, None] * q[None, :] * Rg
+        Zl = (kap * s)[:, None] * q[None, :] * Rg
+        norm = 1 + np.sum(Y1 * Y1, axis=1) + np.sum(Zl * Zt, axis=1)
         if not np.min(np.abs(norm)) > 0.5:
             return None
-        c = (Yt @ y0 + Zl @ np.conj(y0)) / norm
-        Y, Z = Yt.T, Zt.T
-        back = Y @ c + np.conj(Z @ c)
+        c = (y0 + Y1 @ y0 + Zl @ np.conj(y0)) / norm
+        back = c + Y1.T @ c + np.conj(Zt.T @ c)
         if not np.max(np.abs(back - y0)) <= 1e-10 * max(float(np.max(np.abs(y0))), 1e-300):
             return None
-    A = (ph / d)[:, None] * _real_times(Q, Y)
-    B = (np.conj(ph) / d)[:, None] * _real_times(Q, Z)
-    return lam, c, A, B
+        # y(tau) = E + Y1^T E + conj(Zt^T E); the entries carry q_j q_l: negligible off the eigenvectors with
+        # mode-1 content.  S = {j: |q_j| > 1e-12 max|q|} when what it drops is below 1e-14 sum|c|
+        S = np.nonzero(np.abs(q) > 1e-12 * np.max(np.abs(q)))[0]
+        dropped = (np.abs(Y1) + np.abs(Zt)) * np.abs(c)[:, None]
+        dropped[np.ix_(S, S)] = 0
+        if not np.max(np.sum(dropped, axis=0)) <= 1e-14 * np.sum(np.abs(c)):
+            S = idx
+        YS, ZS = Y1[np.ix_(S, S)].T.copy(), Zt[np.ix_(S, S)].T.copy()
+    return lam, c, Q, ph / d, S, YS, ZS
 
 
 def _real_times(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
@@ -640,28 +661,40 @@ class HarmonicField:
             self.free_bound = eps * 2 * table.bound()
             mob = self._mobius(taus, tu, eps, p)
         if tensor is not None:
-            res = np.empty((xs.size, tu.size))
+            res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
             left = self._left(kk, xs, eps, p, order)
             # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
             nblk = left.shape[1] // Nl
             live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
-            left = np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks], axis=1)
+            leftT = np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks], axis=1).T
+            rot = np.exp(1j * phi)
+            series = _atan_series(mob, xs) if order == 2 else None
             step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
             for r in range(0, tu.size, step):
-                sl = slice(r, r + step)
-                E = tc(taus[sl], rows=Nl) * np.exp(1j * np.outer(kk, phi[sl]))
-                rows = []
-                for s in shifts:
-                    Es = E * np.exp(1j * s * phi[sl])[None, :]
-                    rows += [Es.real, Es.imag]
-                res[:, sl] = left @ np.concatenate([rows[i] for i in live_blocks])
+                sl = slice(r, min(r + step, tu.size))
+                n = sl.stop - sl.start
+                E = tc(taus[sl], rows=Nl)
+                E *= np.cumprod(np.broadcast_to(rot[sl], (Nl, n)), axis=0)      # C_k e^{i k phi}
+                shifted = {0: E}
+                stack = np.empty((len(live_blocks) * Nl, n))
+                for b, i in enumerate(live_blocks):
+                    s = shifts[i // 2]
+                    if s not in shifted:
+                        shifted[s] = E * (rot[sl] if s > 0 else np.conj(rot[sl]))
+                    stack[b * Nl:(b + 1) * Nl] = shifted[s].real if i % 2 == 0 else shifted[s].imag
+                res[sl] = stack.T @ leftT
                 if order == 2:
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
-                    for q in range(sl.start, min(sl.stop, tu.size), sub):
-                        sq = slice(q, min(q + sub, sl.stop, tu.size))
-                        res[:, sq] += eps * self._free(table, [m[sq][None, :] for m in mob], xs[:, None])
-            res = res if axis == 1 else res.T
+                    for q in range(sl.start, sl.stop, sub):
+                        sq = slice(q, min(q + sub, sl.stop))
+                        if series is None:
+                            free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
+                        else:
+                            free = self._free_series(table, series, sq, mob[3][sq], xs)
+                        free *= eps
+                        res[sq] += free
+            res = res if axis == 0 else res.T
             return res.reshape(shape)
         # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
         res = np.empty(tflat.size)
@@ -728,6 +761,29 @@ class HarmonicField:
         return np.abs(mA) ** 2, gam.real, gam.imag, arg_rot + 2 * np.angle(mA), np.abs(mB)
 
     @staticmethod
+    def _free_series(table, series, sq, base, xs):
+        """:meth:`_free` on a tensor grid (the times ``sq`` of the series, their ``base`` angles; positions ``xs``) with the Möbius angles from the
+        series of :func:`_atan_series`: ``Theta_+- = base +- pi xi + 2 arg(1 + rho e^{i(psi -+ pi xi)})``."""
+        W, cosb, sinb = series
+        Wq = W[sq]
+        ac = Wq.imag @ cosb
+        bs = Wq.real @ sinb
+        scale = table.Q / (2 * np.pi)
+        rot = (base * scale)[:, None]
+        half = (xs * (np.pi * scale))[None, :]
+        plus = ac - bs
+        plus *= 2 * scale
+        plus += rot
+        plus += half
+        out = table.at_cells(plus)
+        ac += bs
+        ac *= 2 * scale
+        ac += rot
+        ac -= half
+        out -= table.at_cells(ac)
+        return out
+
+    @staticmethod
     def _free(table, mob, xs):
         """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``, module
         docstring): ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``."""
@@ -751,6 +807,30 @@ class HarmonicField:
             val = table.at_cells(cells)
             out = val if out is None else out - val
         return out
+
+
+def _atan_series(mob, xs, limit: int = 192):
+    """The free waves' Möbius angles on a tensor grid as a sum of ``m <= M`` harmonics of ``pi xi``:
+    ``w = conj(A)(A + B conj(u)) = |A|^2 (1 + rho e^{i(psi -+ pi xi)})``, ``rho e^{i psi} = gam/|A|^2``,
+    ``rho = |B|/|A| < 1``, and ``arg(1 + z) = Im sum_{m >= 1} (-1)^{m+1} z^m/m``: ``atan_+- =
+    sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
+    products per block).  ``M`` from the tail bound ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest
+    ``rho``; None when ``M`` would exceed ``limit`` (then the elementwise atan of :meth:`HarmonicField._free`).
+    Returns ``(W, cos, sin)``: ``(times, M)``, ``(M, positions)`` twice."""
+    a2, gr, gi = mob[0], mob[1], mob[2]
+    z = -(gr + 1j * gi) / a2                      # -rho e^{i psi}
+    rho = float(np.max(np.abs(z))) if z.size else 0.0
+    if not rho < 1:
+        return None
+    M = 1
+    while rho ** (M + 1) / ((M + 1) * (1 - rho)) > 1e-13:
+        M += 1
+        if M > limit:
+            return None
+    m = np.arange(1, M + 1)
+    W = -np.cumprod(np.broadcast_to(z[:, None], (z.size, M)), axis=1) / m     # (-1)^{m+1} (rho e^{i psi})^m/m
+    ang = np.pi * m[:, None] * xs[None, :]
+    return W, np.cos(ang), np.sin(ang)
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
