@@ -124,6 +124,14 @@ def _tail_sum(zeta: np.ndarray) -> np.ndarray:
     return np.where(one, 1.0 + 0j, out)
 
 
+@functools.cache
+def _tail_nodes(Q: int) -> np.ndarray:
+    """``E(zeta_j)`` at the nodes ``zeta_j = e^{2 pi i j/Q}`` (read-only; the same for every table of ``Q`` points)."""
+    E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))
+    E.flags.writeable = False
+    return E
+
+
 def free_wave_data(G: np.ndarray, H: np.ndarray, count: int) -> tuple[np.ndarray, complex, complex]:
     """``(R, c_e, c_o)`` of ``B_n(0) = -s_n(G) - i s_n(H)/(n pi) = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``
     (module docstring) from the samples of ``G``, ``H`` at ``m/L``, ``m = 0..L``."""
@@ -155,7 +163,7 @@ class FreeWaveTable:
         S = Q * np.fft.ifft(coef)
         self.E = None
         if ce != 0 or co != 0:
-            E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))     # E(-zeta_j) = E(zeta_{j + Q/2})
+            E = _tail_nodes(Q)                                        # E(-zeta_j) = E(zeta_{j + Q/2})
             S += ce * E + co * np.roll(E, -(Q // 2))
             self.E = np.append(E, E[0])
             cell = np.arange(Q)
@@ -188,12 +196,12 @@ class FreeWaveTable:
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
         j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
-        out = self.slope[j]
+        out = np.take(self.slope, j)
         out *= s
-        out += self.table[j]
+        out += np.take(self.table, j)
         if self.E is None:
             return out
-        flags = self.near[j]                        # 1: near zeta = 1, 2: near zeta = -1
+        flags = np.take(self.near, j)               # 1: near zeta = 1, 2: near zeta = -1
         for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
             if c == 0:
                 continue
@@ -260,18 +268,26 @@ class TruncatedChain:
 
     def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
         """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
+        f, cr, ci = self.parts(taus, rows)
+        return f[:, None] * (cr + 1j * ci)
+
+    def parts(self, taus: np.ndarray, rows: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(f, X, Y)`` with ``C_k(tau) = f_k (X + i Y)_k(tau)``: ``f`` complex ``(rows,)`` (the weights and phases
+        ``ph_k/d_k`` of the structured decomposition, ones for the dense one), ``X``, ``Y`` real
+        ``(rows, len(taus))``."""
         N = self.N
         rows = N if rows is None else rows
         E = exp_table(self.lam, self.c, taus)
         if self.method == "dense":
             V = self._V[np.r_[0:rows, N:N + rows]]
-            Y = V.real @ E.real - V.imag @ E.imag             # Re(V E)
-            return Y[:rows] + 1j * Y[rows:]
+            Y = V.real @ np.ascontiguousarray(E.real) - V.imag @ np.ascontiguousarray(E.imag)     # Re(V E)
+            return np.ones(rows, complex), Y[:rows], Y[rows:]
         S = self._S
         if S.size:
             ES = E[S]
             E[S] += self._YS @ ES + np.conj(self._ZS @ ES)
-        return self._pd[:rows, None] * _real_times(self._Q[:rows], E)
+        Q = self._Q[:rows]
+        return self._pd[:rows], Q @ np.ascontiguousarray(E.real), Q @ np.ascontiguousarray(E.imag)
 
 
 def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
@@ -635,9 +651,8 @@ class HarmonicField:
         a0 = np.where((aa != 0) | (bb != 0), a0, 0)
         if not np.all(np.isfinite(a0)):
             _fail(fname, "the initial amplitudes are not finite")
-        out = np.zeros(x.shape)
         if not np.any(a0) or x.size == 0:
-            return out.reshape(shape)
+            return np.zeros(x.shape).reshape(shape)
         ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
         xi = x / ell
         if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
@@ -666,23 +681,36 @@ class HarmonicField:
             # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
             nblk = left.shape[1] // Nl
             live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
-            leftT = np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks], axis=1).T
+            leftT = np.ascontiguousarray(np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks],
+                                                        axis=1).T)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
             step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
-                E = tc(taus[sl], rows=Nl)
-                E *= np.cumprod(np.broadcast_to(rot[sl], (Nl, n)), axis=0)      # C_k e^{i k phi}
-                shifted = {0: E}
+                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (a running product over k)
+                f, X, Y = tc.parts(taus[sl], rows=Nl)
+                F = _powers(rot[sl], Nl)
+                F *= f[:, None]
+                re = F.real * X
+                re -= F.imag * Y
+                im = F.real * Y
+                im += F.imag * X
                 stack = np.empty((len(live_blocks) * Nl, n))
+                cs, sn = rot[sl].real, rot[sl].imag
                 for b, i in enumerate(live_blocks):
-                    s = shifts[i // 2]
-                    if s not in shifted:
-                        shifted[s] = E * (rot[sl] if s > 0 else np.conj(rot[sl]))
-                    stack[b * Nl:(b + 1) * Nl] = shifted[s].real if i % 2 == 0 else shifted[s].imag
-                res[sl] = stack.T @ leftT
+                    s, part = shifts[i // 2], i % 2
+                    out = stack[b * Nl:(b + 1) * Nl]
+                    if s == 0:
+                        out[:] = re if part == 0 else im
+                    elif part == 0:                   # Re(R e^{i s phi}) = Re R cos phi - s Im R sin phi
+                        np.multiply(re, cs, out=out)
+                        out -= s * im * sn
+                    else:                             # Im(R e^{i s phi}) = Im R cos phi + s Re R sin phi
+                        np.multiply(im, cs, out=out)
+                        out += s * re * sn
+                np.matmul(stack.T, leftT, out=res[sl])
                 if order == 2:
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
@@ -765,9 +793,9 @@ class HarmonicField:
         """:meth:`_free` on a tensor grid (the times ``sq`` of the series, their ``base`` angles; positions ``xs``) with the Möbius angles from the
         series of :func:`_atan_series`: ``Theta_+- = base +- pi xi + 2 arg(1 + rho e^{i(psi -+ pi xi)})``."""
         W, cosb, sinb = series
-        Wq = W[sq]
-        ac = Wq.imag @ cosb
-        bs = Wq.real @ sinb
+        Wq = W[:, sq]
+        ac = Wq.imag.T @ cosb
+        bs = Wq.real.T @ sinb
         scale = table.Q / (2 * np.pi)
         rot = (base * scale)[:, None]
         half = (xs * (np.pi * scale))[None, :]
@@ -816,7 +844,7 @@ def _atan_series(mob, xs, limit: int = 192):
     sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
     products per block).  ``M`` from the tail bound ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest
     ``rho``; None when ``M`` would exceed ``limit`` (then the elementwise atan of :meth:`HarmonicField._free`).
-    Returns ``(W, cos, sin)``: ``(times, M)``, ``(M, positions)`` twice."""
+    Returns ``(W, cos, sin)``: ``(M, times)``, ``(M, positions)`` twice."""
     a2, gr, gi = mob[0], mob[1], mob[2]
     z = -(gr + 1j * gi) / a2                      # -rho e^{i psi}
     rho = float(np.max(np.abs(z))) if z.size else 0.0
@@ -828,9 +856,19 @@ def _atan_series(mob, xs, limit: int = 192):
         if M > limit:
             return None
     m = np.arange(1, M + 1)
-    W = -np.cumprod(np.broadcast_to(z[:, None], (z.size, M)), axis=1) / m     # (-1)^{m+1} (rho e^{i psi})^m/m
+    W = _powers(z, M)
+    W /= -m[:, None]                              # (-1)^{m+1} (rho e^{i psi})^m/m
     ang = np.pi * m[:, None] * xs[None, :]
     return W, np.cos(ang), np.sin(ang)
+
+
+def _powers(z: np.ndarray, M: int) -> np.ndarray:
+    """``z^m``, ``m = 1..M``: ``(M, len(z))`` by a running product (relative error below ``m`` ulp)."""
+    out = np.empty((M, z.size), dtype=complex)
+    out[0] = z
+    for m in range(1, M):
+        np.multiply(out[m - 1], z, out=out[m])
+    return out
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
