@@ -298,3 +298,83 @@ def test_atan_small():
         t = np.linspace(-top, top, 20001)
         err = np.max(np.abs(H2._atan_small(t.copy(), steps) - np.arctan(t)))
         assert err < 4e-13 * max(1, 2**steps / 4)
+
+
+def test_structured_decomposition_equals_the_dense_one(hfield, monkeypatch):
+    """TruncatedChain: the structured decomposition (one real eigh of the sqrt(k)-weighted chain, the secular
+    equation of row 1's conj(C_1)) gives the same C(tau) as the dense eig of the 2N real form, to 1e-12 of
+    max|C(0)|, at order 1 and 2, with gamma != 0 and near the band edge; a chain it does not fit (a damped
+    diagonal: not skew-Hermitian in any weighting; a conjugate coupling beyond C_1) takes the dense path."""
+    N, taus = 160, np.linspace(0.0, 1.0, 97)
+    C0 = np.zeros(N, complex)
+    C0[:8] = (1.0 + 0.3j) / np.arange(1, 9) ** 2
+    dense = {}
+
+    def both(M, K):
+        tc = H2.TruncatedChain(M, K, C0, "u")
+        with monkeypatch.context() as m:
+            m.setattr(H2, "_structured", lambda *a: None)
+            td = H2.TruncatedChain(M, K, C0, "u")
+        assert td.method == "dense"
+        return tc, float(np.max(np.abs(tc(taus, rows=120) - td(taus, rows=120))))
+
+    for alpha, gamma, order in ((3.0, 0.0, 1), (3.0, 0.0, 2), (3.0, 0.7, 2), (-2.6, 0.0, 2)):
+        M, K = hfield.matrices(N, 0.04, {**_vals(alpha), "gamma": gamma}, order)
+        assert order == 1 or K[0, 0] != 0
+        tc, err = both(M, K)
+        assert tc.method == "structured" and err < 1e-12, (alpha, gamma, order, err)
+        dense[(alpha, gamma, order)] = (M, K)
+    M, K = dense[(3.0, 0.0, 2)]
+    damped = M - 0.1 * np.eye(N)
+    K2 = K.copy()
+    K2[0, 1] = 0.01j
+    for M_, K_ in ((damped, K), (M, K2)):
+        tc, err = both(M_, K_)
+        assert tc.method == "dense" and err == 0.0
+
+
+def test_exp_table_on_uniform_grids():
+    """exp_table: c_j e^{lam_j tau} by coarse x fine products on a uniform grid equals the direct exponential
+    to 1e-13 (|lam tau| up to 2e3), also with Re lam != 0; a non-uniform grid takes the direct path."""
+    rng = np.random.default_rng(5)
+    lam = 1j * rng.uniform(-2000, 2000, 40) + np.r_[np.zeros(39), -0.3]
+    c = rng.normal(size=40) + 1j * rng.normal(size=40)
+    for taus in (np.linspace(0.0, 1.0, 2000), np.linspace(0.25, 0.75, 77), np.sort(rng.uniform(0, 1, 300))):
+        direct = c[:, None] * np.exp(np.outer(lam, taus))
+        assert np.max(np.abs(H2.exp_table(lam, c, taus) - direct)) < 1e-13 * np.max(np.abs(c)) * 2e3
+
+
+def test_free_data_upsampled_equals_the_direct_evaluation(hfield):
+    """free_data: G and H upsampled from the coarse grid equal their direct evaluation on the whole grid to 1e-13
+    of their largest value, for data in 1, 3 and 32 modes (gamma != 0 too)."""
+    L = 2 * H2.FREE_MODES
+    xi = np.arange(L + 1) / L
+    for a0, gamma in ((np.array([0.5 + 0j]), 0.0), (np.array([0.5, 0.25, -1j / (3 * np.pi)]), 0.7),
+                      ((0.5 / np.arange(1, 33) ** 2).astype(complex), 0.0)):
+        v = {**_vals(3.0), "gamma": gamma}
+        assert H2._coarse_grid(a0.size, L) < L
+        G, H = hfield.free_data(a0, 0.02, v)
+        Gd, Hd = hfield._free_fields(a0, 0.02, v, xi)
+        Gd[0] = Gd[-1] = 0.0
+        scale = max(np.max(np.abs(Gd)), np.max(np.abs(Hd)))
+        assert max(np.max(np.abs(G - Gd)), np.max(np.abs(H - Hd))) < 1e-13 * scale
+
+
+def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
+    """On a tensor grid the free waves' Möbius angles come from the harmonic series of arg(1 + rho e^{ix})
+    (_atan_series); they equal the elementwise arithmetic atan (_free) to 1e-11, at alpha = 3 and near the band
+    edge (rho up to 0.76); a rho too close to 1 for the series' limit returns None."""
+    rng = np.random.default_rng(2)
+    B = np.zeros(1 << 12, complex)
+    B[:20] = (rng.normal(size=20) + 1j * rng.normal(size=20)) / np.arange(1, 21) ** 2
+    tab = H2.FreeWaveTable(B, 0.1j, -0.2j)
+    xs = np.linspace(0.0, 1.0, 33)
+    for alpha in (3.0, -2.6):
+        v, eps = _vals(alpha), 0.02
+        tu = np.linspace(0.0, 1 / eps, 211)
+        mob = hfield._mobius(eps * tu, tu, eps, v)
+        W, cosb, sinb = H2._atan_series(mob, xs)
+        got = hfield._free_series(tab, W.imag.T @ cosb, W.real.T @ sinb, mob[3], xs)
+        want = hfield._free(tab, [m[:, None] for m in mob], xs[None, :])
+        assert np.max(np.abs(got - want)) < 1e-11
+    assert H2._atan_series(mob, xs, limit=10) is None

@@ -19,7 +19,15 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
           + \varepsilon\, \mathrm{Im}[S_B(w_+) - S_B(w_-)],\qquad \xi = x/l(t),
 
 * ``C = exp(tau G) C(0)`` on ``k <= N`` (``G`` the real form of ``M_1 + eps M_2`` with row 1's
-  ``conj(C_1)``; eigen-decomposition, checked); outside the band ``|alpha| > 2`` the amplitudes decay
+  ``conj(C_1)``; :class:`TruncatedChain`).  The chain is conservative: with ``d_k`` from
+  ``d_{k+1}^2/d_k^2 = -M_{k,k+1}/conj(M_{k+1,k})`` (``d_k = sqrt(k)`` here) ``D (M_1 + eps M_2) D^{-1}`` is
+  skew-Hermitian, and the phases ``i^k`` make ``i`` times it real symmetric (both checked from the numbers,
+  not assumed): one real ``eigh`` of the pentadiagonal ``N x N`` matrix, and row 1's ``conj(C_1)`` (a rank-two
+  perturbation of the doubled system) by its secular equation, each root the fixed point next to its pole
+  (checked: residuals, distinct roots, ``C(0)`` reproduced; the dense ``eig`` of the ``2N`` real form, 15x
+  slower, when a check fails).  Then ``C_k = (i^k/d_k) (Q y)_k`` with ``y_j = c_j e^{lambda_j tau}`` plus
+  the conjugate-coupling terms on the few eigenvectors with mode-1 content: two real products per block of
+  times.  Outside the band ``|alpha| > 2`` the amplitudes decay
   geometrically in ``k``: ``N`` is doubled from ``max(64, 2J + 16)`` until the modes above ``3N/4`` carry at
   most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
   max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
@@ -33,8 +41,11 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
   is in SU(1,1) (checked; ``D = conj(A)``, ``C = conj(B)``), so it maps the unit circle to itself:
   ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``, ``Re w > 0``
-  (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`), and only ``Im S_B`` on
-  the circle is needed (:class:`FreeWaveTable`), evaluated in blocks of :data:`FREE_BLOCK` points.
+  (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`; on a tensor grid
+  ``atan = arg(1 + rho e^{i(psi -+ pi xi)}) = Im sum_m (-1)^{m+1} rho^m e^{im(psi -+ pi xi)}/m``,
+  ``rho = |B|/|A| < 1``, as two matrix products over the harmonics of ``pi xi``, tail bound 1e-13,
+  :func:`_atan_series`), and only ``Im S_B`` on the circle is needed (:class:`FreeWaveTable`), evaluated in
+  blocks of :data:`FREE_BLOCK` points.
 
 **The free-wave data.**  ``w_1(xi, 0) = 0`` and ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` give
 ``B_n(0) = -s_n(G) - i s_n(H)/(n pi)``, ``s_n(f) = int_0^1 f sin(n pi xi) dxi``, with ``G`` the particular
@@ -42,7 +53,11 @@ part of ``w_1`` at ``t = 0`` and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}``.  
 ``H = H(0)(1 - xi) + H(1) xi + h``: ``B_n = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``,
 ``c_e = -i H(0)/pi^2``, ``c_o = i H(1)/pi^2``, ``R_n = O(n^{-3})`` computed from the trapezoid sine transform
 (FFT) of ``G`` and ``h`` on :data:`FREE_MODES` ``x 2`` intervals (aliasing error ``O(L^{-3})`` per
-coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  The ``1/(n(n+1))`` tail is summed in closed
+coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  ``G`` and ``H`` are entire in ``xi``, of
+exponential type ``(J + 1) pi`` (data in ``J`` modes): they are evaluated on a coarse grid of spacing ``h_c``
+with ``(J + 2) pi h_c <= 0.2`` (and :data:`UPSAMPLE_PAD` points beyond each end) and upsampled by
+``2 UPSAMPLE_PAD``-point Lagrange interpolation (error about ``5.5e-5 ((J + 2) pi h_c)^12 max|f|``, checked
+against direct values at :data:`UPSAMPLE_CHECKS` points to 1e-11).  The ``1/(n(n+1))`` tail is summed in closed
 form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
 
 **The table.**  ``Im S_B`` at ``Q = 2 FREE_MODES`` points of the circle (one inverse FFT of ``R_n`` plus
@@ -235,20 +250,22 @@ class TruncatedChain:
     ``z_l = conj(kappa') q_j (1 + X_j f_j) q_l/(lam - conj(Lambda_l))`` (left: ``kappa'`` for
     ``conj(kappa')``), and their conjugate partners at ``conj(lam)``.  Checked: the fixed point converged, the
     secular residual, the ``2N`` eigenvalues distinct, and the expansion of ``C(0)`` reproduces it (1e-10).
-    Then ``C(tau) = A E(tau) + conj(B E(tau))``, ``A = D^{-1} ph (Q Y)``, ``B = D^{-1} conj(ph) (Q Z)``,
-    ``E_j = c_j e^{lam_j tau}``.
+    Then ``C = D^{-1} ph (Q y)``, ``y(tau) = E + Y E + conj(Z E)``, ``E_j = c_j e^{lam_j tau}``, ``Y``, ``Z`` the
+    eigenvectors' parts beyond ``y_j = 1`` (entries ``~ q_j q_l``: kept on the eigenvectors with
+    ``|q_j| > 1e-12 max|q|``, the dropped rest bounded below 1e-14 ``sum|c|``, else all), folded into four real
+    factors: two real products ``rows x N x times`` per call (:meth:`parts`).
 
     **The dense decomposition** (otherwise): ``eig`` of the real ``2N`` form (checked: ``V Lambda V^{-1} = G``
     to 1e-8), a conjugate pair of eigenvalues summed as twice the real part of one of them.
 
-    Either way ``[Re C; Im C] = R [Re E; Im E]`` with one real matrix ``R`` (``self.method`` says which)."""
+    ``self.method`` says which was used."""
 
     def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
         self.N = M.shape[0]
         got = _structured(M, K, C0)
         if got is not None:
             self.method = "structured"
-            self.lam, self.c, self._Q, self._pd, self._S, self._YS, self._ZS = got
+            self.lam, self.c, self._pd, self._S, self._Qa, self._Qb, self._Qc, self._Qd = got
             return
         self.method = "dense"
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
@@ -283,11 +300,13 @@ class TruncatedChain:
             Y = V.real @ np.ascontiguousarray(E.real) - V.imag @ np.ascontiguousarray(E.imag)     # Re(V E)
             return np.ones(rows, complex), Y[:rows], Y[rows:]
         S = self._S
+        er, ei = np.ascontiguousarray(E.real), np.ascontiguousarray(E.imag)
+        X = self._Qa[:rows] @ er
+        Y = self._Qc[:rows] @ ei
         if S.size:
-            ES = E[S]
-            E[S] += self._YS @ ES + np.conj(self._ZS @ ES)
-        Q = self._Q[:rows]
-        return self._pd[:rows], Q @ np.ascontiguousarray(E.real), Q @ np.ascontiguousarray(E.imag)
+            X += self._Qb[:rows] @ ei[S]
+            Y += self._Qd[:rows] @ er[S]
+        return self._pd[:rows], X, Y
 
 
 def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
@@ -354,7 +373,7 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
     idx = np.arange(N)
     S = np.zeros(0, dtype=np.intp)
     YS = ZS = np.zeros((0, 0), complex)
-    c = y0
+    c = y0.astype(complex)
     lam = Lam
     if kap != 0:
         k2 = abs(kap) ** 2
@@ -402,8 +421,15 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
         dropped[np.ix_(S, S)] = 0
         if not np.max(np.sum(dropped, axis=0)) <= 1e-14 * np.sum(np.abs(c)):
             S = idx
-        YS, ZS = Y1[np.ix_(S, S)].T.copy(), Zt[np.ix_(S, S)].T.copy()
-    return lam, c, Q, ph / d, S, YS, ZS
+        YS, ZS = Y1[np.ix_(S, S)].T, Zt[np.ix_(S, S)].T
+    # X + i Y = Q y, y = E + YS E_S + conj(ZS E_S) on S: X = Qa Re E + Qb Im E_S, Y = Qc Im E + Qd Re E_S
+    QS = Q[:, S]
+    Qa, Qc = Q.copy(), Q.copy()
+    Qa[:, S] += QS @ (YS.real + ZS.real)
+    Qc[:, S] += QS @ (YS.real - ZS.real)
+    Qb = -QS @ (YS.imag + ZS.imag)
+    Qd = QS @ (YS.imag - ZS.imag)
+    return lam, c, ph / d, S, Qa, Qb, Qc, Qd
 
 
 def _real_times(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
@@ -712,6 +738,9 @@ class HarmonicField:
                         out += s * re * sn
                 np.matmul(stack.T, leftT, out=res[sl])
                 if order == 2:
+                    if series is not None:
+                        W, cosb, sinb = series
+                        ac, bs = W[:, sl].imag.T @ cosb, W[:, sl].real.T @ sinb
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
                     for q in range(sl.start, sl.stop, sub):
@@ -719,7 +748,8 @@ class HarmonicField:
                         if series is None:
                             free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
-                            free = self._free_series(table, series, sq, mob[3][sq], xs)
+                            rq = slice(sq.start - sl.start, sq.stop - sl.start)
+                            free = self._free_series(table, ac[rq], bs[rq], mob[3][sq], xs)
                         free *= eps
                         res[sq] += free
             res = res if axis == 0 else res.T
@@ -789,13 +819,10 @@ class HarmonicField:
         return np.abs(mA) ** 2, gam.real, gam.imag, arg_rot + 2 * np.angle(mA), np.abs(mB)
 
     @staticmethod
-    def _free_series(table, series, sq, base, xs):
-        """:meth:`_free` on a tensor grid (the times ``sq`` of the series, their ``base`` angles; positions ``xs``) with the Möbius angles from the
-        series of :func:`_atan_series`: ``Theta_+- = base +- pi xi + 2 arg(1 + rho e^{i(psi -+ pi xi)})``."""
-        W, cosb, sinb = series
-        Wq = W[:, sq]
-        ac = Wq.imag.T @ cosb
-        bs = Wq.real.T @ sinb
+    def _free_series(table, ac, bs, base, xs):
+        """:meth:`_free` on a tensor grid (times with the angles ``base``, positions ``xs``) with the Möbius
+        angles from the series of :func:`_atan_series` (``ac``, ``bs``: its two sums, not modified):
+        ``Theta_+- = base +- pi xi + 2 (ac -+ bs)``."""
         scale = table.Q / (2 * np.pi)
         rot = (base * scale)[:, None]
         half = (xs * (np.pi * scale))[None, :]
@@ -804,11 +831,11 @@ class HarmonicField:
         plus += rot
         plus += half
         out = table.at_cells(plus)
-        ac += bs
-        ac *= 2 * scale
-        ac += rot
-        ac -= half
-        out -= table.at_cells(ac)
+        minus = ac + bs
+        minus *= 2 * scale
+        minus += rot
+        minus -= half
+        out -= table.at_cells(minus)
         return out
 
     @staticmethod
