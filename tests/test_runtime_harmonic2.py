@@ -373,8 +373,8 @@ def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
         v, eps = _vals(alpha), 0.02
         tu = np.linspace(0.0, 1 / eps, 211)
         mob = hfield._mobius(eps * tu, tu, eps, v)
-        W, cosb, sinb = H2._atan_series(mob, xs)
-        got = hfield._free_series(tab, W.imag.T @ cosb, W.real.T @ sinb, mob[3], xs)
+        Wr, Wi, cosb, sinb = H2._atan_series(mob, xs)
+        got = hfield._free_series(tab, Wi @ cosb, Wr @ sinb, mob[3], xs)
         want = hfield._free(tab, [m[:, None] for m in mob], xs[None, :])
         assert np.max(np.abs(got - want)) < 1e-11
     assert H2._atan_series(mob, xs, limit=10) is None

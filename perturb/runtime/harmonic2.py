@@ -266,6 +266,7 @@ class TruncatedChain:
         if got is not None:
             self.method = "structured"
             self.lam, self.c, self._pd, self._S, self._Qa, self._Qb, self._Qc, self._Qd = got
+            self._flush()
             return
         self.method = "dense"
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
@@ -282,6 +283,12 @@ class TruncatedChain:
         weight = np.where(up, 2.0, 1.0)[keep]
         self.lam, self.c = lam[keep], (weight * c0[keep])
         self._V = V[:, keep]
+        self._flush()
+
+    def _flush(self) -> None:
+        """Coefficients below 1e-30 of ``sum|c|`` set to zero (they change ``C`` by less than ``N`` 1e-30 of it, and
+        subnormal products would slow the matrix products by orders of magnitude)."""
+        self.c = np.where(np.abs(self.c) < 1e-30 * float(np.sum(np.abs(self.c))), 0, self.c)
 
     def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
         """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
@@ -300,7 +307,7 @@ class TruncatedChain:
             Y = V.real @ np.ascontiguousarray(E.real) - V.imag @ np.ascontiguousarray(E.imag)     # Re(V E)
             return np.ones(rows, complex), Y[:rows], Y[rows:]
         S = self._S
-        er, ei = np.ascontiguousarray(E.real), np.ascontiguousarray(E.imag)
+        er, ei = E.real.copy(), E.imag.copy()
         X = self._Qa[:rows] @ er
         Y = self._Qc[:rows] @ ei
         if S.size:
@@ -739,8 +746,8 @@ class HarmonicField:
                 np.matmul(stack.T, leftT, out=res[sl])
                 if order == 2:
                     if series is not None:
-                        W, cosb, sinb = series
-                        ac, bs = W[:, sl].imag.T @ cosb, W[:, sl].real.T @ sinb
+                        Wr, Wi, cosb, sinb = series
+                        ac, bs = Wi[sl] @ cosb, Wr[sl] @ sinb
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
                     for q in range(sl.start, sl.stop, sub):
@@ -871,7 +878,7 @@ def _atan_series(mob, xs, limit: int = 192):
     sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
     products per block).  ``M`` from the tail bound ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest
     ``rho``; None when ``M`` would exceed ``limit`` (then the elementwise atan of :meth:`HarmonicField._free`).
-    Returns ``(W, cos, sin)``: ``(M, times)``, ``(M, positions)`` twice."""
+    Returns ``(Re W, Im W, cos, sin)``: ``(times, M)`` twice, ``(M, positions)`` twice."""
     a2, gr, gi = mob[0], mob[1], mob[2]
     z = -(gr + 1j * gi) / a2                      # -rho e^{i psi}
     rho = float(np.max(np.abs(z))) if z.size else 0.0
@@ -885,8 +892,9 @@ def _atan_series(mob, xs, limit: int = 192):
     m = np.arange(1, M + 1)
     W = _powers(z, M)
     W /= -m[:, None]                              # (-1)^{m+1} (rho e^{i psi})^m/m
+    W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
     ang = np.pi * m[:, None] * xs[None, :]
-    return W, np.cos(ang), np.sin(ang)
+    return np.ascontiguousarray(W.real.T), np.ascontiguousarray(W.imag.T), np.cos(ang), np.sin(ang)
 
 
 def _powers(z: np.ndarray, M: int) -> np.ndarray:
