@@ -209,3 +209,18 @@ def test_polynomial_coefficients_compare_symbols_by_value_not_identity():
     assert len(roots) == 2 and not any(r.has(sigma) for r in roots)
     assert all(sp.simplify(expr.subs(twin, r)) == 0 for r in roots)
     assert laurent.diff(5 * twin**3 * a, sigma) == 15 * sigma**2 * a
+
+
+def test_termwise_derivative_of_trig_and_exp_phases_matches_sympy():
+    """``laurent.diff`` differentiates the phases of exp/sin/cos term by term when they are sums of monomials
+    in the variable (the closed-form x(t) and its derivative xdot): it gives ``expand(sp.diff(...))`` exactly
+    on phases linear and polynomial in t; a phase that is not a sum of monomials (a square root, a log, a
+    nested function) goes through ``sp.diff`` as before."""
+    t, eps, w0, b0, a0 = sp.symbols("t epsilon omega_0 beta_0 a_0", positive=True)
+    rng = random.Random(3)
+    for phase in (3 * a0**2 * eps * g * t / (8 * w0) + b0 + w0 * t, w0 * t, 2 * t**3 - t / w0 + b0, b0):
+        for f in (sp.cos, sp.sin, lambda u: sp.exp(sp.I * u)):
+            expr = sp.expand(rng.randint(1, 5) * a0 * f(phase) / w0 - a0**2 * f(2 * phase) - eps * t**2)
+            assert L.diff(expr, t) == sp.expand(sp.diff(expr, t)), (phase, f)
+    for phase in (sp.sqrt(t) + t, sp.log(1 + t) * a0, eps * t**2 * sp.exp(t), sp.sin(t) * t):
+        assert L._diff_arg(phase, t) == L.expanded(sp.diff(phase, t)), phase

@@ -165,13 +165,29 @@ def diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
         elif f.is_Pow and f.base == sym and f.exp.is_Integer:
             out.append(sp.Mul(f.exp, sym ** (f.exp - 1), *rest))
         elif isinstance(f, sp.exp):
-            out.append(distribute(expanded(sp.diff(f.args[0], sym)), term))
+            out.append(distribute(_diff_arg(f.args[0], sym), term))
         elif isinstance(f, (sp.sin, sp.cos)):
             d = sp.cos(f.args[0]) if isinstance(f, sp.sin) else -sp.sin(f.args[0])
-            out.append(distribute(expanded(sp.diff(f.args[0], sym)), sp.Mul(d, *rest)))
+            out.append(distribute(_diff_arg(f.args[0], sym), sp.Mul(d, *rest)))
         else:
             out.append(sp.diff(term, sym))
     return sp.Add(*out)
+
+
+def _diff_arg(arg: sp.Expr, sym: sp.Symbol) -> sp.Expr:
+    """``expand(d arg / d sym)`` of the argument of exp/sin/cos: term by term (:func:`diff`) when ``arg`` is a
+    sum of monomials in ``sym`` (a phase linear in t, a polynomial), else ``sp.diff``."""
+    if all(_monomial_in(term, sym) for term in sp.Add.make_args(arg)):
+        return diff(arg, sym)
+    return expanded(sp.diff(arg, sym))
+
+
+def _monomial_in(term: sp.Expr, sym: sp.Symbol) -> bool:
+    """Whether ``term`` is a product whose only factor holding ``sym`` is ``sym`` or an integer power of it."""
+    for fac in sp.Mul.make_args(term):
+        if fac.has(sym) and not (fac == sym or fac.is_Pow and fac.base == sym and fac.exp.is_Integer):
+            return False
+    return True
 
 
 def jacobian(rows, cols) -> sp.Matrix:
