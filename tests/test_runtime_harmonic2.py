@@ -302,8 +302,8 @@ def test_atan_small():
 
 def test_structured_decomposition_equals_the_dense_one(hfield, monkeypatch):
     """TruncatedChain: the structured decomposition (one real eigh of the sqrt(k)-weighted chain, the secular
-    equation of row 1's conj(C_1)) gives the same C(tau) as the dense eig of the 2N real form, to 1e-12 of
-    max|C(0)|, at order 1 and 2, with gamma != 0 and near the band edge; a chain it does not fit (a damped
+    equation of row 1's conj(C_1), on the eigenvectors with mode-1 content) gives the same C(tau) as the dense eig
+    of the 2N real form, to 1e-12 of max|C(0)|, at order 1 and 2, with gamma != 0 and near the band edge; a chain it does not fit (a damped
     diagonal: not skew-Hermitian in any weighting; a conjugate coupling beyond C_1) takes the dense path."""
     N, taus = 160, np.linspace(0.0, 1.0, 97)
     C0 = np.zeros(N, complex)
@@ -323,6 +323,7 @@ def test_structured_decomposition_equals_the_dense_one(hfield, monkeypatch):
         assert order == 1 or K[0, 0] != 0
         tc, err = both(M, K)
         assert tc.method == "structured" and err < 1e-12, (alpha, gamma, order, err)
+        assert order == 1 or 0 < tc._S.size < N // 2      # the secular parts on the eigenvectors with mode-1 content
         dense[(alpha, gamma, order)] = (M, K)
     M, K = dense[(3.0, 0.0, 2)]
     damped = M - 0.1 * np.eye(N)

@@ -251,9 +251,12 @@ class TruncatedChain:
     ``conj(kappa')``), and their conjugate partners at ``conj(lam)``.  Checked: the fixed point converged, the
     secular residual, the ``2N`` eigenvalues distinct, and the expansion of ``C(0)`` reproduces it (1e-10).
     Then ``C = D^{-1} ph (Q y)``, ``y(tau) = E + Y E + conj(Z E)``, ``E_j = c_j e^{lam_j tau}``, ``Y``, ``Z`` the
-    eigenvectors' parts beyond ``y_j = 1`` (entries ``~ q_j q_l``: kept on the eigenvectors with
-    ``|q_j| > 1e-12 max|q|``, the dropped rest bounded below 1e-14 ``sum|c|``, else all), folded into four real
-    factors: two real products ``rows x N x times`` per call (:meth:`parts`).
+    eigenvectors' parts beyond ``y_j = 1``.  ``q`` decays fast along the spectrum, and every correction carries
+    ``q_j`` (the shifts ``q_j^2``, the entries of ``Y``, ``Z`` ``q_j q_l``): the fixed point and the eigenvector
+    parts are computed on the eigenvectors ``S`` with ``|q_j| > 1e-14 max|q|`` (some 35 of 320), the roots outside
+    ``S`` one step from their poles, and what that drops is bounded (:func:`_secular`) below 1e-14 ``sum|c|``
+    (else every eigenvector is kept).  ``Y``, ``Z`` are folded into four real factors: two real products
+    ``rows x N x times`` per call (:meth:`parts`).
 
     **The dense decomposition** (otherwise): ``eig`` of the real ``2N`` form (checked: ``V Lambda V^{-1} = G``
     to 1e-8), a conjugate pair of eigenvalues summed as twice the real part of one of them.
@@ -377,58 +380,19 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
     q = Q[0].copy()
     kap = complex(K[0, 0]) * np.conj(ph[0]) ** 2
     y0 = Q.T @ (np.conj(ph) * d * C0)
-    idx = np.arange(N)
+    c = y0.astype(complex)
+    lam = Lam.astype(complex)
     S = np.zeros(0, dtype=np.intp)
     YS = ZS = np.zeros((0, 0), complex)
-    c = y0.astype(complex)
-    lam = Lam
     if kap != 0:
-        k2 = abs(kap) ** 2
-        q2 = q * q
-        for _ in range(40):
-            Rf = 1.0 / np.where(idx[:, None] == idx[None, :], np.inf, lam[:, None] - Lam[None, :])
-            fj = Rf @ q2
-            g = (1.0 / (lam[:, None] - np.conj(Lam)[None, :])) @ q2
-            X = k2 * g / (1 - k2 * fj * g)
-            new = Lam + q2 * X
-            change = np.max(np.abs(new - lam))
-            lam = new
-            if change <= 1e-15 * scale:
+        got = None
+        for thr in (1e-14 * float(np.max(np.abs(q))), -1.0):
+            got = _secular(Lam, theta, q, kap, y0, scale, np.nonzero(np.abs(q) > thr)[0])
+            if got is not False:
                 break
-        else:
+        if got is None or got is False:
             return None
-        Rf = 1.0 / np.where(idx[:, None] == idx[None, :], np.inf, lam[:, None] - Lam[None, :])
-        fj = Rf @ q2
-        Rg = 1.0 / (lam[:, None] - np.conj(Lam)[None, :])
-        g = Rg @ q2
-        X = k2 * g / (1 - k2 * fj * g)
-        # secular residual: (lam - Lambda_j)(1 - k2 f_j g) = q_j^2 k2 g
-        if not np.max(np.abs((lam - Lam) * (1 - k2 * fj * g) - q2 * k2 * g)) <= 1e-12 * scale:
-            return None
-        allr = np.concatenate([lam, np.conj(lam)])
-        allr = allr[np.argsort(allr.imag)]                      # the roots lie near the imaginary axis
-        if not np.min(np.abs(np.diff(allr))) > 1e-9 * scale:
-            return None
-        # row j: y^(j)_l - delta_jl, z^(j)_l (right eigenvectors), z'^(j)_l (left)
-        Y1 = (q * X)[:, None] * q[None, :] * Rf
-        s = q * (1 + X * fj)
-        Zt = (np.conj(kap) * s)[:, None] * q[None, :] * Rg
-        Zl = (kap * s)[:, None] * q[None, :] * Rg
-        norm = 1 + np.sum(Y1 * Y1, axis=1) + np.sum(Zl * Zt, axis=1)
-        if not np.min(np.abs(norm)) > 0.5:
-            return None
-        c = (y0 + Y1 @ y0 + Zl @ np.conj(y0)) / norm
-        back = c + Y1.T @ c + np.conj(Zt.T @ c)
-        if not np.max(np.abs(back - y0)) <= 1e-10 * max(float(np.max(np.abs(y0))), 1e-300):
-            return None
-        # y(tau) = E + Y1^T E + conj(Zt^T E); the entries carry q_j q_l: negligible off the eigenvectors with
-        # mode-1 content.  S = {j: |q_j| > 1e-12 max|q|} when what it drops is below 1e-14 sum|c|
-        S = np.nonzero(np.abs(q) > 1e-12 * np.max(np.abs(q)))[0]
-        dropped = (np.abs(Y1) + np.abs(Zt)) * np.abs(c)[:, None]
-        dropped[np.ix_(S, S)] = 0
-        if not np.max(np.sum(dropped, axis=0)) <= 1e-14 * np.sum(np.abs(c)):
-            S = idx
-        YS, ZS = Y1[np.ix_(S, S)].T, Zt[np.ix_(S, S)].T
+        lam, c, S, YS, ZS = got
     # X + i Y = Q y, y = E + YS E_S + conj(ZS E_S) on S: X = Qa Re E + Qb Im E_S, Y = Qc Im E + Qd Re E_S
     QS = Q[:, S]
     Qa, Qc = Q.copy(), Q.copy()
@@ -437,6 +401,95 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
     Qb = -QS @ (YS.imag + ZS.imag)
     Qd = QS @ (YS.imag - ZS.imag)
     return lam, c, ph / d, S, Qa, Qb, Qc, Qd
+
+
+def _secular(Lam, theta, q, kap, y0, scale, S):
+    """The roots, coefficients and eigenvector parts of the doubled system ``y' = Lambda y + kappa' q q^T
+    conj(y)`` (:class:`TruncatedChain`), computed on the eigenvectors ``S`` with mode-1 content: the roots of
+    ``j in S`` by the fixed point (sums over every ``l``), the others one step from their poles (sums over ``S``:
+    ``|q_l|`` outside is below 1e-14 ``max|q|``), the eigenvector parts ``y^(j)_l``, ``z^(j)_l`` on ``S x S``.
+    What it drops (``|y^(j)_l|, |z^(j)_l| <= |q_j| |q_l| (|X_j| + |kappa'| |1 + X_j f_j|)/dist`` for ``j`` or
+    ``l`` outside ``S``) is bounded, times ``|c_j|``, and must stay below 1e-14 ``sum|c|``, else False (then
+    the caller takes ``S`` = every eigenvector).  None when a check of the decomposition fails."""
+    N = Lam.size
+    k2 = abs(kap) ** 2
+    q2 = q * q
+    aq = np.abs(q)
+    inS = np.zeros(N, bool)
+    inS[S] = True
+    o = np.nonzero(~inS)[0]
+    LS, q2S = Lam[S], q2[S]
+    lamS = LS.copy()
+    diag = S[:, None] == np.arange(N)[None, :]
+    for _ in range(40):
+        Rf = 1.0 / np.where(diag, np.inf, lamS[:, None] - Lam[None, :])
+        fj = Rf @ q2
+        g = (1.0 / (lamS[:, None] - np.conj(Lam)[None, :])) @ q2
+        X = k2 * g / (1 - k2 * fj * g)
+        new = LS + q2S * X
+        change = np.max(np.abs(new - lamS)) if S.size else 0.0
+        lamS = new
+        if change <= 1e-15 * scale:
+            break
+    else:
+        return None
+    Rf = 1.0 / np.where(diag, np.inf, lamS[:, None] - Lam[None, :])
+    fj = Rf @ q2
+    Rg = 1.0 / (lamS[:, None] - np.conj(Lam)[None, :])
+    g = Rg @ q2
+    X = k2 * g / (1 - k2 * fj * g)
+    # secular residual: (lam - Lambda_j)(1 - k2 f_j g) = q_j^2 k2 g
+    if S.size and not np.max(np.abs((lamS - LS) * (1 - k2 * fj * g) - q2S * k2 * g)) <= 1e-12 * scale:
+        return None
+    lam = Lam.astype(complex)
+    lam[S] = lamS
+    Xo = fo = np.zeros(0)
+    if o.size:
+        Ro = 1.0 / (Lam[o][:, None] - LS[None, :])
+        Rgo = 1.0 / (Lam[o][:, None] - np.conj(LS)[None, :])
+        fo, go = Ro @ q2S, Rgo @ q2S
+        Xo = k2 * go / (1 - k2 * fo * go)
+        lam[o] = Lam[o] + q2[o] * Xo
+    allr = np.concatenate([lam, np.conj(lam)])
+    allr = allr[np.argsort(allr.imag)]                      # the roots lie near the imaginary axis
+    if not np.min(np.abs(np.diff(allr))) > 1e-9 * scale:
+        return None
+    # the eigenvector parts on S x S (row j: y^(j)_l - delta_jl, z^(j)_l right, z'^(j)_l left)
+    qS = q[S]
+    Y1 = (qS * X)[:, None] * qS[None, :] * Rf[:, S]
+    s = qS * (1 + X * fj)
+    Zt = (np.conj(kap) * s)[:, None] * qS[None, :] * Rg[:, S]
+    Zl = (kap * s)[:, None] * qS[None, :] * Rg[:, S]
+    norm = 1 + np.sum(Y1 * Y1, axis=1) + np.sum(Zl * Zt, axis=1)
+    if S.size and not np.min(np.abs(norm)) > 0.5:
+        return None
+    c = y0.astype(complex)
+    y0S = y0[S]
+    c[S] = (y0S + Y1 @ y0S + Zl @ np.conj(y0S)) / norm
+    cS = c[S]
+    back = cS + Y1.T @ cS + np.conj(Zt.T @ cS)
+    if S.size and not np.max(np.abs(back - y0S)) <= 1e-10 * max(float(np.max(np.abs(y0))), 1e-300):
+        return None
+    if o.size:
+        # the dropped parts: rows in S against columns outside S (exact sums), rows outside S against S (exact)
+        # and outside S (the nearest pole at least delta away)
+        poles = np.sort(np.concatenate([theta, -theta]))
+        shift = float(np.max(np.abs(lam - Lam)))
+        delta = float(np.min(np.diff(poles))) - 2 * shift if poles.size > 1 else np.inf
+        if not delta > 0:
+            return False
+        # (in the vectors, weighted by |c_j|, and in the coefficients c, weighted by |y0_l|)
+        ay = np.abs(y0)
+        amp = aq[S] * (np.abs(X) + abs(kap) * np.abs(1 + X * fj))
+        RS = np.abs(Rf[:, o]) + np.abs(Rg[:, o])
+        rowsS = np.sum(amp * (np.abs(cS) * (RS @ aq[o]) + RS @ (aq[o] * ay[o])))
+        ampo = aq[o] * (np.abs(Xo) + abs(kap) * np.abs(1 + Xo * fo))
+        Ro_ = np.abs(Ro) + np.abs(Rgo)
+        rowso = np.sum(ampo * (np.abs(c[o]) * (Ro_ @ aq[S] + 2 * np.sum(aq[o]) / delta)
+                               + Ro_ @ (aq[S] * ay[S]) + 2 * np.sum(aq[o] * ay[o]) / delta))
+        if not rowsS + rowso <= 1e-14 * float(np.sum(np.abs(c))):
+            return False
+    return lam, c, S, Y1.T, Zt.T
 
 
 def _real_times(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
