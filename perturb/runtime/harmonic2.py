@@ -55,8 +55,8 @@ part of ``w_1`` at ``t = 0`` and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}``.  
 (FFT) of ``G`` and ``h`` on :data:`FREE_MODES` ``x 2`` intervals (aliasing error ``O(L^{-3})`` per
 coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  ``G`` and ``H`` are entire in ``xi``, of
 exponential type ``(J + 1) pi`` (data in ``J`` modes): they are evaluated on a coarse grid of spacing ``h_c``
-with ``(J + 2) pi h_c <= 0.2`` (and :data:`UPSAMPLE_PAD` points beyond each end) and upsampled by
-``2 UPSAMPLE_PAD``-point Lagrange interpolation (error about ``5.5e-5 ((J + 2) pi h_c)^12 max|f|``, checked
+with ``(J + 2) pi h_c <= 0.25`` (and :data:`UPSAMPLE_PAD` points beyond each end) and upsampled by
+``2 UPSAMPLE_PAD``-point Lagrange interpolation (error about ``1.3e-5 ((J + 2) pi h_c)^14 max|f|``, checked
 against direct values at :data:`UPSAMPLE_CHECKS` points to 1e-11).  The ``1/(n(n+1))`` tail is summed in closed
 form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
 
@@ -100,7 +100,7 @@ BLOCK_BYTES = 1 << 25
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
 #: half the stencil of the free-wave data's upsampling (Lagrange interpolation on 2 x this many points)
-UPSAMPLE_PAD = 6
+UPSAMPLE_PAD = 7
 #: direct evaluations that check the upsampled free-wave data
 UPSAMPLE_CHECKS = 16
 
@@ -250,6 +250,8 @@ class TruncatedChain:
     ``z_l = conj(kappa') q_j (1 + X_j f_j) q_l/(lam - conj(Lambda_l))`` (left: ``kappa'`` for
     ``conj(kappa')``), and their conjugate partners at ``conj(lam)``.  Checked: the fixed point converged, the
     secular residual, the ``2N`` eigenvalues distinct, and the expansion of ``C(0)`` reproduces it (1e-10).
+    Eigen-components whose largest contribution ``|c_j| max_k |Q_kj|`` is below 1e-16 of the sum are dropped
+    (together below ``N`` 1e-16 of ``C``; data in the low modes reach some 120 of 320 eigenvectors).
     Then ``C = D^{-1} ph (Q y)``, ``y(tau) = E + Y E + conj(Z E)``, ``E_j = c_j e^{lam_j tau}``, ``Y``, ``Z`` the
     eigenvectors' parts beyond ``y_j = 1``.  ``q`` decays fast along the spectrum, and every correction carries
     ``q_j`` (the shifts ``q_j^2``, the entries of ``Y``, ``Z`` ``q_j q_l``): the fixed point and the eigenvector
@@ -268,8 +270,16 @@ class TruncatedChain:
         got = _structured(M, K, C0)
         if got is not None:
             self.method = "structured"
-            self.lam, self.c, self._pd, self._S, self._Qa, self._Qb, self._Qc, self._Qd = got
-            self._flush()
+            lam, c, self._pd, S, Qa, self._Qb, Qc, self._Qd = got
+            # the eigen-components that reach the field: |c_j| max_k (|Qa_kj| + |Qc_kj|) above 1e-16 of the sum
+            # (the dropped ones change C by less than N 1e-16 of it), and those of S
+            imp = np.abs(c) * np.max(np.abs(Qa) + np.abs(Qc), axis=0)
+            keep = imp > 1e-16 * float(np.sum(imp))
+            keep[S] = True
+            idx = np.nonzero(keep)[0]
+            pos = np.cumsum(keep) - 1
+            self.lam, self.c, self._S = lam[idx], c[idx], pos[S]
+            self._Qa, self._Qc = np.ascontiguousarray(Qa[:, idx]), np.ascontiguousarray(Qc[:, idx])
             return
         self.method = "dense"
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
@@ -616,11 +626,12 @@ class HarmonicField:
         G, H = self.free_data(a0, eps, p)
         return FreeWaveTable(*free_wave_data(G, H, FREE_MODES))
 
-    def _weights(self, N, eps, p, order):
-        """``w_k`` with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s max |P_{k,s}|)``)."""
+    def _weights(self, N, eps, p, order, start: int = 0):
+        """``w_k``, ``k = start+1..N``, with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s
+        max |P_{k,s}|)``, the maximum over 33 points of ``xi``)."""
         if order == 1:
-            return np.full(N, 2.0)
-        P = self._particular(np.arange(1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
+            return np.full(N - start, 2.0)
+        P = self._particular(np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
         return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
@@ -651,6 +662,7 @@ class HarmonicField:
         count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
         sample = taus if count == taus.size else np.linspace(lo, hi, count)
         N = max(64, 2 * J + 16)
+        w = np.zeros(0)
         while True:
             if N > MAX_MODES:
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -658,8 +670,9 @@ class HarmonicField:
                 _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
                       "evaluate at smaller t or pass modes= explicitly")
             tc = build(N)
-            w = self._weights(N, eps, p, order)
-            tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w)[::-1])[::-1]   # tail[n] = sum_{k>n}
+            if w.size < N:                          # the weights of the new modes only
+                w = np.concatenate([w, self._weights(N, eps, p, order, start=w.size)])
+            tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w[:N])[::-1])[::-1]   # tail[n] = sum_{k>n}
             if tail[(3 * N) // 4] <= tol / 4:
                 break
             N *= 2
@@ -981,9 +994,9 @@ def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
 
 def _coarse_grid(J: int, L: int) -> int:
     """Intervals of the coarse grid of :meth:`HarmonicField.free_data` for data in ``J`` modes: a power of two
-    with ``(J + 2) pi h <= 0.2`` (``G``, ``H`` have frequencies up to ``(J + 1) pi``, times polynomials), at least
+    with ``(J + 2) pi h <= 0.25`` (``G``, ``H`` have frequencies up to ``(J + 1) pi``, times polynomials), at least
     256 and at most ``L``."""
-    need = 5 * (J + 2) * np.pi
+    need = 4 * (J + 2) * np.pi
     Lc = 256
     while Lc < need and Lc < L:
         Lc *= 2
@@ -1006,7 +1019,7 @@ def _upsample_weights(up: int) -> np.ndarray:
 def _upsample(fc: np.ndarray, up: int) -> np.ndarray:
     """Values at ``m/(up Lc)``, ``m = 0..up Lc``, from ``fc`` at ``i/Lc``, ``i = -PAD..Lc+PAD``, by the
     ``2 PAD``-point Lagrange interpolation centred on each cell (error ``<= h^{2 PAD} max|f^{(2 PAD)}|
-    max|omega|/(2 PAD)!``, ``max|omega| / (2 PAD)! = 5.5e-5`` for PAD = 6: ``2e-13 max|f|`` at ``T h = 0.2`` for a
+    max|omega|/(2 PAD)!``, ``max|omega| / (2 PAD)! = 1.3e-5`` for PAD = 7: ``5e-14 max|f|`` at ``T h = 0.25`` for a
     function of exponential type ``T``; checked by :meth:`HarmonicField.free_data`)."""
     P = UPSAMPLE_PAD
     Lc = fc.size - 2 * P - 1
