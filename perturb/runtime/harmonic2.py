@@ -189,6 +189,7 @@ class FreeWaveTable:
                 self.near[((cell - (Q // 2 - NEAR)) & (Q - 1)) < 2 * NEAR] = 2
         self.table = np.append(S.imag, S.imag[0])
         self.slope = np.diff(self.table)
+        self._pairs = np.stack([self.table[:-1], self.slope], axis=1)     # one gather per point
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
         n = np.arange(1, M + 1, dtype=float)
         self.R3 = float(np.max(np.abs(R) * n**3)) if M else 0.0
@@ -211,19 +212,24 @@ class FreeWaveTable:
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
         j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
-        out = np.take(self.slope, j)
-        out *= s
-        out += np.take(self.table, j)
+        g = np.take(self._pairs, j, axis=0)
+        out = g[..., 1] * s
+        out += g[..., 0]
         if self.E is None:
             return out
-        flags = np.take(self.near, j)               # 1: near zeta = 1, 2: near zeta = -1
+        # the cells within NEAR of zeta = 1 or -1 (j mod Q/2 within NEAR of 0), then which one
+        cand = np.nonzero(((j + NEAR) & (Q // 2 - 1)) < 2 * NEAR)
+        if not cand[0].size:
+            return out
+        jc, fc = j[cand], s[cand]
         for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
             if c == 0:
                 continue
-            near = np.nonzero(flags == flag)
-            if not near[0].size:
+            sel = self.near[jc] == flag             # 1: near zeta = 1, 2: near zeta = -1
+            if not np.any(sel):
                 continue
-            jn, fn = j[near], s[near]
+            near = tuple(ix[sel] for ix in cand)
+            jn, fn = jc[sel], fc[sel]
             e0 = self.E[(jn + centre) & (Q - 1)]          # E(sign zeta) at the cell's nodes
             e1 = self.E[((jn + centre) & (Q - 1)) + 1]
             err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
