@@ -54,13 +54,12 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
 import sympy as sp
 
-from .core.frozen import FrozenDict
+from .core.frozen import FrozenDict, record
 from .core.steps import Steps
 from .errors import SpecError
 from .log import Derivation
@@ -69,7 +68,7 @@ from .methods.base import Method
 __all__ = ["Artefacts", "compile"]
 
 
-@dataclass(frozen=True)
+@record
 class Artefacts:
     """What :func:`compile` produced: ``records`` (name -> frozen record), ``pass_steps``
     (``(pass name, steps)`` in order), ``ir`` (``None`` if the run stopped before lowering)."""

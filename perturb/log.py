@@ -8,16 +8,17 @@ what the engine did.  ``Derivation.add`` remains for logs written by hand (test 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import sympy as sp
 
+from .core.frozen import record
 from .core.steps import Step
 
 __all__ = ["Derivation", "Step"]
 
 
-@dataclass
+@record(frozen=False)
 class Derivation:
     """Log of :class:`Step` records, in the order the stages produced them."""
 

@@ -11,11 +11,12 @@ classes subclass :class:`Block` (e.g. ``perturb/ir/field.py``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..log import Derivation
 from .blocks import (
     Block,
@@ -30,7 +31,7 @@ __all__ = ["Block", "CompositeBlock", "Condition", "ExprBlock", "IRError", "Modu
            "freeze"]
 
 
-@dataclass(frozen=True)
+@record
 class Param:
     """A parameter of a generated module.
 
@@ -45,7 +46,7 @@ class Param:
     default: float | None = None
 
 
-@dataclass(frozen=True)
+@record
 class Condition:
     """A parameter domain the derivation assumes, checked by every evaluator that takes its symbols.
 
@@ -65,7 +66,7 @@ class Condition:
             raise IRError(f"condition {self.test!r}: test must be a SymPy boolean and message a str")
 
 
-@dataclass(frozen=True)
+@record
 class ModuleIR:
     """Everything code generation needs to write ``generated/NAME.py`` and ``generated/NAME.tex``.
 

@@ -25,11 +25,12 @@ Problem classes add their own subclasses (e.g. ``perturb/ir/field.py``) with the
 from __future__ import annotations
 
 import keyword
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from typing import Any, ClassVar
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import PerturbError
 
 Arg = tuple[str, sp.Symbol]
@@ -69,7 +70,7 @@ def _free(exprs: Any) -> set:
     return out
 
 
-@dataclass(frozen=True)
+@record
 class Block:
     """Base class of every IR block: one function of the generated module.
 
@@ -183,7 +184,7 @@ def _check_outputs(block: str, outputs: tuple, output_names: tuple) -> None:
         _fail(block, "output names must be str")
 
 
-@dataclass(frozen=True)
+@record
 class ExprBlock(Block):
     """``name(<args>, *, eps, <params>)`` returning ``outputs`` (one bare, several as a tuple).
 
@@ -223,7 +224,7 @@ class ExprBlock(Block):
         return tuple(zip(self.names_of_outputs(), self.outputs))
 
 
-@dataclass(frozen=True)
+@record
 class OdeBlock(Block):
     """``name(tau, *, eps, <params>)`` solving ``d states/d tau = rhs`` from ``states(0) = initial``.
 
@@ -295,7 +296,7 @@ class OdeBlock(Block):
         return tuple(zip(self.rate_names(), self.rhs))
 
 
-@dataclass(frozen=True)
+@record
 class CompositeBlock(ExprBlock):
     """``name(<args>, *, eps, <params>)``: ``outputs`` after ``states = source(tau_expr)``.
 

@@ -29,11 +29,11 @@ holds anywhere, ``warn`` a ``ValidityWarning``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import sympy as sp
 
+from ..core.frozen import record
 from .blocks import Arg, Block, IRError
 
 __all__ = ["ChainBlock", "ChainNumbers", "HarmonicSecondOrderTerms", "ModalAmplitudesBlock", "ModalFieldBlock",
@@ -60,7 +60,7 @@ def _exprs(block: str, what: str, *values: Any) -> None:
             _fail(block, f"{what} must be SymPy expressions (got {type(v).__name__})")
 
 
-@dataclass(frozen=True)
+@record
 class ChainNumbers:
     """The chain solution's numbers, as SymPy expressions in the parameters (see the module docstring)."""
 
@@ -143,7 +143,7 @@ def trig_parts(expr: sp.Expr, xi: sp.Symbol, k: sp.Symbol) -> tuple[TrigParts, s
     return out, w
 
 
-@dataclass(frozen=True)
+@record
 class SecondOrderTerms:
     r"""The string to O(eps^2) for modes that do not couple, per mode ``k`` (symbolic), ``xi = x/l(t)``:
 
@@ -209,7 +209,7 @@ class SecondOrderTerms:
         return frozenset({self.xi, self.tau, self.k, self.ak, self.bk})
 
 
-@dataclass(frozen=True)
+@record
 class HarmonicSecondOrderTerms:
     r"""The O(eps^2) records of the harmonic string (coupled modes; ``perturb.continuum.second_order_chain``)
     that the runtime ``harmonic2.HarmonicField`` sums, per symbolic mode ``k`` and ``xi = x/l(t)``:
@@ -270,7 +270,7 @@ class HarmonicSecondOrderTerms:
         return frozenset({self.xi, self.k})
 
 
-@dataclass(frozen=True)
+@record
 class ChainBlock(Block):
     """``name(tau, a, modes=None, *, eps, <params>)`` -> the exact ``A_k(tau)``, ``(K,) + shape(tau)``."""
 
@@ -300,7 +300,7 @@ class ChainBlock(Block):
         return ("tau", "a")
 
 
-@dataclass(frozen=True)
+@record
 class ModalAmplitudesBlock(Block):
     """Slow mode amplitudes from sine coefficients: ``A_k(0) = initial(k, a_k, b_k)``, then either
     ``A_k(tau) = A_k(0) exp(growth)`` (``growth`` given) or the exact chain (``chain`` given, with the
@@ -355,7 +355,7 @@ class ModalAmplitudesBlock(Block):
         return ("tau",)
 
 
-@dataclass(frozen=True)
+@record
 class ModalFieldBlock(Block):
     """``u(x, t) = sum_k 2 Re(A_k(tau) e^{i phase}) sin(k pi x/l(t))``, ``A_k`` from the block ``source``.
 
@@ -432,7 +432,7 @@ class ModalFieldBlock(Block):
         return (self.source,)
 
 
-@dataclass(frozen=True)
+@record
 class ScalarBlock(Block):
     """``name(<args>)`` returning ``outputs[0]``; refuses the points where a condition of ``undefined``
     holds (e.g. a zero denominator), with its message."""

@@ -10,11 +10,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import sympy as sp
 
+from ..core.frozen import record
 from .blocks import Block, IRError
 
 __all__ = ["LineAmplitudesBlock"]
@@ -22,7 +22,7 @@ __all__ = ["LineAmplitudesBlock"]
 _TAU, _K, _AK, _BK = sp.symbols("tau k a_k b_k")
 
 
-@dataclass(frozen=True)
+@record
 class LineAmplitudesBlock(Block):
     """Slow amplitudes of every mode from the exact chain on the line (see the module docstring)."""
 

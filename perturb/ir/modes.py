@@ -12,11 +12,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import sympy as sp
 
+from ..core.frozen import record
 from .blocks import Arg, Block, IRError
 
 __all__ = ["NumericFieldBlock", "NumericModesBlock"]
@@ -29,7 +29,7 @@ def _fail(block: str, msg: str) -> None:
     raise IRError(f"IR block {block!r}: {msg}")
 
 
-@dataclass(frozen=True)
+@record
 class NumericModesBlock(Block):
     """The engine's formulas of numeric modes (module docstring).  Symbols: ``alpha``, ``beta`` (the
     wavenumbers), ``xi``, ``phis`` (``phi^(d)``, d = 0..4), ``integrals`` (``I_j``), ``omega`` (``omega_k``),
@@ -102,7 +102,7 @@ class NumericModesBlock(Block):
         return None
 
 
-@dataclass(frozen=True)
+@record
 class NumericFieldBlock(Block):
     """``u(x, t)`` from the numeric modes of the block ``source`` (module docstring); ``refuse`` /
     ``warn``: conditions in ``t`` and the parameters."""

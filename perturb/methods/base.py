@@ -11,9 +11,9 @@ is found by name, so another method (e.g. Lindstedt--Poincaré) is this list wit
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
+from ..core.frozen import record
 from ..core.steps import Steps
 
 __all__ = ["Method", "Pass", "Records"]
@@ -22,7 +22,7 @@ Records = Mapping[str, Any]
 """The records made so far, by name (``"problem"`` and ``"order"`` are given by the driver)."""
 
 
-@dataclass(frozen=True)
+@record
 class Pass:
     """One stage: ``name``, what it ``reads`` and ``makes`` (record names) and the function ``run``."""
 
@@ -33,7 +33,7 @@ class Pass:
     doc: str = ""
 
 
-@dataclass(frozen=True)
+@record
 class Method:
     """A named list of passes per problem class (``passes``: ``((class kind, (Pass, ...)), ...)``)."""
 

@@ -10,16 +10,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..ir import ExprBlock
 from ..ir.blocks import _fail
 
 
-@dataclass(frozen=True)
+@record
 class EigenvaluesBlock(ExprBlock):
     """The eigenvalues of one square matrix, numerically (module docstring)."""
 

@@ -18,15 +18,15 @@ c_n Delta_(n-1).  For the quartic: Delta_1 = c_1, Delta_2 = c_1 c_2 - c_3, Delta
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
+
+from ..core.frozen import record
 
 MAX_OPS = 3000
 """Jacobian entries larger than this (count_ops) are not turned into a characteristic polynomial."""
 
 
-@dataclass(frozen=True)
+@record
 class BranchStability:
     """J and its Routh-Hurwitz data on one coupled branch, as functions of ``other`` (a_r)."""
 

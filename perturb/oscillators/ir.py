@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..core.linear import constant_matrix
 from ..ir import Block, CompositeBlock, Condition, ExprBlock, ModuleIR, OdeBlock, Param
 from . import laurent as L
@@ -84,7 +85,7 @@ def _real(expr: sp.Expr) -> sp.Expr:
     return re
 
 
-@dataclass
+@record(frozen=False)
 class _Ctx:
     """What every block builder needs."""
 

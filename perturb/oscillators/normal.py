@@ -19,16 +19,17 @@ Steps (each checked, each a SpecError with a hint when it fails):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..core.series import eps_series, truncate
 from ..errors import SpecError, UnsupportedError
 from .spec import Oscillators
 
 
-@dataclass
+@record(frozen=False)
 class Normal:
     """The problem in normal form (see the module docstring)."""
 

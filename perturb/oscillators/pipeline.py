@@ -12,12 +12,13 @@ every stage as SymPy objects for interactive use (``res.amplitude_equations``, `
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import sympy as sp
 
 from ..bases.finite import finite_basis
+from ..core.frozen import record
 from ..core.steps import Steps, StepWriter
 from ..log import Derivation
 from ..methods.base import Records
@@ -55,7 +56,7 @@ class _Latex:
         return "$\\displaystyle " + " \\\\ ".join(sp.latex(e) for e in self.items) + "$"
 
 
-@dataclass(frozen=True)
+@record
 class Result:
     """Every stage of one derivation.  ``log``: the steps of the derivation (complete on the Result that
     :meth:`Oscillators.run` returns; empty inside the driver, where the steps are kept apart)."""

@@ -14,15 +14,16 @@ Cartesian form A_j = (p_j + i q_j)/2 (regular at a_j = 0): p_j' = 2 Re F_j, q_j'
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import sympy as sp
 
+from ..core.frozen import record
 from . import laurent as L
 from .expand import Expansion
 
 
-@dataclass(frozen=True)
+@record
 class Modulation:
     """The modulation equations in their forms (see the module docstring); a frozen record."""
 

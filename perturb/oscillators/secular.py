@@ -11,12 +11,10 @@ orders (Nayfeh's convention: A is the amplitude of the first harmonic).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
 from ..bases.finite import FiniteBasis, finite_basis
-from ..core.frozen import freeze
+from ..core.frozen import freeze, record
 from ..core.loop import Secular, Unknown, order_loop
 from ..core.steps import StepWriter
 from ..log import Derivation
@@ -29,7 +27,7 @@ def _Eq(lhs, rhs):
     return sp.Eq(lhs, rhs, evaluate=False)
 
 
-@dataclass(frozen=True)
+@record
 class OrderResult:
     """What one order produced (a frozen record)."""
 

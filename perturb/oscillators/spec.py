@@ -18,18 +18,19 @@ engine from the frequency content of the right-hand sides.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import SpecError
 
 MAX_ORDER = 6
 """Highest expansion order the engine carries (cost grows quickly beyond it)."""
 
 
-@dataclass
+@record(frozen=False)
 class Oscillators:
     """A system of weakly nonlinear oscillators (see the module docstring).
 

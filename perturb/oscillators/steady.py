@@ -42,10 +42,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
+from ..core.frozen import record
 from . import laurent as L
 from .normal import Normal
 from .polar import Modulation
@@ -56,7 +55,7 @@ step keeps it as it is and says so in ``notes`` (no step may hang; the bound is 
 the output stays deterministic)."""
 
 
-@dataclass(frozen=True)
+@record
 class SteadyStates:
     """What the steady-state analysis found (fields empty when not applicable); a frozen record."""
 
@@ -82,7 +81,7 @@ class SteadyStates:
     notes: tuple = ()
 
 
-@dataclass(frozen=True)
+@record
 class SingleMode:
     """Oscillator ``dof`` (0-based) responding alone, the others at zero: a one-oscillator SteadyStates
     (``steady``) in its amplitude ``a`` (free: backbone; forced: response, branches, stability)."""
@@ -94,7 +93,7 @@ class SingleMode:
     steady: SteadyStates
 
 
-@dataclass(frozen=True)
+@record
 class CoupledBranch:
     """A steady state of two oscillators with both amplitudes nonzero found by elimination: the
     amplitude ``fixed`` from a sub-system in (a_k, gamma_m) alone (the saturated amplitude), the other
@@ -107,7 +106,7 @@ class CoupledBranch:
     phase_sin_cos: tuple             # ((gamma_m, sin, cos), (gamma_r, sin, cos)) on the branch (symbolic)
 
 
-@dataclass(frozen=True)
+@record
 class CoupledMode:
     """A phase-locked free mode gamma = gamma_0 of two coupled oscillators (module docstring)."""
 

@@ -55,14 +55,13 @@ response a_2 loses stability there, at the amplitude where the saturated branch 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
+from ..core.frozen import record
 from . import laurent as L
 
 
-@dataclass(frozen=True)
+@record
 class Transverse:
     """Stability transverse to the zero oscillators on the single mode of oscillator ``dof`` (0-based)."""
 

@@ -1,0 +1,172 @@
+"""``perturb.core.frozen.record`` is ``dataclasses.dataclass``: the same classes, built with fewer compiled methods.
+
+Every class shape the package declares is built twice, once with ``dataclasses.dataclass`` and once with
+``record``, and the two are compared: the ``__init__`` signature and the generated docstring, equality,
+hash values, ``repr`` (recursion included), frozenness, ``__match_args__``, ``dataclasses.fields`` /
+``replace`` / ``asdict``, ``__post_init__`` validation, inheritance, methods written in the class body, and a
+pickle round trip.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import pickle
+from dataclasses import field
+
+import pytest
+
+from perturb.core.frozen import record
+
+
+def _shapes(decorate, frozen=True):
+    """The class shapes, decorated by ``decorate(frozen)`` (``dataclass`` or ``record``)."""
+    deco = decorate(frozen)
+
+    @deco
+    class Plain:
+        """A record."""
+
+        a: int
+        b: tuple = ()
+        c: object = None
+
+    @deco
+    class Factory:
+        """Defaults from factories, a field left out of __init__, of comparison, of repr and of the hash."""
+
+        name: str
+        items: tuple = field(default_factory=tuple)
+        cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+        note: str = field(default="", compare=False)
+        weight: int = field(default=1, hash=False)
+
+    @deco
+    class Checked:
+        """Validated on construction."""
+
+        n: int
+
+        def __post_init__(self):
+            if self.n < 0:
+                raise ValueError("n must be >= 0")
+
+    class Undocumented:
+        x: int
+        y: float = 0.5
+
+    Undocumented = deco(Undocumented)
+
+    @deco
+    class Own:
+        """__eq__, __hash__ and __repr__ written in the body are kept."""
+
+        v: int
+
+        def __eq__(self, other):
+            return isinstance(other, Own) and self.v % 10 == other.v % 10
+
+        def __hash__(self):
+            return self.v % 10
+
+        def __repr__(self):
+            return f"Own<{self.v}>"
+
+    @deco
+    class OwnEq:
+        """Only __eq__ in the body: dataclass adds the field hash to a frozen class."""
+
+        v: int
+
+        def __eq__(self, other):
+            return isinstance(other, OwnEq) and self.v == other.v
+
+    @deco
+    class Child(Plain):
+        """Inherits the fields of Plain."""
+
+        d: str = "child"
+
+    return {c.__name__: c for c in (Plain, Factory, Checked, Undocumented, Own, OwnEq, Child)}
+
+
+STD = {frozen: _shapes(lambda fr: dataclasses.dataclass(frozen=fr), frozen) for frozen in (True, False)}
+REC = {frozen: _shapes(lambda fr: record(frozen=fr), frozen) for frozen in (True, False)}
+ARGS = {"Plain": [(1,), (1, (2, 3), "c")], "Factory": [("n",), ("n", (1,), )], "Checked": [(3,)],
+        "Undocumented": [(1,), (2, 1.5)], "Own": [(3,), (13,)], "OwnEq": [(4,)], "Child": [(1,), (1, (), None, "x")]}
+
+
+@pytest.mark.parametrize("frozen", [True, False])
+@pytest.mark.parametrize("name", sorted(ARGS))
+def test_record_is_the_dataclass(name, frozen):
+    std, rec = STD[frozen][name], REC[frozen][name]
+    assert str(inspect.signature(rec)) == str(inspect.signature(std))
+    assert rec.__doc__ == std.__doc__
+    assert rec.__match_args__ == std.__match_args__
+    assert [(f.name, f.type, f.default, f.init, f.repr, f.compare, f.hash) for f in dataclasses.fields(rec)] == \
+        [(f.name, f.type, f.default, f.init, f.repr, f.compare, f.hash) for f in dataclasses.fields(std)]
+    params = (rec.__dataclass_params__, std.__dataclass_params__)
+    assert [(p.init, p.repr, p.eq, p.order, p.unsafe_hash, p.frozen) for p in params[:1]] == \
+        [(p.init, p.repr, p.eq, p.order, p.unsafe_hash, p.frozen) for p in params[1:]]
+    assert (rec.__hash__ is None) == (std.__hash__ is None)
+    for args in ARGS[name]:
+        r, s, r2, s2 = rec(*args), std(*args), rec(*args), std(*args)
+        assert repr(r) == repr(s)
+        assert (r == r2) == (s == s2) and (r != r2) == (s != s2)
+        assert (r == object()) is False and r.__eq__(object()) is NotImplemented or name in ("Own", "OwnEq")
+        if std.__hash__ is not None:
+            assert hash(r) == hash(s)
+        assert dataclasses.asdict(r) == dataclasses.asdict(s)
+        if name != "Factory":    # a field left out of __init__ cannot be passed to replace()
+            assert repr(dataclasses.replace(r)) == repr(dataclasses.replace(s))
+        first = dataclasses.fields(rec)[0].name
+        if frozen:
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                setattr(r, first, 0)
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                delattr(r, first)
+        else:
+            setattr(r, first, 7)
+            setattr(s, first, 7)
+            assert repr(r) == repr(s)
+    if len(ARGS[name]) > 1:
+        a, b = (rec(*args) for args in ARGS[name])
+        c, d = (std(*args) for args in ARGS[name])
+        assert (a == b) == (c == d)
+
+
+def test_validation_and_inheritance():
+    for shapes in (REC[True], REC[False]):
+        with pytest.raises(ValueError, match="n must be >= 0"):
+            shapes["Checked"](-1)
+        child, plain = shapes["Child"](1), shapes["Plain"](1)
+        assert [f.name for f in dataclasses.fields(child)] == ["a", "b", "c", "d"]
+        assert child != plain and plain != child           # equality needs the same class, as in dataclass
+    with pytest.raises(TypeError, match="non-frozen"):    # the frozen flag is what dataclass checks
+        dataclasses.dataclass(type("Bad", (REC[True]["Plain"],), {"__annotations__": {"z": "int"}, "z": 0}))
+
+
+def test_recursive_repr_and_pickle():
+    loop = Node("a", [])
+    loop.children.append(loop)
+    assert repr(loop) == "Node(label='a', children=[...])"
+    twin = pickle.loads(pickle.dumps(Leaf(2, ("x",))))
+    assert twin == Leaf(2, ("x",)) and hash(twin) == hash(Leaf(2, ("x",)))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        twin.n = 3
+
+
+@record(frozen=False)
+class Node:
+    """A non-frozen record that can contain itself."""
+
+    label: str
+    children: list
+
+
+@record
+class Leaf:
+    """A frozen record (module level, so that it pickles by reference)."""
+
+    n: int
+    tags: tuple = ()
