@@ -337,9 +337,10 @@ class TruncatedChain:
 
 def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     """``E_j(tau) = c_j e^{lam_j tau}``, complex ``(len(lam), len(taus))``.  On a uniform grid
-    ``tau_n = tau_0 + n h`` (to 1e-14 of its largest value) as the products ``e^{lam (tau_0 + m b h)} e^{lam r h}``,
-    ``n = m b + r``, ``b ~ sqrt(n)`` (one complex multiplication per entry instead of an exponential); else by
-    ``cos``, ``sin`` (and ``exp`` of ``Re lam`` where it is not zero)."""
+    ``tau_n = tau_0 + n h`` (to 1e-14 of its largest value: the phases then move by at most ``|lam|`` 1e-14
+    ``max|tau|``) as the products ``e^{lam (tau_0 + m b h)} e^{lam r h}``, ``n = m b + r``, ``b ~ sqrt(n)`` (one
+    complex multiplication per entry instead of an exponential); else by ``cos``, ``sin`` (and ``exp`` of
+    ``Re lam`` where it is not zero)."""
     taus = np.asarray(taus, dtype=float)
     T = taus.size
 
