@@ -26,11 +26,11 @@ For code written against the wave-1 tuples, a solution still unpacks like one
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import UnsupportedError
 
 __all__ = ["Chain", "ClosedForm", "LineChain", "LinearConstant", "Numeric", "Solution", "SubChain",
@@ -45,7 +45,7 @@ class UnsolvedAmplitudes(UnsupportedError):
         super().__init__(reason, hint=hint, where=where)
 
 
-@dataclass(frozen=True)
+@record
 class Solution:
     """Base class: ``kind`` names the class of solution (``"diagonal"``, ``"chain"``, ...)."""
 
@@ -75,7 +75,7 @@ class Solution:
         return len(self.legacy())
 
 
-@dataclass(frozen=True)
+@record
 class ClosedForm(Solution):
     """``A_k(tau) = A_k(0) exp(growth)`` for the decoupled (diagonal) system; ``growth`` = int_0^tau f."""
 
@@ -95,7 +95,7 @@ class ClosedForm(Solution):
         return "the modes decouple and each amplitude equation integrates in closed form"
 
 
-@dataclass(frozen=True)
+@record
 class LinearConstant(Solution):
     """``y' = M y`` with constant ``M`` over ``states``: ``y(tau) = e^{tau M} y(0)``."""
 
@@ -133,7 +133,7 @@ class LinearConstant(Solution):
         return "the amplitude equations are linear with constant coefficients, y(tau) = exp(tau M) y(0)"
 
 
-@dataclass(frozen=True)
+@record
 class Chain(Solution):
     """The exact solution of the infinite three-term chain (``chain``: a ``ChainSolution``)."""
 
@@ -147,7 +147,7 @@ class Chain(Solution):
         return "every mode couples to its neighbours; the infinite chain is solved exactly"
 
 
-@dataclass(frozen=True)
+@record
 class SubChain(Solution):
     """Offsets ``+-step``: the closed chain of the modes ``k = step*j`` (``chain`` in the index ``j``).
 
@@ -175,7 +175,7 @@ class SubChain(Solution):
                  f"mode (e.g. Omega = pi + eps*delta), or derive the modes k = {self.step}j alone")
 
 
-@dataclass(frozen=True)
+@record
 class LineChain(Solution):
     """Offsets ``+-step`` with conjugate couplings of the low modes: every residue class continued to
     ``k in Z`` by ``A_{-n} = -conj(A_n)`` is one bi-infinite chain, solved exactly by the transport of its
@@ -199,7 +199,7 @@ class LineChain(Solution):
         return text
 
 
-@dataclass(frozen=True)
+@record
 class Numeric(Solution):
     """A slow flow ``states' = rhs`` without closed form, integrated numerically from ``initial``."""
 

@@ -53,10 +53,11 @@ reflects at ``N`` what the exact solution carries to ever higher modes (see
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..core.linear import exp_flow
 from ..errors import NoClosedFormError, UnsupportedError
 from ..ir import Block
@@ -129,7 +130,7 @@ def _realify_params(exprs: list[sp.Expr], k: sp.Symbol) -> tuple[list[sp.Expr], 
     return [sp.sympify(e).xreplace(rep) for e in exprs], back
 
 
-@dataclass(frozen=True)
+@record
 class ChainSolution:
     """Closed-form solution of ``dA_k/dtau = p A_{k+1} + q A_{k-1} + r A_k`` (see the module docstring).
 
@@ -491,7 +492,7 @@ def solve_stepped_chain(p: sp.Expr, q: sp.Expr, r: sp.Expr, k: sp.Symbol, tau: s
 
 
 # ------------------------------------------------------------------------------ chains on the whole line
-@dataclass(frozen=True)
+@record
 class LineDefect:
     """A coupling of the extended chain that the stencil does not give: ``dB_site/dtau += coefficient *
     B_source`` (gauged and autonomous; indices on the whole line, ``B_{-n} = -conj(B_n)``)."""
@@ -501,7 +502,7 @@ class LineDefect:
     coefficient: sp.Expr
 
 
-@dataclass(frozen=True)
+@record
 class LineChainSolution:
     r"""Exact solution of ``dA_k/dtau = p A_{k+s} + q A_{k-s} + r A_k`` on the whole line ``k in Z`` with
     the reflection ``A_{-n} = -conj(A_n)`` (see :func:`solve_line_chain`).

@@ -17,10 +17,9 @@ concrete integers (the stencil truncates at ``A_0 = 0`` and conjugate couplings 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
+from ..core.frozen import record
 from ..core.loop import Secular, Unknown, order_loop
 from ..errors import NoClosedFormError, UnsupportedError
 from .modes import A, Abar
@@ -30,7 +29,7 @@ from .resonance import Harmonic, Resonances
 __all__ = ["AmplitudeEquation", "amplitude_equations", "projections", "secular_equation"]
 
 
-@dataclass(frozen=True)
+@record
 class AmplitudeEquation:
     """``dA_k/dtau = sum coeffs`` for index ``k`` (a Symbol for the generic case or an Integer).
 

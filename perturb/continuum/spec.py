@@ -11,19 +11,20 @@ order.  Nothing in it is a projection, a secular term or an answer; :meth:`Strin
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any
 
 import sympy as sp
 
 from ..amplitude import Chain
+from ..core.frozen import record
 from ..errors import SpecError, UnsupportedError
 
 __all__ = ["Parameter", "StringProblem"]
 
 
-@dataclass(frozen=True)
+@record
 class Parameter:
     """A scaled O(1) parameter of the problem: ``symbol``, one-line ``meaning``, ``default`` or None."""
 
@@ -32,7 +33,7 @@ class Parameter:
     default: float | None = None
 
 
-@dataclass(frozen=True)
+@record
 class StringProblem:
     """A string on ``0 < x < l(t)``: see the module docstring.  ``check_eps`` is the default ε sweep."""
 

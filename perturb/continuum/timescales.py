@@ -22,10 +22,9 @@ and ``w = w0 + eps w1 + ...`` gives the order equations ``r^2 (w_j,T0T0 - w_j,xi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
+from ..core.frozen import record
 from ..core.series import eps_series
 from ..core.timescales import detuned_frequency, fast_time
 from ..errors import SpecError, UnsupportedError
@@ -34,7 +33,7 @@ from .domain import FixedDomain
 __all__ = ["OrderEquations", "TimeScales", "introduce_timescales"]
 
 
-@dataclass(frozen=True)
+@record
 class TimeScales:
     """``T0`` (fast, ``dT0/dt = rate``), ``tau = eps t``; ``fast_time`` = ``T0`` as a function of ``tau``/eps."""
 
@@ -49,7 +48,7 @@ class TimeScales:
     against the modes is found by :mod:`perturb.core.resonance`)."""
 
 
-@dataclass(frozen=True)
+@record
 class OrderEquations:
     """``w_j`` functions and the order-``j`` parts ``E_j`` of the expanded operator (``E_j = 0``)."""
 
