@@ -71,6 +71,7 @@ def _ibp(j: int, kind: str, M: sp.Expr) -> sp.Expr:
     return base if j == 0 else base + sp.Integer(j) / a * _ibp(j - 1, "cos", M)
 
 
+@cache   # by value: the same combined frequency recurs in every term of a projection
 def _check_nonzero(M: sp.Expr, index: sp.Symbol | None, k_min: int) -> None:
     """Raise :class:`SpecialIndex` if the integer-linear ``M`` vanishes at an admissible index."""
     if index is None or not M.has(index):
@@ -84,16 +85,29 @@ def _check_nonzero(M: sp.Expr, index: sp.Symbol | None, k_min: int) -> None:
         raise SpecialIndex(index, int(root))
 
 
+@cache   # by value: the factors sin/cos(M pi xi) of a projection are few and recur in every term
+def _multiple(arg: sp.Expr, xi: sp.Symbol) -> sp.Expr:
+    """``M`` with ``arg = M pi xi``, refused by name unless it is an integer free of ``xi``."""
+    M = sp.expand(arg / (sp.pi * xi))
+    if M.has(xi) or not (M.is_integer or M.is_Integer):
+        raise NoClosedFormError(
+            f"trigonometric argument {arg} is not an integer multiple of pi*{xi}",
+            hint="mode functions must be sin(k*pi*xi) with integer k")
+    return M
+
+
 def integrate_poly_trig(expr: sp.Expr, xi: sp.Symbol, *, index: sp.Symbol | None = None,
                         k_min: int = 1) -> sp.Expr:
     """Exact ``int_0^1 expr dxi`` for ``expr`` a sum of ``coef * xi^j * prod trig(M pi xi)``.
 
-    ``M`` must be integer-valued (symbolic integers allowed) and linear in ``index``.
+    ``M`` must be integer-valued (symbolic integers allowed) and linear in ``index``.  The terms are
+    collected in a list and added once (``Add`` of all of them is the running sum, without rebuilding it
+    at every term).
     """
-    total = sp.Integer(0)
+    total: list[sp.Expr] = []
     for term in sp.Add.make_args(sp.expand(expr)):
         if not term.has(xi):
-            total += term
+            total.append(term)
             continue
         coef, power, trig = sp.Integer(1), 0, []
         for f in sp.Mul.make_args(term):
@@ -111,24 +125,17 @@ def integrate_poly_trig(expr: sp.Expr, xi: sp.Symbol, *, index: sp.Symbol | None
                 raise NoClosedFormError(
                     f"projection integrand factor {f} is not a power of {xi} or sin/cos of a multiple "
                     f"of pi*{xi}", hint="only polynomial x trigonometric integrands have a closed form here")
-        scaled = []
-        for kind, arg in trig:
-            M = sp.expand(arg / (sp.pi * xi))
-            if M.has(xi) or not (M.is_integer or M.is_Integer):
-                raise NoClosedFormError(
-                    f"trigonometric argument {arg} is not an integer multiple of pi*{xi}",
-                    hint="mode functions must be sin(k*pi*xi) with integer k")
-            scaled.append((kind, M))
+        scaled = [(kind, _multiple(arg, xi)) for kind, arg in trig]
         for c, kind, M in _trig_products_to_sum(scaled):
             M = sp.expand(M)
             if M == 0:
-                total += coef * c * (sp.Rational(1, power + 1) if kind == "cos" else 0)
+                total.append(coef * c * (sp.Rational(1, power + 1) if kind == "cos" else 0))
                 continue
             _check_nonzero(M, index, k_min)
             if M.could_extract_minus_sign():
                 M, c = -M, (c if kind == "cos" else -c)
-            total += coef * c * _ibp(power, kind, M)
-    return sp.expand(total)
+            total.append(coef * c * _ibp(power, kind, M))
+    return sp.expand(sp.Add(*total))
 
 
 def project(expr: sp.Expr, xi: sp.Symbol, k: sp.Symbol, *, k_min: int = 1) -> sp.Expr:

@@ -87,6 +87,52 @@ def _log_rate(term: sp.Expr, s: sp.Symbol) -> sp.Expr:
     return rate
 
 
+def _linear_exp_rate(e: sp.Expr, T0: sp.Symbol) -> sp.Expr | None:
+    """``a`` if ``e = exp(a T0)`` with ``a`` free of ``T0``, else ``None``."""
+    if not isinstance(e, sp.exp):
+        return None
+    arg = e.args[0]
+    a = arg.diff(T0)
+    if a.has(T0) or sp.expand(arg - a * T0) != 0:
+        return None
+    return a
+
+
+def _fast_phase(term: sp.Expr, T0: sp.Symbol) -> tuple[sp.Expr, sp.Expr] | None:
+    """``(rate, rest)`` with ``term = rest * e^{rate T0}``, read off the factors of ``term``, or ``None``.
+
+    The factors that carry ``T0`` must be ``exp(a T0)`` or an integer power of a sum whose every term
+    carries the same ``exp(a T0)`` once (the expanded forcing puts ``e^{-i omega T0}`` in such a
+    denominator): ``(sum_i c_i E)^m = E^m (sum_i c_i)^m``.  ``rest`` is free of ``T0``; the caller
+    cancels it, which gives what cancelling ``term e^{-rate T0}`` gives (the exponentials are gone
+    before, not after) -- tests/test_continuum_fast_algebra.py compares the two.
+    """
+    rate, rest = sp.Integer(0), []
+    for factor in sp.Mul.make_args(term):
+        if not factor.has(T0):
+            rest.append(factor)
+            continue
+        a = _linear_exp_rate(factor, T0)
+        if a is not None:
+            rate += a
+            continue
+        if not (factor.is_Pow and factor.exp.is_Integer and factor.base.is_Add):
+            return None
+        E, parts = None, []
+        for t in factor.base.args:
+            carried = [g for g in sp.Mul.make_args(t) if g.has(T0)]
+            if len(carried) != 1 or (E is not None and carried[0] != E):
+                return None
+            E = carried[0]
+            parts.append(sp.Mul(*[g for g in sp.Mul.make_args(t) if g != E]))
+        a = _linear_exp_rate(E, T0)
+        if a is None:
+            return None
+        rate += factor.exp * a
+        rest.append(sp.Pow(sp.Add(*parts), factor.exp))
+    return rate, sp.Mul(*rest)
+
+
 def split_harmonics(R: sp.Expr, n: sp.Symbol, T0: sp.Symbol, unit: sp.Expr = sp.pi) -> tuple[Harmonic, ...]:
     """Split the forcing of mode ``n`` by (amplitude sign, coefficient harmonic).
 
@@ -99,10 +145,14 @@ def split_harmonics(R: sp.Expr, n: sp.Symbol, T0: sp.Symbol, unit: sp.Expr = sp.
     for term in sp.Add.make_args(R):
         # T0 enters only through exponentials (wherever they sit, numerator or denominator), so the
         # logarithmic derivative is the constant i*pi*f
-        f = sp.cancel(_log_rate(term, T0) / (sp.I * unit)) if term.has(T0) else sp.Integer(0)
-        if f.has(T0):
-            raise ValueError(f"forcing term {term} is not harmonic in {T0}")
-        rest = sp.cancel(sp.powsimp(term * sp.exp(-sp.I * unit * f * T0)))
+        fast = _fast_phase(term, T0) if term.has(T0) else None
+        if fast is not None:   # the phase read off the factors: the same f and rest, no cancel of T0
+            f, rest = sp.cancel(fast[0] / (sp.I * unit)), sp.cancel(fast[1])
+        else:
+            f = sp.cancel(_log_rate(term, T0) / (sp.I * unit)) if term.has(T0) else sp.Integer(0)
+            if f.has(T0):
+                raise ValueError(f"forcing term {term} is not harmonic in {T0}")
+            rest = sp.cancel(sp.powsimp(term * sp.exp(-sp.I * unit * f * T0)))
         rest = sp.powsimp(sp.expand(rest))
         if rest.has(T0):  # pragma: no cover - guarded by the check above
             raise ValueError(f"could not separate the fast phase of {term}")

@@ -136,6 +136,7 @@ def _in_groups(equation, u, x, t, length, L, T, group_defs):
     return X, s, coeffs, _tidy(ell.subs(sub)), Gs
 
 
+@functools.lru_cache(maxsize=512)   # by value: _eliminate tidies each expression it accepts, _in_groups again
 def _tidy(e: sp.Expr) -> sp.Expr:
     """Cheap exact normalisation: dimensional symbols are positive, so powers may be combined.
 

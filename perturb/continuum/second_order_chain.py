@@ -187,13 +187,24 @@ def _rational_sum(terms: list[sp.Expr]) -> sp.Expr:
                   | {sp.pi}, key=sp.default_sort_key)
     R = sp.ring(gens, sp.QQ_I)[0]
     F = {f: R.from_expr(f) for f in facs}
+    # the products of the factors in ZZ[gens] when they have integer coefficients (the same polynomials:
+    # Gaussian-rational arithmetic is the slow part of building L/d), converted to R once per denominator
+    Z = sp.ring(gens, sp.ZZ)[0]
+    FZ = {f: Z.from_expr(f) for f in facs} if all(
+        c.y == 0 and c.x.denominator == 1 for f in facs for c in F[f].values()) else None
     num = R.zero
     for d in dens:
         c, fl = lists[d]
         own = {f: int(e) for f, e in fl}
-        mult = R(sp.Rational(Lc) / c)
-        for f in facs:
-            mult *= F[f] ** (top[f] - own.get(f, 0))
+        if FZ is not None:
+            prod = Z.one
+            for f in facs:
+                prod *= FZ[f] ** (top[f] - own.get(f, 0))
+            mult = R(sp.Rational(Lc) / c) * prod.set_ring(R)
+        else:
+            mult = R(sp.Rational(Lc) / c)
+            for f in facs:
+                mult *= F[f] ** (top[f] - own.get(f, 0))
         num += R.from_expr(sp.expand(groups[d])) * mult
     den = sp.Integer(Lc)
     for f in facs:

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..errors import UnsupportedError
+from .fast_algebra import antiderivative_poly_trig, divide_terms
 from .loop import Hooks, Secular, Unknown, order_loop
 from .particular import particular_solution
 
@@ -68,7 +69,7 @@ class ModalOrders:
 
 def _harmonic_part(R: sp.Expr, T0: sp.Symbol, E: sp.Expr) -> sp.Expr:
     """The coefficient of ``E = e^{i omega_k T0}`` in ``R``; refuse any other T0 dependence by name."""
-    part = sp.expand(sp.expand(R) / E)
+    part = divide_terms(sp.expand(R), E)
     if part.has(T0):
         raise UnsupportedError(
             "the forcing couples other fast harmonics (coefficients periodic in T0): this strategy follows one "
@@ -77,6 +78,17 @@ def _harmonic_part(R: sp.Expr, T0: sp.Symbol, E: sp.Expr) -> sp.Expr:
             where="order loop",
             hint="derive the string to O(eps^2) through perturb.continuum.second_order.derive")
     return part
+
+
+def _linear_terms(S: sp.Expr, unknowns: tuple[sp.Expr, ...]) -> bool:
+    """Every term of the sum ``S`` is free of ``unknowns`` or has exactly one of them as a plain factor
+    (then ``S.coeff(u)`` of each, over a common divisor, is the coefficient of the quotient)."""
+    for term in sp.Add.make_args(S):
+        factors = sp.Mul.make_args(term)
+        plain = [u for u in unknowns if u in factors]
+        if len(plain) > 1 or sp.Mul(*[f for f in factors if f not in plain]).has(*unknowns):
+            return False
+    return True
 
 
 def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rate: sp.Expr, T0: sp.Symbol,
@@ -110,9 +122,11 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
 
     def particular(n: int, R: sp.Expr, secular: tuple, slow: tuple, last: bool) -> None:   # stage 4
         nonlocal W1, g, c2, phase2
-        part, (D,) = secular[0].extra, slow     # stage 3 (the loop): D = -rest/a of S = a D + rest
+        # stage 3 (the loop): D = -rest/a of S = a D + rest, kept as (a, rest): each coefficient below is
+        # cancelled from -rest_X/a (the same rational function as D's, without expanding over a)
+        part, ((a, rest),) = secular[0].extra, slow
         if n == 1:
-            g = sp.cancel(D / Af)
+            g = sp.cancel(-rest / (a * Af))
             if g.has(Af):
                 raise UnsupportedError("the first-order amplitude equation is not diagonal", where="order loop")
             f = sp.expand(part.subs(Dp, g * Af) / Af)
@@ -121,16 +135,22 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
                 raise UnsupportedError(f"the O(eps) particular solution misses w(1) = 0 by {W1_end}",
                                        where="order loop")
         else:
-            cB = sp.cancel(D.coeff(Bf))
+            if _linear_terms(rest, (Af, Bf)):
+                cB, c2_of = sp.cancel(-rest.coeff(Bf) / a), (lambda: sp.cancel(-rest.coeff(Af) / a))
+            else:   # not a sum of c A + d B terms: the coefficients of D itself
+                D = sp.expand(-rest / a)
+                cB = sp.cancel(D.coeff(Bf))
+                c2_of = (lambda: sp.cancel(sp.expand(D - cB * Bf).coeff(Af)))
             if sp.cancel(cB - g) != 0:
                 raise UnsupportedError(f"the O(eps^2) condition gives dB/dtau = {cB} B + ..., not g B",
                                        where="order loop")
-            c2 = sp.cancel(sp.expand(D - cB * Bf).coeff(Af))
+            c2 = c2_of()
             f = sp.expand(part.subs(Dp, g * Bf + c2 * Af))
             phase2 = sp.integrate(sp.apart(sp.expand(c2), tau), (tau, 0, tau), conds="none")
         forcing.append(f)
 
-    order_loop(Hooks(forcing_n, lambda n: (k,), resonant, particular=particular), N)
+    order_loop(Hooks(forcing_n, lambda n: (k,), resonant, slow=lambda n, mode, a, rest, sec: (a, rest),
+                     particular=particular), N)
     return ModalOrders(k, xi, tau, Af, Bf, tuple(forcing), g, sp.expand(W1), c2, phase2)
 
 
@@ -175,5 +195,7 @@ def free_wave_data(mo: ModalOrders, basis, rate0: sp.Expr, velocity_shift: sp.Ex
     shifted = velocity_shift.subs(wph, w0).doit()
     H = sp.expand((shifted - mo.growth.subs(tau, 0) * w0) / rate0 - sp.I * omega * A0 * P0)
     s = sp.Symbol("s", real=True)
-    I = sp.expand(sp.integrate(H.subs(xi, s), (s, 0, xi), conds="none").rewrite(sp.cos))
+    I = antiderivative_poly_trig(H.subs(xi, s), s, xi)    # closed form; None -> the general integral
+    if I is None:
+        I = sp.expand(sp.integrate(H.subs(xi, s), (s, 0, xi), conds="none").rewrite(sp.cos))
     return FreeWaveData(A0, sp.simplify(shift), G, H, I)
