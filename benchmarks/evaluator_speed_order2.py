@@ -23,6 +23,16 @@ ships ORDER = 2, else the same runtime (``perturb.runtime.harmonic2``) fed from 
 ``solve_string(paper_case_ii)``, for the README's data a_k = 1/k² in 32 modes and for mode-1 data.
 Each order-2 call is cold (it tabulates the free waves and decomposes the truncated chain each time).
 
+Measured (2026-12-17, ``--harmonic-only``, OPENBLAS_NUM_THREADS=1; the ratios move by 20-30 % with the load of
+the shared machine): before the structured decomposition of the runtime (one ``eig`` of the 2N real form per
+doubling of N) mode 1 72 ms against 4.9 s (68x), the README's data 792 ms against 6.3 s (8x); after it
+(one real ``eigh`` of the weighted chain plus the secular equation of row 1's conj(C_1), the free-wave data
+upsampled, the free waves' angles as a harmonic series): mode 1 46.6 ms against 5.1 s (110x) at load 1.2,
+67.7 ms against 7.3 s (107x) at load 1.1-2.3; the README's data 117-124 ms against 6.9-9.3 s (54-79x): below
+the goal.  There the cost is spread over the truncated chain on N = 320 modes (one eigh, 217 kept modes, two
+real products of 217 x ~120 eigen-components x 2000 times), the modal sum (256 x 651 x 2000), the printed
+particular parts P_{k,s} evaluated on 217 x 256 points, and the 2 x 512k free-wave table lookups.
+
 Run: ``python benchmarks/evaluator_speed_order2.py [--harmonic-only | --harmonic-mode1]`` (a few minutes on a
 quiet machine; the options: the harmonic tables only, or only its mode-1 table).
 """
