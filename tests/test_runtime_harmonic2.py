@@ -374,8 +374,25 @@ def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
         v, eps = _vals(alpha), 0.02
         tu = np.linspace(0.0, 1 / eps, 211)
         mob = hfield._mobius(eps * tu, tu, eps, v)
-        Wr, Wi, cosb, sinb = H2._atan_series(mob, xs)
-        got = hfield._free_series(tab, Wi @ cosb, Wr @ sinb, mob[3], xs)
+        ac, bs = H2._angle_sums(mob, slice(0, tu.size), H2._atan_series(mob, xs))
+        got = hfield._free_series(tab, ac, bs, mob[3], xs)
         want = hfield._free(tab, [m[:, None] for m in mob], xs[None, :])
         assert np.max(np.abs(got - want)) < 1e-11
     assert H2._atan_series(mob, xs, limit=10) is None
+
+
+def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
+    """The tensor-grid evaluation in blocks of times (BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
+    the field of one block to 1e-13, at both orders, with t along either axis."""
+    v, eps = _vals(3.0), 0.04
+    t = np.linspace(0.0, 1 / eps, 157)
+    xi = np.linspace(0.0, 1.0, 19)
+    x = xi[None, :] * (1 + eps * v["beta"] * np.sin((np.pi + eps * v["delta"]) * t))[:, None]
+    a, b = [1.0, 0.3], [0.0, 0.0, 2.0]
+    one = {o: hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) for o in (1, 2)}
+    monkeypatch.setattr(H2, "BLOCK_BYTES", 1 << 15)
+    monkeypatch.setattr(H2, "FREE_BLOCK", 100)
+    for o in (1, 2):
+        assert np.max(np.abs(hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) - one[o])) < 1e-13
+        assert np.max(np.abs(hfield(x.T, t[None, :] + 0 * x.T, eps, v, a, b, None, x.T.shape, order=o)
+                             - one[o].T)) < 1e-13

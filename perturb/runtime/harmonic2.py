@@ -791,7 +791,10 @@ class HarmonicField:
                                                         axis=1).T)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
-            step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
+            # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
+            # phases, Re/Im, the stack), the angle sums and their harmonics
+            M = series[0] if series is not None else 0
+            step = max(1, BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
@@ -819,8 +822,7 @@ class HarmonicField:
                 np.matmul(stack.T, leftT, out=res[sl])
                 if order == 2:
                     if series is not None:
-                        Wr, Wi, cosb, sinb = series
-                        ac, bs = Wi[sl] @ cosb, Wr[sl] @ sinb
+                        ac, bs = _angle_sums(mob, sl, series)
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
                     for q in range(sl.start, sl.stop, sub):
@@ -949,12 +951,11 @@ def _atan_series(mob, xs, limit: int = 192):
     ``w = conj(A)(A + B conj(u)) = |A|^2 (1 + rho e^{i(psi -+ pi xi)})``, ``rho e^{i psi} = gam/|A|^2``,
     ``rho = |B|/|A| < 1``, and ``arg(1 + z) = Im sum_{m >= 1} (-1)^{m+1} z^m/m``: ``atan_+- =
     sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
-    products per block).  ``M`` from the tail bound ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest
-    ``rho``; None when ``M`` would exceed ``limit`` (then the elementwise atan of :meth:`HarmonicField._free`).
-    Returns ``(Re W, Im W, cos, sin)``: ``(times, M)`` twice, ``(M, positions)`` twice."""
+    products per block of times, :func:`_angle_sums`).  ``M`` from the tail bound
+    ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest ``rho``; None when ``M`` would exceed ``limit`` (then
+    the elementwise atan of :meth:`HarmonicField._free`).  Returns ``(M, cos, sin)``, ``(M, positions)``."""
     a2, gr, gi = mob[0], mob[1], mob[2]
-    z = -(gr + 1j * gi) / a2                      # -rho e^{i psi}
-    rho = float(np.max(np.abs(z))) if z.size else 0.0
+    rho = float(np.max(np.hypot(gr, gi) / a2)) if a2.size else 0.0
     if not rho < 1:
         return None
     M = 1
@@ -962,12 +963,19 @@ def _atan_series(mob, xs, limit: int = 192):
         M += 1
         if M > limit:
             return None
-    m = np.arange(1, M + 1)
+    ang = np.pi * np.arange(1, M + 1)[:, None] * xs[None, :]
+    return M, np.cos(ang), np.sin(ang)
+
+
+def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
+    """``(sum_m Im W_m cos(m pi xi), sum_m Re W_m sin(m pi xi))`` of :func:`_atan_series` at the times ``sl``:
+    ``(times, positions)`` twice."""
+    M, cosb, sinb = series
+    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
     W = _powers(z, M)
-    W /= -m[:, None]                              # (-1)^{m+1} (rho e^{i psi})^m/m
+    W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
     W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
-    ang = np.pi * m[:, None] * xs[None, :]
-    return np.ascontiguousarray(W.real.T), np.ascontiguousarray(W.imag.T), np.cos(ang), np.sin(ang)
+    return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
 
 
 def _powers(z: np.ndarray, M: int) -> np.ndarray:
