@@ -27,8 +27,8 @@ Measured (2026-12-17, ``--harmonic-only``, OPENBLAS_NUM_THREADS=1; the ratios mo
 the shared machine): before the structured decomposition of the runtime (one ``eig`` of the 2N real form per
 doubling of N) mode 1 72 ms against 4.9 s (68x), the README's data 792 ms against 6.3 s (8x); after it
 (one real ``eigh`` of the weighted chain plus the secular equation of row 1's conj(C_1), the free-wave data
-upsampled, the free waves' angles as a harmonic series): mode 1 46.6 ms against 5.1 s (110x) at load 1.2,
-67.7 ms against 7.3 s (107x) at load 1.1-2.3; the README's data 117-124 ms against 6.9-9.3 s (54-79x): below
+upsampled, the free waves' angles as a harmonic series): mode 1 47.0 ms against 5.8 s (123x, load 1.7),
+107-123x over three runs; the README's data 104 ms against 7.2 s (69x), 54-79x over three runs: below
 the goal.  There the cost is spread over the truncated chain on N = 320 modes (one eigh, 217 kept modes, two
 real products of 217 x ~120 eigen-components x 2000 times), the modal sum (256 x 651 x 2000), the printed
 particular parts P_{k,s} evaluated on 217 x 256 points, and the 2 x 512k free-wave table lookups.
