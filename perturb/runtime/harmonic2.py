@@ -84,7 +84,7 @@ import numpy as np
 from .field import check_data, check_modes
 from .spectral import exp_flow
 
-__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
            "free_wave_data", "sine_coefficients"]
 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
@@ -507,11 +507,6 @@ def _secular(Lam, theta, q, kap, y0, scale, S):
         if not rowsS + rowso <= 1e-14 * float(np.sum(np.abs(c))):
             return False
     return lam, c, S, Y1.T, Zt.T
-
-
-def _real_times(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
-    """``Q Z`` for real ``Q`` and complex ``Z`` by two real products (numpy would promote ``Q`` to complex)."""
-    return Q @ Z.real + 1j * (Q @ Z.imag)
 
 
 class HarmonicField:
