@@ -11,6 +11,7 @@ boundary conditions ``u(0,t) = u(l(t),t) = 0`` become ``w(0,t) = w(1,t) = 0``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -34,7 +35,8 @@ class FixedDomain:
         return pde_expression(self.coeffs, w(self.xi, self.t), self.xi, self.t)
 
 
-def to_fixed_domain(sc: Scaled) -> FixedDomain:
+@functools.lru_cache(maxsize=32)   # by value (Scaled is a frozen record): the first- and second-order
+def to_fixed_domain(sc: Scaled) -> FixedDomain:   # passes map the same problem; the result is frozen
     """Apply ``xi = x/l(t)`` to the scaled problem (see the module docstring).
 
     The chain rule is applied with placeholder symbols for ``l, l', l''`` and for the scaled coefficients

@@ -143,18 +143,27 @@ def _tidy(e: sp.Expr) -> sp.Expr:
     Bases of fractional powers are first brought to a canonical rational form (so ``sqrt(a) sqrt(a')``
     with ``a == a'`` collapses), then powers are combined and the result is cancelled.
     """
-    def canon(p):
-        return sp.Pow(sp.factor(sp.cancel(p.base)), p.exp)
     e = sp.expand(e)
-    e = e.replace(lambda q: q.is_Pow and not q.exp.is_Integer, canon)
+    e = e.replace(lambda q: q.is_Pow and not q.exp.is_Integer, _canonical_power)
     e = sp.powsimp(sp.powdenest(e, force=True), force=True)
     return _trig_args(sp.cancel(e))
 
 
+@functools.lru_cache(maxsize=1024)   # by value: the same roots recur in every coefficient
+def _canonical_power(p: sp.Pow) -> sp.Expr:
+    """``p`` with its base in factored cancelled form."""
+    return sp.Pow(sp.factor(sp.cancel(p.base)), p.exp)
+
+
+@functools.lru_cache(maxsize=1024)   # by value: the same phases recur in every coefficient
+def _factored_argument(q: sp.Expr) -> sp.Expr:
+    """``sin``/``cos`` ``q`` with its argument in factored cancelled form."""
+    return type(q)(sp.factor(sp.cancel(q.args[0])))
+
+
 def _trig_args(e: sp.Expr) -> sp.Expr:
     """Bring the arguments of sin/cos to factored rational form (``(pi + eps delta) t``)."""
-    return e.replace(lambda q: isinstance(q, (sp.sin, sp.cos)),
-                     lambda q: type(q)(sp.factor(sp.cancel(q.args[0]))))
+    return e.replace(lambda q: isinstance(q, (sp.sin, sp.cos)), _factored_argument)
 
 
 def _eliminate(dims, groups, Gs, exprs, keep) -> dict:

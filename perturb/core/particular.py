@@ -75,8 +75,9 @@ def particular_solution(f: sp.Expr, xi: sp.Symbol, omega: sp.Expr) -> tuple[sp.E
     for M in sorted(groups, key=sp.default_sort_key):
         polys = groups[M]
         J = max(sp.degree(p, xi) if p != 0 else 0 for p in polys.values())
-        resonant = sp.simplify(M ** 2 - omega ** 2) == 0
-        if not resonant and sp.simplify(M ** 2 - omega ** 2).is_zero is None:
+        detuning = sp.simplify(M ** 2 - omega ** 2)
+        resonant = detuning == 0
+        if not resonant and detuning.is_zero is None:
             raise UnsupportedError(f"cannot decide whether frequency {M} equals {omega}",
                                    where="particular solution")
         top = J + 1 if resonant else J
