@@ -19,7 +19,15 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
           + \varepsilon\, \mathrm{Im}[S_B(w_+) - S_B(w_-)],\qquad \xi = x/l(t),
 
 * ``C = exp(tau G) C(0)`` on ``k <= N`` (``G`` the real form of ``M_1 + eps M_2`` with row 1's
-  ``conj(C_1)``; eigen-decomposition, checked); outside the band ``|alpha| > 2`` the amplitudes decay
+  ``conj(C_1)``; :class:`TruncatedChain`).  The chain is conservative: with ``d_k`` from
+  ``d_{k+1}^2/d_k^2 = -M_{k,k+1}/conj(M_{k+1,k})`` (``d_k = sqrt(k)`` here) ``D (M_1 + eps M_2) D^{-1}`` is
+  skew-Hermitian, and the phases ``i^k`` make ``i`` times it real symmetric (both checked from the numbers,
+  not assumed): one real ``eigh`` of the pentadiagonal ``N x N`` matrix, and row 1's ``conj(C_1)`` (a rank-two
+  perturbation of the doubled system) by its secular equation, each root the fixed point next to its pole
+  (checked: residuals, distinct roots, ``C(0)`` reproduced; the dense ``eig`` of the ``2N`` real form, 15x
+  slower, when a check fails).  Then ``C_k = (i^k/d_k) (Q y)_k`` with ``y_j = c_j e^{lambda_j tau}`` plus
+  the conjugate-coupling terms on the few eigenvectors with mode-1 content: two real products per block of
+  times.  Outside the band ``|alpha| > 2`` the amplitudes decay
   geometrically in ``k``: ``N`` is doubled from ``max(64, 2J + 16)`` until the modes above ``3N/4`` carry at
   most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
   max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
@@ -33,8 +41,11 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
   is in SU(1,1) (checked; ``D = conj(A)``, ``C = conj(B)``), so it maps the unit circle to itself:
   ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``, ``Re w > 0``
-  (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`), and only ``Im S_B`` on
-  the circle is needed (:class:`FreeWaveTable`), evaluated in blocks of :data:`FREE_BLOCK` points.
+  (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`; on a tensor grid
+  ``atan = arg(1 + rho e^{i(psi -+ pi xi)}) = Im sum_m (-1)^{m+1} rho^m e^{im(psi -+ pi xi)}/m``,
+  ``rho = |B|/|A| < 1``, as two matrix products over the harmonics of ``pi xi``, tail bound 1e-13,
+  :func:`_atan_series`), and only ``Im S_B`` on the circle is needed (:class:`FreeWaveTable`), evaluated in
+  blocks of :data:`FREE_BLOCK` points.
 
 **The free-wave data.**  ``w_1(xi, 0) = 0`` and ``d_T0 w_1 + d_tau w_0 = V[w_0]`` at ``t = 0`` give
 ``B_n(0) = -s_n(G) - i s_n(H)/(n pi)``, ``s_n(f) = int_0^1 f sin(n pi xi) dxi``, with ``G`` the particular
@@ -42,7 +53,11 @@ part of ``w_1`` at ``t = 0`` and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}``.  
 ``H = H(0)(1 - xi) + H(1) xi + h``: ``B_n = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``,
 ``c_e = -i H(0)/pi^2``, ``c_o = i H(1)/pi^2``, ``R_n = O(n^{-3})`` computed from the trapezoid sine transform
 (FFT) of ``G`` and ``h`` on :data:`FREE_MODES` ``x 2`` intervals (aliasing error ``O(L^{-3})`` per
-coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  The ``1/(n(n+1))`` tail is summed in closed
+coefficient: the odd extensions of ``G`` and ``h`` are ``C^1``).  ``G`` and ``H`` are entire in ``xi``, of
+exponential type ``(J + 1) pi`` (data in ``J`` modes): they are evaluated on a coarse grid of spacing ``h_c``
+with ``(J + 2) pi h_c <= 0.25`` (and :data:`UPSAMPLE_PAD` points beyond each end) and upsampled by
+``2 UPSAMPLE_PAD``-point Lagrange interpolation (error about ``1.3e-5 ((J + 2) pi h_c)^14 max|f|``, checked
+against direct values at :data:`UPSAMPLE_CHECKS` points to 1e-11).  The ``1/(n(n+1))`` tail is summed in closed
 form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
 
 **The table.**  ``Im S_B`` at ``Q = 2 FREE_MODES`` points of the circle (one inverse FFT of ``R_n`` plus
@@ -60,6 +75,7 @@ Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`
 
 from __future__ import annotations
 
+import functools
 import inspect
 from collections.abc import Callable
 
@@ -68,7 +84,7 @@ import numpy as np
 from .field import check_data, check_modes
 from .spectral import exp_flow
 
-__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain",
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
            "free_wave_data", "sine_coefficients"]
 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
@@ -83,6 +99,10 @@ TRUNCATION = 1e-3
 BLOCK_BYTES = 1 << 25
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
+#: half the stencil of the free-wave data's upsampling (Lagrange interpolation on 2 x this many points)
+UPSAMPLE_PAD = 7
+#: direct evaluations that check the upsampled free-wave data
+UPSAMPLE_CHECKS = 16
 
 
 def _fail(fname: str, msg: str) -> None:
@@ -119,6 +139,14 @@ def _tail_sum(zeta: np.ndarray) -> np.ndarray:
     return np.where(one, 1.0 + 0j, out)
 
 
+@functools.cache
+def _tail_nodes(Q: int) -> np.ndarray:
+    """``E(zeta_j)`` at the nodes ``zeta_j = e^{2 pi i j/Q}`` (read-only; the same for every table of ``Q`` points)."""
+    E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))
+    E.flags.writeable = False
+    return E
+
+
 def free_wave_data(G: np.ndarray, H: np.ndarray, count: int) -> tuple[np.ndarray, complex, complex]:
     """``(R, c_e, c_o)`` of ``B_n(0) = -s_n(G) - i s_n(H)/(n pi) = (c_e + c_o (-1)^n)/(n(n+1)) + R_n``
     (module docstring) from the samples of ``G``, ``H`` at ``m/L``, ``m = 0..L``."""
@@ -150,7 +178,7 @@ class FreeWaveTable:
         S = Q * np.fft.ifft(coef)
         self.E = None
         if ce != 0 or co != 0:
-            E = _tail_sum(np.exp(2j * np.pi * np.arange(Q) / Q))     # E(-zeta_j) = E(zeta_{j + Q/2})
+            E = _tail_nodes(Q)                                        # E(-zeta_j) = E(zeta_{j + Q/2})
             S += ce * E + co * np.roll(E, -(Q // 2))
             self.E = np.append(E, E[0])
             cell = np.arange(Q)
@@ -161,6 +189,7 @@ class FreeWaveTable:
                 self.near[((cell - (Q // 2 - NEAR)) & (Q - 1)) < 2 * NEAR] = 2
         self.table = np.append(S.imag, S.imag[0])
         self.slope = np.diff(self.table)
+        self._pairs = np.stack([self.table[:-1], self.slope], axis=1)     # one gather per point
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
         n = np.arange(1, M + 1, dtype=float)
         self.R3 = float(np.max(np.abs(R) * n**3)) if M else 0.0
@@ -183,19 +212,24 @@ class FreeWaveTable:
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
         j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
-        out = self.slope[j]
-        out *= s
-        out += self.table[j]
+        g = np.take(self._pairs, j, axis=0)
+        out = g[..., 1] * s
+        out += g[..., 0]
         if self.E is None:
             return out
-        flags = self.near[j]                        # 1: near zeta = 1, 2: near zeta = -1
+        # the cells within NEAR of zeta = 1 or -1 (j mod Q/2 within NEAR of 0), then which one
+        cand = np.nonzero(((j + NEAR) & (Q // 2 - 1)) < 2 * NEAR)
+        if not cand[0].size:
+            return out
+        jc, fc = j[cand], s[cand]
         for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
             if c == 0:
                 continue
-            near = np.nonzero(flags == flag)
-            if not near[0].size:
+            sel = self.near[jc] == flag             # 1: near zeta = 1, 2: near zeta = -1
+            if not np.any(sel):
                 continue
-            jn, fn = j[near], s[near]
+            near = tuple(ix[sel] for ix in cand)
+            jn, fn = jc[sel], fc[sel]
             e0 = self.E[(jn + centre) & (Q - 1)]          # E(sign zeta) at the cell's nodes
             e1 = self.E[((jn + centre) & (Q - 1)) + 1]
             err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
@@ -204,11 +238,56 @@ class FreeWaveTable:
 
 
 class TruncatedChain:
-    """``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes, by the eigen-decomposition
-    of the real form ``G`` (checked: ``V Lambda V^{-1} = G`` to 1e-8); a conjugate pair of eigenvalues is
-    summed as twice the real part of one of them."""
+    r"""``C(tau) = exp(tau G) C(0)`` for ``C' = M C + K conj(C)`` on ``N`` modes (``G`` the real form).
+
+    **The structured decomposition** (used when its checks hold; module docstring).  With
+    ``d_1 = 1``, ``d_{k+1}^2/d_k^2 = -M_{k,k+1}/conj(M_{k+1,k})`` (real and positive, checked) the weighted
+    ``W = D M D^{-1}`` is skew-Hermitian (checked to 1e-12), and with the phases ``ph_{k+1}/ph_k`` that make
+    ``i W_{k,k+1} conj(ph_k) ph_{k+1}`` real, ``H_r = conj(ph) (i W) ph`` is real symmetric (checked): one
+    real ``eigh`` ``H_r = Q diag(theta) Q^T`` (residual checked) gives ``M = V diag(Lambda) V^{-1}``,
+    ``V = D^{-1} ph Q``, ``Lambda = -i theta``.  The conjugate coupling must be ``K = kappa e_1 e_1^T``
+    (row 1's ``conj(C_1)``); in ``y = V^{-1} C`` it reads ``y' = Lambda y + kappa' q q^T conj(y)``,
+    ``q = Q_{1,:}`` (real), ``kappa' = kappa conj(ph_1)^2``: the doubled matrix
+    ``[[Lambda, kappa' q q^T], [conj(kappa') q q^T, conj(Lambda)]]`` is diagonal plus rank two.  Its
+    eigenvalues solve the secular equation ``|kappa'|^2 f(lam) g(lam) = 1``, ``f = sum_l q_l^2/(lam - Lambda_l)``,
+    ``g = sum_l q_l^2/(lam - conj(Lambda_l))``; the root next to ``Lambda_j`` is the fixed point of
+    ``lam = Lambda_j + q_j^2 X_j``, ``X_j = |kappa'|^2 g/(1 - |kappa'|^2 f_j g)`` (``f_j``: ``f`` without the
+    term ``l = j``), with the eigenvectors ``y_j = 1``, ``y_l = q_j q_l X_j/(lam - Lambda_l)``,
+    ``z_l = conj(kappa') q_j (1 + X_j f_j) q_l/(lam - conj(Lambda_l))`` (left: ``kappa'`` for
+    ``conj(kappa')``), and their conjugate partners at ``conj(lam)``.  Checked: the fixed point converged, the
+    secular residual, the ``2N`` eigenvalues distinct, and the expansion of ``C(0)`` reproduces it (1e-10).
+    Eigen-components whose largest contribution ``|c_j| max_k |Q_kj|`` is below 1e-16 of the sum are dropped
+    (together below ``N`` 1e-16 of ``C``; data in the low modes reach some 120 of 320 eigenvectors).
+    Then ``C = D^{-1} ph (Q y)``, ``y(tau) = E + Y E + conj(Z E)``, ``E_j = c_j e^{lam_j tau}``, ``Y``, ``Z`` the
+    eigenvectors' parts beyond ``y_j = 1``.  ``q`` decays fast along the spectrum, and every correction carries
+    ``q_j`` (the shifts ``q_j^2``, the entries of ``Y``, ``Z`` ``q_j q_l``): the fixed point and the eigenvector
+    parts are computed on the eigenvectors ``S`` with ``|q_j| > 1e-14 max|q|`` (some 35 of 320), the roots outside
+    ``S`` one step from their poles, and what that drops is bounded (:func:`_secular`) below 1e-14 ``sum|c|``
+    (else every eigenvector is kept).  ``Y``, ``Z`` are folded into four real factors: two real products
+    ``rows x N x times`` per call (:meth:`parts`).
+
+    **The dense decomposition** (otherwise): ``eig`` of the real ``2N`` form (checked: ``V Lambda V^{-1} = G``
+    to 1e-8), a conjugate pair of eigenvalues summed as twice the real part of one of them.
+
+    ``self.method`` says which was used."""
 
     def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
+        self.N = M.shape[0]
+        got = _structured(M, K, C0)
+        if got is not None:
+            self.method = "structured"
+            lam, c, self._pd, S, Qa, self._Qb, Qc, self._Qd = got
+            # the eigen-components that reach the field: |c_j| max_k (|Qa_kj| + |Qc_kj|) above 1e-16 of the sum
+            # (the dropped ones change C by less than N 1e-16 of it), and those of S
+            imp = np.abs(c) * np.max(np.abs(Qa) + np.abs(Qc), axis=0)
+            keep = imp > 1e-16 * float(np.sum(imp))
+            keep[S] = True
+            idx = np.nonzero(keep)[0]
+            pos = np.cumsum(keep) - 1
+            self.lam, self.c, self._S = lam[idx], c[idx], pos[S]
+            self._Qa, self._Qc = np.ascontiguousarray(Qa[:, idx]), np.ascontiguousarray(Qc[:, idx])
+            return
+        self.method = "dense"
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
         lam, V = np.linalg.eig(G)
         Vi = np.linalg.inv(V)
@@ -219,16 +298,215 @@ class TruncatedChain:
         c0 = Vi @ np.concatenate([C0.real, C0.imag])
         # for real G the eigenvalues come in conjugate pairs (eigenvectors and c0 conjugate too)
         up = lam.imag > 0
-        real = lam.imag == 0
-        self.weight = np.where(up, 2.0, 1.0)[up | real]
-        self.N, self.lam, self.V, self.c0 = M.shape[0], lam[up | real], V[:, up | real], c0[up | real]
+        keep = up | (lam.imag == 0)
+        weight = np.where(up, 2.0, 1.0)[keep]
+        self.lam, self.c = lam[keep], (weight * c0[keep])
+        self._V = V[:, keep]
+        self._flush()
+
+    def _flush(self) -> None:
+        """Coefficients below 1e-30 of ``sum|c|`` set to zero (they change ``C`` by less than ``N`` 1e-30 of it, and
+        subnormal products would slow the matrix products by orders of magnitude)."""
+        self.c = np.where(np.abs(self.c) < 1e-30 * float(np.sum(np.abs(self.c))), 0, self.c)
 
     def __call__(self, taus: np.ndarray, rows: int | None = None) -> np.ndarray:
         """``C_k(tau)``, ``k = 1..rows`` (default ``N``): complex ``(rows, len(taus))``."""
-        rows = self.N if rows is None else rows
-        V = self.V[np.r_[0:rows, self.N:self.N + rows]]
-        Y = np.real(V @ (np.exp(np.outer(self.lam, taus)) * (self.weight * self.c0)[:, None]))
-        return Y[:rows] + 1j * Y[rows:]
+        f, cr, ci = self.parts(taus, rows)
+        return f[:, None] * (cr + 1j * ci)
+
+    def parts(self, taus: np.ndarray, rows: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(f, X, Y)`` with ``C_k(tau) = f_k (X + i Y)_k(tau)``: ``f`` complex ``(rows,)`` (the weights and phases
+        ``ph_k/d_k`` of the structured decomposition, ones for the dense one), ``X``, ``Y`` real
+        ``(rows, len(taus))``."""
+        N = self.N
+        rows = N if rows is None else rows
+        E = exp_table(self.lam, self.c, taus)
+        if self.method == "dense":
+            V = self._V[np.r_[0:rows, N:N + rows]]
+            Y = V.real @ np.ascontiguousarray(E.real) - V.imag @ np.ascontiguousarray(E.imag)     # Re(V E)
+            return np.ones(rows, complex), Y[:rows], Y[rows:]
+        S = self._S
+        er, ei = E.real.copy(), E.imag.copy()
+        X = self._Qa[:rows] @ er
+        Y = self._Qc[:rows] @ ei
+        if S.size:
+            X += self._Qb[:rows] @ ei[S]
+            Y += self._Qd[:rows] @ er[S]
+        return self._pd[:rows], X, Y
+
+
+def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
+    """``E_j(tau) = c_j e^{lam_j tau}``, complex ``(len(lam), len(taus))``.  On a uniform grid
+    ``tau_n = tau_0 + n h`` (to 1e-14 of its largest value: the phases then move by at most ``|lam|`` 1e-14
+    ``max|tau|``) as the products ``e^{lam (tau_0 + m b h)} e^{lam r h}``, ``n = m b + r``, ``b ~ sqrt(n)`` (one
+    complex multiplication per entry instead of an exponential); else by ``cos``, ``sin`` (and ``exp`` of
+    ``Re lam`` where it is not zero)."""
+    taus = np.asarray(taus, dtype=float)
+    T = taus.size
+
+    def direct(ts):
+        arg = np.outer(lam.imag, ts)
+        out = np.cos(arg) + 1j * np.sin(arg)
+        if np.any(lam.real != 0):
+            out *= np.exp(np.outer(lam.real, ts))
+        return out
+
+    if T >= 64:
+        h = (taus[-1] - taus[0]) / (T - 1)
+        if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
+            b = int(np.ceil(np.sqrt(T)))
+            m = -(-T // b)
+            coarse = direct(taus[0] + h * b * np.arange(m)) * c[:, None]
+            fine = direct(h * np.arange(b))
+            return (coarse[:, :, None] * fine[:, None, :]).reshape(lam.size, m * b)[:, :T]
+    return direct(taus) * c[:, None]
+
+
+def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
+    """``(lam, c, A, B)`` of :class:`TruncatedChain`'s structured decomposition, or None when one of its
+    checks fails (then the dense decomposition is used)."""
+    N = M.shape[0]
+    scale = max(float(np.max(np.abs(M))), 1.0)
+    if N < 2 or np.any(K.ravel()[1:] != 0):
+        return None
+    up, lo = np.diag(M, 1), np.diag(M, -1)
+    if np.any(lo == 0):
+        return None
+    ratio = -up / np.conj(lo)
+    if not (np.all(np.isfinite(ratio)) and np.all(np.abs(ratio.imag) <= 1e-13 * np.abs(ratio))
+            and np.all(ratio.real > 0)):
+        return None
+    d = np.sqrt(np.concatenate([[1.0], np.cumprod(ratio.real)]))
+    if not (np.all(np.isfinite(d)) and np.all(d > 0)):
+        return None
+    W = (d[:, None] * M) / d[None, :]
+    if not np.max(np.abs(W + W.conj().T)) <= 1e-12 * max(float(np.max(np.abs(W))), 1.0):
+        return None
+    off = 1j * np.diag(W, 1)
+    rot = np.where(off == 0, 1.0, np.exp(-1j * np.angle(off)))
+    ph = np.concatenate([[1j], 1j * np.cumprod(rot)])            # ph_1 = i (any unit phase works)
+    Hc = (np.conj(ph)[:, None] * (1j * W)) * ph[None, :]
+    hs = max(float(np.max(np.abs(Hc))), 1.0)
+    if not np.max(np.abs(Hc.imag)) <= 1e-12 * hs:
+        return None
+    Hr = 0.5 * (Hc.real + Hc.real.T)
+    theta, Q = np.linalg.eigh(Hr)
+    if not np.max(np.abs(Hr @ Q - Q * theta)) <= 1e-11 * hs:
+        return None
+    Lam = -1j * theta
+    q = Q[0].copy()
+    kap = complex(K[0, 0]) * np.conj(ph[0]) ** 2
+    y0 = Q.T @ (np.conj(ph) * d * C0)
+    c = y0.astype(complex)
+    lam = Lam.astype(complex)
+    S = np.zeros(0, dtype=np.intp)
+    YS = ZS = np.zeros((0, 0), complex)
+    if kap != 0:
+        got = None
+        for thr in (1e-14 * float(np.max(np.abs(q))), -1.0):
+            got = _secular(Lam, theta, q, kap, y0, scale, np.nonzero(np.abs(q) > thr)[0])
+            if got is not False:
+                break
+        if got is None or got is False:
+            return None
+        lam, c, S, YS, ZS = got
+    # X + i Y = Q y, y = E + YS E_S + conj(ZS E_S) on S: X = Qa Re E + Qb Im E_S, Y = Qc Im E + Qd Re E_S
+    QS = Q[:, S]
+    Qa, Qc = Q.copy(), Q.copy()
+    Qa[:, S] += QS @ (YS.real + ZS.real)
+    Qc[:, S] += QS @ (YS.real - ZS.real)
+    Qb = -QS @ (YS.imag + ZS.imag)
+    Qd = QS @ (YS.imag - ZS.imag)
+    return lam, c, ph / d, S, Qa, Qb, Qc, Qd
+
+
+def _secular(Lam, theta, q, kap, y0, scale, S):
+    """The roots, coefficients and eigenvector parts of the doubled system ``y' = Lambda y + kappa' q q^T
+    conj(y)`` (:class:`TruncatedChain`), computed on the eigenvectors ``S`` with mode-1 content: the roots of
+    ``j in S`` by the fixed point (sums over every ``l``), the others one step from their poles (sums over ``S``:
+    ``|q_l|`` outside is below 1e-14 ``max|q|``), the eigenvector parts ``y^(j)_l``, ``z^(j)_l`` on ``S x S``.
+    What it drops (``|y^(j)_l|, |z^(j)_l| <= |q_j| |q_l| (|X_j| + |kappa'| |1 + X_j f_j|)/dist`` for ``j`` or
+    ``l`` outside ``S``) is bounded, times ``|c_j|``, and must stay below 1e-14 ``sum|c|``, else False (then
+    the caller takes ``S`` = every eigenvector).  None when a check of the decomposition fails."""
+    N = Lam.size
+    k2 = abs(kap) ** 2
+    q2 = q * q
+    aq = np.abs(q)
+    inS = np.zeros(N, bool)
+    inS[S] = True
+    o = np.nonzero(~inS)[0]
+    LS, q2S = Lam[S], q2[S]
+    lamS = LS.copy()
+    diag = S[:, None] == np.arange(N)[None, :]
+    for _ in range(40):
+        Rf = 1.0 / np.where(diag, np.inf, lamS[:, None] - Lam[None, :])
+        fj = Rf @ q2
+        g = (1.0 / (lamS[:, None] - np.conj(Lam)[None, :])) @ q2
+        X = k2 * g / (1 - k2 * fj * g)
+        new = LS + q2S * X
+        change = np.max(np.abs(new - lamS)) if S.size else 0.0
+        lamS = new
+        if change <= 1e-15 * scale:
+            break
+    else:
+        return None
+    Rf = 1.0 / np.where(diag, np.inf, lamS[:, None] - Lam[None, :])
+    fj = Rf @ q2
+    Rg = 1.0 / (lamS[:, None] - np.conj(Lam)[None, :])
+    g = Rg @ q2
+    X = k2 * g / (1 - k2 * fj * g)
+    # secular residual: (lam - Lambda_j)(1 - k2 f_j g) = q_j^2 k2 g
+    if S.size and not np.max(np.abs((lamS - LS) * (1 - k2 * fj * g) - q2S * k2 * g)) <= 1e-12 * scale:
+        return None
+    lam = Lam.astype(complex)
+    lam[S] = lamS
+    Xo = fo = np.zeros(0)
+    if o.size:
+        Ro = 1.0 / (Lam[o][:, None] - LS[None, :])
+        Rgo = 1.0 / (Lam[o][:, None] - np.conj(LS)[None, :])
+        fo, go = Ro @ q2S, Rgo @ q2S
+        Xo = k2 * go / (1 - k2 * fo * go)
+        lam[o] = Lam[o] + q2[o] * Xo
+    allr = np.concatenate([lam, np.conj(lam)])
+    allr = allr[np.argsort(allr.imag)]                      # the roots lie near the imaginary axis
+    if not np.min(np.abs(np.diff(allr))) > 1e-9 * scale:
+        return None
+    # the eigenvector parts on S x S (row j: y^(j)_l - delta_jl, z^(j)_l right, z'^(j)_l left)
+    qS = q[S]
+    Y1 = (qS * X)[:, None] * qS[None, :] * Rf[:, S]
+    s = qS * (1 + X * fj)
+    Zt = (np.conj(kap) * s)[:, None] * qS[None, :] * Rg[:, S]
+    Zl = (kap * s)[:, None] * qS[None, :] * Rg[:, S]
+    norm = 1 + np.sum(Y1 * Y1, axis=1) + np.sum(Zl * Zt, axis=1)
+    if S.size and not np.min(np.abs(norm)) > 0.5:
+        return None
+    c = y0.astype(complex)
+    y0S = y0[S]
+    c[S] = (y0S + Y1 @ y0S + Zl @ np.conj(y0S)) / norm
+    cS = c[S]
+    back = cS + Y1.T @ cS + np.conj(Zt.T @ cS)
+    if S.size and not np.max(np.abs(back - y0S)) <= 1e-10 * max(float(np.max(np.abs(y0))), 1e-300):
+        return None
+    if o.size:
+        # the dropped parts: rows in S against columns outside S (exact sums), rows outside S against S (exact)
+        # and outside S (the nearest pole at least delta away)
+        poles = np.sort(np.concatenate([theta, -theta]))
+        shift = float(np.max(np.abs(lam - Lam)))
+        delta = float(np.min(np.diff(poles))) - 2 * shift if poles.size > 1 else np.inf
+        if not delta > 0:
+            return False
+        # (in the vectors, weighted by |c_j|, and in the coefficients c, weighted by |y0_l|)
+        ay = np.abs(y0)
+        amp = aq[S] * (np.abs(X) + abs(kap) * np.abs(1 + X * fj))
+        RS = np.abs(Rf[:, o]) + np.abs(Rg[:, o])
+        rowsS = np.sum(amp * (np.abs(cS) * (RS @ aq[o]) + RS @ (aq[o] * ay[o])))
+        ampo = aq[o] * (np.abs(Xo) + abs(kap) * np.abs(1 + Xo * fo))
+        Ro_ = np.abs(Ro) + np.abs(Rgo)
+        rowso = np.sum(ampo * (np.abs(c[o]) * (Ro_ @ aq[S] + 2 * np.sum(aq[o]) / delta)
+                               + Ro_ @ (aq[S] * ay[S]) + 2 * np.sum(aq[o] * ay[o]) / delta))
+        if not rowsS + rowso <= 1e-14 * float(np.sum(np.abs(c))):
+            return False
+    return lam, c, S, Y1.T, Zt.T
 
 
 class HarmonicField:
@@ -285,22 +563,54 @@ class HarmonicField:
         return M, K
 
     def free_data(self, a0: np.ndarray, eps: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
-        """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring)."""
+        """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring): evaluated on the
+        coarse grid of :func:`_coarse_grid` (a few points beyond the ends too: the records are entire in
+        ``xi``) and upsampled by :func:`_upsample`; checked against direct evaluations at
+        :data:`UPSAMPLE_CHECKS` points between the coarse nodes (1e-11 of the largest value), else evaluated
+        on the whole grid."""
         L = 2 * FREE_MODES
-        xi = np.arange(L + 1) / L
         J = a0.size
-        k = np.arange(1.0, J + 1)
-        G = np.zeros(L + 1)
-        dT = np.zeros(L + 1)
-        for j in np.nonzero(a0)[0]:
-            kj = k[j]
-            P = [np.broadcast_to(np.asarray(v, dtype=complex), xi.shape)
-                 for v in self.particular(np.array(kj), xi, eps, **p)]
-            if kj == 1:
-                P[0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
-            for s, Ps in zip((-1, 0, 1), P):
-                G += 2 * np.real(a0[j] * Ps)
-                dT += 2 * np.real(a0[j] * 1j * np.pi * (kj + s) * Ps)
+        Lc = _coarse_grid(J, L)
+        G = H = None
+        if Lc < L:
+            up = L // Lc
+            xc = np.arange(-UPSAMPLE_PAD, Lc + UPSAMPLE_PAD + 1) / Lc
+            with np.errstate(all="ignore"):
+                Gc, Hc = self._free_fields(a0, eps, p, xc)
+                G, H = _upsample(Gc, up), _upsample(Hc, up)
+                m = (np.arange(UPSAMPLE_CHECKS) * (2 * L // UPSAMPLE_CHECKS + 1) + up // 2 + 1) % L
+                Gd, Hd = self._free_fields(a0, eps, p, m / L)
+            scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
+            if not (np.all(np.isfinite(G)) and np.all(np.isfinite(H))
+                    and max(np.max(np.abs(G[m] - Gd)), np.max(np.abs(H[m] - Hd))) <= 1e-11 * scale):
+                G = H = None
+        if G is None:
+            G, H = self._free_fields(a0, eps, p, np.arange(L + 1) / L)
+        scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
+        if not (abs(G[0]) <= 1e-10 * scale and abs(G[-1]) <= 1e-10 * scale):
+            _fail(self.name, f"the particular part of w_1 does not vanish at the ends (G(0) = {G[0]:.3g}, "
+                  f"G(1) = {G[-1]:.3g}): the records are inconsistent")
+        G[0] = G[-1] = 0.0
+        return G, H
+
+    def _free_fields(self, a0: np.ndarray, eps: float, p: dict, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``G`` (the particular part of ``w_1`` at ``t = 0``) and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}`` at
+        the points ``xi`` (module docstring)."""
+        J = a0.size
+        live = np.nonzero(a0)[0]
+        kj = np.arange(1.0, J + 1)[live][:, None]
+        P = [np.broadcast_to(np.asarray(v, dtype=complex), (live.size, xi.size))
+             for v in self.particular(kj, xi[None, :], eps, **p)]
+        if live.size and live[0] == 0:
+            P[0] = P[0].copy()
+            P[0][0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+        aj = a0[live][:, None]
+        G = np.zeros(xi.size)
+        dT = np.zeros(xi.size)
+        for s, Ps in zip((-1, 0, 1), P):
+            aP = aj * Ps
+            G += 2 * np.sum(aP.real, axis=0)
+            dT -= 2 * np.pi * np.sum(((kj + s) * aP).imag, axis=0)      # 2 Re(i pi (k + s) a P)
         # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
         kk = np.arange(1.0, J + 2)
         A = np.concatenate([a0, [0]])
@@ -312,23 +622,18 @@ class HarmonicField:
         dw0 = 2 * np.real(dA) @ np.sin(ang)
         wx = (2 * np.real(A) * np.pi * kk) @ np.cos(ang)
         v = np.broadcast_to(np.asarray(self.velocity(xi, eps, **p), dtype=float), xi.shape)
-        H = v * wx - dw0 - dT
-        scale = max(float(np.max(np.abs(G))), float(np.max(np.abs(H))), 1e-300)
-        if not (abs(G[0]) <= 1e-10 * scale and abs(G[-1]) <= 1e-10 * scale):
-            _fail(self.name, f"the particular part of w_1 does not vanish at the ends (G(0) = {G[0]:.3g}, "
-                  f"G(1) = {G[-1]:.3g}): the records are inconsistent")
-        G[0] = G[-1] = 0.0
-        return G, H
+        return G, v * wx - dw0 - dT
 
     def free_table(self, a0, eps, p) -> FreeWaveTable:
         G, H = self.free_data(a0, eps, p)
         return FreeWaveTable(*free_wave_data(G, H, FREE_MODES))
 
-    def _weights(self, N, eps, p, order):
-        """``w_k`` with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s max |P_{k,s}|)``)."""
+    def _weights(self, N, eps, p, order, start: int = 0):
+        """``w_k``, ``k = start+1..N``, with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s
+        max |P_{k,s}|)``, the maximum over 33 points of ``xi``)."""
         if order == 1:
-            return np.full(N, 2.0)
-        P = self._particular(np.arange(1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
+            return np.full(N - start, 2.0)
+        P = self._particular(np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
         return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
@@ -359,6 +664,7 @@ class HarmonicField:
         count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
         sample = taus if count == taus.size else np.linspace(lo, hi, count)
         N = max(64, 2 * J + 16)
+        w = np.zeros(0)
         while True:
             if N > MAX_MODES:
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -366,8 +672,9 @@ class HarmonicField:
                 _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
                       "evaluate at smaller t or pass modes= explicitly")
             tc = build(N)
-            w = self._weights(N, eps, p, order)
-            tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w)[::-1])[::-1]   # tail[n] = sum_{k>n}
+            if w.size < N:                          # the weights of the new modes only
+                w = np.concatenate([w, self._weights(N, eps, p, order, start=w.size)])
+            tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w[:N])[::-1])[::-1]   # tail[n] = sum_{k>n}
             if tail[(3 * N) // 4] <= tol / 4:
                 break
             N *= 2
@@ -445,9 +752,8 @@ class HarmonicField:
         a0 = np.where((aa != 0) | (bb != 0), a0, 0)
         if not np.all(np.isfinite(a0)):
             _fail(fname, "the initial amplitudes are not finite")
-        out = np.zeros(x.shape)
         if not np.any(a0) or x.size == 0:
-            return out.reshape(shape)
+            return np.zeros(x.shape).reshape(shape)
         ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
         xi = x / ell
         if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
@@ -471,28 +777,59 @@ class HarmonicField:
             self.free_bound = eps * 2 * table.bound()
             mob = self._mobius(taus, tu, eps, p)
         if tensor is not None:
-            res = np.empty((xs.size, tu.size))
+            res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
             left = self._left(kk, xs, eps, p, order)
             # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
             nblk = left.shape[1] // Nl
             live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
-            left = np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks], axis=1)
-            step = max(1, BLOCK_BYTES // (8 * (xs.size * 8 + 6 * Nl)))
+            leftT = np.ascontiguousarray(np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks],
+                                                        axis=1).T)
+            rot = np.exp(1j * phi)
+            series = _atan_series(mob, xs) if order == 2 else None
+            # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
+            # phases, Re/Im, the stack), the angle sums and their harmonics
+            M = series[0] if series is not None else 0
+            step = max(1, BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
             for r in range(0, tu.size, step):
-                sl = slice(r, r + step)
-                E = tc(taus[sl], rows=Nl) * np.exp(1j * np.outer(kk, phi[sl]))
-                rows = []
-                for s in shifts:
-                    Es = E * np.exp(1j * s * phi[sl])[None, :]
-                    rows += [Es.real, Es.imag]
-                res[:, sl] = left @ np.concatenate([rows[i] for i in live_blocks])
+                sl = slice(r, min(r + step, tu.size))
+                n = sl.stop - sl.start
+                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (a running product over k)
+                f, X, Y = tc.parts(taus[sl], rows=Nl)
+                F = _powers(rot[sl], Nl)
+                F *= f[:, None]
+                re = F.real * X
+                re -= F.imag * Y
+                im = F.real * Y
+                im += F.imag * X
+                stack = np.empty((len(live_blocks) * Nl, n))
+                cs, sn = rot[sl].real, rot[sl].imag
+                for b, i in enumerate(live_blocks):
+                    s, part = shifts[i // 2], i % 2
+                    out = stack[b * Nl:(b + 1) * Nl]
+                    if s == 0:
+                        out[:] = re if part == 0 else im
+                    elif part == 0:                   # Re(R e^{i s phi}) = Re R cos phi - s Im R sin phi
+                        np.multiply(re, cs, out=out)
+                        out -= s * im * sn
+                    else:                             # Im(R e^{i s phi}) = Im R cos phi + s Re R sin phi
+                        np.multiply(im, cs, out=out)
+                        out += s * re * sn
+                np.matmul(stack.T, leftT, out=res[sl])
                 if order == 2:
+                    if series is not None:
+                        ac, bs = _angle_sums(mob, sl, series)
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
-                    for q in range(sl.start, min(sl.stop, tu.size), sub):
-                        sq = slice(q, min(q + sub, sl.stop, tu.size))
-                        res[:, sq] += eps * self._free(table, [m[sq][None, :] for m in mob], xs[:, None])
-            res = res if axis == 1 else res.T
+                    for q in range(sl.start, sl.stop, sub):
+                        sq = slice(q, min(q + sub, sl.stop))
+                        if series is None:
+                            free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
+                        else:
+                            rq = slice(sq.start - sl.start, sq.stop - sl.start)
+                            free = self._free_series(table, ac[rq], bs[rq], mob[3][sq], xs)
+                        free *= eps
+                        res[sq] += free
+            res = res if axis == 0 else res.T
             return res.reshape(shape)
         # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
         res = np.empty(tflat.size)
@@ -559,6 +896,26 @@ class HarmonicField:
         return np.abs(mA) ** 2, gam.real, gam.imag, arg_rot + 2 * np.angle(mA), np.abs(mB)
 
     @staticmethod
+    def _free_series(table, ac, bs, base, xs):
+        """:meth:`_free` on a tensor grid (times with the angles ``base``, positions ``xs``) with the Möbius
+        angles from the series of :func:`_atan_series` (``ac``, ``bs``: its two sums, not modified):
+        ``Theta_+- = base +- pi xi + 2 (ac -+ bs)``."""
+        scale = table.Q / (2 * np.pi)
+        rot = (base * scale)[:, None]
+        half = (xs * (np.pi * scale))[None, :]
+        plus = ac - bs
+        plus *= 2 * scale
+        plus += rot
+        plus += half
+        out = table.at_cells(plus)
+        minus = ac + bs
+        minus *= 2 * scale
+        minus += rot
+        minus -= half
+        out -= table.at_cells(minus)
+        return out
+
+    @staticmethod
     def _free(table, mob, xs):
         """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``, module
         docstring): ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``."""
@@ -584,6 +941,47 @@ class HarmonicField:
         return out
 
 
+def _atan_series(mob, xs, limit: int = 192):
+    """The free waves' Möbius angles on a tensor grid as a sum of ``m <= M`` harmonics of ``pi xi``:
+    ``w = conj(A)(A + B conj(u)) = |A|^2 (1 + rho e^{i(psi -+ pi xi)})``, ``rho e^{i psi} = gam/|A|^2``,
+    ``rho = |B|/|A| < 1``, and ``arg(1 + z) = Im sum_{m >= 1} (-1)^{m+1} z^m/m``: ``atan_+- =
+    sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
+    products per block of times, :func:`_angle_sums`).  ``M`` from the tail bound
+    ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest ``rho``; None when ``M`` would exceed ``limit`` (then
+    the elementwise atan of :meth:`HarmonicField._free`).  Returns ``(M, cos, sin)``, ``(M, positions)``."""
+    a2, gr, gi = mob[0], mob[1], mob[2]
+    rho = float(np.max(np.hypot(gr, gi) / a2)) if a2.size else 0.0
+    if not rho < 1:
+        return None
+    M = 1
+    while rho ** (M + 1) / ((M + 1) * (1 - rho)) > 1e-13:
+        M += 1
+        if M > limit:
+            return None
+    ang = np.pi * np.arange(1, M + 1)[:, None] * xs[None, :]
+    return M, np.cos(ang), np.sin(ang)
+
+
+def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
+    """``(sum_m Im W_m cos(m pi xi), sum_m Re W_m sin(m pi xi))`` of :func:`_atan_series` at the times ``sl``:
+    ``(times, positions)`` twice."""
+    M, cosb, sinb = series
+    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
+    W = _powers(z, M)
+    W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
+    W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
+    return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
+
+
+def _powers(z: np.ndarray, M: int) -> np.ndarray:
+    """``z^m``, ``m = 1..M``: ``(M, len(z))`` by a running product (relative error below ``m`` ulp)."""
+    out = np.empty((M, z.size), dtype=complex)
+    out[0] = z
+    for m in range(1, M):
+        np.multiply(out[m - 1], z, out=out[m])
+    return out
+
+
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
     """``atan(t)`` (overwrites ``t``) for ``|t| <= tan(2^steps pi/16)``: ``steps`` half-angle steps, then the
     Taylor series :data:`_ATAN` (error below 4e-13 times ``2^steps/4``)."""
@@ -602,6 +1000,44 @@ def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
     if steps:
         acc *= 2.0 ** steps
     return acc
+
+
+def _coarse_grid(J: int, L: int) -> int:
+    """Intervals of the coarse grid of :meth:`HarmonicField.free_data` for data in ``J`` modes: a power of two
+    with ``(J + 2) pi h <= 0.25`` (``G``, ``H`` have frequencies up to ``(J + 1) pi``, times polynomials), at least
+    256 and at most ``L``."""
+    need = 4 * (J + 2) * np.pi
+    Lc = 256
+    while Lc < need and Lc < L:
+        Lc *= 2
+    return min(Lc, L)
+
+
+@functools.cache
+def _upsample_weights(up: int) -> np.ndarray:
+    """``(2 UPSAMPLE_PAD, up)``: the Lagrange weights of the nodes ``-PAD+1..PAD`` at ``r/up``, ``r = 0..up-1``."""
+    nodes = np.arange(-UPSAMPLE_PAD + 1, UPSAMPLE_PAD + 1, dtype=float)
+    u = np.arange(up) / up
+    w = np.ones((nodes.size, up))
+    for i, xi_ in enumerate(nodes):
+        for j, xj in enumerate(nodes):
+            if i != j:
+                w[i] *= (u - xj) / (xi_ - xj)
+    return w
+
+
+def _upsample(fc: np.ndarray, up: int) -> np.ndarray:
+    """Values at ``m/(up Lc)``, ``m = 0..up Lc``, from ``fc`` at ``i/Lc``, ``i = -PAD..Lc+PAD``, by the
+    ``2 PAD``-point Lagrange interpolation centred on each cell (error ``<= h^{2 PAD} max|f^{(2 PAD)}|
+    max|omega|/(2 PAD)!``, ``max|omega| / (2 PAD)! = 1.3e-5`` for PAD = 7: ``5e-14 max|f|`` at ``T h = 0.25`` for a
+    function of exponential type ``T``; checked by :meth:`HarmonicField.free_data`)."""
+    P = UPSAMPLE_PAD
+    Lc = fc.size - 2 * P - 1
+    win = np.lib.stride_tricks.sliding_window_view(fc[1:Lc + 2 * P], 2 * P)[:Lc]   # cell i: nodes i-P+1..i+P
+    out = np.empty(Lc * up + 1)
+    out[:-1] = (win @ _upsample_weights(up)).ravel()
+    out[-1] = fc[P + Lc]
+    return out
 
 
 def _keywords(f):
