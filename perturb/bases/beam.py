@@ -47,10 +47,10 @@ same closed-form projection) with the dispersive ``omega_n``: ``basis.dispersive
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import UnsupportedError
 from .dirichlet import A, Abar, DirichletBasis, dirichlet_basis
 
@@ -63,7 +63,7 @@ END_NAMES = {(0,): "fixed (u = 0)", (0, 2): "pinned (u = u_xx = 0)", (0, 1): "cl
 _ALPHA, _BETA = sp.symbols("alpha beta", positive=True)
 
 
-@dataclass(frozen=True)
+@record
 class BeamBasis(DirichletBasis):
     """A :class:`DirichletBasis` whose frequency is dispersive (a pinned beam): same shapes and
     projections, ``omega_n`` from :func:`leading_basis`; ``condition`` is the factored frequency
@@ -243,7 +243,7 @@ class omega(sp.Function):   # lower case: the class name is the printed name, om
 OMEGA = omega
 
 
-@dataclass(frozen=True)
+@record
 class NumericModes(DirichletBasis):
     r"""Finitely many modes of ``w_T0T0 + c_2 w_xixi + c_4 w_xixixixi = 0`` whose frequency condition has
     no closed-form roots (clamped ends): the engine derives the condition and the shapes as formulas in

@@ -20,10 +20,10 @@ resonance pass then solves ``omega_k = +-omega_n + Omega`` instead of the intege
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import UnsupportedError
 
 __all__ = ["A", "Abar", "DirichletBasis", "dirichlet_basis"]
@@ -32,7 +32,7 @@ A = sp.Function("A")
 Abar = sp.Function("Abar")
 
 
-@dataclass(frozen=True)
+@record
 class DirichletBasis:
     """Modes of ``d_T0^2 - d_xi^2`` with ``w = 0`` at both ends, for the symbolic index ``n``.
 

@@ -10,14 +10,15 @@ resonance test compares fast frequencies with ``omega_j`` (:mod:`perturb.oscilla
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import sympy as sp
+
+from ..core.frozen import record
 
 __all__ = ["FiniteBasis", "finite_basis"]
 
 
-@dataclass(frozen=True)
+@record
 class FiniteBasis:
     """``omegas``: the leading frequencies omega_j (j = 0..n-1, spec order)."""
 

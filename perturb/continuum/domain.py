@@ -12,16 +12,16 @@ boundary conditions ``u(0,t) = u(l(t),t) = 0`` become ``w(0,t) = w(1,t) = 0``.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.frozen import record
 from .scaling import Scaled, linear_coefficients, pde_expression
 
 __all__ = ["FixedDomain", "to_fixed_domain"]
 
 
-@dataclass(frozen=True)
+@record
 class FixedDomain:
     """``sum coeffs[(i,j)] d^i_xi d^j_t w = 0`` on ``0 < xi < 1`` (coefficients in xi, t, eps)."""
 

@@ -18,7 +18,6 @@ refused by name) -> :func:`variants_pass` -> :func:`analysis_pass` (the :class:`
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import sympy as sp
 
@@ -26,6 +25,7 @@ from ..amplitude import Chain, ClosedForm, Solution, SubChain, UnsolvedAmplitude
 from ..bases.beam import modal_basis
 from ..bases.dirichlet import DirichletBasis
 from ..core.fast_algebra import factor_cancelled, split_imaginary
+from ..core.frozen import record
 from ..core.steps import Steps, StepWriter
 from ..errors import NoClosedFormError, UnsupportedError
 from ..log import Derivation
@@ -50,7 +50,7 @@ CLAIMED_TAU = sp.Integer(1)
 """The slow-time interval ``0 <= tau <= CLAIMED_TAU`` on which the approximation is claimed (t <= 1/eps)."""
 
 
-@dataclass(frozen=True)
+@record
 class AmplitudeSystem:
     """The amplitude equations: ``generic`` for symbolic ``k >= k_min``, ``special`` for the low modes."""
 
@@ -59,7 +59,7 @@ class AmplitudeSystem:
     special: tuple[AmplitudeEquation, ...]
 
 
-@dataclass(frozen=True)
+@record
 class InitialData:
     """``A_k(0)`` (``amplitude``) in terms of the sine coefficients ``a_k`` (displacement), ``b_k`` (velocity)."""
 
@@ -68,7 +68,7 @@ class InitialData:
     bk: sp.Symbol
 
 
-@dataclass(frozen=True)
+@record
 class StringDerivation:
     """Every intermediate record of a string derivation (all SymPy, inspectable in a notebook).
 

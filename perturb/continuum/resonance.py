@@ -19,17 +19,16 @@ Non-integer ``q`` (an incommensurate frequency) has no integer solution and neve
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import UnsupportedError
 from .modes import A, Abar
 
 __all__ = ["Drifting", "Harmonic", "Resonances", "drifting_harmonics", "find_resonances", "split_harmonics"]
 
 
-@dataclass(frozen=True)
+@record
 class Harmonic:
     """The part of the forcing with amplitude sign ``s`` and coefficient harmonic ``q``."""
 
@@ -38,7 +37,7 @@ class Harmonic:
     expr: sp.Expr    # xi- and tau-dependent part (the e^{i f pi T0} factor removed)
 
 
-@dataclass(frozen=True)
+@record
 class Resonances:
     """Resonant couplings for mode ``k``.
 
@@ -187,7 +186,7 @@ def find_resonances(harmonics: tuple[Harmonic, ...]) -> Resonances:
     return Resonances(tuple(sorted(set(offsets))), tuple(sorted(set(conj))))
 
 
-@dataclass(frozen=True)
+@record
 class Drifting:
     """The forcing's terms ``e^{i nu t}`` of constant frequency ``nu`` against a stretched fast time:
     ``frequencies`` (``nu > 0``), their drifting ``indices`` ``Q(tau)`` and the ``passages`` the slow

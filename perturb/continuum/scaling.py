@@ -23,16 +23,16 @@ from __future__ import annotations
 
 import functools
 import itertools
-from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core.frozen import record
 from ..errors import SpecError
 
 __all__ = ["Scaled", "derivative_key", "nondimensionalise", "pde_expression"]
 
 
-@dataclass(frozen=True)
+@record
 class Scaled:
     """The dimensionless, ordered problem ``sum_(i,j) coeffs[(i,j)] d^i_X d^j_s U = 0`` on ``0<X<length``."""
 

@@ -21,12 +21,12 @@ a first-order growth that is not a pure phase linear in k (the free waves are th
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
+from ..core.frozen import record
 from ..core.orders import FreeWaveData, ModalOrders, free_wave_data, modal_orders
 from ..core.steps import Steps, StepWriter
 from ..errors import SpecError, UnsupportedError
@@ -38,7 +38,7 @@ from .timescales import OrderEquations, introduce_timescales
 __all__ = ["SecondOrder", "derive", "evaluator", "second_order_pass", "steps"]
 
 
-@dataclass(frozen=True)
+@record
 class SecondOrder:
     """Records of the O(eps^2) string derivation (module docstring)."""
 

@@ -55,12 +55,12 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
+from ..core.frozen import record
 from ..core.loop import Secular, Unknown, order_loop
 from ..core.particular import particular_solution
 from ..core.steps import Steps, StepWriter
@@ -129,7 +129,7 @@ def harmonic_parts(R: sp.Expr, T0: sp.Symbol, tau: sp.Symbol, delta: sp.Symbol, 
     return {m: sp.expand(sp.powsimp(v.subs(zeta, sp.exp(sp.I * delta * tau)))) for m, v in out.items()}
 
 
-@dataclass(frozen=True)
+@record
 class HarmonicSecondOrder:
     """Records of the harmonic string's O(eps^2) derivation (module docstring).
 
@@ -419,7 +419,7 @@ def project_grouped(expr: sp.Expr, basis, k: sp.Expr, xi: sp.Symbol, k_min: int)
     return _distribute(sp.Add(*tot))
 
 
-@dataclass(frozen=True)
+@record
 class _Order1:
     """The record of order one: the first-order chain ``(p, q, r)``, ``P_{k,s}``, ``P_{1,-1}``, ``f_{k,s}``."""
 
@@ -429,7 +429,7 @@ class _Order1:
     forcing: dict
 
 
-@dataclass(frozen=True)
+@record
 class _Forcing2:
     """The O(eps^2) forcing as operator tables (``L_2`` on ``w_0``, ``L_1`` on ``w_1``), applied per row."""
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ..core.fast_algebra import split_imaginary
 from ..core.frozen import record
 from ..core.loop import Secular, Unknown, order_loop
 from ..errors import NoClosedFormError, UnsupportedError
@@ -101,13 +102,7 @@ def display_factor(expr: sp.Expr) -> sp.Expr:
     factorisation (``dmp_ext_factor``) took 13 s on one projection of the linear string, against 0.1 s
     for the two parts; the split form is also the one a reader wants.
     """
-    re_part, im_part = [], []
-    for term in sp.Add.make_args(sp.expand(expr)):
-        factors = sp.Mul.make_args(term)
-        if sp.I in factors:
-            im_part.append(sp.Mul(*[f for f in factors if f != sp.I]))
-        else:
-            re_part.append(term)
+    re_part, im_part = split_imaginary(expr)
     if not im_part:
         return sp.factor(expr)
     return sp.factor(sp.Add(*re_part)) + sp.I * sp.factor(sp.Add(*im_part))

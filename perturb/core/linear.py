@@ -14,9 +14,10 @@ r"""Linear systems with constant coefficients, ``y' = M y``: one exp(tau M) for 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import sympy as sp
+
+from .frozen import record
 
 __all__ = ["ExpFlow", "constant_matrix", "exp_flow"]
 
@@ -32,7 +33,7 @@ def constant_matrix(rhs: Sequence[sp.Expr], states: Sequence[sp.Symbol], tau: sp
     return M
 
 
-@dataclass(frozen=True)
+@record
 class ExpFlow:
     """``e^{tau M}`` (``matrix``) with ``h = tr M/2``, ``lam2 = h^2 - det M`` and ``lam = sqrt(lam2)``."""
 

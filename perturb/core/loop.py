@@ -40,18 +40,19 @@ the loop, the solvability solve and the particular solutions are the same
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, Protocol
 
 import sympy as sp
 
 from ..errors import UnsupportedError
+from .frozen import record
 from .solvability import linear_part
 
 __all__ = ["Hooks", "OrderStrategy", "Secular", "Unknown", "order_loop"]
 
 
-@dataclass(frozen=True)
+@record
 class Unknown:
     """The slow derivative a secular condition is solved for, and how a refusal names it.
 
@@ -68,7 +69,7 @@ class Unknown:
     error: type[UnsupportedError] = UnsupportedError
 
 
-@dataclass(frozen=True)
+@record
 class Secular:
     """The resonant part of one mode at one order: ``condition = 0`` solved for ``unknown``.
 
@@ -109,7 +110,7 @@ def _none(*_args) -> None:
     return None
 
 
-@dataclass(frozen=True)
+@record
 class Hooks:
     """An :class:`OrderStrategy` made of functions (for a loop written inline, e.g. one symbolic mode).
 

@@ -33,19 +33,18 @@ incompatible sine data lives (its slope jump comes from ``Phi'`` jumping at ``s 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
 from ..errors import UnsupportedError
 from .fast_algebra import antiderivative_poly_trig, divide_terms
+from .frozen import record
 from .loop import Hooks, Secular, Unknown, order_loop
 from .particular import particular_solution
 
 __all__ = ["FreeWaveData", "ModalOrders", "free_wave_data", "modal_orders"]
 
 
-@dataclass(frozen=True)
+@record
 class ModalOrders:
     """The loop's records for mode ``k`` (all SymPy; ``A``/``B`` are functions of ``tau``).
 
@@ -154,7 +153,7 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
     return ModalOrders(k, xi, tau, Af, Bf, tuple(forcing), g, sp.expand(W1), c2, phase2)
 
 
-@dataclass(frozen=True)
+@record
 class FreeWaveData:
     """The free waves of ``w_1``: ``Phi(theta + xi) - Phi(theta - xi)``, ``theta = T0 + shift(tau)``.
 

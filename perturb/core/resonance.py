@@ -23,16 +23,15 @@ evaluator refuses (each with its message naming ``tau*`` and the slow variable t
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
 from ..errors import UnsupportedError
+from .frozen import record
 
 __all__ = ["Passage", "drifting_index", "passage_conditions"]
 
 
-@dataclass(frozen=True)
+@record
 class Passage:
     """A resonance ``Q(tau) = m`` the slow drift may reach: ``condition`` (in ``tau`` and the parameters,
     true past the passage), ``message`` (names ``m``, ``tau*`` and the slow variable there)."""

@@ -8,14 +8,14 @@ order, into the one :class:`~perturb.log.Derivation` of the derivation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
+
+from .frozen import record
 
 __all__ = ["Step", "StepWriter", "Steps"]
 
 
-@dataclass(frozen=True)
+@record
 class Step:
     """One step of a derivation.
 
