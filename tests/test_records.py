@@ -170,3 +170,13 @@ class Leaf:
 
     n: int
     tags: tuple = ()
+
+
+def test_generated_methods_read_as_the_dataclass_ones_in_help():
+    """The closures have the signatures of the generated methods and the class's module (so ``help()`` and
+    ``inspect.getdoc`` show them as it shows a dataclass's)."""
+    for name in ("__eq__", "__hash__", "__repr__"):
+        std, rec = getattr(STD[True]["Plain"], name), getattr(REC[True]["Plain"], name)
+        assert str(inspect.signature(rec)) == str(inspect.signature(std)), name
+        assert rec.__module__ == std.__module__ and rec.__qualname__ == std.__qualname__
+        assert inspect.getdoc(rec) == inspect.getdoc(std)

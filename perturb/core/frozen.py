@@ -77,38 +77,47 @@ def record(cls: type | None = None, /, *, frozen: bool = True) -> Any:
             except AttributeError:      # pragma: no cover - a Python whose params are read-only
                 pass
         if "__eq__" not in body:
-            def __eq__(self, other, _names=compare):
-                if other.__class__ is self.__class__:
-                    return (tuple([getattr(self, n) for n in _names])
-                            == tuple([getattr(other, n) for n in _names]))
-                return NotImplemented
-
-            _method(out, __eq__)
+            _method(out, _eq(compare))
         explicit_hash = "__hash__" in body and not (body["__hash__"] is None and "__eq__" in body)
         if not explicit_hash:
             if frozen:
-                hashed = tuple(f.name for f in fields if (f.compare if f.hash is None else f.hash))
-
-                def __hash__(self, _names=hashed):
-                    return hash(tuple([getattr(self, n) for n in _names]))
-
-                _method(out, __hash__)
+                _method(out, _hash(tuple(f.name for f in fields if (f.compare if f.hash is None else f.hash))))
             else:
                 out.__hash__ = None
         if "__repr__" not in body:
-            shown = tuple(f.name for f in fields if f.repr)
-
-            @reprlib.recursive_repr()
-            def __repr__(self, _names=shown):
-                return (f"{self.__class__.__qualname__}("
-                        + ", ".join(f"{n}={getattr(self, n)!r}" for n in _names) + ")")
-
-            _method(out, __repr__)
+            _method(out, _repr(tuple(f.name for f in fields if f.repr)))
         return out
 
     return build if cls is None else build(cls)
 
 
+def _eq(names: tuple[str, ...]) -> Any:
+    def __eq__(self, other):
+        if other.__class__ is self.__class__:
+            return tuple([getattr(self, n) for n in names]) == tuple([getattr(other, n) for n in names])
+        return NotImplemented
+
+    return __eq__
+
+
+def _hash(names: tuple[str, ...]) -> Any:
+    def __hash__(self):
+        return hash(tuple([getattr(self, n) for n in names]))
+
+    return __hash__
+
+
+def _repr(names: tuple[str, ...]) -> Any:
+    @reprlib.recursive_repr()
+    def __repr__(self):
+        return f"{self.__class__.__qualname__}(" + ", ".join(f"{n}={getattr(self, n)!r}" for n in names) + ")"
+
+    return __repr__
+
+
 def _method(cls: type, fn: Any) -> None:
+    """Attach ``fn`` as the class's method, named as ``dataclass`` names its own (``help()`` then lists it
+    with the class's module and the inherited docstring)."""
     fn.__qualname__ = f"{cls.__qualname__}.{fn.__name__}"
+    fn.__module__ = cls.__module__
     setattr(cls, fn.__name__, fn)
