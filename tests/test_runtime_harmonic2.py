@@ -396,3 +396,20 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
         assert np.max(np.abs(hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) - one[o])) < 1e-13
         assert np.max(np.abs(hfield(x.T, t[None, :] + 0 * x.T, eps, v, a, b, None, x.T.shape, order=o)
                              - one[o].T)) < 1e-13
+
+
+def test_data_of_any_size_give_the_scaled_field():
+    """The field is linear in the data: data of size 1e-305 or 1e300 give the field of unit data times that
+    size (the tolerances are relative; data below 1e-300 once met an absolute floor, review F2)."""
+    import numpy as np
+
+    import generated.vertical_string_harmonic as harmonic
+
+    p = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 3 - np.pi) / 4, "gamma": 0.5}
+    eps, xi, t = 0.02, np.linspace(0, 1, 9), np.linspace(0, 50, 40)
+    X, T = xi[None, :] * (1 + eps * np.sin((np.pi + eps * p["delta"]) * t))[:, None], t[:, None] + 0 * xi[None, :]
+    a, b = np.array([1.0, 0.5]), np.array([0.0, 0.0, 2.0])
+    unit = harmonic.u(X, T, eps=eps, a=a, b=b, **p)
+    for size in (1e-305, 1e-200, 1e300):
+        got = harmonic.u(X, T, eps=eps, a=size * a, b=size * b, **p)
+        assert np.max(np.abs(got / size - unit)) <= 1e-12 * np.max(np.abs(unit)), size

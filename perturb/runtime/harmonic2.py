@@ -595,22 +595,25 @@ class HarmonicField:
 
     def _free_fields(self, a0: np.ndarray, eps: float, p: dict, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``G`` (the particular part of ``w_1`` at ``t = 0``) and ``H = V[w_0] - d_tau w_0 - d_T0 w_1^{part}`` at
-        the points ``xi`` (module docstring)."""
+        the points ``xi`` (module docstring), summed over blocks of modes (``BLOCK_BYTES`` of temporaries)."""
         J = a0.size
+        rows = max(1, BLOCK_BYTES // (16 * 8 * max(xi.size, 1)))      # ~8 complex (modes x points) arrays
         live = np.nonzero(a0)[0]
-        kj = np.arange(1.0, J + 1)[live][:, None]
-        P = [np.broadcast_to(np.asarray(v, dtype=complex), (live.size, xi.size))
-             for v in self.particular(kj, xi[None, :], eps, **p)]
-        if live.size and live[0] == 0:
-            P[0] = P[0].copy()
-            P[0][0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
-        aj = a0[live][:, None]
         G = np.zeros(xi.size)
         dT = np.zeros(xi.size)
-        for s, Ps in zip((-1, 0, 1), P):
-            aP = aj * Ps
-            G += 2 * np.sum(aP.real, axis=0)
-            dT -= 2 * np.pi * np.sum(((kj + s) * aP).imag, axis=0)      # 2 Re(i pi (k + s) a P)
+        for r in range(0, live.size, rows):
+            blk = live[r:r + rows]
+            kj = (blk + 1.0)[:, None]
+            P = [np.broadcast_to(np.asarray(v, dtype=complex), (blk.size, xi.size))
+                 for v in self.particular(kj, xi[None, :], eps, **p)]
+            if blk[0] == 0:
+                P[0] = P[0].copy()
+                P[0][0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+            aj = a0[blk][:, None]
+            for s, Ps in zip((-1, 0, 1), P):
+                aP = aj * Ps
+                G += 2 * np.sum(aP.real, axis=0)
+                dT -= 2 * np.pi * np.sum(((kj + s) * aP).imag, axis=0)      # 2 Re(i pi (k + s) a P)
         # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
         kk = np.arange(1.0, J + 2)
         A = np.concatenate([a0, [0]])
@@ -618,9 +621,12 @@ class HarmonicField:
         dA = rk * A
         dA[:-1] += pk[:-1] * A[1:]
         dA[1:] += qk[1:] * A[:-1]
-        ang = np.pi * xi[None, :] * kk[:, None]
-        dw0 = 2 * np.real(dA) @ np.sin(ang)
-        wx = (2 * np.real(A) * np.pi * kk) @ np.cos(ang)
+        dw0 = np.zeros(xi.size)
+        wx = np.zeros(xi.size)
+        for r in range(0, kk.size, rows):
+            ang = np.pi * xi[None, :] * kk[r:r + rows, None]
+            dw0 += 2 * np.real(dA[r:r + rows]) @ np.sin(ang)
+            wx += (2 * np.real(A[r:r + rows]) * np.pi * kk[r:r + rows]) @ np.cos(ang)
         v = np.broadcast_to(np.asarray(self.velocity(xi, eps, **p), dtype=float), xi.shape)
         return G, v * wx - dw0 - dT
 
@@ -754,6 +760,10 @@ class HarmonicField:
             _fail(fname, "the initial amplitudes are not finite")
         if not np.any(a0) or x.size == 0:
             return np.zeros(x.shape).reshape(shape)
+        # the field is linear in the data: evaluated for a0 / max|a0| and scaled back, so that the relative
+        # tolerances and floors below hold for data of any size (1e-305 as well as 1e300)
+        size = float(np.max(np.abs(a0)))
+        a0 = a0 / size
         ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
         xi = x / ell
         if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
@@ -774,7 +784,7 @@ class HarmonicField:
         table, mob = None, None
         if order == 2:
             table = self.free_table(a0, eps, p)
-            self.free_bound = eps * 2 * table.bound()
+            self.free_bound = eps * 2 * table.bound() * size
             mob = self._mobius(taus, tu, eps, p)
         if tensor is not None:
             res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
@@ -830,7 +840,7 @@ class HarmonicField:
                         free *= eps
                         res[sq] += free
             res = res if axis == 0 else res.T
-            return res.reshape(shape)
+            return size * res.reshape(shape)
         # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
         res = np.empty(tflat.size)
         order_ = np.argsort(tid, kind="stable")
@@ -849,7 +859,7 @@ class HarmonicField:
                     sq = slice(q, q + FREE_BLOCK)
                     val[sq] += eps * self._free(table, [m[ti[sq]] for m in mob], xv[sq])
             res[where] = val
-        return res.reshape(shape)
+        return size * res.reshape(shape)
 
     def _particular(self, kk, xs, eps, p):
         """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge: three complex arrays ``(N,) + xs.shape[1:]``."""
