@@ -413,3 +413,24 @@ def test_data_of_any_size_give_the_scaled_field():
     for size in (1e-305, 1e-200, 1e300):
         got = harmonic.u(X, T, eps=eps, a=size * a, b=size * b, **p)
         assert np.max(np.abs(got / size - unit)) <= 1e-12 * np.max(np.abs(unit)), size
+
+
+def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(monkeypatch):
+    """A tensor grid whose position x mode matrices would pass the block budget is evaluated point by point
+    in blocks (memory bounded; review F1): the same field as the tensor path."""
+    import numpy as np
+
+    import generated.vertical_string_harmonic as harmonic
+
+    runtime = harmonic._harmonic2
+    p = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 3 - np.pi) / 4, "gamma": 0.0}
+    eps, xi, t = 0.02, np.linspace(0, 1, 33), np.linspace(0, 50, 24)
+    X, T = xi[None, :] * (1 + eps * np.sin((np.pi + eps * p["delta"]) * t))[:, None], t[:, None] + 0 * xi[None, :]
+    tensor = harmonic.u(X, T, eps=eps, a=[1.0, 0.5], b=[0.0], **p)
+    monkeypatch.setattr(runtime, "TENSOR_BYTES_PER_ENTRY", 1 << 40)
+    lefts = []
+    real_left = runtime.HarmonicField._left
+    monkeypatch.setattr(runtime.HarmonicField, "_left", lambda self, *a: lefts.append(1) or real_left(self, *a))
+    scattered = harmonic.u(X, T, eps=eps, a=[1.0, 0.5], b=[0.0], **p)
+    assert not lefts                      # the tensor path's modal matrix was not built
+    assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))

@@ -97,6 +97,10 @@ MAX_MODES = 1024
 TRUNCATION = 1e-3
 #: bytes per block of evaluation
 BLOCK_BYTES = 1 << 25
+#: bytes the tensor-grid path holds per (position, kept mode): the modal matrix and its transposed copy, the
+#: three complex particular parts and the angle series' harmonics; above ``4 BLOCK_BYTES`` in all, a tensor
+#: grid goes through the scattered path
+TENSOR_BYTES_PER_ENTRY = 200
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
 #: half the stencil of the free-wave data's upsampling (Lagrange interpolation on 2 x this many points)
@@ -778,6 +782,14 @@ class HarmonicField:
             tid = tid.ravel()
         taus = eps * tu
         tc, Nl = self.truncated(a0, taus, eps, p, order, modes, band)
+        if tensor is not None and TENSOR_BYTES_PER_ENTRY * xs.size * Nl > 4 * BLOCK_BYTES:
+            # so many positions that the tensor path's position x mode matrices would pass the block budget:
+            # the scattered path instead (blocks of points; the same field)
+            tensor = None
+            tflat, xflat = t.ravel(), xi.ravel()
+            tu, tid = np.unique(tflat, return_inverse=True)
+            tid = tid.ravel()
+            taus = eps * tu
         phi = delta * taus + np.pi * tu
         kk = np.arange(1.0, Nl + 1)
         shifts = (-1, 0, 1) if order == 2 else (0,)
