@@ -95,7 +95,7 @@ def modes(xi, *, eps, mu=_checks.REQUIRED, kappa=_checks.REQUIRED, eta=_checks.R
 
 
 def _u_refuse(t, eps, mu, kappa, eta):
-    return ((numpy.less_equal(eta, 0), 'eta must be > 0 (the derivation assumes eta positive: bending stiffness EI/((m + rho*l0) g l0^2) (order one))'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a positive group'), (numpy.less(kappa, 0), 'kappa must be >= 0: the spec orders c*l_0/(sqrt(g)*sqrt(rho)*sqrt(l_0*rho + m)) = epsilon*kappa, a positive group'), (numpy.greater_equal(eps*abs(mu), 1), 'eps*|mu| >= 1: the mass ratio rho*l0/(m + rho*l0) is below 1'), )
+    return ((numpy.less_equal(eta, 0), 'eta must be > 0 (the derivation assumes eta positive: bending stiffness EI/((m + rho*l0) g l0^2) (order one))'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a positive group'), (numpy.greater_equal(eps*mu, 1), 'epsilon*mu >= 1: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a fraction of positive quantities, below 1'), (numpy.less(kappa, 0), 'kappa must be >= 0: the spec orders c*l_0/(sqrt(g)*sqrt(rho)*sqrt(l_0*rho + m)) = epsilon*kappa, a positive group'), (numpy.greater_equal(eps*abs(mu), 1), 'eps*|mu| >= 1: the mass ratio rho*l0/(m + rho*l0) is below 1'), )
 
 
 def _u_warn(t, eps, mu, kappa, eta):

@@ -79,7 +79,7 @@ def _u_phase(k, t, eps, beta, mu, delta, gamma):
 
 
 def _u_refuse(t, eps, beta, mu, delta, gamma):
-    return ((numpy.less(beta, 0), 'beta must be >= 0: the spec orders beta_d/l_0 = beta*epsilon, a positive group'), (numpy.less(gamma, 0), 'gamma must be >= 0: the spec orders b_a*omega**2/g = epsilon*gamma, a positive group'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a positive group'), (numpy.greater_equal(eps*abs(beta), 1), 'eps*|beta| >= 1: the length 1 + eps*beta*sin(Omega t) is not positive'), (numpy.greater_equal(eps*abs(gamma), 1), 'eps*|gamma| >= 1: the tension factor 1 + eps*gamma*sin(Omega t) turns negative (slack cable, the car accelerates faster than g); the problem is ill-posed'), )
+    return ((numpy.less(beta, 0), 'beta must be >= 0: the spec orders beta_d/l_0 = beta*epsilon, a positive group'), (numpy.less(gamma, 0), 'gamma must be >= 0: the spec orders b_a*omega**2/g = epsilon*gamma, a positive group'), (numpy.less(mu, 0), 'mu must be >= 0: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a positive group'), (numpy.greater_equal(eps*mu, 1), 'epsilon*mu >= 1: the spec orders l_0*rho/(l_0*rho + m) = epsilon*mu, a fraction of positive quantities, below 1'), (numpy.greater_equal(eps*abs(beta), 1), 'eps*|beta| >= 1: the length 1 + eps*beta*sin(Omega t) is not positive'), (numpy.greater_equal(eps*abs(gamma), 1), 'eps*|gamma| >= 1: the tension factor 1 + eps*gamma*sin(Omega t) turns negative (slack cable, the car accelerates faster than g); the problem is ill-posed'), )
 
 
 def _u_warn(t, eps, beta, mu, delta, gamma):

@@ -243,6 +243,13 @@ def test_harmonic_parameter_domain_and_alpha():
     p = {"eps": EPS, "a": [1.0], "b": [0.0], "delta": 0.0}
     with pytest.raises(ValueError, match=r"mu must be >= 0"):
         harmonic.u(0.2, 10.0, beta=1.0, mu=-1.0, **p)
+    # eps*mu = rho l0/(m + rho l0), a fraction of positive quantities: the engine derives eps*mu < 1 (review
+    # F4: mu = 20 at eps = 0.1 made the tension of the full problem negative and was evaluated); the linear
+    # string's rho L/m = eps*mu has no such bound
+    for order in (1, 2):
+        with pytest.raises(ValueError, match=r"epsilon\*mu >= 1: the spec orders .* a fraction of positive"):
+            harmonic.u(0.2, 1.0, beta=1.0, mu=1.0 / EPS, order=order, **p)
+    assert np.isfinite(linear.u(0.2, 10.0, v=1.0, mu=2.0 / EPS, l0=0.5, eps=EPS, a=[1.0], b=[0.0]))
     with pytest.raises(ValueError, match=r"beta must be >= 0"):
         harmonic.u(0.2, 10.0, beta=-1.0, mu=1.0, **p)
     with warnings.catch_warnings():

@@ -120,6 +120,9 @@ def parameter_domain(spec) -> tuple[tuple[sp.Basic, str], ...]:
             continue
         if sign * gsign > 0:
             out.append((s < 0, f"{s} must be >= 0: the spec orders {group} = {value}, a positive group"))
+            if sp.cancel(1 - sp.sympify(group)).is_positive:     # e.g. a mass fraction rho l0/(m + rho l0)
+                why = f"{value} >= 1: the spec orders {group} = {value}, a fraction of positive quantities, below 1"
+                out.append((sp.Ge(value, 1, evaluate=False), why))
         else:
             out.append((s > 0, f"{s} must be <= 0: the spec orders {group} = {value}, a negative group"))
     return tuple(out)
