@@ -28,6 +28,7 @@ from functools import cache
 
 import sympy as sp
 
+from ..core.fast_algebra import poly_trig_factors
 from ..errors import NoClosedFormError
 
 __all__ = ["SpecialIndex", "integrate_poly_trig", "project"]
@@ -109,23 +110,13 @@ def integrate_poly_trig(expr: sp.Expr, xi: sp.Symbol, *, index: sp.Symbol | None
         if not term.has(xi):
             total.append(term)
             continue
-        coef, power, trig = sp.Integer(1), 0, []
-        for f in sp.Mul.make_args(term):
-            if not f.has(xi):
-                coef *= f
-            elif f == xi:
-                power += 1
-            elif f.is_Pow and f.base == xi and f.exp.is_Integer and f.exp > 0:
-                power += int(f.exp)
-            elif f.is_Pow and isinstance(f.base, (sp.sin, sp.cos)) and f.exp.is_Integer and f.exp > 0:
-                trig += [(type(f.base).__name__, f.base.args[0])] * int(f.exp)
-            elif isinstance(f, (sp.sin, sp.cos)):
-                trig.append((type(f).__name__, f.args[0]))
-            else:
-                raise NoClosedFormError(
-                    f"projection integrand factor {f} is not a power of {xi} or sin/cos of a multiple "
-                    f"of pi*{xi}", hint="only polynomial x trigonometric integrands have a closed form here")
-        scaled = [(kind, _multiple(arg, xi)) for kind, arg in trig]
+        factors, power, trig, other = poly_trig_factors(term, xi)
+        if other:
+            raise NoClosedFormError(
+                f"projection integrand factor {other[0]} is not a power of {xi} or sin/cos of a multiple "
+                f"of pi*{xi}", hint="only polynomial x trigonometric integrands have a closed form here")
+        coef = sp.Mul(*factors)
+        scaled = [(type(f).__name__, _multiple(f.args[0], xi)) for f in trig]
         for c, kind, M in _trig_products_to_sum(scaled):
             M = sp.expand(M)
             if M == 0:

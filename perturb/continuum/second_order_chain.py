@@ -60,6 +60,7 @@ import numpy as np
 import sympy as sp
 
 from ..bases.dirichlet import DirichletBasis, dirichlet_basis
+from ..core.fast_algebra import poly_trig_factors
 from ..core.frozen import record
 from ..core.loop import Secular, Unknown, order_loop
 from ..core.particular import particular_solution
@@ -352,32 +353,19 @@ def _dxi(expr: sp.Expr, xi: sp.Symbol) -> sp.Expr:
     machinery (a term of another form falls back to ``diff``)."""
     out = []
     for term in sp.Add.make_args(expr):
-        rest, m, trig, other = [], 0, [], []
-        for f in sp.Mul.make_args(term):
-            if not f.has(xi):
-                rest.append(f)
-            elif f == xi:
-                m += 1
-            elif f.is_Pow and f.base == xi and f.exp.is_Integer and f.exp > 0:
-                m += int(f.exp)
-            elif isinstance(f, (sp.sin, sp.cos)) and not trig:
-                trig.append(f)
-            else:
-                other.append(f)
-        if other:
+        rest, m, trig, other = poly_trig_factors(term, xi)
+        if other or len(trig) > 1:
             out.append(term.diff(xi))
             continue
         c = sp.Mul(*rest)
+        M = sp.expand(trig[0].args[0] / xi) if trig else None
+        if M is not None and M.has(xi):           # not trig(M xi): SymPy's derivative
+            out.append(term.diff(xi))
+            continue
         if m:
             out.append(c * m * xi ** (m - 1) * (trig[0] if trig else 1))
         if trig:
             g = trig[0]
-            M = sp.expand(g.args[0] / xi)
-            if M.has(xi):
-                out.append(term.diff(xi))
-                if m:
-                    out.pop(-2)
-                continue
             dg = sp.cos(g.args[0]) if isinstance(g, sp.sin) else -sp.sin(g.args[0])
             out.append(_distribute(c * M * xi ** m * dg))
     return sp.Add(*out)

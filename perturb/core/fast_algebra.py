@@ -27,7 +27,31 @@ from functools import lru_cache
 
 import sympy as sp
 
-__all__ = ["antiderivative_poly_trig", "divide_terms", "factor_cancelled", "split_imaginary"]
+__all__ = ["antiderivative_poly_trig", "divide_terms", "factor_cancelled", "poly_trig_factors", "split_imaginary"]
+
+
+def poly_trig_factors(term: sp.Expr, x: sp.Symbol) -> tuple[list, int, list, list]:
+    """``(coefficient, j, trig, other)`` of a product ``c x^j trig_1 trig_2 ...``: the factors free of ``x``,
+    the total power ``j`` of ``x``, the sin/cos factors (a positive integer power of one counted as that many
+    factors) and the factors of any other form, each list in the product's order."""
+    coef: list = []
+    power = 0
+    trig: list = []
+    other: list = []
+    for f in sp.Mul.make_args(term):
+        if not f.has(x):
+            coef.append(f)
+        elif f == x:
+            power += 1
+        elif f.is_Pow and f.base == x and f.exp.is_Integer and f.exp > 0:
+            power += int(f.exp)
+        elif f.is_Pow and isinstance(f.base, (sp.sin, sp.cos)) and f.exp.is_Integer and f.exp > 0:
+            trig += [f.base] * int(f.exp)
+        elif isinstance(f, (sp.sin, sp.cos)):
+            trig.append(f)
+        else:
+            other.append(f)
+    return coef, power, trig, other
 
 
 @lru_cache(maxsize=256)
@@ -46,26 +70,17 @@ def antiderivative_poly_trig(f: sp.Expr, s: sp.Symbol, x: sp.Symbol) -> sp.Expr 
     in ``s`` (module docstring); ``None`` if a term is not ``c s^j trig(a s)`` with ``a`` provably nonzero."""
     total = []
     for term in sp.Add.make_args(sp.expand(f)):
-        coef, power, trig = [], 0, None
-        for factor in sp.Mul.make_args(term):
-            if not factor.has(s):
-                coef.append(factor)
-            elif factor == s:
-                power += 1
-            elif factor.is_Pow and factor.base == s and factor.exp.is_Integer and factor.exp > 0:
-                power += int(factor.exp)
-            elif isinstance(factor, (sp.sin, sp.cos)) and trig is None:
-                a = sp.expand(factor.args[0] / s)
-                if a.has(s) or a.is_zero is not False:
-                    return None
-                trig = ("sin" if isinstance(factor, sp.sin) else "cos", a)
-            else:
-                return None
+        coef, power, trig, other = poly_trig_factors(term, s)
+        if other or len(trig) > 1:
+            return None
         c = sp.Mul(*coef)
-        if trig is None:
+        if not trig:
             total.append(c * x ** (power + 1) / (power + 1))
-        else:
-            total.append(c * _ibp(power, trig[0], trig[1], x))
+            continue
+        a = sp.expand(trig[0].args[0] / s)
+        if a.has(s) or a.is_zero is not False:
+            return None
+        total.append(c * _ibp(power, "sin" if isinstance(trig[0], sp.sin) else "cos", a, x))
     return sp.expand(sp.Add(*total))
 
 
