@@ -35,8 +35,10 @@ class FixedDomain:
         return pde_expression(self.coeffs, w(self.xi, self.t), self.xi, self.t)
 
 
-@functools.lru_cache(maxsize=32)   # by value (Scaled is a frozen record): the first- and second-order
-def to_fixed_domain(sc: Scaled) -> FixedDomain:   # passes map the same problem; the result is frozen
+# cached by value (Scaled is a frozen record): the first- and second-order passes map the same problem, and
+# the result is frozen
+@functools.lru_cache(maxsize=32)
+def to_fixed_domain(sc: Scaled) -> FixedDomain:
     """Apply ``xi = x/l(t)`` to the scaled problem (see the module docstring).
 
     The chain rule is applied with placeholder symbols for ``l, l', l''`` and for the scaled coefficients

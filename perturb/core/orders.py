@@ -134,16 +134,13 @@ def modal_orders(orders: tuple[sp.Expr, ...], w: tuple[sp.Expr, ...], basis, rat
                 raise UnsupportedError(f"the O(eps) particular solution misses w(1) = 0 by {W1_end}",
                                        where="order loop")
         else:
-            if _linear_terms(rest, (Af, Bf)):
-                cB, c2_of = sp.cancel(-rest.coeff(Bf) / a), (lambda: sp.cancel(-rest.coeff(Af) / a))
-            else:   # not a sum of c A + d B terms: the coefficients of D itself
-                D = sp.expand(-rest / a)
-                cB = sp.cancel(D.coeff(Bf))
-                c2_of = (lambda: sp.cancel(sp.expand(D - cB * Bf).coeff(Af)))
+            linear = _linear_terms(rest, (Af, Bf))     # else: the coefficients of D itself
+            D = None if linear else sp.expand(-rest / a)
+            cB = sp.cancel(-rest.coeff(Bf) / a) if linear else sp.cancel(D.coeff(Bf))
             if sp.cancel(cB - g) != 0:
                 raise UnsupportedError(f"the O(eps^2) condition gives dB/dtau = {cB} B + ..., not g B",
                                        where="order loop")
-            c2 = c2_of()
+            c2 = sp.cancel(-rest.coeff(Af) / a) if linear else sp.cancel(sp.expand(D - cB * Bf).coeff(Af))
             f = sp.expand(part.subs(Dp, g * Bf + c2 * Af))
             phase2 = sp.integrate(sp.apart(sp.expand(c2), tau), (tau, 0, tau), conds="none")
         forcing.append(f)
