@@ -18,13 +18,14 @@ refused by name) -> :func:`variants_pass` -> :func:`analysis_pass` (the :class:`
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import sympy as sp
 
 from ..amplitude import Chain, ClosedForm, Solution, SubChain, UnsolvedAmplitudes
 from ..bases.beam import modal_basis
 from ..bases.dirichlet import DirichletBasis
-from ..core.fast_algebra import factor_cancelled, split_imaginary
+from ..core.fast_algebra import factor_cancelled
 from ..core.frozen import record
 from ..core.steps import Steps, StepWriter
 from ..errors import NoClosedFormError, UnsupportedError
@@ -41,7 +42,7 @@ from .resonance import (
     split_harmonics,
 )
 from .scaling import Scaled
-from .secular import AmplitudeEquation, amplitude_equations, bounded, projections
+from .secular import AmplitudeEquation, amplitude_equations, bounded, display_factor, projections
 from .timescales import OrderEquations, introduce_timescales
 
 __all__ = ["CLAIMED_TAU", "AmplitudeSystem", "InitialData", "StringDerivation", "run"]
@@ -356,14 +357,10 @@ def _by_amplitude(expr: sp.Expr) -> sp.Expr:
                     for a, c in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
 
 
-def _display_factor(expr: sp.Expr) -> sp.Expr:
-    """:func:`.secular.display_factor` (``factor(re) + i factor(im)``), each part factored by
-    :func:`perturb.core.fast_algebra.factor_cancelled` (the same product; a projection line of the pinned
-    beam took 1.1 s in ``factor`` of the uncancelled sum, 0.4 s cancelled first)."""
-    re_part, im_part = split_imaginary(expr)
-    if not im_part:
-        return factor_cancelled(expr)
-    return factor_cancelled(sp.Add(*re_part)) + sp.I * factor_cancelled(sp.Add(*im_part))
+#: :func:`.secular.display_factor` with each part factored by :func:`perturb.core.fast_algebra.factor_cancelled`
+#: (the same product; a projection line of the pinned beam took 1.1 s in ``factor`` of the uncancelled sum,
+#: 0.4 s cancelled first)
+_display_factor = functools.partial(display_factor, factor=factor_cancelled)
 
 
 def _projection_lines(parts, basis, k) -> list[sp.Eq]:

@@ -94,18 +94,19 @@ def bounded(fn, expr: sp.Expr, limit: int = DISPLAY_OPS) -> sp.Expr:
     return fn(expr) if sp.count_ops(expr) <= limit else expr
 
 
-def display_factor(expr: sp.Expr) -> sp.Expr:
+def display_factor(expr: sp.Expr, factor=sp.factor) -> sp.Expr:
     """``factor`` for display, with the real and imaginary parts (the terms with a literal factor ``i``)
     factored apart: ``factor(re) + i factor(im)``.
 
     Factoring the whole expression makes SymPy work over the Gaussian rationals QQ<i>, whose algebraic
     factorisation (``dmp_ext_factor``) took 13 s on one projection of the linear string, against 0.1 s
-    for the two parts; the split form is also the one a reader wants.
+    for the two parts; the split form is also the one a reader wants.  ``factor``: the routine applied to
+    each part (e.g. :func:`perturb.core.fast_algebra.factor_cancelled`, the same product).
     """
     re_part, im_part = split_imaginary(expr)
     if not im_part:
-        return sp.factor(expr)
-    return sp.factor(sp.Add(*re_part)) + sp.I * sp.factor(sp.Add(*im_part))
+        return factor(expr)
+    return factor(sp.Add(*re_part)) + sp.I * factor(sp.Add(*im_part))
 
 
 def imaginary_roots(expr: sp.Expr) -> sp.Expr:
