@@ -90,13 +90,16 @@ class _Ctx:
     """What every block builder needs."""
 
     res: Any
-    fix: Callable[[sp.Expr], sp.Expr]         # detuned frequencies -> Omega_0 + eps sigma + ...
+    dep: dict                                 # detuned frequencies -> Omega_0 + eps sigma + ...
     a0: tuple
     b0: tuple
     names: tuple[str, ...]
     blocks: list = field(default_factory=list)
     constants: list = field(default_factory=list)
-    dep: dict = field(default_factory=dict)    # what ``fix`` substitutes (one xreplace with others)
+
+    def fix(self, e: sp.Expr) -> sp.Expr:
+        """``e`` with the detuned frequencies substituted (:attr:`dep`)."""
+        return e.xreplace(self.dep) if self.dep else e
 
     def add(self, macro: str, name: str, doc: str, **data: Any) -> None:
         """Append the typed block of kind ``macro`` ("expr", "ode", "composite" or "eigenvalues")."""
@@ -463,11 +466,9 @@ def build_ir(res) -> ModuleIR:
     dep = {d: d0 + sum((eps ** (m + 1) * s for m, s in enumerate(ss)), sp.Integer(0))
            for d, (d0, ss) in nm.detuned.items()}
 
-    def fix(e):
-        return e.xreplace(dep) if dep else e
-
     params, a0, b0 = _params(nm, nm.n == 1)
-    c = _Ctx(res, fix, a0, b0, tuple(u.func.__name__ for u in spec.unknowns), dep=dep)
+    c = _Ctx(res, dep, a0, b0, tuple(u.func.__name__ for u in spec.unknowns))
+    fix = c.fix
     xs = _approx_laurent(res)
     cf = closed_form(mod, a0, b0)
     xr = _closed_form_blocks(c, cf, xs) if cf is not None else _slow_flow_blocks(c, xs)
