@@ -224,3 +224,14 @@ def test_termwise_derivative_of_trig_and_exp_phases_matches_sympy():
             assert L.diff(expr, t) == sp.expand(sp.diff(expr, t)), (phase, f)
     for phase in (sp.sqrt(t) + t, sp.log(1 + t) * a0, eps * t**2 * sp.exp(t), sp.sin(t) * t):
         assert L._diff_arg(phase, t) == L.expanded(sp.diff(phase, t)), phase
+
+
+def test_minor_is_the_expanded_determinant():
+    """``laurent.minor(p, q, u, v)`` is ``expand(p q - u v)``, term by term for sums of monomials and by
+    ``sp.expand`` otherwise (a sum with a product of sums in it)."""
+    rng = random.Random(11)
+    for _ in range(4):
+        p, q, u, v = (_random_sum(rng, 4) for _ in range(4))
+        assert L.minor(p, q, u, v) == sp.expand(p * q - u * v)
+    p, q = (A1 + B1) * (A2 + g), 3 * A1 - w
+    assert L.minor(p, q, q, A2) == sp.expand(p * q - q * A2)

@@ -80,6 +80,14 @@ def product(left: sp.Expr, right: sp.Expr) -> sp.Expr:
     return sp.expand(left * right)
 
 
+def minor(p: sp.Expr, q: sp.Expr, u: sp.Expr, v: sp.Expr) -> sp.Expr:
+    """``sp.expand(p*q - u*v)`` (a 2 x 2 determinant, Cramer's rule): term by term (:func:`product`) when all
+    four are sums of monomials that expand leaves as they are, otherwise by ``sp.expand``."""
+    if all(_strict_sum(sp.sympify(x)) for x in (p, q, u, v)):
+        return sp.Add(product(p, q), product(-1, product(u, v)))
+    return sp.expand(p * q - u * v)
+
+
 _INFINITE = (sp.S.Infinity, sp.S.NegativeInfinity, sp.S.ComplexInfinity, sp.S.NaN)
 
 

@@ -220,21 +220,15 @@ def _forced(nm: Normal, mod: Modulation, notes: list) -> dict:
             return {}
         eqs.append(num)
     M = sp.Matrix([[e.coeff(s), e.coeff(c)] for e in eqs])
-    if all(L._strict_sum(x) for x in list(M) + eqs):      # sums of monomials: the same expansions term by term
+    if all(L._strict_sum(x) for x in list(M) + eqs):      # sums of monomials: the same expansion term by term
         rhs = sp.Matrix([sp.Add(*[-t for t in sp.Add.make_args(e) if not t.has(s, c)]) for e in eqs])
-
-        def minor(p, q, u, v):
-            return sp.Add(L.product(p, q), L.product(-1, L.product(u, v)))          # expand(p q - u v)
     else:
         rhs = sp.Matrix([-sp.expand(e - e.coeff(s) * s - e.coeff(c) * c) for e in eqs])
-
-        def minor(p, q, u, v):
-            return sp.expand(p * q - u * v)
-    det = minor(M[0, 0], M[1, 1], M[0, 1], M[1, 0])
+    det = L.minor(M[0, 0], M[1, 1], M[0, 1], M[1, 0])
     if det == 0:
         return {}
-    Snum = minor(rhs[0], M[1, 1], rhs[1], M[0, 1])      # Cramer's rule: S = Snum/det, C = Cnum/det
-    Cnum = minor(M[0, 0], rhs[1], M[1, 0], rhs[0])
+    Snum = L.minor(rhs[0], M[1, 1], rhs[1], M[0, 1])      # Cramer's rule: S = Snum/det, C = Cnum/det
+    Cnum = L.minor(M[0, 0], rhs[1], M[1, 0], rhs[0])
     out: dict = {}
     if not det.has(*mod.a, *mod.gammas) and len(sp.Add.make_args(det)) == 1:
         S, C = sp.expand(Snum / det), sp.expand(Cnum / det)
@@ -289,7 +283,7 @@ def _expanded_det(J: sp.Matrix) -> sp.Expr | None:
     e = [L.expand(J[i, j]) for i in range(2) for j in range(2)]
     if not all(L._strict_sum(x) for x in e):
         return None
-    return sp.Add(L.product(e[0], e[3]), L.product(-1, L.product(e[1], e[2])))
+    return L.minor(e[0], e[3], e[1], e[2])
 
 
 def _limit_cycles(nm: Normal, mod: Modulation, backbone: sp.Expr) -> dict:
