@@ -367,8 +367,10 @@ def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
 
 
 def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
-    """``(lam, c, A, B)`` of :class:`TruncatedChain`'s structured decomposition, or None when one of its
-    checks fails (then the dense decomposition is used)."""
+    """``(lam, c, ph/d, S, Qa, Qb, Qc, Qd)`` of :class:`TruncatedChain`'s structured decomposition (the roots,
+    the coefficients, the weights and phases of ``C``, the eigenvectors with mode-1 content and the four real
+    factors of :meth:`TruncatedChain.parts`), or None when one of its checks fails (then the dense
+    decomposition is used)."""
     N = M.shape[0]
     scale = max(float(np.max(np.abs(M))), 1.0)
     if N < 2 or np.any(K.ravel()[1:] != 0):
@@ -777,18 +779,14 @@ class HarmonicField:
         if tensor is not None:
             axis, tu, xs = tensor
         else:
-            tflat, xflat = t.ravel(), xi.ravel()
-            tu, tid = np.unique(tflat, return_inverse=True)
-            tid = tid.ravel()
+            tflat, xflat, tu, tid = _points(t, xi)
         taus = eps * tu
         tc, Nl = self.truncated(a0, taus, eps, p, order, modes, band)
         if tensor is not None and TENSOR_BYTES_PER_ENTRY * xs.size * Nl > 4 * BLOCK_BYTES:
             # so many positions that the tensor path's position x mode matrices would pass the block budget:
             # the scattered path instead (blocks of points; the same field)
             tensor = None
-            tflat, xflat = t.ravel(), xi.ravel()
-            tu, tid = np.unique(tflat, return_inverse=True)
-            tid = tid.ravel()
+            tflat, xflat, tu, tid = _points(t, xi)
             taus = eps * tu
         phi = delta * taus + np.pi * tu
         kk = np.arange(1.0, Nl + 1)
@@ -1075,6 +1073,13 @@ def _keywords(f):
         return f
     names = {q.name for q in params if q.kind in (q.POSITIONAL_OR_KEYWORD, q.KEYWORD_ONLY)}
     return lambda *args, **kw: f(*args, **{n: v for n, v in kw.items() if n in names})
+
+
+def _points(t, xi):
+    """``(times, positions, distinct times, index of each point's time)``: the scattered layout of ``t``, ``xi``."""
+    tflat, xflat = t.ravel(), xi.ravel()
+    tu, tid = np.unique(tflat, return_inverse=True)
+    return tflat, xflat, tu, tid.ravel()
 
 
 def _tensor(t, xi):
