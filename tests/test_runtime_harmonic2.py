@@ -27,6 +27,11 @@ def _vals(alpha, beta=1.0, mu=1.0):
     return {"beta": beta, "mu": mu, "delta": (2 * np.pi * beta * alpha - np.pi * mu) / 4, "gamma": 0.0}
 
 
+def _positions(xi, t, eps, v):
+    """``x = xi l(t)`` on the tensor grid of ``t`` (rows) and ``xi`` (columns), ``l = 1 + eps beta sin(Omega t)``."""
+    return xi[None, :] * (1 + eps * v["beta"] * np.sin((np.pi + eps * v["delta"]) * t))[:, None]
+
+
 @pytest.fixture(scope="module")
 def records():
     """``(spec, h)``: the spec and a stand-in of its HarmonicSecondOrder from the stored records; the length
@@ -186,7 +191,7 @@ def test_field_equals_the_prototype_with_the_same_free_waves(records, monkeypatc
     eps = 0.04
     t = np.linspace(0, 4.0, 41)
     xi = np.linspace(0, 1, 13)
-    x = xi[None, :] * (1 + eps * v["beta"] * np.sin((np.pi + eps * v["delta"]) * t))[:, None]
+    x = _positions(xi, t, eps, v)
     tol = H2.TRUNCATION * eps**2 * (0.5 + 0.25 + 2 / (3 * np.pi))      # sum |A_k(0)|
     for order in (1, 2):
         mine = u(x, t[:, None], eps, order=order)
@@ -387,7 +392,7 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     v, eps = _vals(3.0), 0.04
     t = np.linspace(0.0, 1 / eps, 157)
     xi = np.linspace(0.0, 1.0, 19)
-    x = xi[None, :] * (1 + eps * v["beta"] * np.sin((np.pi + eps * v["delta"]) * t))[:, None]
+    x = _positions(xi, t, eps, v)
     a, b = [1.0, 0.3], [0.0, 0.0, 2.0]
     one = {o: hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) for o in (1, 2)}
     monkeypatch.setattr(H2, "BLOCK_BYTES", 1 << 15)
@@ -398,39 +403,32 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
                              - one[o].T)) < 1e-13
 
 
-def test_data_of_any_size_give_the_scaled_field():
+def test_data_of_any_size_give_the_scaled_field(hfield):
     """The field is linear in the data: data of size 1e-305 or 1e300 give the field of unit data times that
     size (the tolerances are relative; data below 1e-300 once met an absolute floor, review F2)."""
-    import numpy as np
-
-    import generated.vertical_string_harmonic as harmonic
-
-    p = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 3 - np.pi) / 4, "gamma": 0.5}
-    eps, xi, t = 0.02, np.linspace(0, 1, 9), np.linspace(0, 50, 40)
-    X, T = xi[None, :] * (1 + eps * np.sin((np.pi + eps * p["delta"]) * t))[:, None], t[:, None] + 0 * xi[None, :]
+    v, eps = {**_vals(3.0), "gamma": 0.5}, 0.02
+    t = np.linspace(0, 50, 40)
+    x = _positions(np.linspace(0, 1, 9), t, eps, v)
+    T = t[:, None] + 0 * x
     a, b = np.array([1.0, 0.5]), np.array([0.0, 0.0, 2.0])
-    unit = harmonic.u(X, T, eps=eps, a=a, b=b, **p)
+    unit = hfield(x, T, eps, v, a, b, None, x.shape)
     for size in (1e-305, 1e-200, 1e300):
-        got = harmonic.u(X, T, eps=eps, a=size * a, b=size * b, **p)
+        got = hfield(x, T, eps, v, size * a, size * b, None, x.shape)
         assert np.max(np.abs(got / size - unit)) <= 1e-12 * np.max(np.abs(unit)), size
 
 
-def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(monkeypatch):
+def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfield, monkeypatch):
     """A tensor grid whose position x mode matrices would pass the block budget is evaluated point by point
     in blocks (memory bounded; review F1): the same field as the tensor path."""
-    import numpy as np
-
-    import generated.vertical_string_harmonic as harmonic
-
-    runtime = harmonic._harmonic2
-    p = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 3 - np.pi) / 4, "gamma": 0.0}
-    eps, xi, t = 0.02, np.linspace(0, 1, 33), np.linspace(0, 50, 24)
-    X, T = xi[None, :] * (1 + eps * np.sin((np.pi + eps * p["delta"]) * t))[:, None], t[:, None] + 0 * xi[None, :]
-    tensor = harmonic.u(X, T, eps=eps, a=[1.0, 0.5], b=[0.0], **p)
-    monkeypatch.setattr(runtime, "TENSOR_BYTES_PER_ENTRY", 1 << 40)
+    v, eps = _vals(3.0), 0.02
+    t = np.linspace(0, 50, 24)
+    x = _positions(np.linspace(0, 1, 33), t, eps, v)
+    T = t[:, None] + 0 * x
+    tensor = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
+    monkeypatch.setattr(H2, "TENSOR_BYTES_PER_ENTRY", 1 << 40)
     lefts = []
-    real_left = runtime.HarmonicField._left
-    monkeypatch.setattr(runtime.HarmonicField, "_left", lambda self, *a: lefts.append(1) or real_left(self, *a))
-    scattered = harmonic.u(X, T, eps=eps, a=[1.0, 0.5], b=[0.0], **p)
+    real_left = H2.HarmonicField._left
+    monkeypatch.setattr(H2.HarmonicField, "_left", lambda self, *a: lefts.append(1) or real_left(self, *a))
+    scattered = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     assert not lefts                      # the tensor path's modal matrix was not built
     assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))
