@@ -112,6 +112,7 @@ def test_record_is_the_dataclass(name, frozen):
     for args in ARGS[name]:
         r, s, r2, s2 = rec(*args), std(*args), rec(*args), std(*args)
         assert repr(r) == repr(s)
+        assert list(vars(r)) == list(vars(s))          # the fields set in the same order
         assert (r == r2) == (s == s2) and (r != r2) == (s != s2)
         assert (r == object()) is False and r.__eq__(object()) is NotImplemented or name in ("Own", "OwnEq")
         if std.__hash__ is not None:
@@ -146,6 +147,45 @@ def test_validation_and_inheritance():
         dataclasses.dataclass(type("Bad", (REC[True]["Plain"],), {"__annotations__": {"z": "int"}, "z": 0}))
 
 
+def _error(make, *args) -> str:
+    """The message of the TypeError that ``make(*args)`` raises."""
+    with pytest.raises(TypeError) as info:
+        make(*args)
+    return str(info.value)
+
+
+@pytest.mark.parametrize("frozen", [True, False])
+def test_wrong_calls_fail_as_the_dataclass_ones_do(frozen):
+    """The closure ``__init__`` refuses what the generated one refuses, with the same message."""
+    calls = [lambda c: c(), lambda c: c(1, (), None, 4), lambda c: c(1, a=2), lambda c: c(1, z=2)]
+    for call in calls:
+        assert _error(call, REC[frozen]["Plain"]) == _error(call, STD[frozen]["Plain"])
+    for name, call in (("Factory", lambda c: c()), ("Factory", lambda c: c("n", cache={})),
+                       ("Child", lambda c: c(b=1)), ("Undocumented", lambda c: c(y=1))):
+        assert _error(call, REC[frozen][name]) == _error(call, STD[frozen][name]), name
+    r = REC[frozen]["Factory"]("n")
+    assert r.cache == {} and r.cache is not REC[frozen]["Factory"]("n").cache   # a factory per instance
+
+
+def test_class_rules_are_the_dataclass_ones():
+    """What ``dataclass`` refuses at class creation, ``record`` refuses with the same message (it tells
+    ``dataclass`` frozen=False and checks these itself), and a base stays frozen after a subclass is built."""
+    def both(bases, ns, frozen):
+        def build(deco, base):
+            return deco(type("K", (base,), {"__annotations__": {"z": "int"}, "z": 0, **ns}))
+
+        return [_error(build, record(frozen=frozen), bases[0]),
+                _error(build, dataclasses.dataclass(frozen=frozen), bases[1])]
+
+    rec, std = both((REC[True]["Plain"], STD[True]["Plain"]), {}, frozen=False)
+    assert rec == std == "cannot inherit non-frozen dataclass from a frozen one"
+    rec, std = both((REC[False]["Plain"], STD[False]["Plain"]), {}, frozen=True)
+    assert rec == std == "cannot inherit frozen dataclass from a non-frozen one"
+    rec, std = both((object, object), {"__setattr__": lambda self, n, v: None}, frozen=True)
+    assert rec == std == "Cannot overwrite attribute __setattr__ in class K"
+    assert REC[True]["Plain"].__dataclass_params__.frozen and REC[True]["Child"].__dataclass_params__.frozen
+
+
 def test_recursive_repr_and_pickle():
     loop = Node("a", [])
     loop.children.append(loop)
@@ -175,7 +215,7 @@ class Leaf:
 def test_generated_methods_read_as_the_dataclass_ones_in_help():
     """The closures have the signatures of the generated methods and the class's module (so ``help()`` and
     ``inspect.getdoc`` show them as it shows a dataclass's)."""
-    for name in ("__eq__", "__hash__", "__repr__"):
+    for name in ("__init__", "__setattr__", "__delattr__", "__eq__", "__hash__", "__repr__"):
         std, rec = getattr(STD[True]["Plain"], name), getattr(REC[True]["Plain"], name)
         assert str(inspect.signature(rec)) == str(inspect.signature(std)), name
         assert rec.__module__ == std.__module__ and rec.__qualname__ == std.__qualname__

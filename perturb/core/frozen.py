@@ -5,11 +5,16 @@ decorator that declares a record class.
 ``__eq__``, ``__hash__``, ``__repr__``, frozenness, ``__match_args__`` and ``dataclasses.fields`` /
 ``replace`` / ``asdict``.  It differs only in how the class is built: ``dataclass`` compiles every method
 from source with its own ``exec`` (six for a frozen class), which costs about 0.7 ms per class on
-Python 3.11.  That is a third of the import time of the oscillator stages, paid in every process
-(issue 12 measures the whole process).  Here ``dataclass`` builds ``__init__`` and the frozen
-``__setattr__``/``__delattr__``, and ``__eq__``, ``__hash__`` and ``__repr__`` are closures over the field
-names, with the same semantics as the generated ones:
+Python 3.11, most of the import time of the oscillator stages, paid in every process (issue 12 measures
+the whole process).  Here ``dataclass`` only collects the fields (no method), and every method is a
+closure over the field names, with the same semantics as the generated one:
 
+* ``__init__``: the ``init`` fields as positional-or-keyword parameters in field order, with their
+  defaults (a factory called per instance, as for a field left out of ``__init__``), set with
+  ``object.__setattr__`` when frozen, then ``__post_init__()``; its ``__signature__`` and annotations are
+  the generated method's, so ``inspect.signature``, ``help()`` and the class docstring read the same;
+* frozen: ``__setattr__``/``__delattr__`` raise ``FrozenInstanceError`` for the record's fields (for any
+  name on the record class itself), and defer to the base class otherwise;
 * ``a == b``: the tuples of the ``compare`` fields, when ``b`` is of the same class (else
   ``NotImplemented``);
 * ``hash(a)`` (frozen): the hash of the tuple of the fields with ``hash=True``, or ``compare`` when
@@ -25,6 +30,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import inspect
 import reprlib
 from typing import Any, NoReturn
 
@@ -67,15 +73,37 @@ def record(cls: type | None = None, /, *, frozen: bool = True) -> Any:
 
     def build(cls: type) -> type:
         body = dict(cls.__dict__)
-        out = dataclasses.dataclass(cls, frozen=frozen, eq=False, repr=False)
+        bases = [b for b in cls.__mro__[1:] if dataclasses.is_dataclass(b)]
+        if bases:                   # the rules dataclass applies, checked here: it is told frozen=False
+            if any(b.__dataclass_params__.frozen for b in bases) and not frozen:
+                raise TypeError("cannot inherit non-frozen dataclass from a frozen one")
+            if not any(b.__dataclass_params__.frozen for b in bases) and frozen:
+                raise TypeError("cannot inherit frozen dataclass from a non-frozen one")
+        if frozen:
+            for name in ("__setattr__", "__delattr__"):
+                if name in body:
+                    raise TypeError(f"Cannot overwrite attribute {name} in class {cls.__name__}")
+        thawed = [b.__dataclass_params__ for b in bases if b.__dataclass_params__.frozen]
+        for params in thawed:       # (dataclass refuses a non-frozen class on a frozen base)
+            params.frozen = False
+        try:
+            out = dataclasses.dataclass(cls, init=False, eq=False, repr=False, frozen=False)
+        finally:
+            for params in thawed:
+                params.frozen = True
         fields = dataclasses.fields(out)
+        params = out.__dataclass_params__
+        for flag, value in (("init", True), ("eq", True), ("repr", True), ("frozen", frozen)):
+            setattr(params, flag, value)        # what the class is: the dataclass(frozen=frozen)
+        if "__init__" not in body:
+            _method(out, _init(out, fields, frozen))
+            if not body.get("__doc__"):          # dataclass's docstring, from the signature
+                out.__doc__ = out.__name__ + str(inspect.signature(out)).replace(" -> None", "")
+        if frozen:
+            names = frozenset(f.name for f in fields)
+            _method(out, _setattr(out, names))
+            _method(out, _delattr(out, names))
         compare = tuple(f.name for f in fields if f.compare)
-        params = getattr(out, "__dataclass_params__", None)
-        for flag in ("eq", "repr"):         # what the class is: a dataclass with eq and repr
-            try:
-                setattr(params, flag, True)
-            except AttributeError:      # pragma: no cover - a Python whose params are read-only
-                pass
         if "__eq__" not in body:
             _method(out, _eq(compare))
         explicit_hash = "__hash__" in body and not (body["__hash__"] is None and "__eq__" in body)
@@ -89,6 +117,93 @@ def record(cls: type | None = None, /, *, frozen: bool = True) -> Any:
         return out
 
     return build if cls is None else build(cls)
+
+
+def _init(cls: type, fields: tuple, frozen: bool) -> Any:
+    """The ``__init__`` of ``fields`` (module docstring): positional-or-keyword ``init`` fields in order."""
+    missing_ = dataclasses.MISSING
+    if any(f.kw_only is True for f in fields if hasattr(f, "kw_only")):
+        raise TypeError(f"{cls.__name__}: record does not build keyword-only fields; use dataclass")
+    order = tuple(f.name for f in fields if f.init)
+    position = {name: i for i, name in enumerate(order)}
+    plan = []                   # (name, position or None, default or MISSING, factory or MISSING)
+    for f in fields:
+        if f.init or f.default_factory is not missing_:
+            plan.append((f.name, position.get(f.name), f.default if f.init else missing_, f.default_factory))
+    required = tuple(f.name for f in fields if f.init and f.default is missing_ and f.default_factory is missing_)
+    store = object.__setattr__ if frozen else setattr
+    post_init = hasattr(cls, "__post_init__")
+    where = f"{cls.__qualname__}.__init__()"
+    least = len(required) + 1
+    takes = (f"from {least} to {len(order) + 1} positional arguments" if least < len(order) + 1 else
+             f"{least} positional argument{'s' if least > 1 else ''}")
+
+    def __init__(self, *args, **kwargs):
+        n = len(args)
+        if n > len(order):
+            raise TypeError(f"{where} takes {takes} but {n + 1} were given")
+        for key in kwargs:
+            i = position.get(key)
+            if i is None:
+                raise TypeError(f"{where} got an unexpected keyword argument {key!r}")
+            if i < n:
+                raise TypeError(f"{where} got multiple values for argument {key!r}")
+        lacking = [name for name in required if position[name] >= n and name not in kwargs]
+        if lacking:
+            raise TypeError(f"{where} missing {len(lacking)} required positional argument"
+                            f"{'s' if len(lacking) > 1 else ''}: {_names(lacking)}")
+        for name, i, default, factory in plan:
+            if i is None:                               # a field left out of __init__
+                value = factory()
+            elif i < n:
+                value = args[i]
+            elif name in kwargs:
+                value = kwargs[name]
+            else:
+                value = default if factory is missing_ else factory()
+            store(self, name, value)
+        if post_init:
+            self.__post_init__()
+
+    empty, factory_ = inspect.Parameter.empty, dataclasses._HAS_DEFAULT_FACTORY
+    kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
+    by_name = {f.name: f for f in fields}
+    __init__.__signature__ = inspect.Signature(
+        [inspect.Parameter("self", kind)]
+        + [inspect.Parameter(name, kind, annotation=by_name[name].type,
+                             default=(by_name[name].default if by_name[name].default is not missing_ else
+                                      factory_ if by_name[name].default_factory is not missing_ else empty))
+           for name in order], return_annotation=None)
+    __init__.__annotations__ = {**{name: by_name[name].type for name in order}, "return": None}
+    return __init__
+
+
+def _names(names: list[str]) -> str:
+    """Python's listing of missing arguments: 'a', 'a' and 'b', 'a', 'b', and 'c'."""
+    quoted = [repr(n) for n in names]
+    if len(quoted) == 1:
+        return quoted[0]
+    if len(quoted) == 2:
+        return f"{quoted[0]} and {quoted[1]}"
+    return ", ".join(quoted[:-1]) + f", and {quoted[-1]}"
+
+
+def _setattr(cls: type, names: frozenset) -> Any:
+    def __setattr__(self, name, value):
+        if type(self) is cls or name in names:
+            raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r}")
+        super(cls, self).__setattr__(name, value)
+
+    return __setattr__
+
+
+def _delattr(cls: type, names: frozenset) -> Any:
+    def __delattr__(self, name):
+        if type(self) is cls or name in names:
+            raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r}")
+        super(cls, self).__delattr__(name)
+
+    return __delattr__
 
 
 def _eq(names: tuple[str, ...]) -> Any:
