@@ -84,7 +84,7 @@ import numpy as np
 from .field import check_data, check_modes
 from .spectral import exp_flow
 
-__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "Banded", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
            "free_wave_data", "sine_coefficients"]
 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
@@ -275,9 +275,10 @@ class TruncatedChain:
 
     ``self.method`` says which was used."""
 
-    def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
-        self.N = M.shape[0]
-        got = _structured(M, K, C0)
+    def __init__(self, M, K: np.ndarray | None, C0: np.ndarray, fname: str) -> None:
+        band = M if isinstance(M, Banded) else Banded.of(M, K)
+        self.N = band.N if band is not None else M.shape[0]
+        got = _structured(band, C0) if band is not None else None
         if got is not None:
             self.method = "structured"
             lam, c, self._pd, S, Qa, self._Qb, Qc, self._Qd = got
@@ -292,6 +293,8 @@ class TruncatedChain:
             self._Qa, self._Qc = np.ascontiguousarray(Qa[:, idx]), np.ascontiguousarray(Qc[:, idx])
             return
         self.method = "dense"
+        if isinstance(M, Banded):
+            M, K = M.dense()
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
         lam, V = np.linalg.eig(G)
         Vi = np.linalg.inv(V)
@@ -366,16 +369,56 @@ def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     return direct(taus) * c[:, None]
 
 
-def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
+class Banded:
+    """A chain matrix ``M`` (``N x N``) by its nonzero diagonals and the conjugate coupling ``K`` by its first row
+    (the truncated chain's ``C' = M C + K conj(C)``; ``K`` vanishes outside row 1).  ``diag[s]`` holds
+    ``M_{r, r+s}`` in the order of ``numpy.diag(M, s)``; :meth:`dense` gives ``(M, K)``."""
+
+    def __init__(self, N: int, diag: dict[int, np.ndarray], krow: np.ndarray) -> None:
+        self.N, self.diag, self.krow = N, {s: np.asarray(d, dtype=complex) for s, d in sorted(diag.items())}, krow
+
+    @classmethod
+    def of(cls, M: np.ndarray, K: np.ndarray) -> Banded | None:
+        """The diagonals of a dense ``M`` (those with a nonzero entry) and ``K``'s first row; None when ``K`` has
+        entries outside its first row (the dense decomposition then)."""
+        N = M.shape[0]
+        if np.any(K[1:] != 0):
+            return None
+        r, c = np.nonzero(M)
+        return cls(N, {int(s): np.diag(M, s).astype(complex) for s in np.unique(c - r)}, K[0].astype(complex))
+
+    def rows(self, s: int) -> np.ndarray:
+        """The rows ``r`` of the entries ``(r, r + s)`` of diagonal ``s``."""
+        return np.arange(max(0, -s), self.N - max(0, s))
+
+    def get(self, s: int) -> np.ndarray:
+        """Diagonal ``s`` (zeros when absent)."""
+        d = self.diag.get(s)
+        return np.zeros(self.N - abs(s), dtype=complex) if d is None else d
+
+    def dense(self) -> tuple[np.ndarray, np.ndarray]:
+        M = np.zeros((self.N, self.N), dtype=complex)
+        for s, d in self.diag.items():
+            r = self.rows(s)
+            M[r, r + s] = d
+        K = np.zeros((self.N, self.N), dtype=complex)
+        K[0, :self.krow.size] = self.krow[:self.N]
+        return M, K
+
+
+def _structured(band: Banded, C0: np.ndarray):
     """``(lam, c, ph/d, S, Qa, Qb, Qc, Qd)`` of :class:`TruncatedChain`'s structured decomposition (the roots,
     the coefficients, the weights and phases of ``C``, the eigenvectors with mode-1 content and the four real
     factors of :meth:`TruncatedChain.parts`), or None when one of its checks fails (then the dense
-    decomposition is used)."""
-    N = M.shape[0]
-    scale = max(float(np.max(np.abs(M))), 1.0)
-    if N < 2 or np.any(K.ravel()[1:] != 0):
+    decomposition is used).  Every step on the diagonals of ``M`` (:class:`Banded`): the weighted ``W`` and the
+    real symmetric ``H_r`` have the diagonals of ``M``; only ``eigh`` sees the dense ``H_r``."""
+    N = band.N
+    offs = sorted(set(band.diag) | {-s for s in band.diag})
+    Md = {s: band.get(s) for s in offs}
+    scale = max(max((float(np.max(np.abs(d))) for d in Md.values() if d.size), default=0.0), 1.0)
+    if N < 2 or np.any(band.krow[1:] != 0):
         return None
-    up, lo = np.diag(M, 1), np.diag(M, -1)
+    up, lo = Md.get(1, np.zeros(N - 1, complex)), Md.get(-1, np.zeros(N - 1, complex))
     if np.any(lo == 0):
         return None
     ratio = -up / np.conj(lo)
@@ -385,23 +428,32 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
     d = np.sqrt(np.concatenate([[1.0], np.cumprod(ratio.real)]))
     if not (np.all(np.isfinite(d)) and np.all(d > 0)):
         return None
-    W = (d[:, None] * M) / d[None, :]
-    if not np.max(np.abs(W + W.conj().T)) <= 1e-12 * max(float(np.max(np.abs(W))), 1.0):
+    rows = {s: band.rows(s) for s in offs}
+    W = {s: (d[rows[s]] * Md[s]) / d[rows[s] + s] for s in offs}
+    wmax = max(float(np.max(np.abs(w))) for w in W.values() if w.size)
+    # W + W^H = 0: diag(W, s)[r] = W_{r, r+s}, diag(W, -s)[r] = W_{r+s, r}
+    if not max(float(np.max(np.abs(W[s] + np.conj(W[-s])))) for s in offs if W[s].size) <= 1e-12 * max(wmax, 1.0):
         return None
-    off = 1j * np.diag(W, 1)
+    off = 1j * W[1]
     rot = np.where(off == 0, 1.0, np.exp(-1j * np.angle(off)))
     ph = np.concatenate([[1j], 1j * np.cumprod(rot)])            # ph_1 = i (any unit phase works)
-    Hc = (np.conj(ph)[:, None] * (1j * W)) * ph[None, :]
-    hs = max(float(np.max(np.abs(Hc))), 1.0)
-    if not np.max(np.abs(Hc.imag)) <= 1e-12 * hs:
+    Hc = {s: (np.conj(ph)[rows[s]] * (1j * W[s])) * ph[rows[s] + s] for s in offs}
+    hs = max(max(float(np.max(np.abs(h))) for h in Hc.values() if h.size), 1.0)
+    if not max(float(np.max(np.abs(h.imag))) for h in Hc.values() if h.size) <= 1e-12 * hs:
         return None
-    Hr = 0.5 * (Hc.real + Hc.real.T)
+    Hd = {s: 0.5 * (Hc[s].real + Hc[-s].real) for s in offs}
+    Hr = np.zeros((N, N))
+    for s in offs:
+        Hr[rows[s], rows[s] + s] = Hd[s]
     theta, Q = np.linalg.eigh(Hr)
-    if not np.max(np.abs(Hr @ Q - Q * theta)) <= 1e-11 * hs:
+    res = -(Q * theta)                                            # Hr Q - Q theta, on the diagonals of Hr
+    for s in offs:
+        res[rows[s]] += Hd[s][:, None] * Q[rows[s] + s]
+    if not np.max(np.abs(res)) <= 1e-11 * hs:
         return None
     Lam = -1j * theta
     q = Q[0].copy()
-    kap = complex(K[0, 0]) * np.conj(ph[0]) ** 2
+    kap = complex(band.krow[0]) * np.conj(ph[0]) ** 2
     y0 = Q.T @ (np.conj(ph) * d * C0)
     c = y0.astype(complex)
     lam = Lam.astype(complex)
@@ -548,25 +600,34 @@ class HarmonicField:
         return [np.broadcast_to(np.asarray(c, dtype=complex), k.shape).copy() for c in f(k, eps, **p)]
 
     def matrices(self, N: int, eps: float, p: dict, order: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(M, K)``: gauged ``M_1 + eps M_2`` and the conjugate coupling of row 1 (``order=1``: ``M_1``, 0)."""
+        """``(M, K)``: gauged ``M_1 + eps M_2`` and the conjugate coupling of row 1 (``order=1``: ``M_1``, 0),
+        dense (:meth:`banded` gives their diagonals)."""
+        return self.banded(N, eps, p, order).dense()
+
+    def banded(self, N: int, eps: float, p: dict, order: int) -> Banded:
+        """:meth:`matrices` by the diagonals ``s = -2..2`` of ``M`` and the first row of ``K``."""
         delta = float(p[self.detuning])
         k = np.arange(1.0, N + 1)
         pk, qk, rk = self._vec(self.first, k, eps, p)
-        M = np.diag(rk - 1j * k * delta) + np.diag(pk[:-1], 1) + np.diag(qk[1:], -1)
-        K = np.zeros((N, N), dtype=complex)
+        diag = {0: rk - 1j * k * delta, 1: pk[:-1].copy(), -1: qk[1:].copy()}
+        krow = np.zeros(min(N, 2), dtype=complex)
         if order == 2:
             c = self._vec(self.second, k, eps, p)
-            rows = np.arange(N)
             for s, cs in zip(range(-2, 3), c):
-                ok = (rows >= 1) & (rows + s >= 0) & (rows + s < N)
-                M[rows[ok], rows[ok] + s] += eps * cs[ok]
+                # rows r >= 1 (k >= 2) with 0 <= r + s < N; diagonal s holds the rows max(0, -s)..N-1-max(0, s)
+                lo, hi = max(1, -s), N - max(0, s)
+                if hi <= lo:
+                    continue
+                d = diag.setdefault(s, np.zeros(N - abs(s), dtype=complex))
+                d[lo - max(0, -s):hi - max(0, -s)] += eps * cs[lo:hi]
             for s, cs in enumerate(self.row1(eps, **p)):
                 if s < N:
-                    M[0, s] += eps * complex(cs)
+                    d = diag.setdefault(s, np.zeros(N - s, dtype=complex))
+                    d[0] += eps * complex(cs)
             for s, ds in enumerate(self.conj1(eps, **p)):
                 if s < N:
-                    K[0, s] = eps * complex(ds)
-        return M, K
+                    krow[s] = eps * complex(ds)
+        return Banded(N, diag, krow)
 
     def free_data(self, a0: np.ndarray, eps: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
         """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring): evaluated on the
@@ -658,10 +719,9 @@ class HarmonicField:
         J = a0.size
 
         def build(N):
-            M, K = self.matrices(N, eps, p, order)
             C0 = np.zeros(N, dtype=complex)
             C0[:J] = a0
-            return TruncatedChain(M, K, C0, fname)
+            return TruncatedChain(self.banded(N, eps, p, order), None, C0, fname)
 
         if modes is not None:
             if modes > MAX_MODES:
