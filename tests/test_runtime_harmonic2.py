@@ -387,7 +387,7 @@ def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
 
 
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
-    """The tensor-grid evaluation in blocks of times (BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
+    """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
     the field of one block to 1e-13, at both orders, with t along either axis."""
     v, eps = _vals(3.0), 0.04
     t = np.linspace(0.0, 1 / eps, 157)
@@ -395,7 +395,7 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     x = _positions(xi, t, eps, v)
     a, b = [1.0, 0.3], [0.0, 0.0, 2.0]
     one = {o: hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) for o in (1, 2)}
-    monkeypatch.setattr(H2, "BLOCK_BYTES", 1 << 15)
+    monkeypatch.setattr(H2, "TIME_BLOCK_BYTES", 1 << 15)
     monkeypatch.setattr(H2, "FREE_BLOCK", 100)
     for o in (1, 2):
         assert np.max(np.abs(hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) - one[o])) < 1e-13
@@ -427,8 +427,8 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
     tensor = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     monkeypatch.setattr(H2, "TENSOR_BYTES_PER_ENTRY", 1 << 40)
     lefts = []
-    real_left = H2.HarmonicField._left
-    monkeypatch.setattr(H2.HarmonicField, "_left", lambda self, *a: lefts.append(1) or real_left(self, *a))
+    real_left = H2.HarmonicField._modal_rows
+    monkeypatch.setattr(H2.HarmonicField, "_modal_rows", lambda self, *a: lefts.append(1) or real_left(self, *a))
     scattered = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     assert not lefts                      # the tensor path's modal matrix was not built
     assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))

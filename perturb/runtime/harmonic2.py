@@ -101,8 +101,13 @@ BLOCK_BYTES = 1 << 25
 #: three complex particular parts and the angle series' harmonics; above ``4 BLOCK_BYTES`` in all, a tensor
 #: grid goes through the scattered path
 TENSOR_BYTES_PER_ENTRY = 200
+#: bytes of temporaries per block of times on a tensor grid (small blocks: the allocator reuses their memory
+#: from block to block; fresh pages cost more than the arithmetic on them)
+TIME_BLOCK_BYTES = 1 << 22
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
+#: (mode, point) entries per call of the printed particular parts (its complex temporaries stay in cache)
+PARTICULAR_BLOCK = 1 << 13
 #: half the stencil of the free-wave data's upsampling (Lagrange interpolation on 2 x this many points)
 UPSAMPLE_PAD = 7
 #: direct evaluations that check the upsampled free-wave data
@@ -858,18 +863,14 @@ class HarmonicField:
             mob = self._mobius(taus, tu, eps, p)
         if tensor is not None:
             res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
-            left = self._left(kk, xs, eps, p, order)
-            # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
-            nblk = left.shape[1] // Nl
-            live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
-            leftT = np.ascontiguousarray(np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks],
-                                                        axis=1).T)
+            # the live column blocks (s, Re/Im) of the modal sum and their rows (mode, position)
+            live_blocks, leftT = self._modal_rows(kk, xs, eps, p, order)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
             # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
             # phases, Re/Im, the stack), the angle sums and their harmonics
             M = series[0] if series is not None else 0
-            step = max(1, BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
+            step = max(1, TIME_BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
@@ -881,10 +882,10 @@ class HarmonicField:
                 re -= F.imag * Y
                 im = F.real * Y
                 im += F.imag * X
+                del F, X, Y
                 stack = np.empty((len(live_blocks) * Nl, n))
                 cs, sn = rot[sl].real, rot[sl].imag
-                for b, i in enumerate(live_blocks):
-                    s, part = shifts[i // 2], i % 2
+                for b, (s, part) in enumerate(live_blocks):
                     out = stack[b * Nl:(b + 1) * Nl]
                     if s == 0:
                         out[:] = re if part == 0 else im
@@ -894,7 +895,9 @@ class HarmonicField:
                     else:                             # Im(R e^{i s phi}) = Im R cos phi + s Re R sin phi
                         np.multiply(im, cs, out=out)
                         out += s * re * sn
+                del re, im
                 np.matmul(stack.T, leftT, out=res[sl])
+                del stack
                 if order == 2:
                     if series is not None:
                         ac, bs = _angle_sums(mob, sl, series)
@@ -909,8 +912,8 @@ class HarmonicField:
                             free = self._free_series(table, ac[rq], bs[rq], mob[3][sq], xs)
                         free *= eps
                         res[sq] += free
-            res = res if axis == 0 else res.T
-            return size * res.reshape(shape)
+            res *= size
+            return (res if axis == 0 else res.T).reshape(shape)
         # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
         res = np.empty(tflat.size)
         order_ = np.argsort(tid, kind="stable")
@@ -934,24 +937,35 @@ class HarmonicField:
     def _particular(self, kk, xs, eps, p):
         """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge: three complex arrays ``(N,) + xs.shape[1:]``."""
         shape = (kk.size,) + np.shape(xs)[1:]
-        P = [np.broadcast_to(np.asarray(v, dtype=complex), shape).copy()
-             for v in self.particular(kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1)), xs, eps, **p)]
+        P = [np.empty(shape, dtype=complex) for _ in range(3)]
+        kcol = kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1))
+        step = max(1, PARTICULAR_BLOCK // max(1, int(np.prod(shape[1:]))))
+        for r in range(0, kk.size, step):                  # blocks of modes: the printed temporaries stay in cache
+            for out, v in zip(P, self.particular(kcol[r:r + step], xs, eps, **p)):
+                out[r:r + step] = v
         P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
         return P
 
-    def _left(self, kk, xs, eps, p, order):
-        """``(len(xs), 2 N len(shifts))``: the matrix of the modal sum on a tensor grid (module docstring)."""
-        lead = 2 * np.sin(np.pi * xs[:, None] * kk[None, :])
+    def _modal_rows(self, kk, xs, eps, p, order):
+        """``(blocks, L)``: the modal sum on a tensor grid, ``u = sum_b sum_k stack_{b,k}(t) L_{b,k}(xi)`` over the
+        column blocks ``b = (s, part)`` that do not vanish identically (e.g. a real or imaginary ``P_{k,s}``):
+        ``(s, 0)``: ``2 eps Re P_{k,s}`` (plus ``2 sin(k pi xi)`` for ``s = 0``), ``(s, 1)``: ``-2 eps Im P_{k,s}``
+        (module docstring); ``L`` is ``(len(blocks) N, len(xs))``, rows mode by mode within each block."""
+        lead = 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
         if order == 1:
-            return np.concatenate([lead, np.zeros_like(lead)], axis=1)
+            return [(0, 0)], lead
         P = self._particular(kk, xs[None, :], eps, p)
-        cols = []
+        blocks, rows = [], []
         for s, Ps in zip((-1, 0, 1), P):
-            re, im = 2 * eps * Ps.real.T, -2 * eps * Ps.imag.T
-            if s == 0:
-                re = re + lead
-            cols += [re, im]
-        return np.concatenate(cols, axis=1)
+            for part in (0, 1):
+                v = 2 * eps * Ps.real if part == 0 else -2 * eps * Ps.imag
+                if s == 0 and part == 0:
+                    v += lead
+                if np.any(v):
+                    blocks.append((s, part))
+                    rows.append(v)
+        del P
+        return blocks, np.concatenate(rows, axis=0)
 
     def _mobius(self, taus, tu, eps, p):
         """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
