@@ -386,6 +386,27 @@ def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
     assert H2._atan_series(mob, xs, limit=10) is None
 
 
+def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
+    """The tensor path's free waves from the angles summed directly in table cells (_cell_series, _cell_sums:
+    the rotation and pi xi as one more harmonic row, the rotation reduced mod Q) equal _free_series on the angle
+    sums to 1e-12 of their size, at alpha = 3 and near the band edge, with both closed tails present."""
+    rng = np.random.default_rng(3)
+    B = np.zeros(1 << 12, complex)
+    B[:20] = (rng.normal(size=20) + 1j * rng.normal(size=20)) / np.arange(1, 21) ** 2
+    tab = H2.FreeWaveTable(B, 0.1j, -0.2j)
+    xs = np.linspace(0.0, 1.0, 33)
+    for alpha in (3.0, -2.6):
+        v, eps = _vals(alpha), 0.02
+        tu = np.linspace(0.0, 1 / eps, 211)
+        mob = hfield._mobius(eps * tu, tu, eps, v)
+        series = H2._atan_series(mob, xs)
+        sl = slice(17, 190)
+        want = hfield._free_series(tab, *H2._angle_sums(mob, sl, series), mob[3][sl], xs)
+        U, V = H2._cell_sums(mob, sl, H2._cell_series(series, tab, mob[3], xs))
+        got = H2._free_cells(tab, U, V)
+        assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+
+
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
     the field of one block to 1e-13, at both orders, with t along either axis."""

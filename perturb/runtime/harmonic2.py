@@ -104,6 +104,8 @@ TENSOR_BYTES_PER_ENTRY = 200
 #: bytes of temporaries per block of times on a tensor grid (small blocks: the allocator reuses their memory
 #: from block to block; fresh pages cost more than the arithmetic on them)
 TIME_BLOCK_BYTES = 1 << 22
+#: positions per block of rows when a 2-D grid of positions is checked for a tensor grid
+GRID_BLOCK = 1 << 16
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
 #: (mode, point) entries per call of the printed particular parts (its complex temporaries stay in cache)
@@ -226,15 +228,16 @@ class FreeWaveTable:
         out += g[..., 0]
         if self.E is None:
             return out
-        # the cells within NEAR of zeta = 1 or -1 (j mod Q/2 within NEAR of 0), then which one
-        cand = np.nonzero(((j + NEAR) & (Q // 2 - 1)) < 2 * NEAR)
+        # the cells within NEAR of zeta = 1 (flag 1, when c_e != 0) or -1 (flag 2, when c_o != 0): one gather
+        flags = np.take(self.near, j)
+        cand = np.nonzero(flags)
         if not cand[0].size:
             return out
-        jc, fc = j[cand], s[cand]
+        jc, fc, fl = j[cand], s[cand], flags[cand]
         for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
             if c == 0:
                 continue
-            sel = self.near[jc] == flag             # 1: near zeta = 1, 2: near zeta = -1
+            sel = fl == flag
             if not np.any(sel):
                 continue
             near = tuple(ix[sel] for ix in cand)
@@ -836,11 +839,10 @@ class HarmonicField:
         size = float(np.max(np.abs(a0)))
         a0 = a0 / size
         ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
-        xi = x / ell
-        if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
+        tensor, xi, lo, hi = _grid(t, x, ell)
+        if lo < -1e-12 or hi > 1 + 1e-12:
             _fail(fname, "x must lie in the domain 0 <= x <= l(t)")
         delta = p[self.detuning]
-        tensor = _tensor(t, xi)
         if tensor is not None:
             axis, tu, xs = tensor
         else:
@@ -851,7 +853,7 @@ class HarmonicField:
             # so many positions that the tensor path's position x mode matrices would pass the block budget:
             # the scattered path instead (blocks of points; the same field)
             tensor = None
-            tflat, xflat, tu, tid = _points(t, xi)
+            tflat, xflat, tu, tid = _points(t, x / ell)
             taus = eps * tu
         phi = delta * taus + np.pi * tu
         kk = np.arange(1.0, Nl + 1)
@@ -867,6 +869,7 @@ class HarmonicField:
             live_blocks, leftT = self._modal_rows(kk, xs, eps, p, order)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
+            cells = _cell_series(series, table, mob[3], xs) if series is not None else None
             # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
             # phases, Re/Im, the stack), the angle sums and their harmonics
             M = series[0] if series is not None else 0
@@ -900,7 +903,7 @@ class HarmonicField:
                 del stack
                 if order == 2:
                     if series is not None:
-                        ac, bs = _angle_sums(mob, sl, series)
+                        U, V = _cell_sums(mob, sl, cells)
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     sub = max(1, FREE_BLOCK // xs.size)
                     for q in range(sl.start, sl.stop, sub):
@@ -909,7 +912,7 @@ class HarmonicField:
                             free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
                             rq = slice(sq.start - sl.start, sq.stop - sl.start)
-                            free = self._free_series(table, ac[rq], bs[rq], mob[3][sq], xs)
+                            free = _free_cells(table, U[rq], V[rq])
                         free *= eps
                         res[sq] += free
             res *= size
@@ -951,21 +954,32 @@ class HarmonicField:
         column blocks ``b = (s, part)`` that do not vanish identically (e.g. a real or imaginary ``P_{k,s}``):
         ``(s, 0)``: ``2 eps Re P_{k,s}`` (plus ``2 sin(k pi xi)`` for ``s = 0``), ``(s, 1)``: ``-2 eps Im P_{k,s}``
         (module docstring); ``L`` is ``(len(blocks) N, len(xs))``, rows mode by mode within each block."""
-        lead = 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
         if order == 1:
-            return [(0, 0)], lead
-        P = self._particular(kk, xs[None, :], eps, p)
-        blocks, rows = [], []
-        for s, Ps in zip((-1, 0, 1), P):
-            for part in (0, 1):
-                v = 2 * eps * Ps.real if part == 0 else -2 * eps * Ps.imag
-                if s == 0 and part == 0:
-                    v += lead
-                if np.any(v):
-                    blocks.append((s, part))
-                    rows.append(v)
-        del P
-        return blocks, np.concatenate(rows, axis=0)
+            return [(0, 0)], 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
+        N = kk.size
+        L = np.empty((6 * N, xs.size))                 # blocks (s, part), s = -1, 0, 1, filled in blocks of modes
+        live = np.zeros(6, dtype=bool)
+        step = max(1, PARTICULAR_BLOCK // max(1, xs.size))
+        for r in range(0, N, step):
+            kb = kk[r:r + step]
+            P = [np.broadcast_to(np.asarray(v, dtype=complex), (kb.size, xs.size))
+                 for v in self.particular(kb[:, None], xs[None, :], eps, **p)]
+            if r == 0:
+                P[0] = P[0].copy()
+                P[0][0] = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
+            for si, Ps in enumerate(P):
+                for part in (0, 1):
+                    out = L[(2 * si + part) * N + r:(2 * si + part) * N + r + kb.size]
+                    np.multiply(2 * eps if part == 0 else -2 * eps, Ps.real if part == 0 else Ps.imag, out=out)
+                    if si == 1 and part == 0:
+                        out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
+                    live[2 * si + part] |= bool(np.any(out))
+        blocks = []
+        for i in np.nonzero(live)[0]:                   # the live blocks moved down in place
+            if len(blocks) != i:
+                L[len(blocks) * N:(len(blocks) + 1) * N] = L[i * N:(i + 1) * N]
+            blocks.append(((-1, 0, 1)[i // 2], i % 2))
+        return blocks, L[:len(blocks) * N]
 
     def _mobius(self, taus, tu, eps, p):
         """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
@@ -1067,13 +1081,62 @@ def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
 
 
-def _powers(z: np.ndarray, M: int) -> np.ndarray:
-    """``z^m``, ``m = 1..M``: ``(M, len(z))`` by a running product (relative error below ``m`` ulp)."""
-    out = np.empty((M, z.size), dtype=complex)
-    out[0] = z
-    for m in range(1, M):
-        np.multiply(out[m - 1], z, out=out[m])
+def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray):
+    """:func:`_atan_series` for :func:`_cell_sums`: ``(M, cu, sv, rot)``, the harmonics scaled to table cells
+    (``2 Q/(2 pi)`` per radian of ``atan``) with one more row each, ones and ``-pi xi`` in cells, for the parts
+    of the angles without ``atan``: the times' ``rot = (base Q/(2 pi)) mod Q`` (exact: ``Q`` is a power of two)."""
+    M, cosb, sinb = series
+    scale = table.Q / (2 * np.pi)
+    cu = np.vstack([(2 * scale) * cosb, np.ones((1, xs.size))])
+    sv = np.vstack([(2 * scale) * sinb, -(xs * (np.pi * scale))[None, :]])
+    return M, cu, sv, np.mod(base * scale, table.Q)
+
+
+def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
+    """``(U, V)`` at the times ``sl``, ``(times, positions)`` in table cells: ``U = rot + 2 scale sum_m Im W_m cos(m pi
+    xi)``, ``V = 2 scale sum_m Re W_m sin(m pi xi) - scale pi xi`` (:func:`_angle_sums`, one matrix product each), so
+    that ``Theta_+ = U - V`` and ``Theta_- = U + V`` (:meth:`HarmonicField._free_series`)."""
+    M, cu, sv, rot = cells
+    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
+    W = _powers(z, M)
+    W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
+    W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
+    n = W.shape[1]
+    A = np.empty((n, M + 1))
+    A[:, :M] = W.imag.T
+    A[:, M] = rot[sl]
+    U = A @ cu
+    A[:, :M] = W.real.T
+    A[:, M] = 1.0
+    return U, A @ sv
+
+
+def _free_cells(table: FreeWaveTable, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``Im[S_B(e^{i Theta_+}) - S_B(e^{i Theta_-})]`` from the cells ``Theta_+- = U -+ V`` of :func:`_cell_sums`."""
+    cells = U - V
+    out = table.at_cells(cells)
+    np.add(U, V, out=cells)
+    out -= table.at_cells(cells)
     return out
+
+
+def _powers(z: np.ndarray, M: int) -> np.ndarray:
+    """``z^m``, ``m = 1..M``: ``(M, len(z))``, ``z^{m b + j} = (z^b)^m z^j`` (``j = 1..b``, ``b ~ sqrt(M)``) from
+    two running products of ``b`` and ``M/b`` steps (relative error below ``2 sqrt(M)`` ulp; ``2 sqrt(M)`` row
+    operations instead of ``M``)."""
+    b = max(1, int(np.ceil(np.sqrt(M))))
+    low = np.empty((b, z.size), dtype=complex)          # z^1 .. z^b
+    low[0] = z
+    for j in range(1, b):
+        np.multiply(low[j - 1], z, out=low[j])
+    m = -(-M // b)
+    high = np.empty((m, z.size), dtype=complex)         # z^0, z^b, .., z^{(m-1) b}
+    high[0] = 1.0
+    for i in range(1, m):
+        np.multiply(high[i - 1], low[b - 1], out=high[i])
+    out = np.empty((m, b, z.size), dtype=complex)
+    np.multiply(high[:, None, :], low[None, :, :], out=out)
+    return out.reshape(m * b, z.size)[:M]
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
@@ -1156,15 +1219,33 @@ def _points(t, xi):
     return tflat, xflat, tu, tid.ravel()
 
 
-def _tensor(t, xi):
-    """``(axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid only (``axis``) and ``xi``
-    along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``: ``axis = 0``)."""
+def _grid(t, x, ell):
+    """``(tensor, xi, lo, hi)``: ``tensor = (axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid
+    only (``axis``) and ``xi = x/l(t)`` along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``:
+    ``axis = 0``; positions equal to 1e-14 along the time axis), else None; ``xi`` the positions (None on a
+    tensor grid: there they are computed in blocks of rows, :data:`GRID_BLOCK` entries at a time, and never
+    held whole); ``lo``, ``hi`` the smallest and largest ``xi``."""
     if t.ndim != 2 or t.size < 16:
-        return None
+        xi = x / ell
+        return None, xi, float(np.min(xi)) if xi.size else 0.0, float(np.max(xi)) if xi.size else 0.0
+    ellb = np.broadcast_to(ell, x.shape)
+    rows = max(1, GRID_BLOCK // max(x.shape[1], 1))
+    lo, hi, colmin, colmax, rows_ok, first_row, first_col = np.inf, -np.inf, None, None, True, None, []
+    for r in range(0, x.shape[0], rows):
+        blk = x[r:r + rows] / ellb[r:r + rows]
+        bmin, bmax = np.min(blk, axis=0), np.max(blk, axis=0)
+        colmin = bmin if colmin is None else np.minimum(colmin, bmin)
+        colmax = bmax if colmax is None else np.maximum(colmax, bmax)
+        lo, hi = min(lo, float(np.min(bmin))), max(hi, float(np.max(bmax)))
+        rows_ok = rows_ok and bool(np.all(np.ptp(blk, axis=1) <= 1e-14))
+        first_row = blk[0].copy() if first_row is None else first_row
+        first_col.append(blk[:, 0].copy())
+    tensor = None
     for ax in (0, 1):
-        if np.all(np.ptp(t, axis=1 - ax) == 0) and np.all(np.ptp(xi, axis=ax) <= 1e-14):
+        if np.all(np.ptp(t, axis=1 - ax) == 0) and (np.all(colmax - colmin <= 1e-14) if ax == 0 else rows_ok):
             tu = t[:, 0] if ax == 0 else t[0]
-            xs = xi[0] if ax == 0 else xi[:, 0]
+            xs = first_row if ax == 0 else np.concatenate(first_col)
             if np.unique(tu).size == tu.size:
-                return (0 if ax == 0 else 1), np.ascontiguousarray(tu), np.ascontiguousarray(xs)
-    return None
+                tensor = ax, np.ascontiguousarray(tu), np.ascontiguousarray(xs)
+                break
+    return tensor, (x / ell if tensor is None else None), lo, hi
