@@ -718,11 +718,13 @@ class HarmonicField:
         return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from ``max(64, 2 J + 16)`` until the
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from a start until the
         modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
-        kept).  ``self.modes_used = (N, n)``."""
+        kept).  ``self.modes_used = (N, n)``.  The start: ``max(64, 2 J + 16)``, or the ``N`` at which the
+        first-order chain's exact amplitudes would pass the same test (:meth:`_first_order_modes`; the
+        second-order amplitudes differ by O(eps)), so that the doubling usually stops at its first ``N``."""
         fname = self.name
         J = a0.size
 
@@ -745,6 +747,8 @@ class HarmonicField:
         sample = taus if count == taus.size else np.linspace(lo, hi, count)
         N = max(64, 2 * J + 16)
         w = np.zeros(0)
+        pred, w = self._first_order_modes(a0, sample, eps, p, order, tol, N, w)
+        N = max(N, min(pred, MAX_MODES))
         while True:
             if N > MAX_MODES:
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -762,6 +766,34 @@ class HarmonicField:
         n = max(n, J, 1)
         self.modes_used = (N, n)
         return tc, n
+
+    def _first_order_modes(self, a0, sample, eps, p, order, tol, N0, w):
+        """``(N, w)``: the smallest multiple of 16 with ``3N/4`` past the mode ``n1`` beyond which the first-order
+        chain's exact amplitudes (its closed mode sum, :meth:`.chain.Chain.direct`, on ``K`` modes, ``K`` doubled
+        from ``max(2 N0, 10 J)`` until the tail is resolved) hold at most ``tol/4`` (weighted as in :meth:`truncated`), at the
+        six sampled tau where its Möbius map is farthest from a rotation (largest ``|B/A|``) and the last; ``w``
+        the weights, extended.  0 when the closed mode sum does not answer (then the doubling starts at ``N0``)."""
+        ch = self.chain(eps, **p)
+        mA, mB = exp_flow(np.sqrt(complex(ch.lam2)), ch.gen, sample)[:2]
+        with np.errstate(all="ignore"):
+            rho = np.abs(mB) / np.abs(mA)
+        if not np.all(np.isfinite(rho)):
+            return 0, w
+        taus = sample[np.union1d(np.argsort(rho, kind="stable")[-6:], [sample.size - 1])]
+        K = max(2 * N0, 10 * a0.size)
+        while K <= 2 * MAX_MODES:
+            try:
+                amp = np.max(np.abs(ch.direct(taus, a0, K)), axis=1)[:K]
+            except (ValueError, FloatingPointError, OverflowError):
+                return 0, w
+            if w.size < K:
+                w = np.concatenate([w, self._weights(K, eps, p, order, start=w.size)])
+            tail = np.cumsum((amp * w[:K])[::-1])[::-1]
+            if np.all(np.isfinite(tail)) and tail[-1] <= tol / 4:
+                n1 = int(np.argmax(tail <= tol / 4))
+                return 16 * int(np.ceil(4 * n1 / 3 / 16 + 1e-12)), w
+            K *= 2
+        return 0, w
 
     def _alpha(self, eps, p) -> float:
         """``Re alpha`` of the chain; a zero denominator (``beta = 0``: no length oscillation, no coupling)
