@@ -405,6 +405,25 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
         U, V = H2._cell_sums(mob, sl, H2._cell_series(series, tab, mob[3], xs))
         got = H2._free_cells(tab, U, V)
         assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+        work = tab.workspace(U.size)                   # both lookups at once, in reused buffers: the same numbers
+        assert np.array_equal(tab.difference(U, V, work), got)
+
+
+def test_modal_rows_from_the_real_and_imaginary_parts_equal_the_complex_ones(hfield, monkeypatch):
+    """The modal rows from the printed real and imaginary parts of P_{k,s} (real arithmetic, ``parts``) are the
+    rows from the complex P_{k,s} (imaginary P_{k,+-1}, real P_{k,0}: three live blocks), gamma = 0 and 0.7,
+    in blocks of modes of any size."""
+    assert hfield.parts is not None
+    kk, xs = np.arange(1.0, 41), np.linspace(0.0, 1.0, 23)
+    for gamma in (0.0, 0.7):
+        v = {**_vals(3.0), "gamma": gamma}
+        blocks, rows = hfield._modal_rows(kk, xs, 0.03, v, 2)
+        monkeypatch.setattr(H2, "PARTICULAR_BLOCK", 7 * xs.size)
+        monkeypatch.setattr(hfield, "parts", None)
+        blocks_c, rows_c = hfield._modal_rows(kk, xs, 0.03, v, 2)
+        monkeypatch.undo()
+        assert blocks == blocks_c == [(-1, 1), (0, 0), (1, 1)]
+        assert np.max(np.abs(rows - rows_c)) <= 1e-14 * np.max(np.abs(rows))
 
 
 def test_first_order_start_of_the_truncation_gives_the_doubling_s_field(hfield, monkeypatch):

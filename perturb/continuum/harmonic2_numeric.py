@@ -9,6 +9,7 @@ the same records), so the runtime can be verified without the generated module:
   numbers, as :class:`perturb.runtime.chain.Chain`);
 * ``first``, ``second``, ``row1``, ``conj1``, ``particular``, ``edge``, ``velocity``: the records
   ``chain1``, ``c2``, ``c2_row1``, ``c2_conj``, ``P``, ``P_edge``, ``velocity`` (``V[w] = v(xi) w_xi``);
+  ``parts``: the real and imaginary parts of ``P`` (``as_real_imag``, as the generated module prints them);
 * ``initial``: ``A_k(0) = a_k/2 - i b_k/(2 k pi)`` (sine data at fixed length one; the first-order engine's);
 * ``alpha``: the chain's ``alpha``.
 
@@ -65,6 +66,7 @@ def field(spec, h, name: str = "u", band: bool = False) -> HarmonicField:
     row1 = lam([eps], sp.Tuple(*[h.c2_row1.get(s, 0) for s in (0, 1, 2)]))
     conj1 = lam([eps], sp.Tuple(*[h.c2_conj.get(s, 0) for s in (0, 1)]))
     particular = lam([k, xi, eps], sp.Tuple(*[h.P[s] for s in (-1, 0, 1)]))
+    parts = lam([k, xi, eps], sp.Tuple(*[c for s in (-1, 0, 1) for c in h.P[s].as_real_imag()]))
     edge = lam([xi, eps], h.P_edge)
     wph = sp.Function("w")(xi)
     vel = sp.expand(h.velocity).coeff(wph.diff(xi))
@@ -76,7 +78,7 @@ def field(spec, h, name: str = "u", band: bool = False) -> HarmonicField:
     initial = lam([kk, ak, bk, eps], ak / 2 - sp.I * bk / (2 * kk * sp.pi))
     return HarmonicField(name, length=length, chain=chain, initial=initial, first=first, second=second,
                          row1=row1, conj1=conj1, particular=particular, edge=edge, velocity=velocity,
-                         detuning=h.delta.name, alpha=alpha, band=band)
+                         detuning=h.delta.name, alpha=alpha, band=band, parts=parts)
 
 
 def evaluator(spec, h, values: dict[str, float], a: Sequence[float], b: Sequence[float], *,

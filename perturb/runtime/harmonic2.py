@@ -218,7 +218,6 @@ class FreeWaveTable:
     def at_cells(self, s: np.ndarray) -> np.ndarray:
         """``Im S_B(e^{2 pi i s/Q})`` (``s`` in table cells; overwritten)."""
         Q = self.Q
-        h = 2 * np.pi / Q
         jf = np.floor(s)
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
@@ -226,13 +225,44 @@ class FreeWaveTable:
         g = np.take(self._pairs, j, axis=0)
         out = g[..., 1] * s
         out += g[..., 0]
-        if self.E is None:
-            return out
-        # the cells within NEAR of zeta = 1 (flag 1, when c_e != 0) or -1 (flag 2, when c_o != 0): one gather
-        flags = np.take(self.near, j)
+        if self.E is not None:
+            self._near(out, j, s)
+        return out
+
+    def workspace(self, n: int) -> dict:
+        """Buffers for :meth:`difference` of up to ``n`` points (allocated once, reused block by block)."""
+        return {"c": np.empty(2 * n), "jf": np.empty(2 * n), "j": np.empty(2 * n, dtype=np.intp),
+                "g": np.empty((2 * n, 2)), "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
+
+    def difference(self, U: np.ndarray, V: np.ndarray, work: dict) -> np.ndarray:
+        """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_sums`; ``U``, ``V`` not modified),
+        both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block."""
+        n = U.size
+        c, jf, j, g, v = work["c"][:2 * n], work["jf"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
+        u, w = U.reshape(-1), V.reshape(-1)
+        np.subtract(u, w, out=c[:n])
+        np.add(u, w, out=c[n:])
+        np.floor(c, out=jf)
+        c -= jf                                     # the fraction within the cell
+        np.copyto(j, jf, casting="unsafe")
+        j &= self.Q - 1
+        np.take(self._pairs, j, axis=0, out=g)
+        np.multiply(g[:, 1], c, out=v)
+        v += g[:, 0]
+        if self.E is not None:
+            self._near(v, j, c, work["f"][:2 * n])
+        return (v[:n] - v[n:]).reshape(U.shape)
+
+    def _near(self, out: np.ndarray, j: np.ndarray, s: np.ndarray, flags: np.ndarray | None = None) -> None:
+        """``out`` corrected in the cells within NEAR of ``zeta = 1`` (flag 1, when ``c_e != 0``) or ``-1`` (flag 2,
+        when ``c_o != 0``): the interpolated closed tail ``E`` replaced by ``E`` itself (``j`` the cells, ``s`` the
+        fractions; the flags found by one gather)."""
+        Q = self.Q
+        h = 2 * np.pi / Q
+        flags = np.take(self.near, j) if flags is None else np.take(self.near, j, out=flags)
         cand = np.nonzero(flags)
         if not cand[0].size:
-            return out
+            return
         jc, fc, fl = j[cand], s[cand], flags[cand]
         for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
             if c == 0:
@@ -246,7 +276,6 @@ class FreeWaveTable:
             e1 = self.E[((jn + centre) & (Q - 1)) + 1]
             err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
             out[near] += np.imag(c * err)
-        return out
 
 
 class TruncatedChain:
@@ -584,7 +613,8 @@ class HarmonicField:
     ``first(k, eps, **p)`` ``(p, q, r)(k)``; ``second(k, eps, **p)`` ``(c_-2, .., c_2)(k)`` (rows
     ``k >= 2``); ``row1(eps, **p)`` ``(c_0, c_1, c_2)`` of row 1; ``conj1(eps, **p)`` ``(d_0, d_1)``, the
     coefficients of ``e^{i(2+s) delta tau} conj(A_{1+s})`` in row 1; ``particular(k, xi, eps, **p)``
-    ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
+    ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``parts(k, xi, eps, **p)`` (optional) their real and imaginary parts
+    ``(Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1})`` (real arithmetic for the modal rows); ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
     ``v(xi)``; ``detuning`` the name of ``delta``; ``alpha(eps, **p)`` the chain parameter (band);
     ``refuse(t, eps, **p)`` ``((condition, message), ...)``.
     """
@@ -592,7 +622,7 @@ class HarmonicField:
     def __init__(self, name: str, *, length: Callable, chain: Callable, initial: Callable, first: Callable,
                  second: Callable, row1: Callable, conj1: Callable, particular: Callable, edge: Callable,
                  velocity: Callable, detuning: str, alpha: Callable, refuse: Callable | None = None,
-                 band: bool = False) -> None:
+                 band: bool = False, parts: Callable | None = None) -> None:
         length, chain, initial, first, second, row1, conj1, particular, edge, velocity, alpha, refuse = (
             _keywords(f) for f in (length, chain, initial, first, second, row1, conj1, particular, edge, velocity,
                                    alpha, refuse))
@@ -600,6 +630,7 @@ class HarmonicField:
         self.first, self.second, self.row1, self.conj1 = first, second, row1, conj1
         self.particular, self.edge, self.velocity = particular, edge, velocity
         self.detuning, self.alpha, self.refuse, self.band = detuning, alpha, refuse, band
+        self.parts = _keywords(parts)
         self.modes_used = None
         self.free_bound = None
 
@@ -902,6 +933,7 @@ class HarmonicField:
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
             cells = _cell_series(series, table, mob[3], xs) if series is not None else None
+            work = table.workspace(max(1, FREE_BLOCK // xs.size) * xs.size) if series is not None else None
             # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
             # phases, Re/Im, the stack), the angle sums and their harmonics
             M = series[0] if series is not None else 0
@@ -944,7 +976,7 @@ class HarmonicField:
                             free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
                             rq = slice(sq.start - sl.start, sq.stop - sl.start)
-                            free = _free_cells(table, U[rq], V[rq])
+                            free = table.difference(U[rq], V[rq], work)
                         free *= eps
                         res[sq] += free
             res *= size
@@ -994,23 +1026,30 @@ class HarmonicField:
         step = max(1, PARTICULAR_BLOCK // max(1, xs.size))
         for r in range(0, N, step):
             kb = kk[r:r + step]
-            P = [np.broadcast_to(np.asarray(v, dtype=complex), (kb.size, xs.size))
-                 for v in self.particular(kb[:, None], xs[None, :], eps, **p)]
-            if r == 0:
-                P[0] = P[0].copy()
-                P[0][0] = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
-            for si, Ps in enumerate(P):
-                for part in (0, 1):
-                    out = L[(2 * si + part) * N + r:(2 * si + part) * N + r + kb.size]
-                    np.multiply(2 * eps if part == 0 else -2 * eps, Ps.real if part == 0 else Ps.imag, out=out)
-                    if si == 1 and part == 0:
-                        out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
-                    live[2 * si + part] |= bool(np.any(out))
+            if self.parts is not None:                  # Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}: real arithmetic
+                V = [np.broadcast_to(np.asarray(v, dtype=float), (kb.size, xs.size))
+                     for v in self.parts(kb[:, None], xs[None, :], eps, **p)]
+            else:
+                V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), (kb.size, xs.size)), part)
+                     for v in self.particular(kb[:, None], xs[None, :], eps, **p) for part in ("real", "imag")]
+            if r == 0:                                  # P_{1,-1}: the edge
+                edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
+                V[0], V[1] = V[0].copy(), V[1].copy()
+                V[0][0], V[1][0] = edge.real, edge.imag
+            for i, v in enumerate(V):
+                out = L[i * N + r:i * N + r + kb.size]
+                if i != 2 and not np.any(v):            # e.g. a real or imaginary P_{k,s}
+                    out.fill(0.0)
+                    continue
+                np.multiply(2 * eps if i % 2 == 0 else -2 * eps, v, out=out)
+                if i == 2:
+                    out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
+                live[i] |= bool(np.any(out))
         blocks = []
         for i in np.nonzero(live)[0]:                   # the live blocks moved down in place
             if len(blocks) != i:
                 L[len(blocks) * N:(len(blocks) + 1) * N] = L[i * N:(i + 1) * N]
-            blocks.append(((-1, 0, 1)[i // 2], i % 2))
+            blocks.append(((-1, 0, 1)[int(i) // 2], int(i) % 2))
         return blocks, L[:len(blocks) * N]
 
     def _mobius(self, taus, tu, eps, p):
