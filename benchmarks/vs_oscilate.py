@@ -26,8 +26,12 @@ derivation: interpreter start, imports and derivation (wall time from the parent
 extraction, lambdify) are the benchmark's, not the tools', and are excluded for both alike ("worker":
 the whole worker process including them, kept in the JSON).  Each is measured as wall time and as CPU
 time (``cpu`` rows; less sensitive to a loaded machine).  "stages" is perturb without the derivation
-log and the evaluators' IR (the scope of OSCILATE's MMS + Steady_state).  The parent takes the best of
-``--repeat`` runs of each and prints the ratios OSCILATE/perturb (speed-ups) and whether the results
+log and the evaluators' IR (the scope of OSCILATE's MMS + Steady_state); its process ratio is the
+"(stages)" column after the process speed-up.  "ceiling": OSCILATE's process over a worker that only
+starts, imports SymPy and the SymPy modules of PRELOAD (``floor_worker``), i.e. the process speed-up
+perturb would reach if its own import and derivation took no time.  The parent runs the three workers in turn, ``--repeat``
+rounds of them (interleaved, so that a drift of the shared machine's speed meets every tool alike),
+takes the best run of each and prints the ratios OSCILATE/perturb (speed-ups) and whether the results
 agree at a test point (rtol 1e-10).
 
 Usage:  python benchmarks/vs_oscilate.py [--repeat 3] [--problems duffing1 forced ...] [--json FILE]
@@ -191,6 +195,20 @@ def perturb_worker(problem: str, stages: bool = False) -> dict:
     return {"seconds": seconds, "cpu": cpu, "values": values, "proc": proc}
 
 
+def floor_worker() -> dict:
+    """What the perturb worker's process costs before perturb does anything: the interpreter, this script,
+    SymPy and the SymPy modules of PRELOAD.  OSCILATE's process over this is the whole-process speed-up
+    perturb would reach if its own import and derivation took no time (the "ceiling" column)."""
+    import importlib
+
+    import sympy  # noqa: F401
+
+    for module in PRELOAD:
+        if module.startswith("sympy."):
+            importlib.import_module(module)
+    return {"seconds": 0.0, "cpu": 0.0, "values": [], "proc": _process_times()}
+
+
 # -- OSCILATE --------------------------------------------------------------------------------------
 def oscilate_worker(problem: str) -> dict:
     import sympy as sp
@@ -348,7 +366,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["--worker"]:       # a worker: TOOL PROBLEM (no argparse, numpy or subprocess imported)
         tool, problem = argv[1:3]
-        res = (oscilate_worker(problem) if tool == "oscilate" else
+        res = (oscilate_worker(problem) if tool == "oscilate" else floor_worker() if tool == "floor" else
                perturb_worker(problem, stages=tool == "perturb-stages"))
         print(json.dumps(res))
         return 0
@@ -366,13 +384,17 @@ def main(argv=None) -> int:
     print("in-process: derivation alone; process: the worker up to the end of the derivation (interpreter, "
           "imports, derivation); stages: perturb without the log and the evaluators' IR")
     print(f"{'problem':15s} {'perturb':>8s} {'stages':>7s} {'oscilate':>8s} {'speed-up':>8s} {'(stages)':>8s} "
-          f"{'proc p':>7s} {'proc o':>7s} {'speed-up':>8s}  agree")
+          f"{'proc p':>7s} {'proc o':>7s} {'speed-up':>8s} {'(stages)':>8s} {'ceiling':>8s}  agree")
     ok, rows = True, []
     tools = ("perturb", "perturb-stages", "oscilate")
     for problem in args.problems:
-        runs = {tool: [run_worker(tool, problem, args.timeout) for _ in range(args.repeat)] for tool in tools}
+        runs: dict = {tool: [] for tool in (*tools, "floor")}
+        for _ in range(args.repeat):        # interleaved: each round meets the host in the same phase
+            for tool in (*tools, "floor"):
+                runs[tool].append(run_worker(tool, problem, args.timeout))
+        floor = min(r["process"] for r in runs["floor"])
         tp, ts, to = (min(r["seconds"] for r in runs[tool]) for tool in tools)
-        pp, _, po = (min(r["process"] for r in runs[tool]) for tool in tools)
+        pp, ps, po = (min(r["process"] for r in runs[tool]) for tool in tools)
         cp, cs, co = (min(r["cpu"] for r in runs[tool]) for tool in tools)
         qp, _, qo = (min(r["process_cpu"] for r in runs[tool]) for tool in tools)
         vp, vs, vo = (runs[tool][0]["values"] for tool in tools)
@@ -381,12 +403,12 @@ def main(argv=None) -> int:
         ok &= agree
         errors = [r.get("error") for tool in runs for r in runs[tool] if r.get("error")]
         print(f"{problem:15s} {tp:8.3f} {ts:7.3f} {to:8.3f} {to / tp:7.1f}x {to / ts:7.1f}x {pp:7.2f} {po:7.2f} "
-              f"{po / pp:7.1f}x  {agree} (perturb {np.round(vp, 10).tolist()}, "
+              f"{po / pp:7.1f}x {po / ps:7.1f}x {po / floor:7.1f}x  {agree} (perturb {np.round(vp, 10).tolist()}, "
               f"oscilate {np.round(vo, 10).tolist()})" + (f" errors {errors[:1]}" if errors else ""))
         print(f"{'  cpu':15s} {cp:8.3f} {cs:7.3f} {co:8.3f} {co / cp:7.1f}x {co / cs:7.1f}x {qp:7.2f} {qo:7.2f} "
               f"{qo / qp:7.1f}x")
         rows.append({"problem": problem, "perturb": tp, "perturb_stages": ts, "oscilate": to, "perturb_process": pp,
-                     "oscilate_process": po, "perturb_cpu": cp, "perturb_stages_cpu": cs, "oscilate_cpu": co,
+                     "perturb_stages_process": ps, "floor_process": floor, "oscilate_process": po, "perturb_cpu": cp, "perturb_stages_cpu": cs, "oscilate_cpu": co,
                      "perturb_process_cpu": qp, "oscilate_process_cpu": qo, "agree": agree,
                      "perturb_worker_cpu": min(r["worker_cpu"] for r in runs["perturb"]),
                      "oscilate_worker_cpu": min(r["worker_cpu"] for r in runs["oscilate"]),
