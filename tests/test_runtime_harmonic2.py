@@ -339,6 +339,34 @@ def test_structured_decomposition_equals_the_dense_one(hfield, monkeypatch):
         assert tc.method == "dense" and err == 0.0
 
 
+def test_blocks_of_the_truncated_chain_equal_its_parts(hfield, monkeypatch):
+    """TruncatedChain.blocks (consecutive blocks of times: one table e^{lam r h} for every block of a uniform grid,
+    the mode-1 parts in the same product) gives parts(taus[block]) to 1e-13 of max|C|, on uniform and scattered
+    times, for the structured and the dense decomposition; the banded chain is the dense matrices' chain."""
+    N = 96
+    C0 = np.zeros(N, complex)
+    C0[:6] = (1.0 + 0.3j) / np.arange(1, 7) ** 2
+    band = hfield.banded(N, 0.04, {**_vals(3.0), "gamma": 0.7}, 2)
+    M, K = hfield.matrices(N, 0.04, {**_vals(3.0), "gamma": 0.7}, 2)
+    tc = H2.TruncatedChain(band, None, C0, "u")
+    assert np.array_equal(band.dense()[0], M) and np.array_equal(band.dense()[1], K)
+    assert tc.method == "structured" and np.array_equal(H2.TruncatedChain(M, K, C0, "u").lam, tc.lam)
+    with monkeypatch.context() as m:
+        m.setattr(H2, "_structured", lambda *a: None)
+        td = H2.TruncatedChain(M, K, C0, "u")
+    uniform = np.linspace(0.0, 1.0, 301)
+    scattered = np.sort(np.random.default_rng(4).uniform(0.0, 1.0, 301))
+    for chain in (tc, td):
+        for taus in (uniform, scattered):
+            part = chain.blocks(taus, 70, 64)
+            for r in range(0, taus.size, 64):
+                sl = slice(r, min(r + 64, taus.size))
+                f, X, Y = part(sl)
+                f0, X0, Y0 = chain.parts(taus[sl], rows=70)
+                scale = np.max(np.abs(f0[:, None] * (X0 + 1j * Y0)))
+                assert np.max(np.abs(f[:, None] * (X + 1j * Y) - f0[:, None] * (X0 + 1j * Y0))) <= 1e-13 * scale
+
+
 def test_exp_table_on_uniform_grids():
     """exp_table: c_j e^{lam_j tau} by coarse x fine products on a uniform grid equals the direct exponential
     to 1e-13 (|lam tau| up to 2e3), also with Re lam != 0; a non-uniform grid takes the direct path."""

@@ -379,6 +379,53 @@ class TruncatedChain:
         return self._pd[:rows], X, Y
 
 
+    def blocks(self, taus: np.ndarray, rows: int, step: int) -> Callable:
+        """``part(sl)``: :meth:`parts` at ``taus[sl]`` for consecutive blocks of at most ``step`` times.  On a uniform
+        grid of ``taus`` (as :func:`exp_table` decides) ``E_j = c_j e^{lam_j tau_0} e^{lam_j r h}``, the second
+        factor one table for every block; the two real products of the structured decomposition with the
+        mode-1 parts appended (``[Qa Qb] [Re E; Im E_S]``, ``[Qc Qd] [Im E; Re E_S]``: one product each)."""
+        if self.method == "dense":
+            return lambda sl: self.parts(taus[sl], rows)
+        lam, c, S = self.lam, self.c, self._S
+        L, nS = lam.size, S.size
+        QX = np.ascontiguousarray(np.hstack([self._Qa[:rows], self._Qb[:rows]]))
+        QY = np.ascontiguousarray(np.hstack([self._Qc[:rows], self._Qd[:rows]]))
+        fine = None
+        T = taus.size
+        if T >= 64:
+            h = (taus[-1] - taus[0]) / (T - 1)
+            if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
+                fine = _exp_direct(lam, h * np.arange(min(step, T)))
+        B = np.empty((L + nS, min(step, T)))
+        pd = self._pd[:rows]
+
+        def part(sl):
+            n = sl.stop - sl.start
+            if fine is None:
+                E = exp_table(lam, c, taus[sl])
+            else:
+                E = _exp_direct(lam, taus[sl.start:sl.start + 1])[:, 0] * c
+                E = E[:, None] * fine[:, :n]
+            b = B[:, :n]
+            b[:L] = E.real
+            b[L:] = E.imag[S]
+            X = QX @ b
+            b[:L] = E.imag
+            b[L:] = E.real[S]
+            return pd, X, QY @ b
+        return part
+
+
+def _exp_direct(lam: np.ndarray, ts: np.ndarray) -> np.ndarray:
+    """``e^{lam tau}`` at the times ``ts``: ``(len(lam), len(ts))`` by ``cos``, ``sin`` (and ``exp`` of ``Re lam`` where
+    it is not zero)."""
+    arg = np.outer(lam.imag, ts)
+    out = np.cos(arg) + 1j * np.sin(arg)
+    if np.any(lam.real != 0):
+        out *= np.exp(np.outer(lam.real, ts))
+    return out
+
+
 def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     """``E_j(tau) = c_j e^{lam_j tau}``, complex ``(len(lam), len(taus))``.  On a uniform grid
     ``tau_n = tau_0 + n h`` (to 1e-14 of its largest value: the phases then move by at most ``|lam|`` 1e-14
@@ -389,11 +436,7 @@ def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     T = taus.size
 
     def direct(ts):
-        arg = np.outer(lam.imag, ts)
-        out = np.cos(arg) + 1j * np.sin(arg)
-        if np.any(lam.real != 0):
-            out *= np.exp(np.outer(lam.real, ts))
-        return out
+        return _exp_direct(lam, ts)
 
     if T >= 64:
         h = (taus[-1] - taus[0]) / (T - 1)
@@ -938,11 +981,12 @@ class HarmonicField:
             # phases, Re/Im, the stack), the angle sums and their harmonics
             M = series[0] if series is not None else 0
             step = max(1, TIME_BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
+            block_parts = tc.blocks(taus, Nl, step)
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
                 # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (a running product over k)
-                f, X, Y = tc.parts(taus[sl], rows=Nl)
+                f, X, Y = block_parts(sl)
                 F = _powers(rot[sl], Nl)
                 F *= f[:, None]
                 re = F.real * X
