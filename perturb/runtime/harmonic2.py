@@ -972,7 +972,7 @@ class HarmonicField:
         if tensor is not None:
             res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
             # the live column blocks (s, Re/Im) of the modal sum and their rows (mode, position)
-            live_blocks, leftT = self._modal_rows(kk, xs, eps, p, order)
+            groups, leftT = _groups(*self._modal_rows(kk, xs, eps, p, order), Nl)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
             cells = _cell_series(series, table, mob[3], xs) if series is not None else None
@@ -994,18 +994,14 @@ class HarmonicField:
                 im = F.real * Y
                 im += F.imag * X
                 del F, X, Y
-                stack = np.empty((len(live_blocks) * Nl, n))
+                stack = np.empty((len(groups) * Nl, n))
                 cs, sn = rot[sl].real, rot[sl].imag
-                for b, (s, part) in enumerate(live_blocks):
-                    out = stack[b * Nl:(b + 1) * Nl]
-                    if s == 0:
-                        out[:] = re if part == 0 else im
-                    elif part == 0:                   # Re(R e^{i s phi}) = Re R cos phi - s Im R sin phi
-                        np.multiply(re, cs, out=out)
-                        out -= s * im * sn
-                    else:                             # Im(R e^{i s phi}) = Im R cos phi + s Re R sin phi
-                        np.multiply(im, cs, out=out)
-                        out += s * re * sn
+                for g, (part, factor) in enumerate(groups):
+                    src, out = (re, im)[part], stack[g * Nl:(g + 1) * Nl]
+                    if factor is None:
+                        out[:] = src
+                    else:
+                        np.multiply(src, (cs, sn)[factor], out=out)
                 del re, im
                 np.matmul(stack.T, leftT, out=res[sl])
                 del stack
@@ -1194,6 +1190,28 @@ def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
     W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
     W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
     return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
+
+
+def _groups(blocks, L: np.ndarray, N: int):
+    """``(groups, G)``: the modal sum ``sum_b stack_b L_b`` (:meth:`HarmonicField._modal_rows`) regrouped by its
+    time factors.  With ``R = re + i im``, ``e^{i s phi} = cs + i s sn``: ``Re(R e^{i s phi}) = re cs - s im sn``,
+    ``Im(R e^{i s phi}) = im cs + s re sn``, so ``sum_b stack_b L_b = re L_(0,Re) + im L_(0,Im)
+    + re cs (L_(-1,Re) + L_(1,Re)) + im sn (L_(-1,Re) - L_(1,Re)) + im cs (L_(-1,Im) + L_(1,Im))
+    + re sn (L_(1,Im) - L_(-1,Im))``.  ``groups``: ``(part, factor)`` of each nonzero group (``part`` 0: ``re``,
+    1: ``im``; ``factor`` None, 0: ``cs``, 1: ``sn``), ``G`` their rows stacked (``len(groups) N`` rows)."""
+    rows = {b: L[i * N:(i + 1) * N] for i, b in enumerate(blocks)}
+
+    def comb(a, b, sign):
+        ra, rb = rows.get(a), rows.get(b)
+        if ra is None or rb is None:
+            return ra if rb is None else (None if ra is None and rb is None else sign * rb)
+        return ra + sign * rb
+
+    cand = [((0, None), rows.get((0, 0))), ((1, None), rows.get((0, 1))),
+            ((0, 0), comb((-1, 0), (1, 0), 1.0)), ((1, 1), comb((-1, 0), (1, 0), -1.0)),
+            ((1, 0), comb((-1, 1), (1, 1), 1.0)), ((0, 1), comb((1, 1), (-1, 1), -1.0))]
+    kept = [(g, r) for g, r in cand if r is not None and np.any(r)]
+    return [g for g, _ in kept], np.concatenate([r for _, r in kept], axis=0)
 
 
 def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray):
