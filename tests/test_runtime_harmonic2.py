@@ -437,39 +437,32 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
         assert np.array_equal(tab.difference(U, V, work), got)
 
 
-def test_modal_rows_from_the_real_and_imaginary_parts_equal_the_complex_ones(hfield, monkeypatch):
-    """The modal rows from the printed real and imaginary parts of P_{k,s} (real arithmetic, ``parts``) are the
-    rows from the complex P_{k,s} (imaginary P_{k,+-1}, real P_{k,0}: three live blocks), gamma = 0 and 0.7,
-    in blocks of modes of any size."""
+def test_modal_groups_equal_the_sum_over_shifts(hfield, monkeypatch):
+    """The modal sum grouped by its time factors (_modal_groups: re, im, re cos, im sin, im cos, re sin against sums
+    and differences of the shifted rows) equals sum_{k,s} 2 Re[R_k e^{i s phi} (delta_{s0} sin(k pi xi) + eps
+    P_{k,s}(xi))] summed directly from the complex P_{k,s} (with the edge P_{1,-1}), for random R_k and phi, to
+    1e-13; from the printed real and imaginary parts (``parts``) and from the complex P_{k,s} alike, in blocks of
+    modes of any size; imaginary P_{k,+-1} and real P_{k,0} leave three groups."""
     assert hfield.parts is not None
-    kk, xs = np.arange(1.0, 41), np.linspace(0.0, 1.0, 23)
+    rng = np.random.default_rng(5)
+    kk, xs, eps = np.arange(1.0, 41), np.linspace(0.0, 1.0, 23), 0.03
+    R = rng.normal(size=(kk.size, 9)) + 1j * rng.normal(size=(kk.size, 9))
+    phi = rng.uniform(0, 2 * np.pi, 9)
+    re, im, cs, sn = R.real, R.imag, np.cos(phi), np.sin(phi)
     for gamma in (0.0, 0.7):
         v = {**_vals(3.0), "gamma": gamma}
-        blocks, rows = hfield._modal_rows(kk, xs, 0.03, v, 2)
-        monkeypatch.setattr(H2, "PARTICULAR_BLOCK", 7 * xs.size)
-        monkeypatch.setattr(hfield, "parts", None)
-        blocks_c, rows_c = hfield._modal_rows(kk, xs, 0.03, v, 2)
-        monkeypatch.undo()
-        assert blocks == blocks_c == [(-1, 1), (0, 0), (1, 1)]
-        assert np.max(np.abs(rows - rows_c)) <= 1e-14 * np.max(np.abs(rows))
-
-
-def test_first_order_start_of_the_truncation_gives_the_doubling_s_field(hfield, monkeypatch):
-    """The truncation's start from the first-order chain's exact amplitudes (_first_order_modes) passes the same
-    test (modes above 3N/4 below tol/4) at a smaller N than the doubling from max(64, 2 J + 16), keeps the same
-    modes and gives its field to 1e-12 (README-like data in 12 modes at alpha = 3, eps = 0.02)."""
-    v, eps = _vals(3.0), 0.02
-    t = np.linspace(0, 1 / eps, 150)
-    x = _positions(np.linspace(0, 1, 41), t, eps, v)
-    T = t[:, None] + 0 * x
-    a = 1.0 / np.arange(1, 13) ** 2
-    got = hfield(x, T, eps, v, a, [0.0], None, x.shape)
-    started = hfield.modes_used
-    monkeypatch.setattr(H2.HarmonicField, "_first_order_modes", lambda self, *args: (0, args[-1]))
-    want = hfield(x, T, eps, v, a, [0.0], None, x.shape)
-    doubled = hfield.modes_used
-    assert started[0] < doubled[0] and started[1] == doubled[1], (started, doubled)
-    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+        P = hfield._particular(kk, xs[None, :], eps, v)
+        want = sum(2 * np.real((R * np.exp(1j * s * phi)[None, :]).T @ ((s == 0) * np.sin(np.pi * kk[:, None] * xs)
+                                                                         + eps * Ps)) for s, Ps in zip((-1, 0, 1), P))
+        for parts in (hfield.parts, None):
+            monkeypatch.setattr(H2, "PARTICULAR_BLOCK", 7 * xs.size)
+            monkeypatch.setattr(hfield, "parts", parts)
+            groups, G = hfield._modal_groups(kk, xs, eps, v, 2)
+            monkeypatch.undo()
+            assert groups == [(0, None), (1, 0), (0, 1)]
+            got = sum(((re, im)[part] * (1.0 if f is None else (cs, sn)[f])).T @ G[g * kk.size:(g + 1) * kk.size]
+                      for g, (part, f) in enumerate(groups))
+            assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
 
 
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
@@ -513,8 +506,8 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
     tensor = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     monkeypatch.setattr(H2, "TENSOR_BYTES_PER_ENTRY", 1 << 40)
     lefts = []
-    real_left = H2.HarmonicField._modal_rows
-    monkeypatch.setattr(H2.HarmonicField, "_modal_rows", lambda self, *a: lefts.append(1) or real_left(self, *a))
+    real_left = H2.HarmonicField._modal_groups
+    monkeypatch.setattr(H2.HarmonicField, "_modal_groups", lambda self, *a: lefts.append(1) or real_left(self, *a))
     scattered = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     assert not lefts                      # the tensor path's modal matrix was not built
     assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))

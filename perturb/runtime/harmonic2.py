@@ -972,7 +972,7 @@ class HarmonicField:
         if tensor is not None:
             res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
             # the live column blocks (s, Re/Im) of the modal sum and their rows (mode, position)
-            groups, leftT = _groups(*self._modal_rows(kk, xs, eps, p, order), Nl)
+            groups, leftT = self._modal_groups(kk, xs, eps, p, order)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
             cells = _cell_series(series, table, mob[3], xs) if series is not None else None
@@ -1053,15 +1053,24 @@ class HarmonicField:
         P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
         return P
 
-    def _modal_rows(self, kk, xs, eps, p, order):
-        """``(blocks, L)``: the modal sum on a tensor grid, ``u = sum_b sum_k stack_{b,k}(t) L_{b,k}(xi)`` over the
-        column blocks ``b = (s, part)`` that do not vanish identically (e.g. a real or imaginary ``P_{k,s}``):
-        ``(s, 0)``: ``2 eps Re P_{k,s}`` (plus ``2 sin(k pi xi)`` for ``s = 0``), ``(s, 1)``: ``-2 eps Im P_{k,s}``
-        (module docstring); ``L`` is ``(len(blocks) N, len(xs))``, rows mode by mode within each block."""
+    def _modal_groups(self, kk, xs, eps, p, order):
+        """``(groups, G)``: the modal sum on a tensor grid, ``u = sum_g sum_k stack_{g,k}(t) G_{g,k}(xi)``, grouped by
+        the time factors.  With ``R_k = C_k e^{i k phi} = re + i im`` and ``e^{i s phi} = cs + i s sn``, the rows
+        ``L_(s,Re) = 2 eps Re P_{k,s}`` (plus ``2 sin(k pi xi)`` for ``s = 0``) and ``L_(s,Im) = -2 eps Im P_{k,s}``
+        of ``Re(R e^{i s phi})`` and ``Im(R e^{i s phi})`` (module docstring): ``Re(R e^{i s phi}) = re cs - s im
+        sn``, ``Im(R e^{i s phi}) = im cs + s re sn``, so the groups are ``re: L_(0,Re)``, ``im: L_(0,Im)``,
+        ``re cs: L_(-1,Re) + L_(1,Re)``, ``im sn: L_(-1,Re) - L_(1,Re)``, ``im cs: L_(-1,Im) + L_(1,Im)``,
+        ``re sn: L_(1,Im) - L_(-1,Im)``.  ``groups``: ``(part, factor)`` of those that do not vanish identically
+        (``part`` 0: ``re``, 1: ``im``; ``factor`` None, 0: ``cs``, 1: ``sn``; e.g. three when every ``P_{k,s}`` is
+        real or imaginary), ``G`` their rows, ``(len(groups) N, len(xs))``, mode by mode within each group."""
         if order == 1:
-            return [(0, 0)], 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
+            return [(0, None)], 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
         N = kk.size
-        L = np.empty((6 * N, xs.size))                 # blocks (s, part), s = -1, 0, 1, filled in blocks of modes
+        # (group, coefficient, [(part of P, sign)]): parts 0..5 = Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}
+        table = (((0, None), 2 * eps, ((2, 1.0),)), ((1, None), -2 * eps, ((3, 1.0),)),
+                 ((0, 0), 2 * eps, ((0, 1.0), (4, 1.0))), ((1, 1), 2 * eps, ((0, 1.0), (4, -1.0))),
+                 ((1, 0), -2 * eps, ((1, 1.0), (5, 1.0))), ((0, 1), 2 * eps, ((1, 1.0), (5, -1.0))))
+        G = np.empty((6 * N, xs.size))                 # the six groups, filled in blocks of modes
         live = np.zeros(6, dtype=bool)
         step = max(1, PARTICULAR_BLOCK // max(1, xs.size))
         for r in range(0, N, step):
@@ -1076,21 +1085,25 @@ class HarmonicField:
                 edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
                 V[0], V[1] = V[0].copy(), V[1].copy()
                 V[0][0], V[1][0] = edge.real, edge.imag
-            for i, v in enumerate(V):
-                out = L[i * N + r:i * N + r + kb.size]
-                if i != 2 and not np.any(v):            # e.g. a real or imaginary P_{k,s}
+            zero = [not np.any(v) for v in V]           # e.g. a real or imaginary P_{k,s}
+            for g, (_, coef, terms) in enumerate(table):
+                out = G[g * N + r:g * N + r + kb.size]
+                terms = [(i, sign) for i, sign in terms if not zero[i]]
+                if terms:
+                    np.multiply(coef * terms[0][1], V[terms[0][0]], out=out)
+                    for i, sign in terms[1:]:
+                        out += (coef * sign) * V[i]
+                else:
                     out.fill(0.0)
-                    continue
-                np.multiply(2 * eps if i % 2 == 0 else -2 * eps, v, out=out)
-                if i == 2:
+                if g == 0:
                     out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
-                live[i] |= bool(np.any(out))
-        blocks = []
-        for i in np.nonzero(live)[0]:                   # the live blocks moved down in place
-            if len(blocks) != i:
-                L[len(blocks) * N:(len(blocks) + 1) * N] = L[i * N:(i + 1) * N]
-            blocks.append(((-1, 0, 1)[int(i) // 2], int(i) % 2))
-        return blocks, L[:len(blocks) * N]
+                live[g] |= bool(terms) and bool(np.any(out)) or g == 0
+        groups = []
+        for g in np.nonzero(live)[0]:                   # the live groups moved down in place
+            if len(groups) != g:
+                G[len(groups) * N:(len(groups) + 1) * N] = G[g * N:(g + 1) * N]
+            groups.append(table[int(g)][0])
+        return groups, G[:len(groups) * N]
 
     def _mobius(self, taus, tu, eps, p):
         """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
@@ -1190,28 +1203,6 @@ def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
     W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
     W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
     return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
-
-
-def _groups(blocks, L: np.ndarray, N: int):
-    """``(groups, G)``: the modal sum ``sum_b stack_b L_b`` (:meth:`HarmonicField._modal_rows`) regrouped by its
-    time factors.  With ``R = re + i im``, ``e^{i s phi} = cs + i s sn``: ``Re(R e^{i s phi}) = re cs - s im sn``,
-    ``Im(R e^{i s phi}) = im cs + s re sn``, so ``sum_b stack_b L_b = re L_(0,Re) + im L_(0,Im)
-    + re cs (L_(-1,Re) + L_(1,Re)) + im sn (L_(-1,Re) - L_(1,Re)) + im cs (L_(-1,Im) + L_(1,Im))
-    + re sn (L_(1,Im) - L_(-1,Im))``.  ``groups``: ``(part, factor)`` of each nonzero group (``part`` 0: ``re``,
-    1: ``im``; ``factor`` None, 0: ``cs``, 1: ``sn``), ``G`` their rows stacked (``len(groups) N`` rows)."""
-    rows = {b: L[i * N:(i + 1) * N] for i, b in enumerate(blocks)}
-
-    def comb(a, b, sign):
-        ra, rb = rows.get(a), rows.get(b)
-        if ra is None or rb is None:
-            return ra if rb is None else (None if ra is None and rb is None else sign * rb)
-        return ra + sign * rb
-
-    cand = [((0, None), rows.get((0, 0))), ((1, None), rows.get((0, 1))),
-            ((0, 0), comb((-1, 0), (1, 0), 1.0)), ((1, 1), comb((-1, 0), (1, 0), -1.0)),
-            ((1, 0), comb((-1, 1), (1, 1), 1.0)), ((0, 1), comb((1, 1), (-1, 1), -1.0))]
-    kept = [(g, r) for g, r in cand if r is not None and np.any(r)]
-    return [g for g, _ in kept], np.concatenate([r for _, r in kept], axis=0)
 
 
 def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray):
