@@ -435,6 +435,8 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
         assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
         work = tab.workspace(U.size)                   # both lookups at once, in reused buffers: the same numbers
         assert np.array_equal(tab.difference(U, V, work), got)
+        assert np.min(U - np.abs(V)) > tab.Q / 2         # the cells are positive: truncation is the floor
+        assert np.array_equal(tab.difference(U, V, work, positive=True), got)
 
 
 def test_modal_groups_equal_the_sum_over_shifts(hfield, monkeypatch):

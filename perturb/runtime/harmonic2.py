@@ -234,17 +234,22 @@ class FreeWaveTable:
         return {"c": np.empty(2 * n), "jf": np.empty(2 * n), "j": np.empty(2 * n, dtype=np.intp),
                 "g": np.empty((2 * n, 2)), "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
 
-    def difference(self, U: np.ndarray, V: np.ndarray, work: dict) -> np.ndarray:
+    def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False) -> np.ndarray:
         """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_sums`; ``U``, ``V`` not modified),
-        both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block."""
+        both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block.
+        ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``)."""
         n = U.size
         c, jf, j, g, v = work["c"][:2 * n], work["jf"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
         u, w = U.reshape(-1), V.reshape(-1)
         np.subtract(u, w, out=c[:n])
         np.add(u, w, out=c[n:])
-        np.floor(c, out=jf)
-        c -= jf                                     # the fraction within the cell
-        np.copyto(j, jf, casting="unsafe")
+        if positive:
+            np.copyto(j, c, casting="unsafe")       # truncation = floor for c > 0
+            c -= j                                  # the fraction within the cell
+        else:
+            np.floor(c, out=jf)
+            c -= jf
+            np.copyto(j, jf, casting="unsafe")
         j &= self.Q - 1
         np.take(self._pairs, j, axis=0, out=g)
         np.multiply(g[:, 1], c, out=v)
@@ -981,20 +986,29 @@ class HarmonicField:
             # phases, Re/Im, the stack), the angle sums and their harmonics
             M = series[0] if series is not None else 0
             step = max(1, TIME_BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
+            sub = max(1, FREE_BLOCK // xs.size)          # times per block of the free waves' lookups
+            step = max(sub, step // sub * sub) if order == 2 else step
             block_parts = tc.blocks(taus, Nl, step)
+            # buffers of one block, reused block by block (the powers' running products, re, im, the stack)
+            nmax = min(step, tu.size)
+            pw = _powers_shape(Nl)
+            Fb, reb, imb, tmpb = (np.empty((pw[0] * pw[1], nmax), dtype=complex), np.empty((Nl, nmax)),
+                                  np.empty((Nl, nmax)), np.empty((Nl, nmax)))
+            stackb = np.empty((len(groups) * Nl, nmax))
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
-                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (a running product over k)
+                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (running products over k)
                 f, X, Y = block_parts(sl)
-                F = _powers(rot[sl], Nl)
+                F = _powers(rot[sl], Nl, out=Fb[:, :n])
                 F *= f[:, None]
-                re = F.real * X
-                re -= F.imag * Y
-                im = F.real * Y
-                im += F.imag * X
+                re, im, tmp = reb[:, :n], imb[:, :n], tmpb[:, :n]
+                np.multiply(F.real, X, out=re)
+                re -= np.multiply(F.imag, Y, out=tmp)
+                np.multiply(F.real, Y, out=im)
+                im += np.multiply(F.imag, X, out=tmp)
                 del F, X, Y
-                stack = np.empty((len(groups) * Nl, n))
+                stack = stackb[:, :n]
                 cs, sn = rot[sl].real, rot[sl].imag
                 for g, (part, factor) in enumerate(groups):
                     src, out = (re, im)[part], stack[g * Nl:(g + 1) * Nl]
@@ -1002,21 +1016,19 @@ class HarmonicField:
                         out[:] = src
                     else:
                         np.multiply(src, (cs, sn)[factor], out=out)
-                del re, im
                 np.matmul(stack.T, leftT, out=res[sl])
                 del stack
                 if order == 2:
                     if series is not None:
                         U, V = _cell_sums(mob, sl, cells)
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
-                    sub = max(1, FREE_BLOCK // xs.size)
                     for q in range(sl.start, sl.stop, sub):
                         sq = slice(q, min(q + sub, sl.stop))
                         if series is None:
                             free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
                             rq = slice(sq.start - sl.start, sq.stop - sl.start)
-                            free = table.difference(U[rq], V[rq], work)
+                            free = table.difference(U[rq], V[rq], work, positive=True)
                         free *= eps
                         res[sq] += free
             res *= size
@@ -1213,7 +1225,9 @@ def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray)
     scale = table.Q / (2 * np.pi)
     cu = np.vstack([(2 * scale) * cosb, np.ones((1, xs.size))])
     sv = np.vstack([(2 * scale) * sinb, -(xs * (np.pi * scale))[None, :]])
-    return M, cu, sv, np.mod(base * scale, table.Q)
+    # rot in [2Q, 3Q): both Moebius angles atan_+- lie in (-pi/2, pi/2), so |2 scale sum Im W cos| and |2 scale sum
+    # Re W sin| are below Q/2, pi xi in cells in [0, Q/2]: Theta_+- = U -+ V > Q/2 > 0 (HarmonicField: positive)
+    return M, cu, sv, np.mod(base * scale, table.Q) + 2 * table.Q
 
 
 def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
@@ -1244,23 +1258,31 @@ def _free_cells(table: FreeWaveTable, U: np.ndarray, V: np.ndarray) -> np.ndarra
     return out
 
 
-def _powers(z: np.ndarray, M: int) -> np.ndarray:
+def _powers_shape(M: int) -> tuple[int, int]:
+    """``(m, b)`` of :func:`_powers`: ``b = ceil(sqrt(M))`` powers ``z^1..z^b`` and ``m = ceil(M/b)`` powers of ``z^b``."""
+    b = max(1, int(np.ceil(np.sqrt(M))))
+    return -(-M // b), b
+
+
+def _powers(z: np.ndarray, M: int, out: np.ndarray | None = None) -> np.ndarray:
     """``z^m``, ``m = 1..M``: ``(M, len(z))``, ``z^{m b + j} = (z^b)^m z^j`` (``j = 1..b``, ``b ~ sqrt(M)``) from
     two running products of ``b`` and ``M/b`` steps (relative error below ``2 sqrt(M)`` ulp; ``2 sqrt(M)`` row
-    operations instead of ``M``)."""
-    b = max(1, int(np.ceil(np.sqrt(M))))
+    operations instead of ``M``).  ``out``: a complex buffer of ``m b`` rows (:func:`_powers_shape`), filled."""
+    m, b = _powers_shape(M)
     low = np.empty((b, z.size), dtype=complex)          # z^1 .. z^b
     low[0] = z
     for j in range(1, b):
         np.multiply(low[j - 1], z, out=low[j])
-    m = -(-M // b)
     high = np.empty((m, z.size), dtype=complex)         # z^0, z^b, .., z^{(m-1) b}
     high[0] = 1.0
     for i in range(1, m):
         np.multiply(high[i - 1], low[b - 1], out=high[i])
-    out = np.empty((m, b, z.size), dtype=complex)
-    np.multiply(high[:, None, :], low[None, :, :], out=out)
-    return out.reshape(m * b, z.size)[:M]
+    out = np.empty((m * b, z.size), dtype=complex) if out is None else out
+    view = out.reshape(m, b, z.size)                     # a view for a buffer's leading columns (checked)
+    np.multiply(high[:, None, :], low[None, :, :], out=view)
+    if not np.may_share_memory(view, out):
+        out[...] = view.reshape(out.shape)
+    return out[:M]
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
