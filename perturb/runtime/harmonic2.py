@@ -1223,8 +1223,9 @@ def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray)
     of the angles without ``atan``: the times' ``rot = (base Q/(2 pi)) mod Q`` (exact: ``Q`` is a power of two)."""
     M, cosb, sinb = series
     scale = table.Q / (2 * np.pi)
-    cu = np.vstack([(2 * scale) * cosb, np.ones((1, xs.size))])
-    sv = np.vstack([(2 * scale) * sinb, -(xs * (np.pi * scale))[None, :]])
+    w = (-2 * scale / np.arange(1.0, M + 1))[:, None]         # W_m = -z^m/m (z = -rho e^{i psi}) in cells
+    cu = np.vstack([w * cosb, np.ones((1, xs.size))])
+    sv = np.vstack([w * sinb, -(xs * (np.pi * scale))[None, :]])
     # rot in [2Q, 3Q): both Moebius angles atan_+- lie in (-pi/2, pi/2), so |2 scale sum Im W cos| and |2 scale sum
     # Re W sin| are below Q/2, pi xi in cells in [0, Q/2]: Theta_+- = U -+ V > Q/2 > 0 (HarmonicField: positive)
     return M, cu, sv, np.mod(base * scale, table.Q) + 2 * table.Q
@@ -1233,12 +1234,14 @@ def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray)
 def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
     """``(U, V)`` at the times ``sl``, ``(times, positions)`` in table cells: ``U = rot + 2 scale sum_m Im W_m cos(m pi
     xi)``, ``V = 2 scale sum_m Re W_m sin(m pi xi) - scale pi xi`` (:func:`_angle_sums`, one matrix product each), so
-    that ``Theta_+ = U - V`` and ``Theta_- = U + V`` (:meth:`HarmonicField._free_series`)."""
+    that ``Theta_+ = U - V`` and ``Theta_- = U + V`` (:meth:`HarmonicField._free_series`).  ``|W_m| < 1e-30`` set to
+    zero (only where ``min |z|^M`` is that small)."""
     M, cu, sv, rot = cells
     z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
-    W = _powers(z, M)
-    W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
-    W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
+    W = _powers(z, M)                           # z^m; W_m = -z^m/m, the -1/m in cu and sv (_cell_series)
+    if z.size and float(np.min(np.abs(z))) ** M < 1e-30:
+        m = np.arange(1.0, M + 1)[:, None]
+        W[np.abs(W) < 1e-30 * m] = 0              # no subnormal numbers in the products (rho ~ 0 near tau = 0)
     n = W.shape[1]
     A = np.empty((n, M + 1))
     A[:, :M] = W.imag.T
