@@ -467,6 +467,19 @@ def test_modal_groups_equal_the_sum_over_shifts(hfield, monkeypatch):
             assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
 
 
+def test_free_wave_fields_from_the_parts_equal_the_complex_ones(hfield, monkeypatch):
+    """G and H of the free-wave data (_free_fields) from the real and imaginary parts of P_{k,s} (matrix-vector
+    sums over the modes) equal those from the complex P_{k,s}, for complex initial amplitudes, to 1e-13."""
+    v = {**_vals(3.0), "gamma": 0.4}
+    a0 = np.array([0.5 - 0.2j, 0.0, 0.3 + 0.1j, 0.1j])
+    xi = np.linspace(-0.05, 1.05, 57)
+    got = hfield._free_fields(a0, 0.03, v, xi)
+    monkeypatch.setattr(hfield, "parts", None)
+    want = hfield._free_fields(a0, 0.03, v, xi)
+    for g, w in zip(got, want):
+        assert np.max(np.abs(g - w)) <= 1e-13 * np.max(np.abs(w))
+
+
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
     the field of one block to 1e-13, at both orders, with t along either axis."""

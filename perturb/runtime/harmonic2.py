@@ -758,16 +758,24 @@ class HarmonicField:
         for r in range(0, live.size, rows):
             blk = live[r:r + rows]
             kj = (blk + 1.0)[:, None]
-            P = [np.broadcast_to(np.asarray(v, dtype=complex), (blk.size, xi.size))
-                 for v in self.particular(kj, xi[None, :], eps, **p)]
-            if blk[0] == 0:
-                P[0] = P[0].copy()
-                P[0][0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
-            aj = a0[blk][:, None]
-            for s, Ps in zip((-1, 0, 1), P):
-                aP = aj * Ps
-                G += 2 * np.sum(aP.real, axis=0)
-                dT -= 2 * np.pi * np.sum(((kj + s) * aP).imag, axis=0)      # 2 Re(i pi (k + s) a P)
+            if self.parts is not None:                  # Re, Im of P_{k,-1}, P_{k,0}, P_{k,1}: real arithmetic
+                V = [np.broadcast_to(np.asarray(v, dtype=float), (blk.size, xi.size))
+                     for v in self.parts(kj, xi[None, :], eps, **p)]
+            else:
+                V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), (blk.size, xi.size)), part)
+                     for v in self.particular(kj, xi[None, :], eps, **p) for part in ("real", "imag")]
+            if blk[0] == 0:                             # P_{1,-1}: the edge
+                edge = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+                V[0], V[1] = V[0].copy(), V[1].copy()
+                V[0][0], V[1][0] = edge.real, edge.imag
+            ar, ai = a0[blk].real, a0[blk].imag
+            for s, Pr, Pi in zip((-1, 0, 1), V[0::2], V[1::2]):
+                # 2 Re(a P) = 2 (ar Pr - ai Pi); 2 Re(i pi (k + s) a P) = -2 pi (k + s) (ar Pi + ai Pr), summed over k
+                ks = blk + 1.0 + s
+                for c_g, c_t, X in ((ar, ai * ks, Pr), (-ai, ar * ks, Pi)):
+                    if np.any(X):
+                        G += 2 * (c_g @ X)
+                        dT -= 2 * np.pi * (c_t @ X)
         # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
         kk = np.arange(1.0, J + 2)
         A = np.concatenate([a0, [0]])
@@ -847,7 +855,7 @@ class HarmonicField:
         return tc, n
 
     def _first_order_modes(self, a0, sample, eps, p, order, tol, N0, w):
-        """``(N, w)``: the smallest multiple of 16 with ``3N/4`` past the mode ``n1`` beyond which the first-order
+        """``(N, w)``: the smallest multiple of 8 with ``3N/4`` past the mode ``n1`` beyond which the first-order
         chain's exact amplitudes (its closed mode sum, :meth:`.chain.Chain.direct`, on ``K`` modes, ``K`` doubled
         from ``max(2 N0, 10 J)`` until the tail is resolved) hold at most ``tol/4`` (weighted as in :meth:`truncated`), at the
         six sampled tau where its Möbius map is farthest from a rotation (largest ``|B/A|``) and the last; ``w``
@@ -870,7 +878,7 @@ class HarmonicField:
             tail = np.cumsum((amp * w[:K])[::-1])[::-1]
             if np.all(np.isfinite(tail)) and tail[-1] <= tol / 4:
                 n1 = int(np.argmax(tail <= tol / 4))
-                return 16 * int(np.ceil(4 * n1 / 3 / 16 + 1e-12)), w
+                return 8 * int(np.ceil(4 * n1 / 3 / 8 + 1e-12)), w
             K *= 2
         return 0, w
 
