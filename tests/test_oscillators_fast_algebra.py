@@ -235,3 +235,28 @@ def test_minor_is_the_expanded_determinant():
         assert L.minor(p, q, u, v) == sp.expand(p * q - u * v)
     p, q = (A1 + B1) * (A2 + g), 3 * A1 - w
     assert L.minor(p, q, q, A2) == sp.expand(p * q - q * A2)
+
+
+def test_powsimp_is_skipped_only_where_it_changes_nothing():
+    """``laurent.powsimp`` is ``sp.powsimp`` (compared as trees) on products of the parameter-domain
+    conditions' shape eps^p |c| A^(d-1) omega^m, for amplitudes, frequencies and coefficients with roots,
+    shared roots of a number and a sum, symbolic exponents and exponentials; and it does skip the plain
+    ones (the point of it)."""
+    eps, k, a1, a2, w1 = sp.symbols("epsilon k a_1 a_2 omega_1", positive=True)
+    n = sp.Symbol("n", integer=True)
+    amps = [a1, sp.sqrt(a1**2 + a2**2)]
+    omegas = [w1, 2 * w1, sp.sqrt(w1**2 + k), sp.sqrt(3) * w1, sp.sqrt(k / w1), w1 ** sp.Rational(3, 2),
+              sp.sqrt(2) * sp.sqrt(k + 1), (k + 1) ** sp.Rational(1, 3)]
+    coeffs = [g, g / w1**2, sp.sqrt(2) * g, g * sp.sqrt(k + w1), g * k**n, g * sp.exp(k), g * 2**k, c * g / 3]
+    skipped = 0
+    for amp in amps:
+        for om in omegas:
+            for cf in coeffs:
+                for p, d, m in ((1, 3, -2), (2, 2, -1), (1, 4, 0), (3, 5, 2)):
+                    measure = eps**p * sp.Abs(cf) * amp ** (d - 1) * om**m
+                    fast = L.powsimp(measure)
+                    assert sp.srepr(fast) == sp.srepr(sp.powsimp(measure)), measure
+                    skipped += fast is measure
+    assert skipped > 100
+    assert L.powsimp(sp.sqrt(2) * sp.sqrt(k + 1)) == sp.sqrt(2 * k + 2)       # shared root: combined
+    assert L.powsimp(sp.exp(k) * sp.exp(w1)) == sp.exp(k + w1)

@@ -49,12 +49,9 @@ def _approx_laurent(res) -> list[sp.Expr]:
     tau = res.modulation.tau
     slow = {nm.T[m]: eps ** (m - 1) * tau for m in range(1, nm.order + 1)}
     out = []
-    for j in range(nm.n):
-        e = sp.Integer(0)
-        for n, term in enumerate(ex.x[j][: nm.order]):
-            for k in L.sorted_keys(term):
-                e += eps**n * term[k].xreplace(slow) * sp.exp(sp.I * k * t)
-        out.append(sp.expand(e))
+    for j in range(nm.n):       # expand of the sum, term by term (laurent.product; expand is additive)
+        out.append(sp.Add(*[L.product(eps**n * sp.exp(sp.I * k * t), term[k].xreplace(slow))
+                            for n, term in enumerate(ex.x[j][: nm.order]) for k in L.sorted_keys(term)]))
     return out
 
 
@@ -445,7 +442,7 @@ def _conditions(nm, params: list[Param], a0: tuple, fix: Callable[[sp.Expr], sp.
                     continue
                 derivs = sum(mono[n:2 * n]) + 2 * sum(mono[2 * n:])
                 measure = eps**order * sp.Abs(fix(coeff[0])) * amp ** (degree - 1) * w ** (derivs - 2)
-                measure = sp.powsimp(measure)
+                measure = L.powsimp(measure)
                 if measure in seen or measure.is_number:
                     continue
                 seen.add(measure)

@@ -106,6 +106,28 @@ def power(base: sp.Expr, e) -> sp.Expr:
     return base**e
 
 
+def powsimp(expr: sp.Expr) -> sp.Expr:
+    """``sp.powsimp(expr)``, skipped when it cannot change ``expr``: a product in which no exponential
+    occurs, every exponent is rational, and no two factors share a non-integer exponent up to sign.
+
+    Mul already combines equal bases (``x**a*x**b``), numbers under roots (``sqrt(2)*sqrt(3)``) and
+    leaves integer powers of different bases apart; what powsimp adds is ``exp(a)*exp(b) = exp(a + b)``,
+    ``x**y*z**y = (x*z)**y`` for a symbolic ``y``, and ``sqrt(2)*sqrt(k + 1) = sqrt(2*k + 2)``, a
+    non-integer exponent shared by two factors.  (``tests/test_oscillators_fast_algebra.py`` compares
+    it with ``sp.powsimp`` on products of every shape the parameter-domain conditions build.)"""
+    expr = sp.sympify(expr)
+    if expr.has(sp.exp) or any(not p.exp.is_Rational for p in expr.atoms(sp.Pow)):
+        return sp.powsimp(expr)
+    shared: set = set()
+    for f in sp.Mul.make_args(expr):
+        if f.is_Pow and not f.exp.is_Integer:
+            e = abs(f.exp)
+            if e in shared:
+                return sp.powsimp(expr)
+            shared.add(e)
+    return expr
+
+
 def expand(expr: sp.Expr) -> sp.Expr:
     """``sp.expand(expr)``, skipped when ``expr`` is a sum of monomials that expand leaves as it is (a
     structural check, far cheaper than expanding an expanded sum again)."""
