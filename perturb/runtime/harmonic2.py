@@ -226,7 +226,8 @@ class FreeWaveTable:
         out = g[..., 1] * s
         out += g[..., 0]
         if self.E is not None:
-            self._near(out, j, s)
+            flat = out.reshape(-1)                     # out is a new contiguous array: a view
+            self._near(flat, j.reshape(-1), s.reshape(-1))
         return out
 
     def workspace(self, n: int) -> dict:
@@ -261,26 +262,24 @@ class FreeWaveTable:
     def _near(self, out: np.ndarray, j: np.ndarray, s: np.ndarray, flags: np.ndarray | None = None) -> None:
         """``out`` corrected in the cells within NEAR of ``zeta = 1`` (flag 1, when ``c_e != 0``) or ``-1`` (flag 2,
         when ``c_o != 0``): the interpolated closed tail ``E`` replaced by ``E`` itself (``j`` the cells, ``s`` the
-        fractions; the flags found by one gather)."""
+        fractions, flat, ``out`` flat and written in place; the flags found by one gather and, being rare, eight at
+        a time)."""
         Q = self.Q
         h = 2 * np.pi / Q
         flags = np.take(self.near, j) if flags is None else np.take(self.near, j, out=flags)
-        cand = np.nonzero(flags)
-        if not cand[0].size:
+        if flags.size % 8 == 0 and flags.flags.c_contiguous:
+            words = np.flatnonzero(flags.view(np.uint64))
+            idx = (words[:, None] * 8 + np.arange(8)).ravel()
+            idx = idx[flags[idx] != 0]
+        else:
+            idx = np.flatnonzero(flags)
+        if not idx.size:
             return
-        jc, fc, fl = j[cand], s[cand], flags[cand]
-        for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
-            if c == 0:
-                continue
-            sel = fl == flag
-            if not np.any(sel):
-                continue
-            near = tuple(ix[sel] for ix in cand)
-            jn, fn = jc[sel], fc[sel]
-            e0 = self.E[(jn + centre) & (Q - 1)]          # E(sign zeta) at the cell's nodes
-            e1 = self.E[((jn + centre) & (Q - 1)) + 1]
-            err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
-            out[near] += np.imag(c * err)
+        jn, fn, one = j[idx], s[idx], flags[idx] == 1
+        cell = (jn + np.where(one, 0, Q // 2)) & (Q - 1)      # E(+-zeta) at the cell's nodes
+        e0, e1 = self.E[cell], self.E[cell + 1]
+        err = _tail_sum(np.where(one, 1.0, -1.0) * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
+        out[idx] += np.imag(np.where(one, self.ce, self.co) * err)
 
 
 class TruncatedChain:
