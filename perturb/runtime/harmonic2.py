@@ -22,20 +22,27 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   ``conj(C_1)``; :class:`TruncatedChain`).  The chain is conservative: with ``d_k`` from
   ``d_{k+1}^2/d_k^2 = -M_{k,k+1}/conj(M_{k+1,k})`` (``d_k = sqrt(k)`` here) ``D (M_1 + eps M_2) D^{-1}`` is
   skew-Hermitian, and the phases ``i^k`` make ``i`` times it real symmetric (both checked from the numbers,
-  not assumed): one real ``eigh`` of the pentadiagonal ``N x N`` matrix, and row 1's ``conj(C_1)`` (a rank-two
+  not assumed; every step on the five diagonals, :class:`Banded`): one real ``eigh`` of the pentadiagonal
+  ``N x N`` matrix, and row 1's ``conj(C_1)`` (a rank-two
   perturbation of the doubled system) by its secular equation, each root the fixed point next to its pole
   (checked: residuals, distinct roots, ``C(0)`` reproduced; the dense ``eig`` of the ``2N`` real form, 15x
   slower, when a check fails).  Then ``C_k = (i^k/d_k) (Q y)_k`` with ``y_j = c_j e^{lambda_j tau}`` plus
   the conjugate-coupling terms on the few eigenvectors with mode-1 content: two real products per block of
-  times.  Outside the band ``|alpha| > 2`` the amplitudes decay
-  geometrically in ``k``: ``N`` is doubled from ``max(64, 2J + 16)`` until the modes above ``3N/4`` carry at
+  times (:meth:`TruncatedChain.blocks`).  Outside the band ``|alpha| > 2`` the amplitudes decay
+  geometrically in ``k``: ``N`` is doubled from a start until the modes above ``3N/4`` carry at
   most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
   max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
-  with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  Inside the band
+  with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  The start is the ``N``
+  at which the first-order chain's exact amplitudes (its closed mode sum at the sampled tau where its Möbius
+  map spreads most) pass the same test, ``max(64, 2J + 16)`` at least: the doubling then usually stops at
+  once (the second-order amplitudes differ by O(eps)).  Inside the band
   (``|alpha| <= 2``) the first-order chain carries the energy to modes ``~ e^{2 lambda tau}``: refused unless
   ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met).  The mode
   spreading of the elliptic flow is multiplicative (mode ``j`` reaches modes ``~ j/ln(1/|C/D|)``), so data
-  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps ~210 of N = 320;
+  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps 217 of N = 296;
+* the modal sum on a tensor grid grouped by its time factors (:meth:`HarmonicField._modal_groups`: ``re``,
+  ``im cos phi``, ``re sin phi`` against the rows of ``sin(k pi xi)`` and the real and imaginary parts of
+  ``P_{k,s}``, printed by the generated module in real arithmetic): one matrix product per block of times;
 * the free waves by the chain's closed mode sum (``ChainSolution.mode_sum_formula``, ``k c_k = 1``,
   ``nu = 2``, ``kappa = 0``): ``sum_k B^h_k zeta^k = S_B(Phi_tau(e^{i delta tau} zeta)) - S_B(B/D)``,
   ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
@@ -70,7 +77,12 @@ FREE_MODES, ``h = 2 pi/Q``, ``R_3 = max_n n^3 |R_n|``): truncation ``R_3/(2 M^2)
 (:meth:`FreeWaveTable.bound` returns the first, ``HarmonicField.free_bound`` the second after a call): at
 ``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
 
-Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`BLOCK_BYTES` at a time.
+On a tensor grid the Möbius angles are summed directly in table cells (:func:`_cell_series`, :func:`_cell_sums`)
+and both lookups of a block are done at once in buffers reused block by block (:meth:`FreeWaveTable.difference`).
+
+Memory: blocks of times (tensor grids of ``xi`` and ``t``, :data:`TIME_BLOCK_BYTES` of temporaries, the block's
+buffers allocated once per call: fresh pages cost more than the arithmetic on them) or of points,
+:data:`BLOCK_BYTES` at a time.
 """
 
 from __future__ import annotations
