@@ -430,7 +430,10 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
         series = H2._atan_series(mob, xs)
         sl = slice(17, 190)
         want = hfield._free_series(tab, *H2._angle_sums(mob, sl, series), mob[3][sl], xs)
-        U, V = H2._cell_sums(mob, sl, H2._cell_series(series, tab, mob[3], xs))
+        cells = H2._cell_series(series, tab, mob[3], xs)
+        U, V = H2._cell_sums(mob, sl, cells)
+        AU, AV = H2._cell_rows(mob, cells)             # the left factors at every time: the same sums
+        assert np.array_equal(AU[sl] @ cells[1], U) and np.array_equal(AV[sl] @ cells[2], V)
         got = H2._free_cells(tab, U, V)
         assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
         work = tab.workspace(U.size)                   # both lookups at once, in reused buffers: the same numbers
