@@ -483,6 +483,20 @@ def test_free_wave_fields_from_the_parts_equal_the_complex_ones(hfield, monkeypa
         assert np.max(np.abs(g - w)) <= 1e-13 * np.max(np.abs(w))
 
 
+def test_truncation_weights_of_later_modes_are_their_own(hfield, monkeypatch):
+    """The truncation weights 2 (1 + eps sum_s max|P_{k,s}|) of modes start+1..N are the slice of those of 1..N
+    (the edge P_{1,-1} replaces mode 1's P_{k,-1} only: the weights of the new modes of a doubling once took it
+    for their first mode), from the printed parts and from the complex P alike."""
+    v = {**_vals(3.0), "gamma": 0.3}
+    for parts in (hfield.parts, None):
+        monkeypatch.setattr(hfield, "parts", parts)
+        whole = hfield._weights(120, 0.02, v, 2)
+        assert np.array_equal(hfield._weights(120, 0.02, v, 2, start=40), whole[40:])
+        assert whole[40] / 2 - 1 > 10 * (whole[0] / 2 - 1)   # |P_{41,s}| ~ 41 |P_{1,s}|: not the edge
+    monkeypatch.undo()
+    assert np.allclose(hfield._weights(120, 0.02, v, 2), whole, rtol=1e-14, atol=0)
+
+
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
     the field of one block to 1e-13, at both orders, with t along either axis."""

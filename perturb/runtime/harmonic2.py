@@ -812,8 +812,17 @@ class HarmonicField:
         max |P_{k,s}|)``, the maximum over 33 points of ``xi``)."""
         if order == 1:
             return np.full(N - start, 2.0)
-        P = self._particular(np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
-        return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
+        kk, xs = np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)
+        if self.parts is None:
+            P = self._particular(kk, xs[None, :], eps, p)
+            return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
+        V = [np.broadcast_to(np.asarray(v, dtype=float), (kk.size, xs.size))
+             for v in self.parts(kk[:, None], xs[None, :], eps, **p)]
+        if start == 0:                                  # P_{1,-1}: the edge
+            edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
+            V[0], V[1] = V[0].copy(), V[1].copy()
+            V[0][0], V[1][0] = edge.real, edge.imag
+        return 2 * (1 + eps * sum(np.max(np.hypot(Pr, Pi), axis=1) for Pr, Pi in zip(V[0::2], V[1::2])))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
         """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from a start until the
@@ -1074,7 +1083,8 @@ class HarmonicField:
         return size * res.reshape(shape)
 
     def _particular(self, kk, xs, eps, p):
-        """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge: three complex arrays ``(N,) + xs.shape[1:]``."""
+        """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge (when ``kk`` starts at mode 1): three complex arrays
+        ``(N,) + xs.shape[1:]``."""
         shape = (kk.size,) + np.shape(xs)[1:]
         P = [np.empty(shape, dtype=complex) for _ in range(3)]
         kcol = kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1))
@@ -1082,7 +1092,8 @@ class HarmonicField:
         for r in range(0, kk.size, step):                  # blocks of modes: the printed temporaries stay in cache
             for out, v in zip(P, self.particular(kcol[r:r + step], xs, eps, **p)):
                 out[r:r + step] = v
-        P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
+        if kk.size and kk[0] == 1:                    # P_{1,-1}: the edge (only when mode 1 is among kk)
+            P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
         return P
 
     def _modal_groups(self, kk, xs, eps, p, order):
