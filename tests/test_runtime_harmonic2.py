@@ -434,6 +434,8 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
         U, V = H2._cell_sums(mob, sl, cells)
         AU, AV = H2._cell_rows(mob, cells)             # the left factors at every time: the same sums
         assert np.array_equal(AU[sl] @ cells[1], U) and np.array_equal(AV[sl] @ cells[2], V)
+        AW, _ = H2._cell_rows(mob, cells, slice(10, 200))  # a window of times: its rows
+        assert np.array_equal(AW, AU[10:200])
         got = H2._free_cells(tab, U, V)
         assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
         work = tab.workspace(U.size)                   # both lookups at once, in reused buffers: the same numbers
@@ -498,7 +500,8 @@ def test_truncation_weights_of_later_modes_are_their_own(hfield, monkeypatch):
 
 
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
-    """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES) and of points (FREE_BLOCK): small blocks give
+    """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES), of points (FREE_BLOCK) and windows of the
+    angle series (BLOCK_BYTES): small blocks give
     the field of one block to 1e-13, at both orders, with t along either axis."""
     v, eps = _vals(3.0), 0.04
     t = np.linspace(0.0, 1 / eps, 157)
@@ -508,6 +511,7 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     one = {o: hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) for o in (1, 2)}
     monkeypatch.setattr(H2, "TIME_BLOCK_BYTES", 1 << 15)
     monkeypatch.setattr(H2, "FREE_BLOCK", 100)
+    monkeypatch.setattr(H2, "BLOCK_BYTES", 1 << 13)    # windows of the angle series' factors: several
     for o in (1, 2):
         assert np.max(np.abs(hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) - one[o])) < 1e-13
         assert np.max(np.abs(hfield(x.T, t[None, :] + 0 * x.T, eps, v, a, b, None, x.T.shape, order=o)

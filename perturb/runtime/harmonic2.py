@@ -1009,7 +1009,8 @@ class HarmonicField:
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
             cells = _cell_series(series, table, mob[3], xs) if series is not None else None
-            AU, AV = _cell_rows(mob, cells) if series is not None else (None, None)
+            # the angle series' left factors for windows of times (BLOCK_BYTES each), several blocks at a time
+            window, AU, AV = slice(0, 0), None, None
             work = table.workspace(max(1, FREE_BLOCK // xs.size) * xs.size) if series is not None else None
             # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
             # phases, Re/Im, the stack), the angle sums and their harmonics
@@ -1049,7 +1050,12 @@ class HarmonicField:
                 del stack
                 if order == 2:
                     if series is not None:
-                        U, V = AU[sl] @ cells[1], AV[sl] @ cells[2]
+                        if sl.stop > window.stop:
+                            width = max(step, BLOCK_BYTES // (16 * (M + 1)))
+                            window = slice(sl.start, min(sl.start + width, tu.size))
+                            AU, AV = _cell_rows(mob, cells, window)
+                        ws = slice(sl.start - window.start, sl.stop - window.start)
+                        U, V = AU[ws] @ cells[1], AV[ws] @ cells[2]
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     for q in range(sl.start, sl.stop, sub):
                         sq = slice(q, min(q + sub, sl.stop))
@@ -1283,21 +1289,24 @@ def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
     return U, A @ sv
 
 
-def _cell_rows(mob, cells) -> tuple[np.ndarray, np.ndarray]:
-    """The left factors of :func:`_cell_sums` at every time, ``(times, M + 1)`` twice: ``U = AU[sl] @ cu``,
-    ``V = AV[sl] @ sv`` for any block ``sl`` (the same numbers as :func:`_cell_sums`)."""
+def _cell_rows(mob, cells, window: slice | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The left factors of :func:`_cell_sums` at the times ``window`` (default all), ``(times, M + 1)`` twice:
+    ``U = AU[sl] @ cu``, ``V = AV[sl] @ sv`` for a block ``sl`` of the window (the same numbers as
+    :func:`_cell_sums`)."""
     M, rot = cells[0], cells[3]
-    T = rot.size
+    window = slice(0, rot.size) if window is None else window
+    T = window.stop - window.start
     AU, AV = np.empty((T, M + 1)), np.empty((T, M + 1))
     step = max(1, FREE_BLOCK // max(M, 1))
     for r in range(0, T, step):                  # the powers in blocks of times (bounded temporaries)
         sl = slice(r, min(r + step, T))
-        z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]
+        ms = slice(window.start + sl.start, window.start + sl.stop)
+        z = -(mob[1][ms] + 1j * mob[2][ms]) / mob[0][ms]
         W = _powers(z, M)
         if z.size and float(np.min(np.abs(z))) ** M < 1e-30:
             W[np.abs(W) < 1e-30 * np.arange(1.0, M + 1)[:, None]] = 0
         AU[sl, :M], AV[sl, :M] = W.imag.T, W.real.T
-    AU[:, M], AV[:, M] = rot, 1.0
+    AU[:, M], AV[:, M] = rot[window], 1.0
     return AU, AV
 
 
