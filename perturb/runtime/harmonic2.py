@@ -109,9 +109,9 @@ MAX_MODES = 1024
 TRUNCATION = 1e-3
 #: bytes per block of evaluation
 BLOCK_BYTES = 1 << 25
-#: bytes the tensor-grid path holds per (position, kept mode): the modal matrix and its transposed copy, the
-#: three complex particular parts and the angle series' harmonics; above ``4 BLOCK_BYTES`` in all, a tensor
-#: grid goes through the scattered path
+#: bytes the tensor-grid path holds per (position, kept mode), with a margin: the six grouped modal rows (48),
+#: the angle series' harmonics and the block buffers; above ``4 BLOCK_BYTES`` in all, a tensor grid goes through
+#: the scattered path
 TENSOR_BYTES_PER_ENTRY = 200
 #: bytes of temporaries per block of times on a tensor grid (small blocks: the allocator reuses their memory
 #: from block to block; fresh pages cost more than the arithmetic on them)
