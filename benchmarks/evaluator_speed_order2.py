@@ -23,18 +23,31 @@ ships ORDER = 2, else the same runtime (``perturb.runtime.harmonic2``) fed from 
 ``solve_string(paper_case_ii)``, for the README's data a_k = 1/k² in 32 modes and for mode-1 data.
 Each order-2 call is cold (it tabulates the free waves and decomposes the truncated chain each time).
 
-Measured (2026-12-17, ``--harmonic-only``, OPENBLAS_NUM_THREADS=1; the ratios move by 20-30 % with the load of
+Measured (2026-12-17, ``--harmonic-only``, OPENBLAS_NUM_THREADS=1; the ratios move by 20-40 % with the load of
 the shared machine): before the structured decomposition of the runtime (one ``eig`` of the 2N real form per
-doubling of N) mode 1 72 ms against 4.9 s (68x), the README's data 792 ms against 6.3 s (8x); after it
-(one real ``eigh`` of the weighted chain plus the secular equation of row 1's conj(C_1), the free-wave data
-upsampled, the free waves' angles as a harmonic series): mode 1 47.0 ms against 5.8 s (123x, load 1.7),
-107-123x over three runs; the README's data 104 ms against 7.2 s (69x), 54-79x over three runs: below
-the goal.  There the cost is spread over the truncated chain on N = 320 modes (one eigh, 217 kept modes, two
-real products of 217 x ~120 eigen-components x 2000 times), the modal sum (256 x 651 x 2000), the printed
-particular parts P_{k,s} evaluated on 217 x 256 points, and the 2 x 512k free-wave table lookups.
+doubling of N) mode 1 72 ms against 4.9 s (68x), the README's data 792 ms against 6.3 s (8x); after it (one real
+``eigh`` of the weighted chain plus the secular equation of row 1's conj(C_1), the free-wave data upsampled, the
+free waves' angles as a harmonic series) mode 1 47 ms (107-123x), the README's data 104 ms (54-79x).  Then
+(helper-32; ``--before 9dd2e55``, one run, the two evaluators interleaved in the same window): the truncated chain
+on its five diagonals and started at the N where the first-order chain's exact amplitudes pass the same 3N/4
+test (README data: one N = 296 instead of 80, 160, 320; the same 217 kept modes), the blocks of times in buffers
+reused block by block (fresh pages cost ~5-10 us each on this host), one shared e^{lambda r h} table and one
+product per block for the amplitudes, the modal sum grouped by its time factors (three groups), the printed
+P_{k,s} in real and imaginary parts through f.cse, the free waves' angles summed in table cells and both lookups
+of a block at once (near cells found eight at a time): the README's data 119.3 -> 91.6 ms (1.30x; 149x -> 194x
+against a reference slowed to 17.7 s by the load; against the 7.6-9.9 s of quieter runs 86-124x), mode 1 42.0 ->
+39.7 ms (169x); the field the same to 4.7e-15 (relative, max over the grid).  Below 130x in a quiet run: what is
+left is the modal product (3 x 217 rows x 256 positions x 2000 times, ~19 ms) and the amplitudes' products
+(~9 ms), both at the BLAS peak, the free-wave lookups (2 x 512k, ~15-20 ms), the eigh of N = 296 (~8 ms) and
+the printed P_{k,s} (4 trigonometric tables of 217 x 256 points, ~4 ms).
 
-Run: ``python benchmarks/evaluator_speed_order2.py [--harmonic-only | --harmonic-mode1]`` (a few minutes on a
-quiet machine; the options: the harmonic tables only, or only its mode-1 table).
+``--before REV`` adds, to the harmonic tables, the order-2 evaluator of ``generated/`` at the git revision ``REV``
+(extracted with ``git archive`` to a temporary directory and imported as a package of its own), timed in the same
+window, interleaved with the present one (best of 7 each), with its ratio and the largest relative difference of
+the two fields: a before/after table from one run.
+
+Run: ``python benchmarks/evaluator_speed_order2.py [--harmonic-only | --harmonic-mode1] [--before REV]`` (a few
+minutes on a quiet machine; the options: the harmonic tables only, or only its mode-1 table).
 """
 
 from __future__ import annotations
@@ -81,9 +94,10 @@ def table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: fl
     compare(title, p, a, b, eps, gen, lambda tol: solve_string(*paper_case_i(eps, **p), a, b, t, xi, tol=tol), tols)
 
 
-def compare(title: str, p: dict, a, b, eps: float, gen: dict, solve, tols) -> None:
+def compare(title: str, p: dict, a, b, eps: float, gen: dict, solve, tols) -> list:
     """Time ``solve(tol)`` (the full PDE) at each tolerance and print the table of the evaluator times
-    ``gen[order] = (seconds, u)`` against it, with the errors and the order-2 ratio against the goal."""
+    ``gen[order] = (seconds, u)`` against it, with the errors and the order-2 ratio against the goal; returns the
+    reference solves ``(tol, seconds, solution)``."""
     refs = []
     for tol in tols:
         t0 = time.perf_counter()
@@ -103,6 +117,7 @@ def compare(title: str, p: dict, a, b, eps: float, gen: dict, solve, tols) -> No
     ratio = min(t_ref for _, t_ref, _ in refs) / gen[2][0]
     print(f"order 2 vs the fastest reference solve: {ratio:.0f}x (goal >= 100x): "
           + ("OK" if ratio >= 100 else "BELOW GOAL"))
+    return refs
 
 
 @functools.cache
@@ -127,15 +142,63 @@ def harmonic_evaluator(p: dict[str, float], a: np.ndarray, b: np.ndarray):
     return "runtime.harmonic2 from the records", lambda X, T, eps, order: u(X, T, eps, order=order)
 
 
+@functools.cache
+def before_module(rev: str):
+    """``generated.vertical_string_harmonic`` at the git revision ``rev``, imported from a temporary copy of that
+    revision's ``generated/`` (package ``generated_before``)."""
+    import importlib
+    import subprocess
+    import tarfile
+    import tempfile
+
+    root = Path(__file__).resolve().parents[1]
+    tmp = Path(tempfile.mkdtemp(prefix="perturb_before_"))
+    data = subprocess.run(["git", "-C", str(root), "archive", rev, "generated"], check=True, capture_output=True).stdout
+    tar = tmp / "generated.tar"
+    tar.write_bytes(data)
+    with tarfile.open(tar) as tf:
+        tf.extractall(tmp, filter="data")
+    (tmp / "generated").rename(tmp / "generated_before")
+    sys.path.insert(0, str(tmp))
+    return importlib.import_module("generated_before.vertical_string_harmonic")
+
+
+def interleaved(fns: dict, repeat: int = 7) -> dict:
+    """Best of ``repeat`` calls of each function, the functions called in turn (the same window of the machine)."""
+    best, out = dict.fromkeys(fns, np.inf), {}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            out[name] = fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return {name: (best[name], out[name]) for name in fns}
+
+
 def harmonic_table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: float,
-                   tols: tuple[float, ...], evaluate) -> None:
+                   tols: tuple[float, ...], evaluate, before: str | None = None) -> None:
     label, ev = evaluate
     xi = np.linspace(0.0, 1.0, NX)
     t = np.linspace(0.0, 1 / eps, NT)
     L, Ld, P = paper_case_ii(eps, **p)
     X, T = xi[None, :] * L(t)[:, None], t[:, None]
-    gen = {order: best_of(lambda o=order: ev(X, T, eps, o)) for order in (2, 1)}
-    compare(f"{title} ({label})", p, a, b, eps, gen, lambda tol: solve_string(L, Ld, P, a, b, t, xi, tol=tol), tols)
+    old = None
+    if before is not None:
+        mod = before_module(before)
+        fns = {"after": lambda: ev(X, T, eps, 2),
+               "before": lambda: mod.u(X, T, eps=eps, a=a, b=b, order=2, **p)}
+        got = interleaved(fns)
+        gen = {2: got["after"], 1: best_of(lambda: ev(X, T, eps, 1))}
+        old = got["before"]
+    else:
+        gen = {order: best_of(lambda o=order: ev(X, T, eps, o)) for order in (2, 1)}
+    refs = compare(f"{title} ({label})", p, a, b, eps, gen,
+                   lambda tol: solve_string(L, Ld, P, a, b, t, xi, tol=tol), tols)
+    if old is not None:
+        t_ref = min(t_r for _, t_r, _ in refs)
+        diff = np.max(np.abs(old[1] - gen[2][1])) / np.max(np.abs(old[1]))
+        print(f"before ({before}): order 2 {old[0] * 1e3:.1f} ms, {t_ref / old[0]:.0f}x; after {gen[2][0] * 1e3:.1f} ms, "
+              f"{t_ref / gen[2][0]:.0f}x (speed-up {old[0] / gen[2][0]:.2f}); max|u_after - u_before|/max|u_before| "
+              f"= {diff:.1e}")
 
 
 def main() -> None:
@@ -145,9 +208,10 @@ def main() -> None:
     a = 1.0 / np.arange(1, K + 1) ** 2
     cases = (("harmonic string, alpha = 3, mode 1", np.array([1.0])),
              ("harmonic string, alpha = 3, the README's data", a))
+    before = sys.argv[sys.argv.index("--before") + 1] if "--before" in sys.argv else None
     for title, data in cases[:1] if "--harmonic-mode1" in sys.argv else cases:
         harmonic_table(title, harmonic, data, np.zeros(1), eps, (1e-6, 1e-7),
-                       harmonic_evaluator(harmonic, data, np.zeros(1)))
+                       harmonic_evaluator(harmonic, data, np.zeros(1)), before)
     if "--harmonic-only" in sys.argv or "--harmonic-mode1" in sys.argv:
         return
     a = 1.0 / np.arange(1, K + 1) ** 2
