@@ -1109,9 +1109,10 @@ class HarmonicField:
         of ``Re(R e^{i s phi})`` and ``Im(R e^{i s phi})`` (module docstring): ``Re(R e^{i s phi}) = re cs - s im
         sn``, ``Im(R e^{i s phi}) = im cs + s re sn``, so the groups are ``re: L_(0,Re)``, ``im: L_(0,Im)``,
         ``re cs: L_(-1,Re) + L_(1,Re)``, ``im sn: L_(-1,Re) - L_(1,Re)``, ``im cs: L_(-1,Im) + L_(1,Im)``,
-        ``re sn: L_(1,Im) - L_(-1,Im)``.  ``groups``: ``(part, factor)`` of those that do not vanish identically
-        (``part`` 0: ``re``, 1: ``im``; ``factor`` None, 0: ``cs``, 1: ``sn``; e.g. three when every ``P_{k,s}`` is
-        real or imaginary), ``G`` their rows, ``(len(groups) N, len(xs))``, mode by mode within each group."""
+        ``re sn: L_(1,Im) - L_(-1,Im)``.  ``groups``: ``(part, factor)`` of those with a part of ``P_{k,s}`` that does
+        not vanish identically (``part`` 0: ``re``, 1: ``im``; ``factor`` None, 0: ``cs``, 1: ``sn``; e.g. three when
+        every ``P_{k,s}`` is real or imaginary), ``G`` their rows, ``(len(groups) N, len(xs))``, mode by mode within
+        each group."""
         if order == 1:
             return [(0, None)], 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
         N = kk.size
@@ -1146,7 +1147,7 @@ class HarmonicField:
                     out.fill(0.0)
                 if g == 0:
                     out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
-                live[g] |= bool(terms) and bool(np.any(out)) or g == 0
+                live[g] |= bool(terms) or g == 0          # (a cancelling sum is kept: zeros, not wrong)
         groups = []
         for g in np.nonzero(live)[0]:                   # the live groups moved down in place
             if len(groups) != g:
