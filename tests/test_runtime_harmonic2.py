@@ -472,6 +472,38 @@ def test_modal_groups_equal_the_sum_over_shifts(hfield, monkeypatch):
             assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
 
 
+def test_modal_groups_of_a_part_live_from_a_later_block_of_modes(hfield, monkeypatch):
+    """A part of P_{k,s} that vanishes on the first block of modes only (here an added Re P_{k,1} for k > 20) gets its
+    group's rows when it appears (zeros before): the grouped sum is still the sum over shifts."""
+    rng = np.random.default_rng(6)
+    kk, xs, eps = np.arange(1.0, 41), np.linspace(0.0, 1.0, 23), 0.03
+    v = _vals(3.0) | {"gamma": 0.0}
+    real_parts = hfield.parts
+
+    def parts(k, xi, eps, **q):
+        out = list(real_parts(k, xi, eps, **q))
+        out[4] = np.where(k > 20, 0.01 * k * xi * (1 - xi), 0.0) + 0 * xi
+        return tuple(out)
+
+    monkeypatch.setattr(hfield, "parts", parts)
+    monkeypatch.setattr(H2, "PARTICULAR_BLOCK", 8 * xs.size)
+    groups, G = hfield._modal_groups(kk, xs, eps, v, 2)
+    assert groups == [(0, None), (1, 0), (0, 1), (0, 0), (1, 1)]
+    V = [np.broadcast_to(np.asarray(x, float), (kk.size, xs.size)) for x in parts(kk[:, None], xs[None, :], eps, **v)]
+    edge = np.asarray(hfield.edge(xs, eps, **v), complex)
+    P = [V[0] + 1j * V[1], V[2] + 1j * V[3], V[4] + 1j * V[5]]
+    P[0] = P[0].copy()
+    P[0][0] = edge
+    R = rng.normal(size=(kk.size, 9)) + 1j * rng.normal(size=(kk.size, 9))
+    phi = rng.uniform(0, 2 * np.pi, 9)
+    want = sum(2 * np.real((R * np.exp(1j * s * phi)[None, :]).T @ ((s == 0) * np.sin(np.pi * kk[:, None] * xs)
+                                                                     + eps * Ps)) for s, Ps in zip((-1, 0, 1), P))
+    re, im, cs, sn = R.real, R.imag, np.cos(phi), np.sin(phi)
+    got = sum(((re, im)[part] * (1.0 if f is None else (cs, sn)[f])).T @ G[g * kk.size:(g + 1) * kk.size]
+              for g, (part, f) in enumerate(groups))
+    assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
+
+
 def test_free_wave_fields_from_the_parts_equal_the_complex_ones(hfield, monkeypatch):
     """G and H of the free-wave data (_free_fields) from the real and imaginary parts of P_{k,s} (matrix-vector
     sums over the modes) equal those from the complex P_{k,s}, for complex initial amplitudes, to 1e-13."""

@@ -1120,8 +1120,9 @@ class HarmonicField:
         table = (((0, None), 2 * eps, ((2, 1.0),)), ((1, None), -2 * eps, ((3, 1.0),)),
                  ((0, 0), 2 * eps, ((0, 1.0), (4, 1.0))), ((1, 1), 2 * eps, ((0, 1.0), (4, -1.0))),
                  ((1, 0), -2 * eps, ((1, 1.0), (5, 1.0))), ((0, 1), 2 * eps, ((1, 1.0), (5, -1.0))))
-        G = np.empty((6 * N, xs.size))                 # the six groups, filled in blocks of modes
-        live = np.zeros(6, dtype=bool)
+        # the groups' rows, filled in blocks of modes; only the groups live so far have rows (slot[g]), a group
+        # found live in a later block gets its rows then (zeros for the earlier modes)
+        slot, G = {}, np.empty((0, xs.size))
         step = max(1, PARTICULAR_BLOCK // max(1, xs.size))
         for r in range(0, N, step):
             kb = kk[r:r + step]
@@ -1136,24 +1137,27 @@ class HarmonicField:
                 V[0], V[1] = V[0].copy(), V[1].copy()
                 V[0][0], V[1][0] = edge.real, edge.imag
             zero = [not np.any(v) for v in V]           # e.g. a real or imaginary P_{k,s}
-            for g, (_, coef, terms) in enumerate(table):
-                out = G[g * N + r:g * N + r + kb.size]
-                terms = [(i, sign) for i, sign in terms if not zero[i]]
+            live = [g for g, (_, _, terms) in enumerate(table) if g == 0 or any(not zero[i] for i, _ in terms)]
+            new = [g for g in live if g not in slot]
+            if new:                                     # (a cancelling sum is kept: zeros, not wrong)
+                grown = np.empty(((len(slot) + len(new)) * N, xs.size))
+                grown[:len(slot) * N] = G
+                for g in new:
+                    slot[g] = len(slot)
+                    grown[slot[g] * N:slot[g] * N + r] = 0.0
+                G = grown
+            for g, b in slot.items():
+                out = G[b * N + r:b * N + r + kb.size]
+                terms = [(i, sign) for i, sign in table[g][2] if not zero[i]]
                 if terms:
-                    np.multiply(coef * terms[0][1], V[terms[0][0]], out=out)
+                    np.multiply(table[g][1] * terms[0][1], V[terms[0][0]], out=out)
                     for i, sign in terms[1:]:
-                        out += (coef * sign) * V[i]
+                        out += (table[g][1] * sign) * V[i]
                 else:
                     out.fill(0.0)
                 if g == 0:
                     out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
-                live[g] |= bool(terms) or g == 0          # (a cancelling sum is kept: zeros, not wrong)
-        groups = []
-        for g in np.nonzero(live)[0]:                   # the live groups moved down in place
-            if len(groups) != g:
-                G[len(groups) * N:(len(groups) + 1) * N] = G[g * N:(g + 1) * N]
-            groups.append(table[int(g)][0])
-        return groups, G[:len(groups) * N]
+        return [table[g][0] for g in slot], G
 
     def _mobius(self, taus, tu, eps, p):
         """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
