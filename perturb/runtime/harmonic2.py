@@ -396,7 +396,8 @@ class TruncatedChain:
 
 
     def blocks(self, taus: np.ndarray, rows: int, step: int) -> Callable:
-        """``part(sl)``: :meth:`parts` at ``taus[sl]`` for consecutive blocks of at most ``step`` times.  On a uniform
+        """``part(sl)``: :meth:`parts` at ``taus[sl]`` for consecutive blocks of at most ``step`` times (in buffers
+        reused from call to call).  On a uniform
         grid of ``taus`` (as :func:`exp_table` decides) ``E_j = c_j e^{lam_j tau_0} e^{lam_j r h}``, the second
         factor one table for every block; the two real products of the structured decomposition with the
         mode-1 parts appended (``[Qa Qb] [Re E; Im E_S]``, ``[Qc Qd] [Im E; Re E_S]``: one product each)."""
@@ -412,23 +413,26 @@ class TruncatedChain:
             h = (taus[-1] - taus[0]) / (T - 1)
             if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
                 fine = _exp_direct(lam, h * np.arange(min(step, T)))
-        B = np.empty((L + nS, min(step, T)))
+        width = min(step, T)
+        B, Eb, Xb, Yb = (np.empty((L + nS, width)), np.empty((L, width), dtype=complex), np.empty((rows, width)),
+                         np.empty((rows, width)))
         pd = self._pd[:rows]
 
         def part(sl):
+            """``(f, X, Y)`` at ``taus[sl]``; ``X``, ``Y`` are buffers, overwritten by the next call."""
             n = sl.stop - sl.start
             if fine is None:
                 E = exp_table(lam, c, taus[sl])
             else:
-                E = _exp_direct(lam, taus[sl.start:sl.start + 1])[:, 0] * c
-                E = E[:, None] * fine[:, :n]
+                E0 = _exp_direct(lam, taus[sl.start:sl.start + 1])[:, 0] * c
+                E = np.multiply(E0[:, None], fine[:, :n], out=Eb[:, :n])
             b = B[:, :n]
             b[:L] = E.real
             b[L:] = E.imag[S]
-            X = QX @ b
+            X = np.matmul(QX, b, out=Xb[:, :n])
             b[:L] = E.imag
             b[L:] = E.real[S]
-            return pd, X, QY @ b
+            return pd, X, np.matmul(QY, b, out=Yb[:, :n])
         return part
 
 
