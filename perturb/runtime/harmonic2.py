@@ -247,10 +247,12 @@ class FreeWaveTable:
         return {"c": np.empty(2 * n), "jf": np.empty(2 * n), "j": np.empty(2 * n, dtype=np.intp),
                 "g": np.empty((2 * n, 2)), "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
 
-    def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False) -> np.ndarray:
+    def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False,
+                   out: np.ndarray | None = None) -> np.ndarray:
         """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_sums`; ``U``, ``V`` not modified),
         both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block.
-        ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``)."""
+        ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``); ``out``: a contiguous
+        array of ``U.size`` entries for the result."""
         n = U.size
         c, jf, j, g, v = work["c"][:2 * n], work["jf"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
         u, w = U.reshape(-1), V.reshape(-1)
@@ -269,7 +271,8 @@ class FreeWaveTable:
         v += g[:, 0]
         if self.E is not None:
             self._near(v, j, c, work["f"][:2 * n])
-        return (v[:n] - v[n:]).reshape(U.shape)
+        res = np.subtract(v[:n], v[n:], out=None if out is None else out.reshape(-1)[:n])
+        return res.reshape(U.shape)
 
     def _near(self, out: np.ndarray, j: np.ndarray, s: np.ndarray, flags: np.ndarray | None = None) -> None:
         """``out`` corrected in the cells within NEAR of ``zeta = 1`` (flag 1, when ``c_e != 0``) or ``-1`` (flag 2,
@@ -1022,6 +1025,8 @@ class HarmonicField:
             step = max(1, TIME_BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
             sub = max(1, FREE_BLOCK // xs.size)          # times per block of the free waves' lookups
             step = max(sub, step // sub * sub) if order == 2 else step
+            if series is not None:                       # the free waves' buffers of one block
+                Ub, Vb, freeb = np.empty((step, xs.size)), np.empty((step, xs.size)), np.empty(sub * xs.size)
             block_parts = tc.blocks(taus, Nl, step)
             # buffers of one block, reused block by block (the powers' running products, re, im, the stack)
             nmax = min(step, tu.size)
@@ -1059,7 +1064,8 @@ class HarmonicField:
                             window = slice(sl.start, min(sl.start + width, tu.size))
                             AU, AV = _cell_rows(mob, cells, window)
                         ws = slice(sl.start - window.start, sl.stop - window.start)
-                        U, V = AU[ws] @ cells[1], AV[ws] @ cells[2]
+                        U = np.matmul(AU[ws], cells[1], out=Ub[:n])
+                        V = np.matmul(AV[ws], cells[2], out=Vb[:n])
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
                     for q in range(sl.start, sl.stop, sub):
                         sq = slice(q, min(q + sub, sl.stop))
@@ -1067,7 +1073,7 @@ class HarmonicField:
                             free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
                             rq = slice(sq.start - sl.start, sq.stop - sl.start)
-                            free = table.difference(U[rq], V[rq], work, positive=True)
+                            free = table.difference(U[rq], V[rq], work, positive=True, out=freeb)
                         free *= eps
                         res[sq] += free
             res *= size
