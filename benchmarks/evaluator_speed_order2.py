@@ -34,12 +34,14 @@ test (README data: one N = 296 instead of 80, 160, 320; the same 217 kept modes)
 reused block by block (fresh pages cost ~5-10 us each on this host), one shared e^{lambda r h} table and one
 product per block for the amplitudes, the modal sum grouped by its time factors (three groups), the printed
 P_{k,s} in real and imaginary parts through f.cse, the free waves' angles summed in table cells and both lookups
-of a block at once (near cells found eight at a time): the README's data 119.3 -> 91.6 ms (1.30x; 149x -> 194x
-against a reference slowed to 17.7 s by the load; against the 7.6-9.9 s of quieter runs 86-124x), mode 1 42.0 ->
-39.7 ms (169x); the field the same to 4.7e-15 (relative, max over the grid).  Below 130x in a quiet run: what is
-left is the modal product (3 x 217 rows x 256 positions x 2000 times, ~19 ms) and the amplitudes' products
-(~9 ms), both at the BLAS peak, the free-wave lookups (2 x 512k, ~15-20 ms), the eigh of N = 296 (~8 ms) and
-the printed P_{k,s} (4 trigonometric tables of 217 x 256 points, ~4 ms).
+of a block at once (near cells found eight at a time): the README's data 117.9 -> 89.2 ms (1.32x; 94x -> 124x
+against a reference of 11.1 s, load 1.8-2.3), mode 1 41.6 -> 36.5 ms (174x -> 198x); the field the same to 4.7e-15
+(relative, max over the grid).  Other runs of the same window: 1.30-1.36x (references 7.6-17.7 s: 86-126x); in
+CPU time (alternating calls, one process) 1.5x.  Not the 130x with margin: what is left is the modal product (3 x
+217 rows x 256 positions x 2000 times, ~19 ms) and the amplitudes' products (~9 ms), both at the BLAS peak, the
+free-wave lookups (2 x 512k, ~13-15 ms), the eigh of N = 296 (~8 ms) and the printed P_{k,s} (4 trigonometric
+tables of 217 x 256 points, ~4 ms; a factored record of P_{k,s} in the IR would let the runtime build them from
+one sin/cos table).
 
 ``--before REV`` adds, to the harmonic tables, the order-2 evaluator of ``generated/`` at the git revision ``REV``
 (extracted with ``git archive`` to a temporary directory and imported as a package of its own), timed in the same
