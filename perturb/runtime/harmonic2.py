@@ -244,8 +244,8 @@ class FreeWaveTable:
 
     def workspace(self, n: int) -> dict:
         """Buffers for :meth:`difference` of up to ``n`` points (allocated once, reused block by block)."""
-        return {"c": np.empty(2 * n), "jf": np.empty(2 * n), "j": np.empty(2 * n, dtype=np.intp),
-                "g": np.empty((2 * n, 2)), "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
+        return {"c": np.empty(2 * n), "j": np.empty(2 * n, dtype=np.intp), "g": np.empty((2 * n, 2)),
+                "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
 
     def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False,
                    out: np.ndarray | None = None) -> np.ndarray:
@@ -254,7 +254,7 @@ class FreeWaveTable:
         ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``); ``out``: a contiguous
         array of ``U.size`` entries for the result."""
         n = U.size
-        c, jf, j, g, v = work["c"][:2 * n], work["jf"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
+        c, j, g, v = work["c"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
         u, w = U.reshape(-1), V.reshape(-1)
         np.subtract(u, w, out=c[:n])
         np.add(u, w, out=c[n:])
@@ -262,7 +262,7 @@ class FreeWaveTable:
             np.copyto(j, c, casting="unsafe")       # truncation = floor for c > 0
             c -= j                                  # the fraction within the cell
         else:
-            np.floor(c, out=jf)
+            jf = np.floor(c)
             c -= jf
             np.copyto(j, jf, casting="unsafe")
         j &= self.Q - 1
