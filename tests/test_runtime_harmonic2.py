@@ -531,6 +531,24 @@ def test_truncation_weights_of_later_modes_are_their_own(hfield, monkeypatch):
     assert np.allclose(hfield._weights(120, 0.02, v, 2), whole, rtol=1e-14, atol=0)
 
 
+def test_first_order_start_of_the_truncation_gives_the_doubling_s_field(hfield, monkeypatch):
+    """The truncation's start from the first-order chain's exact amplitudes (_first_order_modes) passes the same
+    test (modes above 3N/4 below tol/4) at a smaller N than the doubling from max(64, 2 J + 16), keeps the same
+    modes and gives its field to 1e-12 (README-like data in 12 modes at alpha = 3, eps = 0.02)."""
+    v, eps = _vals(3.0), 0.02
+    t = np.linspace(0, 1 / eps, 150)
+    x = _positions(np.linspace(0, 1, 41), t, eps, v)
+    T = t[:, None] + 0 * x
+    a = 1.0 / np.arange(1, 13) ** 2
+    got = hfield(x, T, eps, v, a, [0.0], None, x.shape)
+    started = hfield.modes_used
+    monkeypatch.setattr(H2.HarmonicField, "_first_order_modes", lambda self, *args: (0, args[-1]))
+    want = hfield(x, T, eps, v, a, [0.0], None, x.shape)
+    doubled = hfield.modes_used
+    assert started[0] < doubled[0] and started[1] == doubled[1], (started, doubled)
+    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+
+
 def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     """The tensor-grid evaluation in blocks of times (TIME_BLOCK_BYTES), of points (FREE_BLOCK) and windows of the
     angle series (BLOCK_BYTES): small blocks give
