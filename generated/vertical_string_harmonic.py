@@ -101,7 +101,41 @@ def _u2_conj1(eps, beta, mu, delta, gamma):
 
 
 def _u2_particular(k, xi, eps, beta, mu, delta, gamma):
-    return ((1/2)*1j*numpy.pi*beta*k*xi*numpy.cos(numpy.pi*k*xi) - 1/2*1j*numpy.pi*beta*k*xi*numpy.cos(numpy.pi*k*xi - numpy.pi*xi) - 1/2*1j*numpy.pi*beta*k*numpy.cos(numpy.pi*k*xi) + (1/2)*1j*numpy.pi*beta*k*numpy.cos(numpy.pi*k*xi - numpy.pi*xi) - 1j*gamma*k**2*numpy.sin(numpy.pi*k*xi)/(4*k - 2) + 0 * k + 0 * xi, (1/4)*numpy.pi*k*mu*xi**2*numpy.cos(numpy.pi*k*xi) - 1/4*numpy.pi*k*mu*xi*numpy.cos(numpy.pi*k*xi) + (1/4)*mu*xi*numpy.sin(numpy.pi*k*xi) + 0 * k + 0 * xi, -1/2*1j*numpy.pi*beta*k*xi*numpy.cos(numpy.pi*k*xi) + (1/2)*1j*numpy.pi*beta*k*xi*numpy.cos(numpy.pi*k*xi + numpy.pi*xi) + (1/2)*1j*numpy.pi*beta*k*numpy.cos(numpy.pi*k*xi) - 1/2*1j*numpy.pi*beta*k*numpy.cos(numpy.pi*k*xi + numpy.pi*xi) - 1j*gamma*k**2*numpy.sin(numpy.pi*k*xi)/(4*k + 2) + 0 * k + 0 * xi, )
+    _x0 = (1/2)*1j*beta
+    _x1 = numpy.pi*xi
+    _x2 = _x1*k
+    _x3 = numpy.cos(_x2)
+    _x4 = numpy.pi*k
+    _x5 = _x3*_x4
+    _x6 = _x0*_x5
+    _x7 = _x2*_x3
+    _x8 = _x0*_x7
+    _x9 = numpy.cos(_x1 - _x2)
+    _x10 = 4*k
+    _x11 = numpy.sin(_x2)
+    _x12 = 1j*_x11*gamma*k**2
+    _x13 = (1/4)*mu
+    _x14 = numpy.cos(_x1 + _x2)
+    return (-_x0*_x2*_x9 - _x12/(_x10 - 2) - _x6 + _x8 + (1/2)*1j*numpy.pi*_x9*beta*k + 0 * k + 0 * xi, _x11*_x13*xi + _x13*_x5*xi**2 - _x13*_x7 + 0 * k + 0 * xi, -_x0*_x14*_x4 - _x12/(_x10 + 2) + (1/2)*1j*numpy.pi*_x14*beta*k*xi + _x6 - _x8 + 0 * k + 0 * xi, )
+
+
+def _u2_particular_parts(k, xi, eps, beta, mu, delta, gamma):
+    _x0 = numpy.pi*xi
+    _x1 = _x0*k
+    _x2 = numpy.cos(_x1)
+    _x3 = (1/2)*beta
+    _x4 = numpy.pi*k
+    _x5 = _x3*_x4
+    _x6 = _x2*_x5
+    _x7 = _x1*_x2
+    _x8 = _x3*_x7
+    _x9 = numpy.cos(_x0 - _x1)
+    _x10 = 4*k
+    _x11 = numpy.sin(_x1)
+    _x12 = _x11*gamma*k**2
+    _x13 = (1/4)*mu
+    _x14 = numpy.cos(_x0 + _x1)
+    return (0 + 0 * k + 0 * xi, -_x1*_x3*_x9 - _x12/(_x10 - 2) - _x6 + _x8 + (1/2)*numpy.pi*_x9*beta*k + 0 * k + 0 * xi, _x11*_x13*xi + _x13*_x2*_x4*xi**2 - _x13*_x7 + 0 * k + 0 * xi, 0 + 0 * k + 0 * xi, 0 + 0 * k + 0 * xi, -_x12/(_x10 + 2) - _x14*_x5 + (1/2)*numpy.pi*_x14*beta*k*xi + _x6 - _x8 + 0 * k + 0 * xi, )
 
 
 def _u2_edge(xi, eps, beta, mu, delta, gamma):
@@ -119,7 +153,8 @@ def _u2_alpha(eps, beta, mu, delta, gamma):
 _u2_model = _harmonic2.HarmonicField('u', length=_u_length, chain=_amplitudes_chain,
                                             initial=_amplitudes_initial, first=_u2_first,
                                             second=_u2_second, row1=_u2_row1, conj1=_u2_conj1,
-                                            particular=_u2_particular, edge=_u2_edge,
+                                            particular=_u2_particular, parts=_u2_particular_parts,
+                                            edge=_u2_edge,
                                             velocity=_u2_velocity, detuning='delta',
                                             alpha=_u2_alpha, refuse=_u_refuse)
 

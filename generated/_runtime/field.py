@@ -48,6 +48,9 @@ __all__ = ["ChainModes", "DiagonalModes", "SecondOrderField", "StringField", "ch
 
 #: bytes of mode coefficients per block (amplitudes, phases, coefficients)
 BLOCK_BYTES = 1 << 26
+#: times per block of the free waves on a tensor grid: a dozen (positions x times) arrays live at once,
+#: kept in the cache (at 256 positions 1.5 MiB; blocks of BLOCK_BYTES ran 1.3-1.5x slower on this host)
+PHI_TIMES = 64
 #: the largest number of modes of a converged chain sum (modes=None)
 MAX_MODES = 32768
 #: the closed mode sum is evaluated where 1 - |C e^{phi tau}/D| exceeds this (about 45 ulp), i.e. while
@@ -614,34 +617,56 @@ class SecondOrderField:
                 into[f][j] = into[f][j] + c
 
         def phi_tensor(theta, xs, tables):  # Phi(theta_t + xi_j) - Phi(theta_t - xi_j), shape (xi, t)
+            # sum_k cs sin(k pi z) + cc cos(k pi z) at z = theta +- xi is
+            #   cos(k pi xi) @ (cs sin(k pi theta) + cc cos(k pi theta))
+            #   +- sin(k pi xi) @ (cs cos(k pi theta) - cc sin(k pi theta)),
+            # so the two signs share two products per coefficient vector (half the products of one per
+            # sign), and each sign's Horner sum in s = |wrap(z)| is updated in place
+            if theta.size > PHI_TIMES:        # in blocks of times whose dozen arrays stay in the cache
+                return np.concatenate([phi_tensor(theta[r:r + PHI_TIMES], xs, tables)
+                                       for r in range(0, theta.size, PHI_TIMES)], axis=1)
             kt_ = np.pi * ks[:, None] * theta[None, :]
             st, ct = np.sin(kt_), np.cos(kt_)
-            left = np.concatenate([tables["cos"], tables["sin"]]).T          # (xi, 2K): [cos | sin](k pi xi)
-            total = None
+            lc, ls = tables["cos"].T, tables["sin"].T                        # (xi, K) each
+            shape_ = (xs.size, theta.size)
+            sz, sign = [], []
             for pm in (1.0, -1.0):
-                z = theta[None, :] + pm * xs[:, None]
-                z = np.mod(z + 1.0, 2.0) - 1.0
-                sz = np.abs(z)
-                sign = np.copysign(1.0, z)           # z >= 0 -> 1 (z is never -0.0 here)
-                out = None
-                for j in range(degree, -1, -1):      # Horner in s = |z|
-                    e = left @ series_rhs(even, j, st, ct, pm)
-                    o = left @ series_rhs(odd_, j, st, ct, pm)
+                z = np.add.outer(pm * xs, theta)
+                z += 1.0
+                np.mod(z, 2.0, out=z)
+                z -= 1.0
+                sign.append(np.copysign(1.0, z))     # z >= 0 -> 1 (z is never -0.0 here)
+                np.abs(z, out=z)
+                sz.append(z)
+            out = [None, None]
+            o = [np.empty(shape_), np.empty(shape_)]
+            for j in range(degree, -1, -1):          # Horner in s = |z|
+                pe, qe = halves(even, j, st, ct, lc, ls)
+                po, qo = halves(odd_, j, st, ct, lc, ls)
+                for i, pm in enumerate((1.0, -1.0)):
+                    e = pe + qe if pm > 0 else pe - qe
+                    np.add(po, qo, out=o[i]) if pm > 0 else np.subtract(po, qo, out=o[i])
                     if ones[j][1]:
-                        o += ones[j][1]
-                    e += sign * o
+                        o[i] += ones[j][1]
+                    o[i] *= sign[i]
+                    e += o[i]
                     if ones[j][0]:
                         e += ones[j][0]
-                    out = e if out is None else out * sz + e
-                total = out if total is None else total - out
-            return total
+                    if out[i] is None:
+                        out[i] = e
+                    else:
+                        out[i] *= sz[i]
+                        out[i] += e
+            out[0] -= out[1]
+            return out[0]
 
         ones = [(float(even["1"][j].sum()), float(odd_["1"][j].sum())) for j in range(degree + 1)]
 
-        def series_rhs(part, j, st, ct, pm):
-            # sum_k cs sin(k pi z) + cc cos(k pi z), z = theta + pm xi, is [cos | sin](k pi xi) @ this
-            cs, cc = part["sin"][j], part["cos"][j]
-            return np.concatenate([cs[:, None] * st + cc[:, None] * ct, pm * (cs[:, None] * ct - cc[:, None] * st)])
+        def halves(part, j, st, ct, lc, ls):
+            # (cos(k pi xi) @ (cs st + cc ct), sin(k pi xi) @ (cs ct - cc st)): the two halves of the
+            # series of power j at z = theta + xi (their sum) and z = theta - xi (their difference)
+            cs, cc = part["sin"][j][:, None], part["cos"][j][:, None]
+            return lc @ (cs * st + cc * ct), ls @ (cs * ct - cc * st)
 
         xb, tb_ = np.broadcast_arrays(x, t)
         with np.errstate(divide="ignore", invalid="ignore"):

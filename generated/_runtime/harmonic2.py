@@ -22,20 +22,27 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   ``conj(C_1)``; :class:`TruncatedChain`).  The chain is conservative: with ``d_k`` from
   ``d_{k+1}^2/d_k^2 = -M_{k,k+1}/conj(M_{k+1,k})`` (``d_k = sqrt(k)`` here) ``D (M_1 + eps M_2) D^{-1}`` is
   skew-Hermitian, and the phases ``i^k`` make ``i`` times it real symmetric (both checked from the numbers,
-  not assumed): one real ``eigh`` of the pentadiagonal ``N x N`` matrix, and row 1's ``conj(C_1)`` (a rank-two
+  not assumed; every step on the five diagonals, :class:`Banded`): one real ``eigh`` of the pentadiagonal
+  ``N x N`` matrix, and row 1's ``conj(C_1)`` (a rank-two
   perturbation of the doubled system) by its secular equation, each root the fixed point next to its pole
   (checked: residuals, distinct roots, ``C(0)`` reproduced; the dense ``eig`` of the ``2N`` real form, 15x
   slower, when a check fails).  Then ``C_k = (i^k/d_k) (Q y)_k`` with ``y_j = c_j e^{lambda_j tau}`` plus
   the conjugate-coupling terms on the few eigenvectors with mode-1 content: two real products per block of
-  times.  Outside the band ``|alpha| > 2`` the amplitudes decay
-  geometrically in ``k``: ``N`` is doubled from ``max(64, 2J + 16)`` until the modes above ``3N/4`` carry at
+  times (:meth:`TruncatedChain.blocks`).  Outside the band ``|alpha| > 2`` the amplitudes decay
+  geometrically in ``k``: ``N`` is doubled from a start until the modes above ``3N/4`` carry at
   most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
   max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
-  with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  Inside the band
+  with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  The start is the ``N``
+  at which the first-order chain's exact amplitudes (its closed mode sum at the sampled tau where its Möbius
+  map spreads most) pass the same test, ``max(64, 2J + 16)`` at least: the doubling then usually stops at
+  once (the second-order amplitudes differ by O(eps)).  Inside the band
   (``|alpha| <= 2``) the first-order chain carries the energy to modes ``~ e^{2 lambda tau}``: refused unless
   ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met).  The mode
   spreading of the elliptic flow is multiplicative (mode ``j`` reaches modes ``~ j/ln(1/|C/D|)``), so data
-  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps ~210 of N = 320;
+  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps 217 of N = 296;
+* the modal sum on a tensor grid grouped by its time factors (:meth:`HarmonicField._modal_groups`: ``re``,
+  ``im cos phi``, ``re sin phi`` against the rows of ``sin(k pi xi)`` and the real and imaginary parts of
+  ``P_{k,s}``, printed by the generated module in real arithmetic): one matrix product per block of times;
 * the free waves by the chain's closed mode sum (``ChainSolution.mode_sum_formula``, ``k c_k = 1``,
   ``nu = 2``, ``kappa = 0``): ``sum_k B^h_k zeta^k = S_B(Phi_tau(e^{i delta tau} zeta)) - S_B(B/D)``,
   ``w_+- = Phi_tau(e^{i (phi +- pi xi)})``, ``S_B(zeta) = sum_n B_n(0) zeta^n``.  The chain's Möbius map
@@ -70,7 +77,12 @@ FREE_MODES, ``h = 2 pi/Q``, ``R_3 = max_n n^3 |R_n|``): truncation ``R_3/(2 M^2)
 (:meth:`FreeWaveTable.bound` returns the first, ``HarmonicField.free_bound`` the second after a call): at
 ``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
 
-Memory: blocks of times (tensor grids of ``xi`` and ``t``) or of points, :data:`BLOCK_BYTES` at a time.
+On a tensor grid the Möbius angles are summed directly in table cells (:func:`_cell_series`, :func:`_cell_sums`)
+and both lookups of a block are done at once in buffers reused block by block (:meth:`FreeWaveTable.difference`).
+
+Memory: blocks of times (tensor grids of ``xi`` and ``t``, :data:`TIME_BLOCK_BYTES` of temporaries, the block's
+buffers allocated once per call: fresh pages cost more than the arithmetic on them) or of points,
+:data:`BLOCK_BYTES` at a time.
 """
 
 from __future__ import annotations
@@ -84,7 +96,7 @@ import numpy as np
 from .field import check_data, check_modes
 from .spectral import exp_flow
 
-__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
+__all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "Banded", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
            "free_wave_data", "sine_coefficients"]
 
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
@@ -97,12 +109,19 @@ MAX_MODES = 1024
 TRUNCATION = 1e-3
 #: bytes per block of evaluation
 BLOCK_BYTES = 1 << 25
-#: bytes the tensor-grid path holds per (position, kept mode): the modal matrix and its transposed copy, the
-#: three complex particular parts and the angle series' harmonics; above ``4 BLOCK_BYTES`` in all, a tensor
-#: grid goes through the scattered path
+#: bytes the tensor-grid path holds per (position, kept mode), with a margin: the six grouped modal rows (48),
+#: the angle series' harmonics and the block buffers; above ``4 BLOCK_BYTES`` in all, a tensor grid goes through
+#: the scattered path
 TENSOR_BYTES_PER_ENTRY = 200
+#: bytes of temporaries per block of times on a tensor grid (small blocks: the allocator reuses their memory
+#: from block to block; fresh pages cost more than the arithmetic on them)
+TIME_BLOCK_BYTES = 1 << 22
+#: positions per block of rows when a 2-D grid of positions is checked for a tensor grid
+GRID_BLOCK = 1 << 16
 #: points per block of the free waves' elementwise arithmetic (temporaries that stay in cache)
 FREE_BLOCK = 1 << 15
+#: (mode, point) entries per call of the printed particular parts (its complex temporaries stay in cache)
+PARTICULAR_BLOCK = 1 << 13
 #: half the stencil of the free-wave data's upsampling (Lagrange interpolation on 2 x this many points)
 UPSAMPLE_PAD = 7
 #: direct evaluations that check the upsampled free-wave data
@@ -211,7 +230,6 @@ class FreeWaveTable:
     def at_cells(self, s: np.ndarray) -> np.ndarray:
         """``Im S_B(e^{2 pi i s/Q})`` (``s`` in table cells; overwritten)."""
         Q = self.Q
-        h = 2 * np.pi / Q
         jf = np.floor(s)
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
@@ -219,26 +237,64 @@ class FreeWaveTable:
         g = np.take(self._pairs, j, axis=0)
         out = g[..., 1] * s
         out += g[..., 0]
-        if self.E is None:
-            return out
-        # the cells within NEAR of zeta = 1 or -1 (j mod Q/2 within NEAR of 0), then which one
-        cand = np.nonzero(((j + NEAR) & (Q // 2 - 1)) < 2 * NEAR)
-        if not cand[0].size:
-            return out
-        jc, fc = j[cand], s[cand]
-        for c, centre, sign, flag in ((self.ce, 0, 1.0, 1), (self.co, Q // 2, -1.0, 2)):
-            if c == 0:
-                continue
-            sel = self.near[jc] == flag             # 1: near zeta = 1, 2: near zeta = -1
-            if not np.any(sel):
-                continue
-            near = tuple(ix[sel] for ix in cand)
-            jn, fn = jc[sel], fc[sel]
-            e0 = self.E[(jn + centre) & (Q - 1)]          # E(sign zeta) at the cell's nodes
-            e1 = self.E[((jn + centre) & (Q - 1)) + 1]
-            err = _tail_sum(sign * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
-            out[near] += np.imag(c * err)
+        if self.E is not None:
+            flat = out.reshape(-1)                     # out is a new contiguous array: a view
+            self._near(flat, j.reshape(-1), s.reshape(-1))
         return out
+
+    def workspace(self, n: int) -> dict:
+        """Buffers for :meth:`difference` of up to ``n`` points (allocated once, reused block by block)."""
+        return {"c": np.empty(2 * n), "j": np.empty(2 * n, dtype=np.intp), "g": np.empty((2 * n, 2)),
+                "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
+
+    def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False,
+                   out: np.ndarray | None = None) -> np.ndarray:
+        """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_sums`; ``U``, ``V`` not modified),
+        both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block.
+        ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``); ``out``: a contiguous
+        array of ``U.size`` entries for the result."""
+        n = U.size
+        c, j, g, v = work["c"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
+        u, w = U.reshape(-1), V.reshape(-1)
+        np.subtract(u, w, out=c[:n])
+        np.add(u, w, out=c[n:])
+        if positive:
+            np.copyto(j, c, casting="unsafe")       # truncation = floor for c > 0
+            c -= j                                  # the fraction within the cell
+        else:
+            jf = np.floor(c)
+            c -= jf
+            np.copyto(j, jf, casting="unsafe")
+        j &= self.Q - 1
+        np.take(self._pairs, j, axis=0, out=g)
+        np.multiply(g[:, 1], c, out=v)
+        v += g[:, 0]
+        if self.E is not None:
+            self._near(v, j, c, work["f"][:2 * n])
+        res = np.subtract(v[:n], v[n:], out=None if out is None else out.reshape(-1)[:n])
+        return res.reshape(U.shape)
+
+    def _near(self, out: np.ndarray, j: np.ndarray, s: np.ndarray, flags: np.ndarray | None = None) -> None:
+        """``out`` corrected in the cells within NEAR of ``zeta = 1`` (flag 1, when ``c_e != 0``) or ``-1`` (flag 2,
+        when ``c_o != 0``): the interpolated closed tail ``E`` replaced by ``E`` itself (``j`` the cells, ``s`` the
+        fractions, flat, ``out`` flat and written in place; the flags found by one gather and, being rare, eight at
+        a time)."""
+        Q = self.Q
+        h = 2 * np.pi / Q
+        flags = np.take(self.near, j) if flags is None else np.take(self.near, j, out=flags)
+        if flags.size % 8 == 0 and flags.flags.c_contiguous:
+            words = np.flatnonzero(flags.view(np.uint64))
+            idx = (words[:, None] * 8 + np.arange(8)).ravel()
+            idx = idx[flags[idx] != 0]
+        else:
+            idx = np.flatnonzero(flags)
+        if not idx.size:
+            return
+        jn, fn, one = j[idx], s[idx], flags[idx] == 1
+        cell = (jn + np.where(one, 0, Q // 2)) & (Q - 1)      # E(+-zeta) at the cell's nodes
+        e0, e1 = self.E[cell], self.E[cell + 1]
+        err = _tail_sum(np.where(one, 1.0, -1.0) * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
+        out[idx] += np.imag(np.where(one, self.ce, self.co) * err)
 
 
 class TruncatedChain:
@@ -275,9 +331,10 @@ class TruncatedChain:
 
     ``self.method`` says which was used."""
 
-    def __init__(self, M: np.ndarray, K: np.ndarray, C0: np.ndarray, fname: str) -> None:
-        self.N = M.shape[0]
-        got = _structured(M, K, C0)
+    def __init__(self, M, K: np.ndarray | None, C0: np.ndarray, fname: str) -> None:
+        band = M if isinstance(M, Banded) else Banded.of(M, K)
+        self.N = band.N if band is not None else M.shape[0]
+        got = _structured(band, C0) if band is not None else None
         if got is not None:
             self.method = "structured"
             lam, c, self._pd, S, Qa, self._Qb, Qc, self._Qd = got
@@ -292,6 +349,8 @@ class TruncatedChain:
             self._Qa, self._Qc = np.ascontiguousarray(Qa[:, idx]), np.ascontiguousarray(Qc[:, idx])
             return
         self.method = "dense"
+        if isinstance(M, Banded):
+            M, K = M.dense()
         G = np.block([[M.real + K.real, -M.imag + K.imag], [M.imag + K.imag, M.real - K.real]])
         lam, V = np.linalg.eig(G)
         Vi = np.linalg.inv(V)
@@ -339,6 +398,57 @@ class TruncatedChain:
         return self._pd[:rows], X, Y
 
 
+    def blocks(self, taus: np.ndarray, rows: int, step: int) -> Callable:
+        """``part(sl)``: :meth:`parts` at ``taus[sl]`` for consecutive blocks of at most ``step`` times (in buffers
+        reused from call to call).  On a uniform
+        grid of ``taus`` (as :func:`exp_table` decides) ``E_j = c_j e^{lam_j tau_0} e^{lam_j r h}``, the second
+        factor one table for every block; the two real products of the structured decomposition with the
+        mode-1 parts appended (``[Qa Qb] [Re E; Im E_S]``, ``[Qc Qd] [Im E; Re E_S]``: one product each)."""
+        if self.method == "dense":
+            return lambda sl: self.parts(taus[sl], rows)
+        lam, c, S = self.lam, self.c, self._S
+        L, nS = lam.size, S.size
+        QX = np.ascontiguousarray(np.hstack([self._Qa[:rows], self._Qb[:rows]]))
+        QY = np.ascontiguousarray(np.hstack([self._Qc[:rows], self._Qd[:rows]]))
+        fine = None
+        T = taus.size
+        if T >= 64:
+            h = (taus[-1] - taus[0]) / (T - 1)
+            if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
+                fine = _exp_direct(lam, h * np.arange(min(step, T)))
+        width = min(step, T)
+        B, Eb, Xb, Yb = (np.empty((L + nS, width)), np.empty((L, width), dtype=complex), np.empty((rows, width)),
+                         np.empty((rows, width)))
+        pd = self._pd[:rows]
+
+        def part(sl):
+            """``(f, X, Y)`` at ``taus[sl]``; ``X``, ``Y`` are buffers, overwritten by the next call."""
+            n = sl.stop - sl.start
+            if fine is None:
+                E = exp_table(lam, c, taus[sl])
+            else:
+                E0 = _exp_direct(lam, taus[sl.start:sl.start + 1])[:, 0] * c
+                E = np.multiply(E0[:, None], fine[:, :n], out=Eb[:, :n])
+            b = B[:, :n]
+            b[:L] = E.real
+            b[L:] = E.imag[S]
+            X = np.matmul(QX, b, out=Xb[:, :n])
+            b[:L] = E.imag
+            b[L:] = E.real[S]
+            return pd, X, np.matmul(QY, b, out=Yb[:, :n])
+        return part
+
+
+def _exp_direct(lam: np.ndarray, ts: np.ndarray) -> np.ndarray:
+    """``e^{lam tau}`` at the times ``ts``: ``(len(lam), len(ts))`` by ``cos``, ``sin`` (and ``exp`` of ``Re lam`` where
+    it is not zero)."""
+    arg = np.outer(lam.imag, ts)
+    out = np.cos(arg) + 1j * np.sin(arg)
+    if np.any(lam.real != 0):
+        out *= np.exp(np.outer(lam.real, ts))
+    return out
+
+
 def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     """``E_j(tau) = c_j e^{lam_j tau}``, complex ``(len(lam), len(taus))``.  On a uniform grid
     ``tau_n = tau_0 + n h`` (to 1e-14 of its largest value: the phases then move by at most ``|lam|`` 1e-14
@@ -349,11 +459,7 @@ def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     T = taus.size
 
     def direct(ts):
-        arg = np.outer(lam.imag, ts)
-        out = np.cos(arg) + 1j * np.sin(arg)
-        if np.any(lam.real != 0):
-            out *= np.exp(np.outer(lam.real, ts))
-        return out
+        return _exp_direct(lam, ts)
 
     if T >= 64:
         h = (taus[-1] - taus[0]) / (T - 1)
@@ -366,16 +472,56 @@ def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     return direct(taus) * c[:, None]
 
 
-def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
+class Banded:
+    """A chain matrix ``M`` (``N x N``) by its nonzero diagonals and the conjugate coupling ``K`` by its first row
+    (the truncated chain's ``C' = M C + K conj(C)``; ``K`` vanishes outside row 1).  ``diag[s]`` holds
+    ``M_{r, r+s}`` in the order of ``numpy.diag(M, s)``; :meth:`dense` gives ``(M, K)``."""
+
+    def __init__(self, N: int, diag: dict[int, np.ndarray], krow: np.ndarray) -> None:
+        self.N, self.diag, self.krow = N, {s: np.asarray(d, dtype=complex) for s, d in sorted(diag.items())}, krow
+
+    @classmethod
+    def of(cls, M: np.ndarray, K: np.ndarray) -> Banded | None:
+        """The diagonals of a dense ``M`` (those with a nonzero entry) and ``K``'s first row; None when ``K`` has
+        entries outside its first row (the dense decomposition then)."""
+        N = M.shape[0]
+        if np.any(K[1:] != 0):
+            return None
+        r, c = np.nonzero(M)
+        return cls(N, {int(s): np.diag(M, s).astype(complex) for s in np.unique(c - r)}, K[0].astype(complex))
+
+    def rows(self, s: int) -> np.ndarray:
+        """The rows ``r`` of the entries ``(r, r + s)`` of diagonal ``s``."""
+        return np.arange(max(0, -s), self.N - max(0, s))
+
+    def get(self, s: int) -> np.ndarray:
+        """Diagonal ``s`` (zeros when absent)."""
+        d = self.diag.get(s)
+        return np.zeros(self.N - abs(s), dtype=complex) if d is None else d
+
+    def dense(self) -> tuple[np.ndarray, np.ndarray]:
+        M = np.zeros((self.N, self.N), dtype=complex)
+        for s, d in self.diag.items():
+            r = self.rows(s)
+            M[r, r + s] = d
+        K = np.zeros((self.N, self.N), dtype=complex)
+        K[0, :self.krow.size] = self.krow[:self.N]
+        return M, K
+
+
+def _structured(band: Banded, C0: np.ndarray):
     """``(lam, c, ph/d, S, Qa, Qb, Qc, Qd)`` of :class:`TruncatedChain`'s structured decomposition (the roots,
     the coefficients, the weights and phases of ``C``, the eigenvectors with mode-1 content and the four real
     factors of :meth:`TruncatedChain.parts`), or None when one of its checks fails (then the dense
-    decomposition is used)."""
-    N = M.shape[0]
-    scale = max(float(np.max(np.abs(M))), 1.0)
-    if N < 2 or np.any(K.ravel()[1:] != 0):
+    decomposition is used).  Every step on the diagonals of ``M`` (:class:`Banded`): the weighted ``W`` and the
+    real symmetric ``H_r`` have the diagonals of ``M``; only ``eigh`` sees the dense ``H_r``."""
+    N = band.N
+    offs = sorted(set(band.diag) | {-s for s in band.diag})
+    Md = {s: band.get(s) for s in offs}
+    scale = max(max((float(np.max(np.abs(d))) for d in Md.values() if d.size), default=0.0), 1.0)
+    if N < 2 or np.any(band.krow[1:] != 0):
         return None
-    up, lo = np.diag(M, 1), np.diag(M, -1)
+    up, lo = Md.get(1, np.zeros(N - 1, complex)), Md.get(-1, np.zeros(N - 1, complex))
     if np.any(lo == 0):
         return None
     ratio = -up / np.conj(lo)
@@ -385,23 +531,32 @@ def _structured(M: np.ndarray, K: np.ndarray, C0: np.ndarray):
     d = np.sqrt(np.concatenate([[1.0], np.cumprod(ratio.real)]))
     if not (np.all(np.isfinite(d)) and np.all(d > 0)):
         return None
-    W = (d[:, None] * M) / d[None, :]
-    if not np.max(np.abs(W + W.conj().T)) <= 1e-12 * max(float(np.max(np.abs(W))), 1.0):
+    rows = {s: band.rows(s) for s in offs}
+    W = {s: (d[rows[s]] * Md[s]) / d[rows[s] + s] for s in offs}
+    wmax = max(float(np.max(np.abs(w))) for w in W.values() if w.size)
+    # W + W^H = 0: diag(W, s)[r] = W_{r, r+s}, diag(W, -s)[r] = W_{r+s, r}
+    if not max(float(np.max(np.abs(W[s] + np.conj(W[-s])))) for s in offs if W[s].size) <= 1e-12 * max(wmax, 1.0):
         return None
-    off = 1j * np.diag(W, 1)
+    off = 1j * W[1]
     rot = np.where(off == 0, 1.0, np.exp(-1j * np.angle(off)))
     ph = np.concatenate([[1j], 1j * np.cumprod(rot)])            # ph_1 = i (any unit phase works)
-    Hc = (np.conj(ph)[:, None] * (1j * W)) * ph[None, :]
-    hs = max(float(np.max(np.abs(Hc))), 1.0)
-    if not np.max(np.abs(Hc.imag)) <= 1e-12 * hs:
+    Hc = {s: (np.conj(ph)[rows[s]] * (1j * W[s])) * ph[rows[s] + s] for s in offs}
+    hs = max(max(float(np.max(np.abs(h))) for h in Hc.values() if h.size), 1.0)
+    if not max(float(np.max(np.abs(h.imag))) for h in Hc.values() if h.size) <= 1e-12 * hs:
         return None
-    Hr = 0.5 * (Hc.real + Hc.real.T)
+    Hd = {s: 0.5 * (Hc[s].real + Hc[-s].real) for s in offs}
+    Hr = np.zeros((N, N))
+    for s in offs:
+        Hr[rows[s], rows[s] + s] = Hd[s]
     theta, Q = np.linalg.eigh(Hr)
-    if not np.max(np.abs(Hr @ Q - Q * theta)) <= 1e-11 * hs:
+    res = -(Q * theta)                                            # Hr Q - Q theta, on the diagonals of Hr
+    for s in offs:
+        res[rows[s]] += Hd[s][:, None] * Q[rows[s] + s]
+    if not np.max(np.abs(res)) <= 1e-11 * hs:
         return None
     Lam = -1j * theta
     q = Q[0].copy()
-    kap = complex(K[0, 0]) * np.conj(ph[0]) ** 2
+    kap = complex(band.krow[0]) * np.conj(ph[0]) ** 2
     y0 = Q.T @ (np.conj(ph) * d * C0)
     c = y0.astype(complex)
     lam = Lam.astype(complex)
@@ -524,7 +679,8 @@ class HarmonicField:
     ``first(k, eps, **p)`` ``(p, q, r)(k)``; ``second(k, eps, **p)`` ``(c_-2, .., c_2)(k)`` (rows
     ``k >= 2``); ``row1(eps, **p)`` ``(c_0, c_1, c_2)`` of row 1; ``conj1(eps, **p)`` ``(d_0, d_1)``, the
     coefficients of ``e^{i(2+s) delta tau} conj(A_{1+s})`` in row 1; ``particular(k, xi, eps, **p)``
-    ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
+    ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``parts(k, xi, eps, **p)`` (optional) their real and imaginary parts
+    ``(Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1})`` (real arithmetic for the modal rows); ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
     ``v(xi)``; ``detuning`` the name of ``delta``; ``alpha(eps, **p)`` the chain parameter (band);
     ``refuse(t, eps, **p)`` ``((condition, message), ...)``.
     """
@@ -532,7 +688,7 @@ class HarmonicField:
     def __init__(self, name: str, *, length: Callable, chain: Callable, initial: Callable, first: Callable,
                  second: Callable, row1: Callable, conj1: Callable, particular: Callable, edge: Callable,
                  velocity: Callable, detuning: str, alpha: Callable, refuse: Callable | None = None,
-                 band: bool = False) -> None:
+                 band: bool = False, parts: Callable | None = None) -> None:
         length, chain, initial, first, second, row1, conj1, particular, edge, velocity, alpha, refuse = (
             _keywords(f) for f in (length, chain, initial, first, second, row1, conj1, particular, edge, velocity,
                                    alpha, refuse))
@@ -540,6 +696,7 @@ class HarmonicField:
         self.first, self.second, self.row1, self.conj1 = first, second, row1, conj1
         self.particular, self.edge, self.velocity = particular, edge, velocity
         self.detuning, self.alpha, self.refuse, self.band = detuning, alpha, refuse, band
+        self.parts = _keywords(parts)
         self.modes_used = None
         self.free_bound = None
 
@@ -548,25 +705,34 @@ class HarmonicField:
         return [np.broadcast_to(np.asarray(c, dtype=complex), k.shape).copy() for c in f(k, eps, **p)]
 
     def matrices(self, N: int, eps: float, p: dict, order: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(M, K)``: gauged ``M_1 + eps M_2`` and the conjugate coupling of row 1 (``order=1``: ``M_1``, 0)."""
+        """``(M, K)``: gauged ``M_1 + eps M_2`` and the conjugate coupling of row 1 (``order=1``: ``M_1``, 0),
+        dense (:meth:`banded` gives their diagonals)."""
+        return self.banded(N, eps, p, order).dense()
+
+    def banded(self, N: int, eps: float, p: dict, order: int) -> Banded:
+        """:meth:`matrices` by the diagonals ``s = -2..2`` of ``M`` and the first row of ``K``."""
         delta = float(p[self.detuning])
         k = np.arange(1.0, N + 1)
         pk, qk, rk = self._vec(self.first, k, eps, p)
-        M = np.diag(rk - 1j * k * delta) + np.diag(pk[:-1], 1) + np.diag(qk[1:], -1)
-        K = np.zeros((N, N), dtype=complex)
+        diag = {0: rk - 1j * k * delta, 1: pk[:-1].copy(), -1: qk[1:].copy()}
+        krow = np.zeros(min(N, 2), dtype=complex)
         if order == 2:
             c = self._vec(self.second, k, eps, p)
-            rows = np.arange(N)
             for s, cs in zip(range(-2, 3), c):
-                ok = (rows >= 1) & (rows + s >= 0) & (rows + s < N)
-                M[rows[ok], rows[ok] + s] += eps * cs[ok]
+                # rows r >= 1 (k >= 2) with 0 <= r + s < N; diagonal s holds the rows max(0, -s)..N-1-max(0, s)
+                lo, hi = max(1, -s), N - max(0, s)
+                if hi <= lo:
+                    continue
+                d = diag.setdefault(s, np.zeros(N - abs(s), dtype=complex))
+                d[lo - max(0, -s):hi - max(0, -s)] += eps * cs[lo:hi]
             for s, cs in enumerate(self.row1(eps, **p)):
                 if s < N:
-                    M[0, s] += eps * complex(cs)
+                    d = diag.setdefault(s, np.zeros(N - s, dtype=complex))
+                    d[0] += eps * complex(cs)
             for s, ds in enumerate(self.conj1(eps, **p)):
                 if s < N:
-                    K[0, s] = eps * complex(ds)
-        return M, K
+                    krow[s] = eps * complex(ds)
+        return Banded(N, diag, krow)
 
     def free_data(self, a0: np.ndarray, eps: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
         """``(G, H)`` at ``xi = m/L``, ``m = 0..L``, ``L = 2 FREE_MODES`` (module docstring): evaluated on the
@@ -610,16 +776,24 @@ class HarmonicField:
         for r in range(0, live.size, rows):
             blk = live[r:r + rows]
             kj = (blk + 1.0)[:, None]
-            P = [np.broadcast_to(np.asarray(v, dtype=complex), (blk.size, xi.size))
-                 for v in self.particular(kj, xi[None, :], eps, **p)]
-            if blk[0] == 0:
-                P[0] = P[0].copy()
-                P[0][0] = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
-            aj = a0[blk][:, None]
-            for s, Ps in zip((-1, 0, 1), P):
-                aP = aj * Ps
-                G += 2 * np.sum(aP.real, axis=0)
-                dT -= 2 * np.pi * np.sum(((kj + s) * aP).imag, axis=0)      # 2 Re(i pi (k + s) a P)
+            if self.parts is not None:                  # Re, Im of P_{k,-1}, P_{k,0}, P_{k,1}: real arithmetic
+                V = [np.broadcast_to(np.asarray(v, dtype=float), (blk.size, xi.size))
+                     for v in self.parts(kj, xi[None, :], eps, **p)]
+            else:
+                V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), (blk.size, xi.size)), part)
+                     for v in self.particular(kj, xi[None, :], eps, **p) for part in ("real", "imag")]
+            if blk[0] == 0:                             # P_{1,-1}: the edge
+                edge = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
+                V[0], V[1] = V[0].copy(), V[1].copy()
+                V[0][0], V[1][0] = edge.real, edge.imag
+            ar, ai = a0[blk].real, a0[blk].imag
+            for s, Pr, Pi in zip((-1, 0, 1), V[0::2], V[1::2]):
+                # 2 Re(a P) = 2 (ar Pr - ai Pi); 2 Re(i pi (k + s) a P) = -2 pi (k + s) (ar Pi + ai Pr), summed over k
+                ks = blk + 1.0 + s
+                for c_g, c_t, X in ((ar, ai * ks, Pr), (-ai, ar * ks, Pi)):
+                    if np.any(X):
+                        G += 2 * (c_g @ X)
+                        dT -= 2 * np.pi * (c_t @ X)
         # dA/dtau at tau = 0 (the first-order chain, ungauged), modes 1..J+1
         kk = np.arange(1.0, J + 2)
         A = np.concatenate([a0, [0]])
@@ -645,23 +819,33 @@ class HarmonicField:
         max |P_{k,s}|)``, the maximum over 33 points of ``xi``)."""
         if order == 1:
             return np.full(N - start, 2.0)
-        P = self._particular(np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)[None, :], eps, p)
-        return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
+        kk, xs = np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)
+        if self.parts is None:
+            P = self._particular(kk, xs[None, :], eps, p)
+            return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
+        V = [np.broadcast_to(np.asarray(v, dtype=float), (kk.size, xs.size))
+             for v in self.parts(kk[:, None], xs[None, :], eps, **p)]
+        if start == 0:                                  # P_{1,-1}: the edge
+            edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
+            V[0], V[1] = V[0].copy(), V[1].copy()
+            V[0][0], V[1][0] = edge.real, edge.imag
+        return 2 * (1 + eps * sum(np.max(np.hypot(Pr, Pi), axis=1) for Pr, Pi in zip(V[0::2], V[1::2])))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from ``max(64, 2 J + 16)`` until the
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from a start until the
         modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
-        kept).  ``self.modes_used = (N, n)``."""
+        kept).  ``self.modes_used = (N, n)``.  The start: ``max(64, 2 J + 16)``, or the ``N`` at which the
+        first-order chain's exact amplitudes would pass the same test (:meth:`_first_order_modes`; the
+        second-order amplitudes differ by O(eps)), so that the doubling usually stops at its first ``N``."""
         fname = self.name
         J = a0.size
 
         def build(N):
-            M, K = self.matrices(N, eps, p, order)
             C0 = np.zeros(N, dtype=complex)
             C0[:J] = a0
-            return TruncatedChain(M, K, C0, fname)
+            return TruncatedChain(self.banded(N, eps, p, order), None, C0, fname)
 
         if modes is not None:
             if modes > MAX_MODES:
@@ -677,6 +861,8 @@ class HarmonicField:
         sample = taus if count == taus.size else np.linspace(lo, hi, count)
         N = max(64, 2 * J + 16)
         w = np.zeros(0)
+        pred, w = self._first_order_modes(a0, sample, eps, p, order, tol, N, w)
+        N = max(N, min(pred, MAX_MODES))
         while True:
             if N > MAX_MODES:
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -694,6 +880,34 @@ class HarmonicField:
         n = max(n, J, 1)
         self.modes_used = (N, n)
         return tc, n
+
+    def _first_order_modes(self, a0, sample, eps, p, order, tol, N0, w):
+        """``(N, w)``: the smallest multiple of 8 with ``3N/4`` past the mode ``n1`` beyond which the first-order
+        chain's exact amplitudes (its closed mode sum, :meth:`.chain.Chain.direct`, on ``K`` modes, ``K`` doubled
+        from ``max(2 N0, 10 J)`` until the tail is resolved) hold at most ``tol/4`` (weighted as in :meth:`truncated`), at the
+        six sampled tau where its Möbius map is farthest from a rotation (largest ``|B/A|``) and the last; ``w``
+        the weights, extended.  0 when the closed mode sum does not answer (then the doubling starts at ``N0``)."""
+        ch = self.chain(eps, **p)
+        mA, mB = exp_flow(np.sqrt(complex(ch.lam2)), ch.gen, sample)[:2]
+        with np.errstate(all="ignore"):
+            rho = np.abs(mB) / np.abs(mA)
+        if not np.all(np.isfinite(rho)):
+            return 0, w
+        taus = sample[np.union1d(np.argsort(rho, kind="stable")[-6:], [sample.size - 1])]
+        K = max(2 * N0, 10 * a0.size)
+        while K <= 2 * MAX_MODES:
+            try:
+                amp = np.max(np.abs(ch.direct(taus, a0, K)), axis=1)[:K]
+            except (ValueError, FloatingPointError, OverflowError):
+                return 0, w
+            if w.size < K:
+                w = np.concatenate([w, self._weights(K, eps, p, order, start=w.size)])
+            tail = np.cumsum((amp * w[:K])[::-1])[::-1]
+            if np.all(np.isfinite(tail)) and tail[-1] <= tol / 4:
+                n1 = int(np.argmax(tail <= tol / 4))
+                return 8 * int(np.ceil(4 * n1 / 3 / 8 + 1e-12)), w
+            K *= 2
+        return 0, w
 
     def _alpha(self, eps, p) -> float:
         """``Re alpha`` of the chain; a zero denominator (``beta = 0``: no length oscillation, no coupling)
@@ -771,11 +985,10 @@ class HarmonicField:
         size = float(np.max(np.abs(a0)))
         a0 = a0 / size
         ell = np.asarray(self.length(tc, eps, **p), dtype=float) + 0 * tc
-        xi = x / ell
-        if np.min(xi) < -1e-12 or np.max(xi) > 1 + 1e-12:
+        tensor, xi, lo, hi = _grid(t, x, ell)
+        if lo < -1e-12 or hi > 1 + 1e-12:
             _fail(fname, "x must lie in the domain 0 <= x <= l(t)")
         delta = p[self.detuning]
-        tensor = _tensor(t, xi)
         if tensor is not None:
             axis, tu, xs = tensor
         else:
@@ -786,7 +999,7 @@ class HarmonicField:
             # so many positions that the tensor path's position x mode matrices would pass the block budget:
             # the scattered path instead (blocks of points; the same field)
             tensor = None
-            tflat, xflat, tu, tid = _points(t, xi)
+            tflat, xflat, tu, tid = _points(t, x / ell)
             taus = eps * tu
         phi = delta * taus + np.pi * tu
         kk = np.arange(1.0, Nl + 1)
@@ -798,59 +1011,73 @@ class HarmonicField:
             mob = self._mobius(taus, tu, eps, p)
         if tensor is not None:
             res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
-            left = self._left(kk, xs, eps, p, order)
-            # column blocks (Re, Im of each shift) that vanish identically (e.g. real or imaginary P_{k,s})
-            nblk = left.shape[1] // Nl
-            live_blocks = [i for i in range(nblk) if np.any(left[:, i * Nl:(i + 1) * Nl])]
-            leftT = np.ascontiguousarray(np.concatenate([left[:, i * Nl:(i + 1) * Nl] for i in live_blocks],
-                                                        axis=1).T)
+            # the live column blocks (s, Re/Im) of the modal sum and their rows (mode, position)
+            groups, leftT = self._modal_groups(kk, xs, eps, p, order)
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs) if order == 2 else None
+            cells = _cell_series(series, table, mob[3], xs) if series is not None else None
+            # the angle series' left factors for windows of times (BLOCK_BYTES each), several blocks at a time
+            window, AU, AV = slice(0, 0), None, None
+            work = table.workspace(max(1, FREE_BLOCK // xs.size) * xs.size) if series is not None else None
             # per time: the eigen-components (complex, real and imaginary copies), the modal rows (X, Y, the
             # phases, Re/Im, the stack), the angle sums and their harmonics
             M = series[0] if series is not None else 0
-            step = max(1, BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
+            step = max(1, TIME_BLOCK_BYTES // (8 * (4 * tc.lam.size + 11 * Nl + 2 * xs.size + 2 * M)))
+            sub = max(1, FREE_BLOCK // xs.size)          # times per block of the free waves' lookups
+            step = max(sub, step // sub * sub) if order == 2 else step
+            if series is not None:                       # the free waves' buffers of one block
+                Ub, Vb, freeb = np.empty((step, xs.size)), np.empty((step, xs.size)), np.empty(sub * xs.size)
+            block_parts = tc.blocks(taus, Nl, step)
+            # buffers of one block, reused block by block (the powers' running products, re, im, the stack)
+            nmax = min(step, tu.size)
+            pw = _powers_shape(Nl)
+            Fb, reb, imb, tmpb = (np.empty((pw[0] * pw[1], nmax), dtype=complex), np.empty((Nl, nmax)),
+                                  np.empty((Nl, nmax)), np.empty((Nl, nmax)))
+            stackb = np.empty((len(groups) * Nl, nmax))
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
-                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (a running product over k)
-                f, X, Y = tc.parts(taus[sl], rows=Nl)
-                F = _powers(rot[sl], Nl)
+                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (running products over k)
+                f, X, Y = block_parts(sl)
+                F = _powers(rot[sl], Nl, out=Fb[:, :n])
                 F *= f[:, None]
-                re = F.real * X
-                re -= F.imag * Y
-                im = F.real * Y
-                im += F.imag * X
-                stack = np.empty((len(live_blocks) * Nl, n))
+                re, im, tmp = reb[:, :n], imb[:, :n], tmpb[:, :n]
+                np.multiply(F.real, X, out=re)
+                re -= np.multiply(F.imag, Y, out=tmp)
+                np.multiply(F.real, Y, out=im)
+                im += np.multiply(F.imag, X, out=tmp)
+                del F, X, Y
+                stack = stackb[:, :n]
                 cs, sn = rot[sl].real, rot[sl].imag
-                for b, i in enumerate(live_blocks):
-                    s, part = shifts[i // 2], i % 2
-                    out = stack[b * Nl:(b + 1) * Nl]
-                    if s == 0:
-                        out[:] = re if part == 0 else im
-                    elif part == 0:                   # Re(R e^{i s phi}) = Re R cos phi - s Im R sin phi
-                        np.multiply(re, cs, out=out)
-                        out -= s * im * sn
-                    else:                             # Im(R e^{i s phi}) = Im R cos phi + s Re R sin phi
-                        np.multiply(im, cs, out=out)
-                        out += s * re * sn
+                for g, (part, factor) in enumerate(groups):
+                    src, out = (re, im)[part], stack[g * Nl:(g + 1) * Nl]
+                    if factor is None:
+                        out[:] = src
+                    else:
+                        np.multiply(src, (cs, sn)[factor], out=out)
                 np.matmul(stack.T, leftT, out=res[sl])
+                del stack
                 if order == 2:
                     if series is not None:
-                        ac, bs = _angle_sums(mob, sl, series)
+                        if sl.stop > window.stop:
+                            width = max(step, BLOCK_BYTES // (16 * (M + 1)))
+                            window = slice(sl.start, min(sl.start + width, tu.size))
+                            AU, AV = _cell_rows(mob, cells, window)
+                        ws = slice(sl.start - window.start, sl.stop - window.start)
+                        U = np.matmul(AU[ws], cells[1], out=Ub[:n])
+                        V = np.matmul(AV[ws], cells[2], out=Vb[:n])
                     # the free waves in cache-sized blocks (elementwise arithmetic; no large temporaries)
-                    sub = max(1, FREE_BLOCK // xs.size)
                     for q in range(sl.start, sl.stop, sub):
                         sq = slice(q, min(q + sub, sl.stop))
                         if series is None:
                             free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
                             rq = slice(sq.start - sl.start, sq.stop - sl.start)
-                            free = self._free_series(table, ac[rq], bs[rq], mob[3][sq], xs)
+                            free = table.difference(U[rq], V[rq], work, positive=True, out=freeb)
                         free *= eps
                         res[sq] += free
-            res = res if axis == 0 else res.T
-            return size * res.reshape(shape)
+            res *= size
+            return (res if axis == 0 else res.T).reshape(shape)
         # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
         res = np.empty(tflat.size)
         order_ = np.argsort(tid, kind="stable")
@@ -872,26 +1099,75 @@ class HarmonicField:
         return size * res.reshape(shape)
 
     def _particular(self, kk, xs, eps, p):
-        """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge: three complex arrays ``(N,) + xs.shape[1:]``."""
+        """``P_{k,s}(xi)`` with ``P_{1,-1}`` the edge (when ``kk`` starts at mode 1): three complex arrays
+        ``(N,) + xs.shape[1:]``."""
         shape = (kk.size,) + np.shape(xs)[1:]
-        P = [np.broadcast_to(np.asarray(v, dtype=complex), shape).copy()
-             for v in self.particular(kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1)), xs, eps, **p)]
-        P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
+        P = [np.empty(shape, dtype=complex) for _ in range(3)]
+        kcol = kk.reshape((-1,) + (1,) * (np.ndim(xs) - 1))
+        step = max(1, PARTICULAR_BLOCK // max(1, int(np.prod(shape[1:]))))
+        for r in range(0, kk.size, step):                  # blocks of modes: the printed temporaries stay in cache
+            for out, v in zip(P, self.particular(kcol[r:r + step], xs, eps, **p)):
+                out[r:r + step] = v
+        if kk.size and kk[0] == 1:                    # P_{1,-1}: the edge (only when mode 1 is among kk)
+            P[0][0] = np.broadcast_to(np.asarray(self.edge(xs[0], eps, **p), dtype=complex), shape[1:])
         return P
 
-    def _left(self, kk, xs, eps, p, order):
-        """``(len(xs), 2 N len(shifts))``: the matrix of the modal sum on a tensor grid (module docstring)."""
-        lead = 2 * np.sin(np.pi * xs[:, None] * kk[None, :])
+    def _modal_groups(self, kk, xs, eps, p, order):
+        """``(groups, G)``: the modal sum on a tensor grid, ``u = sum_g sum_k stack_{g,k}(t) G_{g,k}(xi)``, grouped by
+        the time factors.  With ``R_k = C_k e^{i k phi} = re + i im`` and ``e^{i s phi} = cs + i s sn``, the rows
+        ``L_(s,Re) = 2 eps Re P_{k,s}`` (plus ``2 sin(k pi xi)`` for ``s = 0``) and ``L_(s,Im) = -2 eps Im P_{k,s}``
+        of ``Re(R e^{i s phi})`` and ``Im(R e^{i s phi})`` (module docstring): ``Re(R e^{i s phi}) = re cs - s im
+        sn``, ``Im(R e^{i s phi}) = im cs + s re sn``, so the groups are ``re: L_(0,Re)``, ``im: L_(0,Im)``,
+        ``re cs: L_(-1,Re) + L_(1,Re)``, ``im sn: L_(-1,Re) - L_(1,Re)``, ``im cs: L_(-1,Im) + L_(1,Im)``,
+        ``re sn: L_(1,Im) - L_(-1,Im)``.  ``groups``: ``(part, factor)`` of those with a part of ``P_{k,s}`` that does
+        not vanish identically (``part`` 0: ``re``, 1: ``im``; ``factor`` None, 0: ``cs``, 1: ``sn``; e.g. three when
+        every ``P_{k,s}`` is real or imaginary), ``G`` their rows, ``(len(groups) N, len(xs))``, mode by mode within
+        each group."""
         if order == 1:
-            return np.concatenate([lead, np.zeros_like(lead)], axis=1)
-        P = self._particular(kk, xs[None, :], eps, p)
-        cols = []
-        for s, Ps in zip((-1, 0, 1), P):
-            re, im = 2 * eps * Ps.real.T, -2 * eps * Ps.imag.T
-            if s == 0:
-                re = re + lead
-            cols += [re, im]
-        return np.concatenate(cols, axis=1)
+            return [(0, None)], 2 * np.sin(np.pi * xs[None, :] * kk[:, None])
+        N = kk.size
+        # (group, coefficient, [(part of P, sign)]): parts 0..5 = Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}
+        table = (((0, None), 2 * eps, ((2, 1.0),)), ((1, None), -2 * eps, ((3, 1.0),)),
+                 ((0, 0), 2 * eps, ((0, 1.0), (4, 1.0))), ((1, 1), 2 * eps, ((0, 1.0), (4, -1.0))),
+                 ((1, 0), -2 * eps, ((1, 1.0), (5, 1.0))), ((0, 1), 2 * eps, ((1, 1.0), (5, -1.0))))
+        # the groups' rows, filled in blocks of modes; only the groups live so far have rows (slot[g]), a group
+        # found live in a later block gets its rows then (zeros for the earlier modes)
+        slot, G = {}, np.empty((0, xs.size))
+        step = max(1, PARTICULAR_BLOCK // max(1, xs.size))
+        for r in range(0, N, step):
+            kb = kk[r:r + step]
+            if self.parts is not None:                  # Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}: real arithmetic
+                V = [np.broadcast_to(np.asarray(v, dtype=float), (kb.size, xs.size))
+                     for v in self.parts(kb[:, None], xs[None, :], eps, **p)]
+            else:
+                V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), (kb.size, xs.size)), part)
+                     for v in self.particular(kb[:, None], xs[None, :], eps, **p) for part in ("real", "imag")]
+            if r == 0:                                  # P_{1,-1}: the edge
+                edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
+                V[0], V[1] = V[0].copy(), V[1].copy()
+                V[0][0], V[1][0] = edge.real, edge.imag
+            zero = [not np.any(v) for v in V]           # e.g. a real or imaginary P_{k,s}
+            live = [g for g, (_, _, terms) in enumerate(table) if g == 0 or any(not zero[i] for i, _ in terms)]
+            new = [g for g in live if g not in slot]
+            if new:                                     # (a cancelling sum is kept: zeros, not wrong)
+                grown = np.empty(((len(slot) + len(new)) * N, xs.size))
+                grown[:len(slot) * N] = G
+                for g in new:
+                    slot[g] = len(slot)
+                    grown[slot[g] * N:slot[g] * N + r] = 0.0
+                G = grown
+            for g, b in slot.items():
+                out = G[b * N + r:b * N + r + kb.size]
+                terms = [(i, sign) for i, sign in table[g][2] if not zero[i]]
+                if terms:
+                    np.multiply(table[g][1] * terms[0][1], V[terms[0][0]], out=out)
+                    for i, sign in terms[1:]:
+                        out += (table[g][1] * sign) * V[i]
+                else:
+                    out.fill(0.0)
+                if g == 0:
+                    out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
+        return [table[g][0] for g in slot], G
 
     def _mobius(self, taus, tu, eps, p):
         """Per time: ``(A, B conj(rot), arg rot)`` of ``w = Phi_tau(rot e^{+-i pi xi})``, ``rot = e^{i phi}``."""
@@ -993,13 +1269,96 @@ def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
 
 
-def _powers(z: np.ndarray, M: int) -> np.ndarray:
-    """``z^m``, ``m = 1..M``: ``(M, len(z))`` by a running product (relative error below ``m`` ulp)."""
-    out = np.empty((M, z.size), dtype=complex)
-    out[0] = z
-    for m in range(1, M):
-        np.multiply(out[m - 1], z, out=out[m])
+def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray):
+    """:func:`_atan_series` for :func:`_cell_sums`: ``(M, cu, sv, rot)``, the harmonics scaled to table cells
+    (``2 Q/(2 pi)`` per radian of ``atan``) with one more row each, ones and ``-pi xi`` in cells, for the parts
+    of the angles without ``atan``: the times' ``rot = (base Q/(2 pi)) mod Q`` (exact: ``Q`` is a power of two)."""
+    M, cosb, sinb = series
+    scale = table.Q / (2 * np.pi)
+    w = (-2 * scale / np.arange(1.0, M + 1))[:, None]         # W_m = -z^m/m (z = -rho e^{i psi}) in cells
+    cu = np.vstack([w * cosb, np.ones((1, xs.size))])
+    sv = np.vstack([w * sinb, -(xs * (np.pi * scale))[None, :]])
+    # rot in [2Q, 3Q): both Moebius angles atan_+- lie in (-pi/2, pi/2), so |2 scale sum Im W cos| and |2 scale sum
+    # Re W sin| are below Q/2, pi xi in cells in [0, Q/2]: Theta_+- = U -+ V > Q/2 > 0 (HarmonicField: positive)
+    return M, cu, sv, np.mod(base * scale, table.Q) + 2 * table.Q
+
+
+def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
+    """``(U, V)`` at the times ``sl``, ``(times, positions)`` in table cells: ``U = rot + 2 scale sum_m Im W_m cos(m pi
+    xi)``, ``V = 2 scale sum_m Re W_m sin(m pi xi) - scale pi xi`` (:func:`_angle_sums`, one matrix product each), so
+    that ``Theta_+ = U - V`` and ``Theta_- = U + V`` (:meth:`HarmonicField._free_series`).  ``|W_m| < 1e-30`` set to
+    zero (only where ``min |z|^M`` is that small)."""
+    M, cu, sv, rot = cells
+    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
+    W = _powers(z, M)                           # z^m; W_m = -z^m/m, the -1/m in cu and sv (_cell_series)
+    if z.size and float(np.min(np.abs(z))) ** M < 1e-30:
+        m = np.arange(1.0, M + 1)[:, None]
+        W[np.abs(W) < 1e-30 * m] = 0              # no subnormal numbers in the products (rho ~ 0 near tau = 0)
+    n = W.shape[1]
+    A = np.empty((n, M + 1))
+    A[:, :M] = W.imag.T
+    A[:, M] = rot[sl]
+    U = A @ cu
+    A[:, :M] = W.real.T
+    A[:, M] = 1.0
+    return U, A @ sv
+
+
+def _cell_rows(mob, cells, window: slice | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The left factors of :func:`_cell_sums` at the times ``window`` (default all), ``(times, M + 1)`` twice:
+    ``U = AU[sl] @ cu``, ``V = AV[sl] @ sv`` for a block ``sl`` of the window (the same numbers as
+    :func:`_cell_sums`)."""
+    M, rot = cells[0], cells[3]
+    window = slice(0, rot.size) if window is None else window
+    T = window.stop - window.start
+    AU, AV = np.empty((T, M + 1)), np.empty((T, M + 1))
+    step = max(1, FREE_BLOCK // max(M, 1))
+    for r in range(0, T, step):                  # the powers in blocks of times (bounded temporaries)
+        sl = slice(r, min(r + step, T))
+        ms = slice(window.start + sl.start, window.start + sl.stop)
+        z = -(mob[1][ms] + 1j * mob[2][ms]) / mob[0][ms]
+        W = _powers(z, M)
+        if z.size and float(np.min(np.abs(z))) ** M < 1e-30:
+            W[np.abs(W) < 1e-30 * np.arange(1.0, M + 1)[:, None]] = 0
+        AU[sl, :M], AV[sl, :M] = W.imag.T, W.real.T
+    AU[:, M], AV[:, M] = rot[window], 1.0
+    return AU, AV
+
+
+def _free_cells(table: FreeWaveTable, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``Im[S_B(e^{i Theta_+}) - S_B(e^{i Theta_-})]`` from the cells ``Theta_+- = U -+ V`` of :func:`_cell_sums`."""
+    cells = U - V
+    out = table.at_cells(cells)
+    np.add(U, V, out=cells)
+    out -= table.at_cells(cells)
     return out
+
+
+def _powers_shape(M: int) -> tuple[int, int]:
+    """``(m, b)`` of :func:`_powers`: ``b = ceil(sqrt(M))`` powers ``z^1..z^b`` and ``m = ceil(M/b)`` powers of ``z^b``."""
+    b = max(1, int(np.ceil(np.sqrt(M))))
+    return -(-M // b), b
+
+
+def _powers(z: np.ndarray, M: int, out: np.ndarray | None = None) -> np.ndarray:
+    """``z^m``, ``m = 1..M``: ``(M, len(z))``, ``z^{m b + j} = (z^b)^m z^j`` (``j = 1..b``, ``b ~ sqrt(M)``) from
+    two running products of ``b`` and ``M/b`` steps (relative error below ``2 sqrt(M)`` ulp; ``2 sqrt(M)`` row
+    operations instead of ``M``).  ``out``: a complex buffer of ``m b`` rows (:func:`_powers_shape`), filled."""
+    m, b = _powers_shape(M)
+    low = np.empty((b, z.size), dtype=complex)          # z^1 .. z^b
+    low[0] = z
+    for j in range(1, b):
+        np.multiply(low[j - 1], z, out=low[j])
+    high = np.empty((m, z.size), dtype=complex)         # z^0, z^b, .., z^{(m-1) b}
+    high[0] = 1.0
+    for i in range(1, m):
+        np.multiply(high[i - 1], low[b - 1], out=high[i])
+    out = np.empty((m * b, z.size), dtype=complex) if out is None else out
+    view = out.reshape(m, b, z.size)                     # a view for a buffer's leading columns (checked)
+    np.multiply(high[:, None, :], low[None, :, :], out=view)
+    if not np.may_share_memory(view, out):
+        out[...] = view.reshape(out.shape)
+    return out[:M]
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
@@ -1082,15 +1441,33 @@ def _points(t, xi):
     return tflat, xflat, tu, tid.ravel()
 
 
-def _tensor(t, xi):
-    """``(axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid only (``axis``) and ``xi``
-    along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``: ``axis = 0``)."""
+def _grid(t, x, ell):
+    """``(tensor, xi, lo, hi)``: ``tensor = (axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid
+    only (``axis``) and ``xi = x/l(t)`` along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``:
+    ``axis = 0``; positions equal to 1e-14 along the time axis), else None; ``xi`` the positions (None on a
+    tensor grid: there they are computed in blocks of rows, :data:`GRID_BLOCK` entries at a time, and never
+    held whole); ``lo``, ``hi`` the smallest and largest ``xi``."""
     if t.ndim != 2 or t.size < 16:
-        return None
+        xi = x / ell
+        return None, xi, float(np.min(xi)) if xi.size else 0.0, float(np.max(xi)) if xi.size else 0.0
+    ellb = np.broadcast_to(ell, x.shape)
+    rows = max(1, GRID_BLOCK // max(x.shape[1], 1))
+    lo, hi, colmin, colmax, rows_ok, first_row, first_col = np.inf, -np.inf, None, None, True, None, []
+    for r in range(0, x.shape[0], rows):
+        blk = x[r:r + rows] / ellb[r:r + rows]
+        bmin, bmax = np.min(blk, axis=0), np.max(blk, axis=0)
+        colmin = bmin if colmin is None else np.minimum(colmin, bmin)
+        colmax = bmax if colmax is None else np.maximum(colmax, bmax)
+        lo, hi = min(lo, float(np.min(bmin))), max(hi, float(np.max(bmax)))
+        rows_ok = rows_ok and bool(np.all(np.ptp(blk, axis=1) <= 1e-14))
+        first_row = blk[0].copy() if first_row is None else first_row
+        first_col.append(blk[:, 0].copy())
+    tensor = None
     for ax in (0, 1):
-        if np.all(np.ptp(t, axis=1 - ax) == 0) and np.all(np.ptp(xi, axis=ax) <= 1e-14):
+        if np.all(np.ptp(t, axis=1 - ax) == 0) and (np.all(colmax - colmin <= 1e-14) if ax == 0 else rows_ok):
             tu = t[:, 0] if ax == 0 else t[0]
-            xs = xi[0] if ax == 0 else xi[:, 0]
+            xs = first_row if ax == 0 else np.concatenate(first_col)
             if np.unique(tu).size == tu.size:
-                return (0 if ax == 0 else 1), np.ascontiguousarray(tu), np.ascontiguousarray(xs)
-    return None
+                tensor = ax, np.ascontiguousarray(tu), np.ascontiguousarray(xs)
+                break
+    return tensor, (x / ell if tensor is None else None), lo, hi
