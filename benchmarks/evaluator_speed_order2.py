@@ -54,12 +54,17 @@ minutes on a quiet machine; the options: the harmonic tables only, or only its m
 
 from __future__ import annotations
 
+import argparse
 import functools
+import os
 import sys
 import time
 import warnings
 from pathlib import Path
 
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread: on the shared 2-core host, threads
+                                                   # made BLAS up to 50x slower under load (an unset
+                                                   # variable measured 3.2 s for a 0.1 s call)
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # generated/ from the repo
@@ -203,18 +208,24 @@ def harmonic_table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray
               f"= {diff:.1e}")
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--harmonic-only", action="store_true", help="only the harmonic string's two tables")
+    ap.add_argument("--harmonic-mode1", action="store_true", help="only the harmonic string's mode-1 table")
+    ap.add_argument("--before", metavar="REV", help="also time the order-2 evaluator of generated/ at the git "
+                    "revision REV, interleaved with the present one (a before/after row)")
+    args = ap.parse_args(argv)
     warnings.simplefilter("ignore")   # times up to the validity time 1/eps
     eps = 0.02
     harmonic = {"beta": 1.0, "mu": 1.0, "delta": (2 * np.pi * 1.0 * 3.0 - np.pi * 1.0) / 4, "gamma": 0.0}
     a = 1.0 / np.arange(1, K + 1) ** 2
     cases = (("harmonic string, alpha = 3, mode 1", np.array([1.0])),
              ("harmonic string, alpha = 3, the README's data", a))
-    before = sys.argv[sys.argv.index("--before") + 1] if "--before" in sys.argv else None
-    for title, data in cases[:1] if "--harmonic-mode1" in sys.argv else cases:
+    before = args.before
+    for title, data in cases[:1] if args.harmonic_mode1 else cases:
         harmonic_table(title, harmonic, data, np.zeros(1), eps, (1e-6, 1e-7),
                        harmonic_evaluator(harmonic, data, np.zeros(1)), before)
-    if "--harmonic-only" in sys.argv or "--harmonic-mode1" in sys.argv:
+    if args.harmonic_only or args.harmonic_mode1:
         return
     a = 1.0 / np.arange(1, K + 1) ** 2
     table("extending cable, the README's grid", {"v": 1.0, "mu": 1.0, "l0": 0.5}, a, np.zeros(1), eps,
