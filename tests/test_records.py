@@ -157,7 +157,8 @@ def _error(make, *args) -> str:
 @pytest.mark.parametrize("frozen", [True, False])
 def test_wrong_calls_fail_as_the_dataclass_ones_do(frozen):
     """The closure ``__init__`` refuses what the generated one refuses, with the same message."""
-    calls = [lambda c: c(), lambda c: c(1, (), None, 4), lambda c: c(1, a=2), lambda c: c(1, z=2)]
+    calls = [lambda c: c(), lambda c: c(1, (), None, 4), lambda c: c(1, a=2), lambda c: c(1, z=2),
+             lambda c: c(1, (), None, 4, z=2), lambda c: c(1, (), None, 4, a=2), lambda c: c(b=1, z=2)]
     for call in calls:
         assert _error(call, REC[frozen]["Plain"]) == _error(call, STD[frozen]["Plain"])
     for name, call in (("Factory", lambda c: c()), ("Factory", lambda c: c("n", cache={})),
@@ -183,6 +184,12 @@ def test_class_rules_are_the_dataclass_ones():
     assert rec == std == "cannot inherit frozen dataclass from a non-frozen one"
     rec, std = both((object, object), {"__setattr__": lambda self, n, v: None}, frozen=True)
     assert rec == std == "Cannot overwrite attribute __setattr__ in class K"
+    rec, std = (_error(deco, type("K", (base,), {"__annotations__": {"z": "int"}}))   # z without a default
+                for deco, base in ((record, REC[True]["Plain"]), (dataclasses.dataclass(frozen=True),
+                                                                   STD[True]["Plain"])))
+    assert rec == std == "non-default argument 'z' follows default argument"
+    with pytest.raises(TypeError, match="record does not build InitVar fields"):
+        record(type("V", (), {"__annotations__": {"a": "int", "s": dataclasses.InitVar[int]}}))
     assert REC[True]["Plain"].__dataclass_params__.frozen and REC[True]["Child"].__dataclass_params__.frozen
 
 

@@ -124,6 +124,15 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
     missing_ = dataclasses.MISSING
     if any(f.kw_only is True for f in fields if hasattr(f, "kw_only")):
         raise TypeError(f"{cls.__name__}: record does not build keyword-only fields; use dataclass")
+    if any(f._field_type is dataclasses._FIELD_INITVAR for f in cls.__dataclass_fields__.values()):
+        raise TypeError(f"{cls.__name__}: record does not build InitVar fields; use dataclass")
+    seen_default = False
+    for f in fields:                # dataclass's own check (in the __init__ it is not asked to build)
+        if f.init:
+            if f.default is not missing_ or f.default_factory is not missing_:
+                seen_default = True
+            elif seen_default:
+                raise TypeError(f"non-default argument {f.name!r} follows default argument")
     order = tuple(f.name for f in fields if f.init)
     position = {name: i for i, name in enumerate(order)}
     plan = []                   # (name, position or None, default or MISSING, factory or MISSING)
@@ -140,14 +149,14 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
 
     def __init__(self, *args, **kwargs):
         n = len(args)
-        if n > len(order):
-            raise TypeError(f"{where} takes {takes} but {n + 1} were given")
-        for key in kwargs:
+        for key in kwargs:          # in CPython's order: keywords, then the positional count, then missing
             i = position.get(key)
             if i is None:
                 raise TypeError(f"{where} got an unexpected keyword argument {key!r}")
             if i < n:
                 raise TypeError(f"{where} got multiple values for argument {key!r}")
+        if n > len(order):
+            raise TypeError(f"{where} takes {takes} but {n + 1} were given")
         lacking = [name for name in required if position[name] >= n and name not in kwargs]
         if lacking:
             raise TypeError(f"{where} missing {len(lacking)} required positional argument"
