@@ -597,3 +597,23 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
     scattered = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     assert not lefts                      # the tensor path's modal matrix was not built
     assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))
+
+
+def test_the_doubling_of_the_truncation_is_clamped_to_max_modes(hfield, monkeypatch):
+    """Near the band edge (alpha = 2.2, eps = 0.02, a_k = 1/k^2 in 32 modes) the start predicted from the first
+    order (~600 modes) does not pass the test; the next N is MAX_MODES itself, not a doubling past it and a
+    refusal "within MAX_MODES" that never tried MAX_MODES (review finding F9).  A start just above MAX_MODES/2
+    ends at MAX_MODES exactly."""
+    v, eps = _vals(2.2), 0.02
+    t = np.linspace(0, 1 / eps, 100)
+    x = _positions(np.linspace(0, 1, 33), t, eps, v)
+    T = t[:, None] + 0 * x
+    a = 1.0 / np.arange(1, 33) ** 2
+    got = hfield(x, T, eps, v, a, [0.0], None, x.shape)
+    assert np.all(np.isfinite(got)) and hfield.modes_used[0] <= H2.MAX_MODES
+    first = H2.HarmonicField._first_order_modes
+    monkeypatch.setattr(H2.HarmonicField, "_first_order_modes",
+                        lambda self, *args: (H2.MAX_MODES // 2 + 8, first(self, *args)[1]))
+    again = hfield(x, T, eps, v, a, [0.0], None, x.shape)
+    assert hfield.modes_used[0] == H2.MAX_MODES
+    assert np.max(np.abs(again - got)) <= 1e-10 * np.max(np.abs(got))

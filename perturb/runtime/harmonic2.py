@@ -832,7 +832,8 @@ class HarmonicField:
         return 2 * (1 + eps * sum(np.max(np.hypot(Pr, Pi), axis=1) for Pr, Pi in zip(V[0::2], V[1::2])))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled from a start until the
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled (the last doubling clamped
+        to ``MAX_MODES``, refused only when ``MAX_MODES`` itself fails) from a start until the
         modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
@@ -864,18 +865,18 @@ class HarmonicField:
         pred, w = self._first_order_modes(a0, sample, eps, p, order, tol, N, w)
         N = max(N, min(pred, MAX_MODES))
         while True:
-            if N > MAX_MODES:
-                why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
-                       if band else "")
-                _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
-                      "evaluate at smaller t or pass modes= explicitly")
             tc = build(N)
             if w.size < N:                          # the weights of the new modes only
                 w = np.concatenate([w, self._weights(N, eps, p, order, start=w.size)])
             tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w[:N])[::-1])[::-1]   # tail[n] = sum_{k>n}
             if tail[(3 * N) // 4] <= tol / 4:
                 break
-            N *= 2
+            if N >= MAX_MODES:          # MAX_MODES itself was tried (a doubling is clamped to it)
+                why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
+                       if band else "")
+                _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
+                      "evaluate at smaller t or pass modes= explicitly")
+            N = min(2 * N, MAX_MODES)
         n = int(np.argmax(tail <= tol / 2))
         n = max(n, J, 1)
         self.modes_used = (N, n)
