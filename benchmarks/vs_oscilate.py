@@ -334,7 +334,7 @@ def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
         after = resource.getrusage(resource.RUSAGE_CHILDREN)       # (the killed child has been reaped)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         return {"seconds": timeout, "cpu": cpu, "values": [], "process": timeout, "process_cpu": cpu,
-                "worker": timeout, "worker_cpu": cpu,
+                "worker": timeout, "worker_cpu": cpu, "timeout": True,
                 "error": [f"timed out after {timeout:g} s wall, {cpu:.1f} s CPU (times are lower bounds)"]}
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -346,6 +346,19 @@ def run_worker(tool: str, problem: str, timeout: float = 900.0) -> dict:
     res["process"], res["process_cpu"] = res.pop("proc")
     res["worker"], res["worker_cpu"] = wall, cpu
     return res
+
+
+KEYS = ("seconds", "process", "cpu", "process_cpu", "worker", "worker_cpu")
+
+
+def _best(runs: list[dict], key: str) -> float:
+    """The best (smallest) ``key`` over the runs that succeeded; over timed-out runs (a bound) when none did;
+    NaN when every run failed.  A crashed run never counts (it would pose as the fastest)."""
+    done = [r[key] for r in runs if not r.get("error")]
+    if done:
+        return min(done)
+    bounds = [r[key] for r in runs if r.get("timeout")]
+    return min(bounds) if bounds else float("nan")
 
 
 def _current_bytecode() -> None:
@@ -392,27 +405,37 @@ def main(argv=None) -> int:
         for _ in range(args.repeat):        # interleaved: each round meets the host in the same phase
             for tool in (*tools, "floor"):
                 runs[tool].append(run_worker(tool, problem, args.timeout))
-        floor = min(r["process"] for r in runs["floor"])
-        tp, ts, to = (min(r["seconds"] for r in runs[tool]) for tool in tools)
-        pp, ps, po = (min(r["process"] for r in runs[tool]) for tool in tools)
-        cp, cs, co = (min(r["cpu"] for r in runs[tool]) for tool in tools)
-        qp, _, qo = (min(r["process_cpu"] for r in runs[tool]) for tool in tools)
-        vp, vs, vo = (runs[tool][0]["values"] for tool in tools)
+        best = {tool: {key: _best(runs[tool], key) for key in KEYS} for tool in runs}
+        floor = best["floor"]["process"]
+        tp, ts, to = (best[tool]["seconds"] for tool in tools)
+        pp, ps, po = (best[tool]["process"] for tool in tools)
+        cp, cs, co = (best[tool]["cpu"] for tool in tools)
+        qp, qs, qo = (best[tool]["process_cpu"] for tool in tools)
+        vp, vs, vo = (next((r["values"] for r in runs[tool] if not r.get("error")), []) for tool in tools)
         agree = (len(vp) == len(vo) and len(vp) > 0 and bool(np.allclose(vp, vo, rtol=1e-10, atol=1e-12))
                  and bool(np.allclose(vs, vp, rtol=1e-12, atol=1e-14)))
-        ok &= agree
         errors = [r.get("error") for tool in runs for r in runs[tool] if r.get("error")]
+        crashed = [r.get("error") for tool in runs for r in runs[tool] if r.get("error") and not r.get("timeout")]
+        timed_out = [tool for tool in tools if all(r.get("timeout") for r in runs[tool])]
+        ok &= agree and not crashed
+        note = (f" errors {errors[:1]}" if errors else "") + (
+            f" ({', '.join(timed_out)} timed out: those times, and the speed-ups over them, are bounds)"
+            if timed_out else "")
         print(f"{problem:15s} {tp:8.3f} {ts:7.3f} {to:8.3f} {to / tp:7.1f}x {to / ts:7.1f}x {pp:7.2f} {po:7.2f} "
               f"{po / pp:7.1f}x {po / ps:7.1f}x {po / floor:7.1f}x  {agree} (perturb {np.round(vp, 10).tolist()}, "
-              f"oscilate {np.round(vo, 10).tolist()})" + (f" errors {errors[:1]}" if errors else ""))
+              f"oscilate {np.round(vo, 10).tolist()})" + note)
         print(f"{'  cpu':15s} {cp:8.3f} {cs:7.3f} {co:8.3f} {co / cp:7.1f}x {co / cs:7.1f}x {qp:7.2f} {qo:7.2f} "
-              f"{qo / qp:7.1f}x")
+              f"{qo / qp:7.1f}x {qo / qs:7.1f}x")
         rows.append({"problem": problem, "perturb": tp, "perturb_stages": ts, "oscilate": to, "perturb_process": pp,
-                     "perturb_stages_process": ps, "floor_process": floor, "oscilate_process": po, "perturb_cpu": cp, "perturb_stages_cpu": cs, "oscilate_cpu": co,
-                     "perturb_process_cpu": qp, "oscilate_process_cpu": qo, "agree": agree,
-                     "perturb_worker_cpu": min(r["worker_cpu"] for r in runs["perturb"]),
-                     "oscilate_worker_cpu": min(r["worker_cpu"] for r in runs["oscilate"]),
-                     "perturb_values": vp, "oscilate_values": vo})
+                     "perturb_stages_process": ps, "floor_process": floor, "oscilate_process": po,
+                     "perturb_cpu": cp, "perturb_stages_cpu": cs, "oscilate_cpu": co,
+                     "perturb_process_cpu": qp, "perturb_stages_process_cpu": qs, "oscilate_process_cpu": qo,
+                     "agree": agree, "timed_out": timed_out, "errors": errors,
+                     "perturb_worker_cpu": best["perturb"]["worker_cpu"],
+                     "oscilate_worker_cpu": best["oscilate"]["worker_cpu"],
+                     "perturb_values": vp, "oscilate_values": vo,
+                     "runs": {tool: [{key: r.get(key) for key in (*KEYS, "error")} for r in runs[tool]]
+                              for tool in runs}})
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
