@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import pickle
+import sys
 from dataclasses import field
 
 import pytest
@@ -227,3 +228,41 @@ def test_generated_methods_read_as_the_dataclass_ones_in_help():
         assert str(inspect.signature(rec)) == str(inspect.signature(std)), name
         assert rec.__module__ == std.__module__ and rec.__qualname__ == std.__qualname__
         assert inspect.getdoc(rec) == inspect.getdoc(std)
+
+
+def test_builds_from_threads_see_their_bases_frozen():
+    """Record subclasses of one frozen base built from three threads at once all succeed (a build thaws the
+    bases' dataclass flags while dataclass collects the fields; builds are serialised and read the declared
+    frozenness), and the base stays frozen."""
+    import threading
+
+    base = REC[True]["Plain"]
+    failures: list = []
+
+    def work(tag: int) -> None:
+        for i in range(400):
+            try:
+                record(type(f"T{tag}_{i}", (base,), {"__annotations__": {"z": "int"}, "z": 0}))
+            except Exception as exc:            # noqa: BLE001 - collected and asserted below
+                failures.append(repr(exc))
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(3)]
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)             # switch threads inside builds (unserialised: hundreds fail)
+    try:
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert failures == [] and base.__dataclass_params__.frozen
+
+
+def test_what_record_does_not_build_is_refused_by_name():
+    """A field named ``self`` (dataclass renames its own parameter then) is refused with a TypeError that names
+    it, and the factory marker passed explicitly means "the factory", as in dataclass."""
+    with pytest.raises(TypeError, match="field named 'self'"):
+        record(type("S", (), {"__annotations__": {"self": "int"}}))
+    marker = dataclasses._HAS_DEFAULT_FACTORY
+    assert REC[True]["Factory"]("n", marker).items == STD[True]["Factory"]("n", marker).items == ()

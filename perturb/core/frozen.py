@@ -32,6 +32,8 @@ import copy
 import dataclasses
 import inspect
 import reprlib
+import threading
+import weakref
 from typing import Any, NoReturn
 
 __all__ = ["FrozenDict", "freeze", "record"]
@@ -73,28 +75,30 @@ def record(cls: type | None = None, /, *, frozen: bool = True) -> Any:
 
     def build(cls: type) -> type:
         body = dict(cls.__dict__)
-        bases = [b for b in cls.__mro__[1:] if dataclasses.is_dataclass(b)]
-        if bases:                   # the rules dataclass applies, checked here: it is told frozen=False
-            if any(b.__dataclass_params__.frozen for b in bases) and not frozen:
-                raise TypeError("cannot inherit non-frozen dataclass from a frozen one")
-            if not any(b.__dataclass_params__.frozen for b in bases) and frozen:
-                raise TypeError("cannot inherit frozen dataclass from a non-frozen one")
-        if frozen:
-            for name in ("__setattr__", "__delattr__"):
-                if name in body:
-                    raise TypeError(f"Cannot overwrite attribute {name} in class {cls.__name__}")
-        thawed = [b.__dataclass_params__ for b in bases if b.__dataclass_params__.frozen]
-        for params in thawed:       # (dataclass refuses a non-frozen class on a frozen base)
-            params.frozen = False
-        try:
-            out = dataclasses.dataclass(cls, init=False, eq=False, repr=False, frozen=False)
-        finally:
-            for params in thawed:
-                params.frozen = True
+        with _BUILDING:         # one build at a time: the bases' frozen flags are thawed during the call
+            bases = [b for b in cls.__mro__[1:] if dataclasses.is_dataclass(b)]
+            if bases:                   # the rules dataclass applies, checked here: it is told frozen=False
+                if any(_frozen(b) for b in bases) and not frozen:
+                    raise TypeError("cannot inherit non-frozen dataclass from a frozen one")
+                if not any(_frozen(b) for b in bases) and frozen:
+                    raise TypeError("cannot inherit frozen dataclass from a non-frozen one")
+            if frozen:
+                for name in ("__setattr__", "__delattr__"):
+                    if name in body:
+                        raise TypeError(f"Cannot overwrite attribute {name} in class {cls.__name__}")
+            thawed = [b.__dataclass_params__ for b in bases if b.__dataclass_params__.frozen]
+            for params in thawed:       # (dataclass refuses a non-frozen class on a frozen base)
+                params.frozen = False
+            try:
+                out = dataclasses.dataclass(cls, init=False, eq=False, repr=False, frozen=False)
+            finally:
+                for params in thawed:
+                    params.frozen = True
+            _FROZEN[out] = frozen
+            params = out.__dataclass_params__
+            for flag, value in (("init", True), ("eq", True), ("repr", True), ("frozen", frozen)):
+                setattr(params, flag, value)        # what the class is: the dataclass(frozen=frozen)
         fields = dataclasses.fields(out)
-        params = out.__dataclass_params__
-        for flag, value in (("init", True), ("eq", True), ("repr", True), ("frozen", frozen)):
-            setattr(params, flag, value)        # what the class is: the dataclass(frozen=frozen)
         if "__init__" not in body:
             _method(out, _init(out, fields, frozen))
             if not body.get("__doc__"):          # dataclass's docstring, from the signature
@@ -119,6 +123,19 @@ def record(cls: type | None = None, /, *, frozen: bool = True) -> Any:
     return build if cls is None else build(cls)
 
 
+_BUILDING = threading.RLock()
+_FROZEN: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Whether each record class is frozen, as declared: read by a build instead of the class's
+``__dataclass_params__.frozen``, which a build in progress may have thawed (a build nested in another,
+e.g. from code that dataclass runs, on the same base)."""
+
+
+def _frozen(cls: type) -> bool:
+    """Whether the dataclass ``cls`` is frozen (a record's declaration, else its dataclass parameters)."""
+    declared = _FROZEN.get(cls)
+    return cls.__dataclass_params__.frozen if declared is None else declared
+
+
 def _init(cls: type, fields: tuple, frozen: bool) -> Any:
     """The ``__init__`` of ``fields`` (module docstring): positional-or-keyword ``init`` fields in order."""
     missing_ = dataclasses.MISSING
@@ -126,6 +143,8 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
         raise TypeError(f"{cls.__name__}: record does not build keyword-only fields; use dataclass")
     if any(f._field_type is dataclasses._FIELD_INITVAR for f in cls.__dataclass_fields__.values()):
         raise TypeError(f"{cls.__name__}: record does not build InitVar fields; use dataclass")
+    if any(f.name == "self" for f in fields):
+        raise TypeError(f"{cls.__name__}: record does not build a field named 'self'; use dataclass")
     seen_default = False
     for f in fields:                # dataclass's own check (in the __init__ it is not asked to build)
         if f.init:
@@ -141,6 +160,7 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
             plan.append((f.name, position.get(f.name), f.default if f.init else missing_, f.default_factory))
     required = tuple(f.name for f in fields if f.init and f.default is missing_ and f.default_factory is missing_)
     store = object.__setattr__ if frozen else setattr
+    sentinel = dataclasses._HAS_DEFAULT_FACTORY
     post_init = hasattr(cls, "__post_init__")
     where = f"{cls.__qualname__}.__init__()"
     least = len(required) + 1
@@ -170,6 +190,8 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
                 value = kwargs[name]
             else:
                 value = default if factory is missing_ else factory()
+            if value is sentinel and factory is not missing_:     # dataclass's marker of "the factory"
+                value = factory()
             store(self, name, value)
         if post_init:
             self.__post_init__()
