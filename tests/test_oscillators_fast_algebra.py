@@ -240,8 +240,9 @@ def test_minor_is_the_expanded_determinant():
 def test_powsimp_is_skipped_only_where_it_changes_nothing():
     """``laurent.powsimp`` is ``sp.powsimp`` (compared as trees) on products of the parameter-domain
     conditions' shape eps^p |c| A^(d-1) omega^m, for amplitudes, frequencies and coefficients with roots,
-    shared roots of a number and a sum, symbolic exponents and exponentials; and it does skip the plain
-    ones (the point of it)."""
+    shared roots of a number and a sum, symbolic exponents and exponentials, and it does skip the plain
+    ones (the point of it); on each kind of product powsimp changes (a rational or -1 times a sum, I times a
+    root, a power of a product with its factors, an unevaluated product); and on random products."""
     eps, k, a1, a2, w1 = sp.symbols("epsilon k a_1 a_2 omega_1", positive=True)
     n = sp.Symbol("n", integer=True)
     amps = [a1, sp.sqrt(a1**2 + a2**2)]
@@ -258,5 +259,17 @@ def test_powsimp_is_skipped_only_where_it_changes_nothing():
                     assert sp.srepr(fast) == sp.srepr(sp.powsimp(measure)), measure
                     skipped += fast is measure
     assert skipped > 100
-    assert L.powsimp(sp.sqrt(2) * sp.sqrt(k + 1)) == sp.sqrt(2 * k + 2)       # shared root: combined
-    assert L.powsimp(sp.exp(k) * sp.exp(w1)) == sp.exp(k + w1)
+    x, y = sp.symbols("x y")
+    r = sp.Symbol("r", real=True)
+    for product in (sp.sqrt(2) * sp.sqrt(k + 1), sp.exp(k) * sp.exp(w1), eps**2 * (a1**2 + a2**2) / 3,
+                    sp.I * sp.sqrt(k + 1), -(x + 1) * (k + 1) ** sp.Rational(3, 4),
+                    x * y * (x * y) ** sp.Rational(3, 2), sp.Mul(sp.sqrt(x), x**2, evaluate=False)):
+        assert sp.srepr(L.powsimp(product)) == sp.srepr(sp.powsimp(product)), product   # each one it changes
+    rng = random.Random(5)       # random products of powers of numbers, symbols, sums, roots, I, pi, Abs
+    bases = [2, 3, -1, sp.Rational(1, 2), x, y, k, r, x + 1, 2 * k + 2, w1**2 - 4, sp.Abs(x + 1), sp.pi,
+             sp.E, sp.I, x * y, 1 + sp.sqrt(2), sp.Float(0.5)]
+    exps = [1, -1, 2, -2, 3, sp.Rational(1, 2), sp.Rational(-1, 2), sp.Rational(3, 2), sp.Rational(1, 3),
+            sp.Rational(-2, 3)]
+    for _ in range(1500):
+        product = sp.Mul(*[sp.sympify(rng.choice(bases)) ** rng.choice(exps) for _ in range(rng.randint(1, 4))])
+        assert sp.srepr(L.powsimp(product)) == sp.srepr(sp.powsimp(product)), product

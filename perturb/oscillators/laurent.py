@@ -107,19 +107,34 @@ def power(base: sp.Expr, e) -> sp.Expr:
 
 
 def powsimp(expr: sp.Expr) -> sp.Expr:
-    """``sp.powsimp(expr)``, skipped when it cannot change ``expr``: a product in which no exponential
-    occurs, every exponent is rational, and no two factors share a non-integer exponent up to sign.
+    """``sp.powsimp(expr)``, skipped when it cannot change ``expr``: a product free of exponentials and of
+    ``I``, every exponent rational, no sum and no power of a product among its factors, and no two factors
+    with the same non-integer exponent up to sign.
 
-    Mul already combines equal bases (``x**a*x**b``), numbers under roots (``sqrt(2)*sqrt(3)``) and
-    leaves integer powers of different bases apart; what powsimp adds is ``exp(a)*exp(b) = exp(a + b)``,
-    ``x**y*z**y = (x*z)**y`` for a symbolic ``y``, and ``sqrt(2)*sqrt(k + 1) = sqrt(2*k + 2)``, a
-    non-integer exponent shared by two factors.  (``tests/test_oscillators_fast_algebra.py`` compares
-    it with ``sp.powsimp`` on products of every shape the parameter-domain conditions build.)"""
+    Mul already combines equal bases (``x**a*x**b``), numbers under roots (``sqrt(2)*sqrt(3)``) and leaves
+    integer powers of different bases apart; what powsimp adds is ``exp(a)*exp(b) = exp(a + b)``,
+    ``x**y*z**y = (x*z)**y`` for a symbolic ``y``, ``sqrt(2)*sqrt(k + 1) = sqrt(2*k + 2)`` (a non-integer
+    exponent shared by two factors), ``x*y*(x*y)**(1/2) = (x*y)**(3/2)`` (a power of a product with its
+    factors), ``I*sqrt(k + 1) = sqrt(-k - 1)``, and, rebuilding the product and the sums in it, a
+    coefficient distributed into a sum (``(a + b)/3`` becomes ``a/3 + b/3``, ``-(x + 1)`` becomes
+    ``-x - 1``).  Each of those goes to ``sp.powsimp``, and so does a product with equal bases or a product
+    inside it (an unevaluated one).  (``tests/test_oscillators_fast_algebra.py`` compares the result with ``sp.powsimp``,
+    as trees, on products of every shape the parameter-domain conditions build and on a random sample of
+    others.)"""
     expr = sp.sympify(expr)
-    if expr.has(sp.exp) or any(not p.exp.is_Rational for p in expr.atoms(sp.Pow)):
+    if expr.has(sp.exp, sp.I) or any(not p.exp.is_Rational for p in expr.atoms(sp.Pow)):
         return sp.powsimp(expr)
     shared: set = set()
+    bases: set = set()
     for f in sp.Mul.make_args(expr):
+        if f.is_Add or f.is_Mul:          # powsimp rebuilds sums, distributing coefficients into them (and
+            return sp.powsimp(expr)       # flattens a product left unevaluated inside this one)
+        base = f.as_base_exp()[0]
+        if base in bases:                 # equal bases of an unevaluated product: x**2*sqrt(x) = x**(5/2)
+            return sp.powsimp(expr)
+        bases.add(base)
+        if f.is_Pow and f.base.is_Mul:     # (x*y)**(3/2) joins x and y: (x*y)**(5/2)
+            return sp.powsimp(expr)
         if f.is_Pow and not f.exp.is_Integer:
             e = abs(f.exp)
             if e in shared:
