@@ -599,21 +599,37 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
     assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))
 
 
-def test_the_doubling_of_the_truncation_is_clamped_to_max_modes(hfield, monkeypatch):
+def test_the_growth_of_the_truncation_is_clamped_to_max_modes(hfield, monkeypatch):
     """Near the band edge (alpha = 2.2, eps = 0.02, a_k = 1/k^2 in 32 modes) the start predicted from the first
-    order (~600 modes) does not pass the test; the next N is MAX_MODES itself, not a doubling past it and a
-    refusal "within MAX_MODES" that never tried MAX_MODES (review finding F9).  A start just above MAX_MODES/2
-    ends at MAX_MODES exactly."""
+    order (~600 modes) may not pass the test; the truncation grows (by 1.25 after the prediction) and answers
+    below MAX_MODES (review F9, F10).  With MAX_MODES = 400 the same input is refused only after N = 400 itself
+    was tried (not a doubling past it); data with 2 J + 16 > MAX_MODES start at MAX_MODES, and data in more
+    than MAX_MODES modes are refused by name before any chain is built (F11)."""
     v, eps = _vals(2.2), 0.02
     t = np.linspace(0, 1 / eps, 100)
     x = _positions(np.linspace(0, 1, 33), t, eps, v)
     T = t[:, None] + 0 * x
     a = 1.0 / np.arange(1, 33) ** 2
+    built: list = []
+    init = H2.TruncatedChain.__init__
+
+    def record_n(self, banded, *args, **kwargs):
+        init(self, banded, *args, **kwargs)
+        built.append(self.N)
+
+    monkeypatch.setattr(H2.TruncatedChain, "__init__", record_n)
     got = hfield(x, T, eps, v, a, [0.0], None, x.shape)
-    assert np.all(np.isfinite(got)) and hfield.modes_used[0] <= H2.MAX_MODES
-    first = H2.HarmonicField._first_order_modes
-    monkeypatch.setattr(H2.HarmonicField, "_first_order_modes",
-                        lambda self, *args: (H2.MAX_MODES // 2 + 8, first(self, *args)[1]))
-    again = hfield(x, T, eps, v, a, [0.0], None, x.shape)
-    assert hfield.modes_used[0] == H2.MAX_MODES
-    assert np.max(np.abs(again - got)) <= 1e-10 * np.max(np.abs(got))
+    assert np.all(np.isfinite(got)) and max(built) <= H2.MAX_MODES < 2 * built[0], built
+    built.clear()
+    monkeypatch.setattr(H2, "MAX_MODES", 400)
+    with pytest.raises(ValueError, match="does not converge .* within 400 modes"):
+        hfield(x, T, eps, v, a, [0.0], None, x.shape)
+    assert built[-1] == 400 and max(built) == 400, built
+    monkeypatch.setattr(H2, "MAX_MODES", 96)
+    built.clear()
+    short = t[t <= 2.0]
+    hfield(_positions(np.linspace(0, 1, 9), short, eps, _vals(3.0)), short[:, None] + 0 * np.zeros((1, 9)), eps,
+           _vals(3.0), 1.0 / np.arange(1, 48) ** 2, [0.0], None, (short.size, 9))
+    assert built and max(built) <= 96, built
+    with pytest.raises(ValueError, match="the data have 100 modes, more than MAX_MODES = 96"):
+        hfield(x, T, eps, v, 1.0 / np.arange(1, 101) ** 2, [0.0], None, x.shape)

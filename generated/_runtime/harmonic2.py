@@ -832,8 +832,9 @@ class HarmonicField:
         return 2 * (1 + eps * sum(np.max(np.hypot(Pr, Pi), axis=1) for Pr, Pi in zip(V[0::2], V[1::2])))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
-        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` doubled (the last doubling clamped
-        to ``MAX_MODES``, refused only when ``MAX_MODES`` itself fails) from a start until the
+        """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` grown (by 1.25 after a predicted
+        start, then doubled; clamped to ``MAX_MODES``, refused only when ``MAX_MODES`` itself fails, and data in
+        more than ``MAX_MODES`` modes refused before any chain is built) from a start until the
         modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
@@ -860,9 +861,13 @@ class HarmonicField:
         lo, hi = float(np.min(taus)), float(np.max(taus))
         count = int(min(taus.size, 64 * np.ceil(hi - lo + 1e-12) + 1))
         sample = taus if count == taus.size else np.linspace(lo, hi, count)
-        N = max(64, 2 * J + 16)
+        if J > MAX_MODES:
+            _fail(fname, f"the data have {J} modes, more than MAX_MODES = {MAX_MODES} (the second-order chain "
+                  f"holds N^2 complex numbers); pass data in at most {MAX_MODES} modes")
+        N = min(max(64, 2 * J + 16), MAX_MODES)
         w = np.zeros(0)
         pred, w = self._first_order_modes(a0, sample, eps, p, order, tol, N, w)
+        predicted = pred > N                # the start is the first order's prediction (a few % short at worst)
         N = max(N, min(pred, MAX_MODES))
         while True:
             tc = build(N)
@@ -876,7 +881,8 @@ class HarmonicField:
                        if band else "")
                 _fail(fname, f"the truncated chain does not converge to {tol:.1e} within {MAX_MODES} modes{why}; "
                       "evaluate at smaller t or pass modes= explicitly")
-            N = min(2 * N, MAX_MODES)
+            N = min(-(-5 * N // 32) * 8 if predicted else 2 * N, MAX_MODES)   # 1.25 N (to 8) after a prediction
+            predicted = False
         n = int(np.argmax(tail <= tol / 2))
         n = max(n, J, 1)
         self.modes_used = (N, n)
