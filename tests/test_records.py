@@ -189,6 +189,8 @@ def test_class_rules_are_the_dataclass_ones():
                 for deco, base in ((record, REC[True]["Plain"]), (dataclasses.dataclass(frozen=True),
                                                                    STD[True]["Plain"])))
     assert rec == std == "non-default argument 'z' follows default argument"
+    own = {"__annotations__": {"a": "int", "b": "int"}, "a": 0, "__init__": lambda self: None}
+    assert _error(record, type("O", (), dict(own))) == _error(dataclasses.dataclass, type("O", (), dict(own)))
     with pytest.raises(TypeError, match="record does not build InitVar fields"):
         record(type("V", (), {"__annotations__": {"a": "int", "s": dataclasses.InitVar[int]}}))
     assert REC[True]["Plain"].__dataclass_params__.frozen and REC[True]["Child"].__dataclass_params__.frozen

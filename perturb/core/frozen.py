@@ -99,6 +99,13 @@ def record(cls: type | None = None, /, *, frozen: bool = True) -> Any:
             for flag, value in (("init", True), ("eq", True), ("repr", True), ("frozen", frozen)):
                 setattr(params, flag, value)        # what the class is: the dataclass(frozen=frozen)
         fields = dataclasses.fields(out)
+        seen_default = False
+        for f in fields:            # dataclass's own check (it runs in the __init__ it is not asked to build)
+            if f.init:
+                if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING:
+                    seen_default = True
+                elif seen_default:
+                    raise TypeError(f"non-default argument {f.name!r} follows default argument")
         if "__init__" not in body:
             _method(out, _init(out, fields, frozen))
             if not body.get("__doc__"):          # dataclass's docstring, from the signature
@@ -145,13 +152,6 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
         raise TypeError(f"{cls.__name__}: record does not build InitVar fields; use dataclass")
     if any(f.name == "self" for f in fields):
         raise TypeError(f"{cls.__name__}: record does not build a field named 'self'; use dataclass")
-    seen_default = False
-    for f in fields:                # dataclass's own check (in the __init__ it is not asked to build)
-        if f.init:
-            if f.default is not missing_ or f.default_factory is not missing_:
-                seen_default = True
-            elif seen_default:
-                raise TypeError(f"non-default argument {f.name!r} follows default argument")
     order = tuple(f.name for f in fields if f.init)
     position = {name: i for i, name in enumerate(order)}
     plan = []                   # (name, position or None, default or MISSING, factory or MISSING)
