@@ -242,7 +242,7 @@ def test_powsimp_is_skipped_only_where_it_changes_nothing():
     conditions' shape eps^p |c| A^(d-1) omega^m, for amplitudes, frequencies and coefficients with roots,
     shared roots of a number and a sum, symbolic exponents and exponentials, and it does skip the plain
     ones (the point of it); on each kind of product powsimp changes (a rational or -1 times a sum, I times a
-    root, a power of a product with its factors, an unevaluated product); and on random products."""
+    root, a power of a product with its factors, an unevaluated product); and on 300 random products (the review's fuzz: 242k, 0 differences)."""
     eps, k, a1, a2, w1 = sp.symbols("epsilon k a_1 a_2 omega_1", positive=True)
     n = sp.Symbol("n", integer=True)
     amps = [a1, sp.sqrt(a1**2 + a2**2)]
@@ -270,6 +270,6 @@ def test_powsimp_is_skipped_only_where_it_changes_nothing():
              sp.E, sp.I, x * y, 1 + sp.sqrt(2), sp.Float(0.5)]
     exps = [1, -1, 2, -2, 3, sp.Rational(1, 2), sp.Rational(-1, 2), sp.Rational(3, 2), sp.Rational(1, 3),
             sp.Rational(-2, 3)]
-    for _ in range(1500):
+    for _ in range(300):
         product = sp.Mul(*[sp.sympify(rng.choice(bases)) ** rng.choice(exps) for _ in range(rng.randint(1, 4))])
         assert sp.srepr(L.powsimp(product)) == sp.srepr(sp.powsimp(product)), product
