@@ -643,9 +643,9 @@ class SecondOrderField:
             for j in range(degree, -1, -1):          # Horner in s = |z|
                 pe, qe = halves(even, j, st, ct, lc, ls)
                 po, qo = halves(odd_, j, st, ct, lc, ls)
-                for i, pm in enumerate((1.0, -1.0)):
-                    e = pe + qe if pm > 0 else pe - qe
-                    np.add(po, qo, out=o[i]) if pm > 0 else np.subtract(po, qo, out=o[i])
+                for i, combine in enumerate((np.add, np.subtract)):     # z = theta + xi, theta - xi
+                    e = combine(pe, qe)
+                    combine(po, qo, out=o[i])
                     if ones[j][1]:
                         o[i] += ones[j][1]
                     o[i] *= sign[i]
