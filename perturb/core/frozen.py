@@ -196,14 +196,14 @@ def _init(cls: type, fields: tuple, frozen: bool) -> Any:
         if post_init:
             self.__post_init__()
 
-    empty, factory_ = inspect.Parameter.empty, dataclasses._HAS_DEFAULT_FACTORY
+    empty = inspect.Parameter.empty
     kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
     by_name = {f.name: f for f in fields}
     __init__.__signature__ = inspect.Signature(
         [inspect.Parameter("self", kind)]
         + [inspect.Parameter(name, kind, annotation=by_name[name].type,
                              default=(by_name[name].default if by_name[name].default is not missing_ else
-                                      factory_ if by_name[name].default_factory is not missing_ else empty))
+                                      sentinel if by_name[name].default_factory is not missing_ else empty))
            for name in order], return_annotation=None)
     __init__.__annotations__ = {**{name: by_name[name].type for name in order}, "return": None}
     return __init__
