@@ -394,14 +394,19 @@ def test_free_data_upsampled_equals_the_direct_evaluation(hfield):
         assert max(np.max(np.abs(G - Gd)), np.max(np.abs(H - Hd))) < 1e-13 * scale
 
 
+def _random_table(seed: int) -> H2.FreeWaveTable:
+    """A free-wave table of random data in 20 modes (decaying as 1/k^2), with both closed tails present."""
+    rng = np.random.default_rng(seed)
+    B = np.zeros(1 << 12, complex)
+    B[:20] = (rng.normal(size=20) + 1j * rng.normal(size=20)) / np.arange(1, 21) ** 2
+    return H2.FreeWaveTable(B, 0.1j, -0.2j)
+
+
 def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
     """On a tensor grid the free waves' Möbius angles come from the harmonic series of arg(1 + rho e^{ix})
     (_atan_series); they equal the elementwise arithmetic atan (_free) to 1e-11, at alpha = 3 and near the band
     edge (rho up to 0.76); a rho too close to 1 for the series' limit returns None."""
-    rng = np.random.default_rng(2)
-    B = np.zeros(1 << 12, complex)
-    B[:20] = (rng.normal(size=20) + 1j * rng.normal(size=20)) / np.arange(1, 21) ** 2
-    tab = H2.FreeWaveTable(B, 0.1j, -0.2j)
+    tab = _random_table(2)
     xs = np.linspace(0.0, 1.0, 33)
     for alpha in (3.0, -2.6):
         v, eps = _vals(alpha), 0.02
@@ -418,10 +423,7 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
     """The tensor path's free waves from the angles summed directly in table cells (_cell_series, _cell_sums:
     the rotation and pi xi as one more harmonic row, the rotation reduced mod Q) equal _free_series on the angle
     sums to 1e-12 of their size, at alpha = 3 and near the band edge, with both closed tails present."""
-    rng = np.random.default_rng(3)
-    B = np.zeros(1 << 12, complex)
-    B[:20] = (rng.normal(size=20) + 1j * rng.normal(size=20)) / np.arange(1, 21) ** 2
-    tab = H2.FreeWaveTable(B, 0.1j, -0.2j)
+    tab = _random_table(3)
     xs = np.linspace(0.0, 1.0, 33)
     for alpha in (3.0, -2.6):
         v, eps = _vals(alpha), 0.02
