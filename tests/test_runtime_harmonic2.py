@@ -188,6 +188,7 @@ def test_field_equals_the_prototype_with_the_same_free_waves(records, monkeypatc
         return np.where(n <= keep, B, 0), 0j, 0j
 
     monkeypatch.setattr(H2, "free_wave_data", truncated_data)
+    monkeypatch.setattr(H2, "ANGLE_TAIL", 1e-13)         # the tensor path's angles as exact as the scattered path's
     eps = 0.04
     t = np.linspace(0, 4.0, 41)
     xi = np.linspace(0, 1, 13)
@@ -560,6 +561,9 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
     xi = np.linspace(0.0, 1.0, 19)
     x = _positions(xi, t, eps, v)
     a, b = [1.0, 0.3], [0.0, 0.0, 2.0]
+    # the small BLOCK_BYTES below sends this grid to the scattered path (elementwise angles, 4e-13): the tensor
+    # path's angle series as exact
+    monkeypatch.setattr(H2, "ANGLE_TAIL", 1e-13)
     one = {o: hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) for o in (1, 2)}
     monkeypatch.setattr(H2, "TIME_BLOCK_BYTES", 1 << 15)
     monkeypatch.setattr(H2, "FREE_BLOCK", 100)
@@ -568,6 +572,27 @@ def test_blocks_of_times_give_the_same_field(hfield, monkeypatch):
         assert np.max(np.abs(hfield(x, t[:, None] + 0 * x, eps, v, a, b, None, x.shape, order=o) - one[o])) < 1e-13
         assert np.max(np.abs(hfield(x.T, t[None, :] + 0 * x.T, eps, v, a, b, None, x.T.shape, order=o)
                              - one[o].T)) < 1e-13
+
+
+def test_the_angle_series_tail_costs_what_the_bound_says(hfield, monkeypatch):
+    """On a tensor grid the Möbius angles' series stops at the tail ANGLE_TAIL (1e-8 rad) unless the table's bound
+    asks for less (FreeWaveTable.angle_error): the field then differs from the exact angles' (tail 1e-13) by a
+    visible amount, within the series' share of free_bound, and that share is at most a quarter of the rest."""
+    v, eps = _vals(3.0), 0.02
+    t = np.linspace(0.0, 1 / eps, 300)
+    xi = np.linspace(0.0, 1.0, 33)
+    x = _positions(xi, t, eps, v)
+    T = t[:, None] + 0 * x
+    a, b = 1.0 / np.arange(1, 9) ** 2, [0.0]
+    loose = hfield(x, T, eps, v, a, b, None, x.shape)
+    bound = hfield.free_bound
+    monkeypatch.setattr(H2, "ANGLE_TAIL", 1e-13)
+    exact = hfield(x, T, eps, v, a, b, None, x.shape)
+    table = hfield.free_bound                           # the table's own share (the series' is ~1e-13 of it here)
+    share = bound - table
+    assert 0 < share <= table / 4 * 1.001
+    diff = np.max(np.abs(loose - exact))
+    assert 1e-14 < diff <= share, (diff, share)
 
 
 def test_data_of_any_size_give_the_scaled_field(hfield):
@@ -591,6 +616,7 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
     t = np.linspace(0, 50, 24)
     x = _positions(np.linspace(0, 1, 33), t, eps, v)
     T = t[:, None] + 0 * x
+    monkeypatch.setattr(H2, "ANGLE_TAIL", 1e-13)         # the tensor path's angles as exact as the scattered path's
     tensor = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     monkeypatch.setattr(H2, "TENSOR_BYTES_PER_ENTRY", 1 << 40)
     lefts = []

@@ -99,6 +99,9 @@ from .spectral import exp_flow
 __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "Banded", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
            "free_wave_data", "sine_coefficients"]
 
+#: the largest tail (radians) of the free waves' Möbius-angle series on tensor grids; smaller when the table's
+#: error bound asks for it (:meth:`FreeWaveTable.angle_error`: the series then costs at most a quarter of it)
+ANGLE_TAIL = 1e-8
 #: modes of the free-wave data resolved by the FFT (the table has 2 x this many points)
 FREE_MODES = 1 << 13
 #: cells around zeta = +-1 where the closed tail E is evaluated exactly
@@ -162,6 +165,19 @@ def _tail_sum(zeta: np.ndarray) -> np.ndarray:
     return np.where(one, 1.0 + 0j, out)
 
 
+def _tail_circle(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(Re E, Im E)`` at ``zeta = e^{i theta}``, ``0 <= theta < 2 pi`` (:func:`_tail_sum` on the unit circle, in
+    real arithmetic): with ``s = sin(theta/2)``, ``1 - zeta = 2 s e^{i (theta - pi)/2}`` and ``(1 - zeta)/zeta =
+    -2 s^2 - i sin theta``, so ``E = 1 + (-2 s^2 - i sin theta)(ln(2 s) + i (theta - pi)/2)`` (``E(1) = 1``: ``s``
+    floored at 1e-300, where ``s^2 ln s`` and ``s ln s`` vanish in floating point)."""
+    half = 0.5 * theta
+    s = np.maximum(np.sin(half), 1e-300)
+    sin = 2 * s * np.cos(half)
+    lr, li = np.log(2 * s), half - 0.5 * np.pi
+    s2 = -2 * s * s
+    return 1 + s2 * lr + sin * li, s2 * li - sin * lr
+
+
 @functools.cache
 def _tail_nodes(Q: int) -> np.ndarray:
     """``E(zeta_j)`` at the nodes ``zeta_j = e^{2 pi i j/Q}`` (read-only; the same for every table of ``Q`` points)."""
@@ -216,12 +232,24 @@ class FreeWaveTable:
         self.Q, self.M, self.ce, self.co = Q, M, ce, co
         n = np.arange(1, M + 1, dtype=float)
         self.R3 = float(np.max(np.abs(R) * n**3)) if M else 0.0
+        self.R1 = float(np.sum(np.abs(R) * n)) if M else 0.0          # the Lipschitz constant of Im sum R_n zeta^n
 
     def bound(self) -> float:
         """The error bound of :meth:`__call__` (module docstring)."""
         h = 2 * np.pi / self.Q
         return (self.R3 / (2 * self.M**2) + h * h * self.R3 * (1 + np.log(self.M)) / 8
                 + (abs(self.ce) + abs(self.co)) * h / (8 * NEAR))
+
+    def angle_error(self, delta: float) -> float:
+        """A bound of ``|Im S_B(e^{i(Theta + d)}) - Im S_B(e^{i Theta})|`` for ``|d| <= delta`` (an error of the angles
+        passed to the table): ``delta sum_n n |R_n|`` for the ``R`` part, and for the closed tail, whose derivative
+        ``sum_n zeta^n/(n + 1) = -(log(1 - zeta) + zeta)/zeta`` is at most ``ln(pi/(2 theta)) + 2 + pi/2`` at the
+        distance ``theta`` from its logarithmic point (``2 sin(theta/2) >= 2 theta/pi``), the integral of that over
+        ``delta``: ``(|c_e| + |c_o|) delta (ln(pi/(2 delta)) + 3 + pi/2)``."""
+        if delta <= 0:
+            return 0.0
+        return delta * self.R1 + (abs(self.ce) + abs(self.co)) * delta * (max(np.log(np.pi / (2 * delta)), 0.0)
+                                                                           + 3 + np.pi / 2)
 
     def __call__(self, Theta: np.ndarray) -> np.ndarray:
         """``Im S_B(e^{i Theta})``."""
@@ -234,7 +262,7 @@ class FreeWaveTable:
         s -= jf                                     # the fraction within the cell
         j = jf.astype(np.intp)
         j &= Q - 1                                  # Q is a power of two: j mod Q, also for j < 0
-        g = np.take(self._pairs, j, axis=0)
+        g = np.take(self._pairs, j, axis=0, mode="clip")   # j in [0, Q): "clip" only skips the bounds check
         out = g[..., 1] * s
         out += g[..., 0]
         if self.E is not None:
@@ -248,11 +276,12 @@ class FreeWaveTable:
                 "v": np.empty(2 * n), "f": np.empty(2 * n, dtype=np.uint8)}
 
     def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False,
-                   out: np.ndarray | None = None) -> np.ndarray:
+                   out: np.ndarray | None = None, add_to: np.ndarray | None = None) -> np.ndarray:
         """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_sums`; ``U``, ``V`` not modified),
         both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block.
         ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``); ``out``: a contiguous
-        array of ``U.size`` entries for the result."""
+        array of ``U.size`` entries for the result; ``add_to``: an array of ``U``'s shape the result is added to
+        (in place, and returned; ``out`` is then not used)."""
         n = U.size
         c, j, g, v = work["c"][:2 * n], work["j"][:2 * n], work["g"][:2 * n], work["v"][:2 * n]
         u, w = U.reshape(-1), V.reshape(-1)
@@ -266,11 +295,18 @@ class FreeWaveTable:
             c -= jf
             np.copyto(j, jf, casting="unsafe")
         j &= self.Q - 1
-        np.take(self._pairs, j, axis=0, out=g)
+        np.take(self._pairs, j, axis=0, out=g, mode="clip")  # j in [0, Q): "clip" skips the bounds check (1.5x)
         np.multiply(g[:, 1], c, out=v)
         v += g[:, 0]
         if self.E is not None:
             self._near(v, j, c, work["f"][:2 * n])
+        if add_to is not None:
+            if not add_to.flags.c_contiguous:
+                raise ValueError("FreeWaveTable.difference: add_to must be C-contiguous")
+            acc = add_to.reshape(-1)                # a view of add_to
+            acc += v[:n]
+            acc -= v[n:]
+            return add_to
         res = np.subtract(v[:n], v[n:], out=None if out is None else out.reshape(-1)[:n])
         return res.reshape(U.shape)
 
@@ -281,7 +317,8 @@ class FreeWaveTable:
         a time)."""
         Q = self.Q
         h = 2 * np.pi / Q
-        flags = np.take(self.near, j) if flags is None else np.take(self.near, j, out=flags)
+        flags = (np.take(self.near, j, mode="clip") if flags is None
+                 else np.take(self.near, j, out=flags, mode="clip"))
         if flags.size % 8 == 0 and flags.flags.c_contiguous:
             words = np.flatnonzero(flags.view(np.uint64))
             idx = (words[:, None] * 8 + np.arange(8)).ravel()
@@ -293,8 +330,11 @@ class FreeWaveTable:
         jn, fn, one = j[idx], s[idx], flags[idx] == 1
         cell = (jn + np.where(one, 0, Q // 2)) & (Q - 1)      # E(+-zeta) at the cell's nodes
         e0, e1 = self.E[cell], self.E[cell + 1]
-        err = _tail_sum(np.where(one, 1.0, -1.0) * np.exp(1j * h * (jn + fn))) - (e0 * (1 - fn) + e1 * fn)
-        out[idx] += np.imag(np.where(one, self.ce, self.co) * err)
+        er, ei = _tail_circle(h * (cell + fn))              # E(+-zeta) itself, in real arithmetic
+        er -= e0.real * (1 - fn) + e1.real * fn
+        ei -= e0.imag * (1 - fn) + e1.imag * fn
+        c = np.where(one, self.ce, self.co)
+        out[idx] += c.real * ei + c.imag * er
 
 
 class TruncatedChain:
@@ -447,6 +487,18 @@ def _exp_direct(lam: np.ndarray, ts: np.ndarray) -> np.ndarray:
     if np.any(lam.real != 0):
         out *= np.exp(np.outer(lam.real, ts))
     return out
+
+
+def _uniform_step(ts: np.ndarray) -> float | None:
+    """The step ``h`` of ``ts`` when ``ts_n = ts_0 + n h`` to 1e-14 of its largest value (at least 64 values), else
+    None (the test of :func:`exp_table`)."""
+    T = ts.size
+    if T < 64:
+        return None
+    h = (ts[-1] - ts[0]) / (T - 1)
+    if np.max(np.abs(ts - (ts[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(ts))), 1e-300):
+        return float(h)
+    return None
 
 
 def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
@@ -810,9 +862,11 @@ class HarmonicField:
         v = np.broadcast_to(np.asarray(self.velocity(xi, eps, **p), dtype=float), xi.shape)
         return G, v * wx - dw0 - dT
 
-    def free_table(self, a0, eps, p) -> FreeWaveTable:
+    def free_table(self, a0, eps, p, factor: float = 1.0) -> FreeWaveTable:
+        """The table of ``factor Im S_B`` (the data ``B_n`` scaled: the table is linear in them)."""
         G, H = self.free_data(a0, eps, p)
-        return FreeWaveTable(*free_wave_data(G, H, FREE_MODES))
+        R, ce, co = free_wave_data(G, H, FREE_MODES)
+        return FreeWaveTable(factor * R, factor * ce, factor * co)
 
     def _weights(self, N, eps, p, order, start: int = 0):
         """``w_k``, ``k = start+1..N``, with ``|u - u_truncated| <= sum_{k > n} w_k |C_k|`` (``2 (1 + eps sum_s
@@ -1013,15 +1067,23 @@ class HarmonicField:
         shifts = (-1, 0, 1) if order == 2 else (0,)
         table, mob = None, None
         if order == 2:
-            table = self.free_table(a0, eps, p)
-            self.free_bound = eps * 2 * table.bound() * size
+            table = self.free_table(a0, eps, p, factor=eps)     # eps Im S_B: the free waves' factor in the table
+            # the Moebius angles' series (tensor grids) to the tail that costs at most a quarter of the table's bound:
+            # the angles 2 atan are off by at most 2 tail, each of the two lookups by angle_error(2 tail)
+            atan_tol = ANGLE_TAIL
+            while 2 * table.angle_error(2 * atan_tol) > table.bound() / 4 and atan_tol > 1e-13:
+                atan_tol /= 4
+            atan_tol = max(atan_tol, 1e-13)
+            self.free_bound = 2 * table.bound() * size
             mob = self._mobius(taus, tu, eps, p)
         if tensor is not None:
             res = np.empty((tu.size, xs.size))             # time x position (transposed at the end if need be)
             # the live column blocks (s, Re/Im) of the modal sum and their rows (mode, position)
             groups, leftT = self._modal_groups(kk, xs, eps, p, order)
             rot = np.exp(1j * phi)
-            series = _atan_series(mob, xs) if order == 2 else None
+            series = _atan_series(mob, xs, tol=atan_tol) if order == 2 else None
+            if series is not None:                      # the series' share of the bound
+                self.free_bound += 2 * 2 * table.angle_error(2 * atan_tol) * size
             cells = _cell_series(series, table, mob[3], xs) if series is not None else None
             # the angle series' left factors for windows of times (BLOCK_BYTES each), several blocks at a time
             window, AU, AV = slice(0, 0), None, None
@@ -1033,35 +1095,43 @@ class HarmonicField:
             sub = max(1, FREE_BLOCK // xs.size)          # times per block of the free waves' lookups
             step = max(sub, step // sub * sub) if order == 2 else step
             if series is not None:                       # the free waves' buffers of one block
-                Ub, Vb, freeb = np.empty((step, xs.size)), np.empty((step, xs.size)), np.empty(sub * xs.size)
+                Ub, Vb = np.empty((step, xs.size)), np.empty((step, xs.size))
             block_parts = tc.blocks(taus, Nl, step)
-            # buffers of one block, reused block by block (the powers' running products, re, im, the stack)
+            # buffers of one block, reused block by block (the phases, re, im, the stack)
             nmax = min(step, tu.size)
             pw = _powers_shape(Nl)
             Fb, reb, imb, tmpb = (np.empty((pw[0] * pw[1], nmax), dtype=complex), np.empty((Nl, nmax)),
                                   np.empty((Nl, nmax)), np.empty((Nl, nmax)))
             stackb = np.empty((len(groups) * Nl, nmax))
+            # re and im written straight into the stack's rows of the groups without a time factor
+            direct = {part: g for g, (part, factor) in enumerate(groups) if factor is None}
+            # on a uniform grid of phi (to 1e-14 of its largest value, as exp_table) e^{i k phi} for a block is
+            # e^{i k phi_0} e^{i k r h}: one table of the second factor and one complex product per entry
+            dphi = _uniform_step(phi)
+            fine = None if dphi is None else np.exp(1j * dphi * np.outer(kk, np.arange(nmax)))
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
-                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi} (running products over k)
+                stack = stackb[:, :n]
+                # R_k = C_k e^{i k phi} = F_k (X + i Y)_k, F_k = f_k e^{i k phi}
                 f, X, Y = block_parts(sl)
-                F = _powers(rot[sl], Nl, out=Fb[:, :n])
-                F *= f[:, None]
-                re, im, tmp = reb[:, :n], imb[:, :n], tmpb[:, :n]
+                if fine is None:                        # running products over k
+                    F = _powers(rot[sl], Nl, out=Fb[:, :n])
+                    F *= f[:, None]
+                else:
+                    F = np.multiply((f * np.exp(1j * phi[sl.start] * kk))[:, None], fine[:, :n], out=Fb[:Nl, :n])
+                re = stack[direct[0] * Nl:(direct[0] + 1) * Nl] if 0 in direct else reb[:, :n]
+                im = stack[direct[1] * Nl:(direct[1] + 1) * Nl] if 1 in direct else imb[:, :n]
+                tmp = tmpb[:, :n]
                 np.multiply(F.real, X, out=re)
                 re -= np.multiply(F.imag, Y, out=tmp)
                 np.multiply(F.real, Y, out=im)
                 im += np.multiply(F.imag, X, out=tmp)
                 del F, X, Y
-                stack = stackb[:, :n]
                 cs, sn = rot[sl].real, rot[sl].imag
                 for g, (part, factor) in enumerate(groups):
-                    src, out = (re, im)[part], stack[g * Nl:(g + 1) * Nl]
-                    if factor is None:
-                        out[:] = src
-                    else:
-                        np.multiply(src, (cs, sn)[factor], out=out)
+                    if factor is not None:
+                        np.multiply((re, im)[part], (cs, sn)[factor], out=stack[g * Nl:(g + 1) * Nl])
                 np.matmul(stack.T, leftT, out=res[sl])
                 del stack
                 if order == 2:
@@ -1077,12 +1147,10 @@ class HarmonicField:
                     for q in range(sl.start, sl.stop, sub):
                         sq = slice(q, min(q + sub, sl.stop))
                         if series is None:
-                            free = self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
+                            res[sq] += self._free(table, [m[sq][:, None] for m in mob], xs[None, :])
                         else:
                             rq = slice(sq.start - sl.start, sq.stop - sl.start)
-                            free = table.difference(U[rq], V[rq], work, positive=True, out=freeb)
-                        free *= eps
-                        res[sq] += free
+                            table.difference(U[rq], V[rq], work, positive=True, add_to=res[sq])
             res *= size
             return (res if axis == 0 else res.T).reshape(shape)
         # scattered points: sorted by time, in blocks (amplitudes at the block's distinct times only)
@@ -1101,7 +1169,7 @@ class HarmonicField:
                     val += eps * np.sum(2 * np.real(Ps * E * np.exp(1j * s * phi[ti])[None, :]), axis=0)
                 for q in range(0, xv.size, FREE_BLOCK):
                     sq = slice(q, q + FREE_BLOCK)
-                    val[sq] += eps * self._free(table, [m[ti[sq]] for m in mob], xv[sq])
+                    val[sq] += self._free(table, [m[ti[sq]] for m in mob], xv[sq])
             res[where] = val
         return size * res.reshape(shape)
 
@@ -1244,20 +1312,21 @@ class HarmonicField:
         return out
 
 
-def _atan_series(mob, xs, limit: int = 192):
+def _atan_series(mob, xs, limit: int = 192, tol: float = 1e-13):
     """The free waves' Möbius angles on a tensor grid as a sum of ``m <= M`` harmonics of ``pi xi``:
     ``w = conj(A)(A + B conj(u)) = |A|^2 (1 + rho e^{i(psi -+ pi xi)})``, ``rho e^{i psi} = gam/|A|^2``,
     ``rho = |B|/|A| < 1``, and ``arg(1 + z) = Im sum_{m >= 1} (-1)^{m+1} z^m/m``: ``atan_+- =
     sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
     products per block of times, :func:`_angle_sums`).  ``M`` from the tail bound
-    ``rho^{M+1}/((M+1)(1 - rho)) <= 1e-13`` at the largest ``rho``; None when ``M`` would exceed ``limit`` (then
+    ``rho^{M+1}/((M+1)(1 - rho)) <= tol`` at the largest ``rho`` (radians; the caller balances it against the
+    free-wave table's bound, :meth:`FreeWaveTable.angle_error`); None when ``M`` would exceed ``limit`` (then
     the elementwise atan of :meth:`HarmonicField._free`).  Returns ``(M, cos, sin)``, ``(M, positions)``."""
     a2, gr, gi = mob[0], mob[1], mob[2]
     rho = float(np.max(np.hypot(gr, gi) / a2)) if a2.size else 0.0
     if not rho < 1:
         return None
     M = 1
-    while rho ** (M + 1) / ((M + 1) * (1 - rho)) > 1e-13:
+    while rho ** (M + 1) / ((M + 1) * (1 - rho)) > tol:
         M += 1
         if M > limit:
             return None
