@@ -451,9 +451,10 @@ def test_modal_groups_equal_the_sum_over_shifts(hfield, monkeypatch):
     """The modal sum grouped by its time factors (_modal_groups: re, im, re cos, im sin, im cos, re sin against sums
     and differences of the shifted rows) equals sum_{k,s} 2 Re[R_k e^{i s phi} (delta_{s0} sin(k pi xi) + eps
     P_{k,s}(xi))] summed directly from the complex P_{k,s} (with the edge P_{1,-1}), for random R_k and phi, to
-    1e-13; from the printed real and imaginary parts (``parts``) and from the complex P_{k,s} alike, in blocks of
-    modes of any size; imaginary P_{k,+-1} and real P_{k,0} leave three groups."""
-    assert hfield.parts is not None
+    1e-13; from the parts in the trigonometric tables (``tables``), from the printed real and imaginary parts
+    (``parts``) and from the complex P_{k,s} alike, in blocks of modes of any size; imaginary P_{k,+-1} and real
+    P_{k,0} leave three groups."""
+    assert hfield.parts is not None and hfield.tables is not None
     rng = np.random.default_rng(5)
     kk, xs, eps = np.arange(1.0, 41), np.linspace(0.0, 1.0, 23), 0.03
     R = rng.normal(size=(kk.size, 9)) + 1j * rng.normal(size=(kk.size, 9))
@@ -464,9 +465,10 @@ def test_modal_groups_equal_the_sum_over_shifts(hfield, monkeypatch):
         P = hfield._particular(kk, xs[None, :], eps, v)
         want = sum(2 * np.real((R * np.exp(1j * s * phi)[None, :]).T @ ((s == 0) * np.sin(np.pi * kk[:, None] * xs)
                                                                          + eps * Ps)) for s, Ps in zip((-1, 0, 1), P))
-        for parts in (hfield.parts, None):
+        for tables, parts in ((hfield.tables, hfield.parts), (None, hfield.parts), (None, None)):
             monkeypatch.setattr(H2, "PARTICULAR_BLOCK", 7 * xs.size)
             monkeypatch.setattr(hfield, "parts", parts)
+            monkeypatch.setattr(hfield, "tables", tables)
             groups, G = hfield._modal_groups(kk, xs, eps, v, 2)
             monkeypatch.undo()
             assert groups == [(0, None), (1, 0), (0, 1)]
@@ -489,6 +491,7 @@ def test_modal_groups_of_a_part_live_from_a_later_block_of_modes(hfield, monkeyp
         return tuple(out)
 
     monkeypatch.setattr(hfield, "parts", parts)
+    monkeypatch.setattr(hfield, "tables", None)          # the parts above, not the tables'
     monkeypatch.setattr(H2, "PARTICULAR_BLOCK", 8 * xs.size)
     groups, G = hfield._modal_groups(kk, xs, eps, v, 2)
     assert groups == [(0, None), (1, 0), (0, 1), (0, 0), (1, 1)]
@@ -507,15 +510,42 @@ def test_modal_groups_of_a_part_live_from_a_later_block_of_modes(hfield, monkeyp
     assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
 
 
+def test_parts_from_the_trigonometric_tables_equal_the_printed_parts(records, hfield):
+    """The parts of P_{k,s} from the two tables sin(k pi xi), cos(k pi xi) (trig_tables; as the generated module)
+    give the field of the parts printed with their own sines and cosines, to 1e-13 (order 2, tensor grid and
+    scattered points, gamma != 0 for the 1/(4k -+ 2) terms); the shipped module has the tables."""
+    import generated.vertical_string_harmonic as shipped
+
+    assert shipped._u2_model.tables is not None and shipped._u2_model.table_w == np.pi
+    assert hfield.tables is not None and hfield.table_w == np.pi
+    plain = field(*records, tables=False)
+    assert plain.tables is None
+    v, eps = {**_vals(3.0), "gamma": 0.4}, 0.02
+    t = np.linspace(0.0, 1 / eps, 90)
+    x = _positions(np.linspace(0.0, 1.0, 41), t, eps, v)
+    T = t[:, None] + 0 * x
+    a, b = 1.0 / np.arange(1, 7) ** 2, [0.0, 0.3]
+    got, ref = (f(x, T, eps, v, a, b, None, x.shape) for f in (hfield, plain))
+    assert np.max(np.abs(got - ref)) <= 1e-13 * np.max(np.abs(ref))
+    got, ref = (f(x.ravel()[::5], T.ravel()[::5], eps, v, a, b, None, (x.size + 4) // 5) for f in (hfield, plain))
+    assert np.max(np.abs(got - ref)) <= 1e-13 * np.max(np.abs(ref))
+
+
 def test_free_wave_fields_from_the_parts_equal_the_complex_ones(hfield, monkeypatch):
     """G and H of the free-wave data (_free_fields) from the real and imaginary parts of P_{k,s} (matrix-vector
-    sums over the modes) equal those from the complex P_{k,s}, for complex initial amplitudes, to 1e-13."""
+    sums over the modes; from the trigonometric tables and from the printed parts) equal those from the complex
+    P_{k,s}, for complex initial amplitudes, to 1e-13."""
     v = {**_vals(3.0), "gamma": 0.4}
     a0 = np.array([0.5 - 0.2j, 0.0, 0.3 + 0.1j, 0.1j])
     xi = np.linspace(-0.05, 1.05, 57)
-    got = hfield._free_fields(a0, 0.03, v, xi)
+    assert hfield.tables is not None
+    got = hfield._free_fields(a0, 0.03, v, xi)                # from the trigonometric tables
+    monkeypatch.setattr(hfield, "tables", None)
+    printed = hfield._free_fields(a0, 0.03, v, xi)            # from the printed parts
     monkeypatch.setattr(hfield, "parts", None)
     want = hfield._free_fields(a0, 0.03, v, xi)
+    for g, w in zip(printed, want):
+        assert np.max(np.abs(g - w)) <= 1e-13 * np.max(np.abs(w))
     for g, w in zip(got, want):
         assert np.max(np.abs(g - w)) <= 1e-13 * np.max(np.abs(w))
 
@@ -523,10 +553,11 @@ def test_free_wave_fields_from_the_parts_equal_the_complex_ones(hfield, monkeypa
 def test_truncation_weights_of_later_modes_are_their_own(hfield, monkeypatch):
     """The truncation weights 2 (1 + eps sum_s max|P_{k,s}|) of modes start+1..N are the slice of those of 1..N
     (the edge P_{1,-1} replaces mode 1's P_{k,-1} only: the weights of the new modes of a doubling once took it
-    for their first mode), from the printed parts and from the complex P alike."""
+    for their first mode), from the tables, the printed parts and the complex P alike."""
     v = {**_vals(3.0), "gamma": 0.3}
-    for parts in (hfield.parts, None):
+    for tables, parts in ((hfield.tables, hfield.parts), (None, hfield.parts), (None, None)):
         monkeypatch.setattr(hfield, "parts", parts)
+        monkeypatch.setattr(hfield, "tables", tables)
         whole = hfield._weights(120, 0.02, v, 2)
         assert np.array_equal(hfield._weights(120, 0.02, v, 2, start=40), whole[40:])
         assert whole[40] / 2 - 1 > 10 * (whole[0] / 2 - 1)   # |P_{41,s}| ~ 41 |P_{1,s}|: not the edge

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from perturb.ir.field import trig_parts
+from perturb.ir.field import TABLE_COS, TABLE_SIN, trig_parts, trig_tables
 
 
 def test_trig_parts_splits_polynomial_times_trig_and_refuses_other_forms():
@@ -19,6 +19,29 @@ def test_trig_parts_splits_polynomial_times_trig_and_refuses_other_forms():
     assert trig_parts(sp.sin(sp.pi * k * xi) + sp.cos(2 * sp.pi * k * xi), xi, k) is None  # two arguments
     assert trig_parts(sp.exp(xi) * sp.sin(sp.pi * k * xi), xi, k) is None          # not polynomial in xi
     assert trig_parts(sp.sin(sp.pi * k * xi) / xi, xi, k) is None                  # negative power
+
+
+def test_trig_tables_expand_the_shifted_harmonics_and_refuse_other_forms():
+    """``sin/cos(w k xi + b xi)`` by the addition theorem in the tables S = sin(w k xi), C = cos(w k xi): the
+    harmonic string's shifted harmonics (k -+ 1) pi xi come out in S, C times functions of xi alone, equal to
+    the original at random points; other arguments are refused."""
+    xi, k, beta, gamma = sp.symbols("xi k beta gamma", real=True)
+    e = (beta * k * xi * sp.cos(sp.pi * k * xi - sp.pi * xi) - gamma * k**2 * sp.sin(sp.pi * k * xi) / (4 * k + 2)
+         + sp.sin(sp.pi * xi + sp.pi * k * xi) * xi**2 + sp.cos(sp.pi * xi))
+    (out,), w = trig_tables((e,), xi, k)
+    assert w == sp.pi
+    assert not any(t.has(k) for t in out.atoms(sp.sin, sp.cos))          # only sin/cos of multiples of xi
+    back = out.subs({TABLE_SIN: sp.sin(sp.pi * k * xi), TABLE_COS: sp.cos(sp.pi * k * xi)})
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        pt = {xi: sp.Rational(int(rng.integers(1, 99)), 100), k: int(rng.integers(1, 40)),
+              beta: sp.Rational(int(rng.integers(-50, 50)), 17), gamma: sp.Rational(int(rng.integers(-50, 50)), 19)}
+        assert abs(complex(sp.N((e - back).subs(pt), 30))) < 1e-20
+    assert trig_tables((sp.sin(sp.pi * k * xi) + sp.cos(2 * sp.pi * k * xi),), xi, k) is None  # two multiples of k
+    assert trig_tables((sp.sin(sp.pi * k * xi**2),), xi, k) is None                          # not linear in xi
+    assert trig_tables((sp.sin(sp.pi * k * xi + k),), xi, k) is None                         # a k term outside k xi
+    assert trig_tables((sp.sin(sp.pi * k),), xi, k) is None                                  # no xi
+    assert trig_tables((xi**2 + 1,), xi, k) is None                                          # nothing to tabulate
 
 
 @pytest.fixture(scope="module")

@@ -25,6 +25,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import UnsupportedError
+from ..ir.field import TABLE_COS, TABLE_SIN, trig_tables
 from ..runtime.chain import Chain
 from ..runtime.harmonic2 import HarmonicField
 from .chain import solve_chain
@@ -36,8 +37,10 @@ def _params(spec) -> list[sp.Symbol]:
     return [prm.symbol for prm in spec.parameters]
 
 
-def field(spec, h, name: str = "u", band: bool = False) -> HarmonicField:
-    """The :class:`HarmonicField` of the records ``h`` of ``spec`` (module docstring)."""
+def field(spec, h, name: str = "u", band: bool = False, tables: bool = True) -> HarmonicField:
+    """The :class:`HarmonicField` of the records ``h`` of ``spec`` (module docstring); ``tables``: the parts of
+    ``P_{k,s}`` also from the two trigonometric tables of :func:`perturb.ir.field.trig_tables` when they split so
+    (as the generated module; False: the parts only)."""
     k, xi, tau = h.k, h.orders_eq.xi, h.orders_eq.scales.tau
     T0, eps = h.orders_eq.scales.T0, spec.eps
     prm = _params(spec)
@@ -66,7 +69,10 @@ def field(spec, h, name: str = "u", band: bool = False) -> HarmonicField:
     row1 = lam([eps], sp.Tuple(*[h.c2_row1.get(s, 0) for s in (0, 1, 2)]))
     conj1 = lam([eps], sp.Tuple(*[h.c2_conj.get(s, 0) for s in (0, 1)]))
     particular = lam([k, xi, eps], sp.Tuple(*[h.P[s] for s in (-1, 0, 1)]))
-    parts = lam([k, xi, eps], sp.Tuple(*[c for s in (-1, 0, 1) for c in h.P[s].as_real_imag()]))
+    part_exprs = tuple(c for s in (-1, 0, 1) for c in h.P[s].as_real_imag())
+    parts = lam([k, xi, eps], sp.Tuple(*part_exprs))
+    split = trig_tables(part_exprs, xi, k) if tables else None
+    table_f = None if split is None else lam([k, xi, TABLE_SIN, TABLE_COS, eps], sp.Tuple(*split[0]))
     edge = lam([xi, eps], h.P_edge)
     wph = sp.Function("w")(xi)
     vel = sp.expand(h.velocity).coeff(wph.diff(xi))
@@ -78,7 +84,8 @@ def field(spec, h, name: str = "u", band: bool = False) -> HarmonicField:
     initial = lam([kk, ak, bk, eps], ak / 2 - sp.I * bk / (2 * kk * sp.pi))
     return HarmonicField(name, length=length, chain=chain, initial=initial, first=first, second=second,
                          row1=row1, conj1=conj1, particular=particular, edge=edge, velocity=velocity,
-                         detuning=h.delta.name, alpha=alpha, band=band, parts=parts)
+                         detuning=h.delta.name, alpha=alpha, band=band, parts=parts, tables=table_f,
+                         table_w=None if split is None else float(split[1]))
 
 
 def evaluator(spec, h, values: dict[str, float], a: Sequence[float], b: Sequence[float], *,

@@ -143,6 +143,77 @@ def trig_parts(expr: sp.Expr, xi: sp.Symbol, k: sp.Symbol) -> tuple[TrigParts, s
     return out, w
 
 
+#: the tables of :func:`trig_tables`: ``sin(w k xi)`` and ``cos(w k xi)`` (the names of the printed arguments)
+TABLE_SIN, TABLE_COS = sp.Symbol("sin_kxi", real=True), sp.Symbol("cos_kxi", real=True)
+
+
+def trig_tables(exprs: tuple, xi: sp.Symbol, k: sp.Symbol, checks: int = 3) -> tuple[tuple, sp.Expr] | None:
+    r"""``exprs`` in the two tables ``S = sin(w k xi)``, ``C = cos(w k xi)`` (:data:`TABLE_SIN`, :data:`TABLE_COS`)
+    and functions of ``xi`` alone: every ``sin``/``cos`` whose argument depends on ``k`` must have the argument
+    ``w k xi + b xi`` (``w`` a nonzero number common to all, ``b`` a number), and is expanded by the addition
+    theorem, ``sin(w k xi + b xi) = S cos(b xi) + C sin(b xi)``, ``cos(w k xi + b xi) = C cos(b xi) - S sin(b xi)``.
+    Returns ``(rewritten, w)``, or None when ``exprs`` are not of that form.
+
+    This is the form of the harmonic string's ``P_{k,s}`` (harmonics ``(k + s) pi xi`` of the particular
+    solutions): the runtime evaluates two trigonometric tables per grid instead of one per distinct argument,
+    and shares the sine table with the modal sum.  Checked: the rewritten expressions, with ``S`` and ``C``
+    put back, equal the originals to 1e-25 at ``checks`` points of ``(k, xi)`` and the other symbols (rational
+    values, 40 digits)."""
+    exprs = tuple(sp.sympify(e) for e in exprs)
+    atoms = set().union(*(e.atoms(sp.sin, sp.cos) for e in exprs)) if exprs else set()
+    w, rep = None, {}
+    for a in sorted(atoms, key=sp.default_sort_key):
+        arg = sp.expand(a.args[0])
+        if not arg.has(k):
+            continue
+        if not arg.has(xi):
+            return None
+        coeffs = sp.Poly(arg, k, xi).as_dict() if arg.is_polynomial(k, xi) else None
+        if coeffs is None or set(coeffs) - {(1, 1), (0, 1)} or not all(c.is_number for c in coeffs.values()):
+            return None
+        wa, b = coeffs.get((1, 1), sp.Integer(0)), coeffs.get((0, 1), sp.Integer(0))
+        if w is None:
+            w = wa
+        if wa != w or wa == 0:
+            return None
+        cb, sb = sp.cos(b * xi), sp.sin(b * xi)
+        rep[a] = TABLE_SIN * cb + TABLE_COS * sb if isinstance(a, sp.sin) else TABLE_COS * cb - TABLE_SIN * sb
+    if w is None:
+        return None
+    out = tuple(sp.expand(e.xreplace(rep)) for e in exprs)
+    if any(t.has(k) for e in out for t in e.atoms(sp.sin, sp.cos)):
+        return None
+    out = tuple(_collect_tables(e) for e in out)
+    back = {TABLE_SIN: sp.sin(w * k * xi), TABLE_COS: sp.cos(w * k * xi)}
+    others = sorted(set().union(*(e.free_symbols for e in exprs)) - {xi, k}, key=sp.default_sort_key)
+    for j in range(checks):
+        pt = {k: sp.Integer(2 + 5 * j), xi: sp.Rational(3 + 2 * j, 11)}
+        pt.update({q: sp.Rational(7 + 3 * i + j, 13 + i) for i, q in enumerate(others)})
+        for e, r in zip(exprs, out):
+            d = sp.N((e - r.xreplace(back)).xreplace(pt), 40)
+            size = max(abs(sp.N(e.xreplace(pt), 40)), 1)
+            if not abs(d) <= sp.Float("1e-25") * size:
+                return None
+    return out, w
+
+
+def _collect_tables(e: sp.Expr, limit: int = 400) -> sp.Expr:
+    """``S c_S + C c_C + c_1`` with each coefficient factored (a small polynomial in ``k``, ``xi`` and the
+    trigonometric functions of ``xi``: one product per table in the printed code); the expanded ``e`` when a
+    coefficient has more than ``limit`` operations (factoring is then not attempted)."""
+    parts = sp.collect(e, [TABLE_SIN, TABLE_COS], evaluate=False)
+    if set(parts) - {TABLE_SIN, TABLE_COS, sp.Integer(1)} or any(sp.count_ops(c) > limit for c in parts.values()):
+        return e
+    def factored(c):                          # terms of one denominator together, each group factored
+        groups: dict = {}
+        for term in sp.Add.make_args(sp.expand(c)):
+            n, d = sp.fraction(sp.together(term))
+            groups[d] = groups.get(d, sp.Integer(0)) + n
+        return sp.Add(*[sp.factor(n) / d for d, n in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))])
+
+    return sp.Add(*[factored(c) * (1 if t == 1 else t) for t, c in sorted(parts.items(), key=lambda kv: str(kv[0]))])
+
+
 @record
 class SecondOrderTerms:
     r"""The string to O(eps^2) for modes that do not couple, per mode ``k`` (symbolic), ``xi = x/l(t)``:
@@ -268,6 +339,19 @@ class HarmonicSecondOrderTerms:
 
     def bound(self) -> frozenset:
         return frozenset({self.xi, self.k})
+
+    def parts(self) -> tuple:
+        """``(Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1})`` (the parameters real)."""
+        return tuple(c for P in self.particular for c in P.as_real_imag())
+
+    @staticmethod
+    def table_symbols() -> tuple[sp.Symbol, sp.Symbol]:
+        """The symbols of the tables ``sin(w k xi)``, ``cos(w k xi)`` in :meth:`tables`."""
+        return TABLE_SIN, TABLE_COS
+
+    def tables(self) -> tuple[tuple, sp.Expr] | None:
+        """:meth:`parts` in the tables ``sin(w k xi)``, ``cos(w k xi)`` (:func:`trig_tables`), or None."""
+        return trig_tables(self.parts(), self.xi, self.k)
 
 
 @record

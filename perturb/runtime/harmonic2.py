@@ -732,7 +732,10 @@ class HarmonicField:
     ``k >= 2``); ``row1(eps, **p)`` ``(c_0, c_1, c_2)`` of row 1; ``conj1(eps, **p)`` ``(d_0, d_1)``, the
     coefficients of ``e^{i(2+s) delta tau} conj(A_{1+s})`` in row 1; ``particular(k, xi, eps, **p)``
     ``(P_{k,-1}, P_{k,0}, P_{k,1})``; ``parts(k, xi, eps, **p)`` (optional) their real and imaginary parts
-    ``(Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1})`` (real arithmetic for the modal rows); ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
+    ``(Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1})`` (real arithmetic for the modal rows); ``tables(k, xi,
+    sin_kxi, cos_kxi, eps, **p)`` (optional, with ``table_w``) the same parts from the tables
+    ``sin(table_w k xi)``, ``cos(table_w k xi)`` (two trigonometric tables per grid, the sine one shared with the
+    modal sum when ``table_w = pi``); ``edge(xi, eps, **p)`` ``P_{1,-1}``; ``velocity(xi, eps, **p)``
     ``v(xi)``; ``detuning`` the name of ``delta``; ``alpha(eps, **p)`` the chain parameter (band);
     ``refuse(t, eps, **p)`` ``((condition, message), ...)``.
     """
@@ -740,7 +743,8 @@ class HarmonicField:
     def __init__(self, name: str, *, length: Callable, chain: Callable, initial: Callable, first: Callable,
                  second: Callable, row1: Callable, conj1: Callable, particular: Callable, edge: Callable,
                  velocity: Callable, detuning: str, alpha: Callable, refuse: Callable | None = None,
-                 band: bool = False, parts: Callable | None = None) -> None:
+                 band: bool = False, parts: Callable | None = None, tables: Callable | None = None,
+                 table_w: float | None = None) -> None:
         length, chain, initial, first, second, row1, conj1, particular, edge, velocity, alpha, refuse = (
             _keywords(f) for f in (length, chain, initial, first, second, row1, conj1, particular, edge, velocity,
                                    alpha, refuse))
@@ -749,10 +753,37 @@ class HarmonicField:
         self.particular, self.edge, self.velocity = particular, edge, velocity
         self.detuning, self.alpha, self.refuse, self.band = detuning, alpha, refuse, band
         self.parts = _keywords(parts)
+        if (tables is None) != (table_w is None) or (table_w is not None and not (np.isfinite(table_w) and table_w)):
+            raise ValueError(f"{name}: tables and a finite nonzero table_w come together (got table_w={table_w!r})")
+        self.tables, self.table_w = _keywords(tables), (None if table_w is None else float(table_w))
         self.modes_used = None
         self.free_bound = None
 
     # -- the pieces -----------------------------------------------------------------------------------
+    def _part_values(self, kb: np.ndarray, xs: np.ndarray, eps: float, p: dict) -> tuple[list, np.ndarray | None]:
+        """``(V, S)``: ``V`` the six real parts ``Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}`` on the grid of the modes
+        ``kb`` (rows) and the positions ``xs`` (columns), ``(kb.size, xs.size)`` each (read-only views where
+        broadcast), with ``P_{1,-1}`` the edge when ``kb`` starts at mode 1; ``S = sin(k pi xi)`` on the grid when
+        the tables gave it (``table_w = pi``), else None."""
+        shape, S = (kb.size, xs.size), None
+        if self.tables is not None:                 # two trigonometric tables for all the parts
+            ang = np.multiply.outer(self.table_w * kb, xs)
+            sin, cos = np.sin(ang), np.cos(ang)
+            V = [np.broadcast_to(np.asarray(v, dtype=float), shape)
+                 for v in self.tables(kb[:, None], xs[None, :], sin, cos, eps, **p)]
+            S = sin if self.table_w == np.pi else None
+        elif self.parts is not None:                # Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}: real arithmetic
+            V = [np.broadcast_to(np.asarray(v, dtype=float), shape)
+                 for v in self.parts(kb[:, None], xs[None, :], eps, **p)]
+        else:
+            V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), shape), part)
+                 for v in self.particular(kb[:, None], xs[None, :], eps, **p) for part in ("real", "imag")]
+        if kb.size and kb[0] == 1:                  # P_{1,-1}: the edge
+            edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
+            V[0], V[1] = V[0].copy(), V[1].copy()
+            V[0][0], V[1][0] = edge.real, edge.imag
+        return V, S
+
     def _vec(self, f, k, eps, p):
         return [np.broadcast_to(np.asarray(c, dtype=complex), k.shape).copy() for c in f(k, eps, **p)]
 
@@ -827,17 +858,7 @@ class HarmonicField:
         dT = np.zeros(xi.size)
         for r in range(0, live.size, rows):
             blk = live[r:r + rows]
-            kj = (blk + 1.0)[:, None]
-            if self.parts is not None:                  # Re, Im of P_{k,-1}, P_{k,0}, P_{k,1}: real arithmetic
-                V = [np.broadcast_to(np.asarray(v, dtype=float), (blk.size, xi.size))
-                     for v in self.parts(kj, xi[None, :], eps, **p)]
-            else:
-                V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), (blk.size, xi.size)), part)
-                     for v in self.particular(kj, xi[None, :], eps, **p) for part in ("real", "imag")]
-            if blk[0] == 0:                             # P_{1,-1}: the edge
-                edge = np.broadcast_to(np.asarray(self.edge(xi, eps, **p), dtype=complex), xi.shape)
-                V[0], V[1] = V[0].copy(), V[1].copy()
-                V[0][0], V[1][0] = edge.real, edge.imag
+            V = self._part_values(blk + 1.0, xi, eps, p)[0]   # Re, Im of P_{k,-1}, P_{k,0}, P_{k,1}
             ar, ai = a0[blk].real, a0[blk].imag
             for s, Pr, Pi in zip((-1, 0, 1), V[0::2], V[1::2]):
                 # 2 Re(a P) = 2 (ar Pr - ai Pi); 2 Re(i pi (k + s) a P) = -2 pi (k + s) (ar Pi + ai Pr), summed over k
@@ -874,15 +895,7 @@ class HarmonicField:
         if order == 1:
             return np.full(N - start, 2.0)
         kk, xs = np.arange(start + 1.0, N + 1), np.linspace(0.0, 1.0, 33)
-        if self.parts is None:
-            P = self._particular(kk, xs[None, :], eps, p)
-            return 2 * (1 + eps * sum(np.max(np.abs(Ps), axis=1) for Ps in P))
-        V = [np.broadcast_to(np.asarray(v, dtype=float), (kk.size, xs.size))
-             for v in self.parts(kk[:, None], xs[None, :], eps, **p)]
-        if start == 0:                                  # P_{1,-1}: the edge
-            edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
-            V[0], V[1] = V[0].copy(), V[1].copy()
-            V[0][0], V[1][0] = edge.real, edge.imag
+        V = self._part_values(kk, xs, eps, p)[0]
         return 2 * (1 + eps * sum(np.max(np.hypot(Pr, Pi), axis=1) for Pr, Pi in zip(V[0::2], V[1::2])))
 
     def truncated(self, a0, taus, eps, p, order, modes, band):
@@ -1211,16 +1224,7 @@ class HarmonicField:
         step = max(1, PARTICULAR_BLOCK // max(1, xs.size))
         for r in range(0, N, step):
             kb = kk[r:r + step]
-            if self.parts is not None:                  # Re P_{k,-1}, Im P_{k,-1}, .., Im P_{k,1}: real arithmetic
-                V = [np.broadcast_to(np.asarray(v, dtype=float), (kb.size, xs.size))
-                     for v in self.parts(kb[:, None], xs[None, :], eps, **p)]
-            else:
-                V = [getattr(np.broadcast_to(np.asarray(v, dtype=complex), (kb.size, xs.size)), part)
-                     for v in self.particular(kb[:, None], xs[None, :], eps, **p) for part in ("real", "imag")]
-            if r == 0:                                  # P_{1,-1}: the edge
-                edge = np.broadcast_to(np.asarray(self.edge(xs, eps, **p), dtype=complex), xs.shape)
-                V[0], V[1] = V[0].copy(), V[1].copy()
-                V[0][0], V[1][0] = edge.real, edge.imag
+            V, sin = self._part_values(kb, xs, eps, p)
             zero = [not np.any(v) for v in V]           # e.g. a real or imaginary P_{k,s}
             live = [g for g, (_, _, terms) in enumerate(table) if g == 0 or any(not zero[i] for i, _ in terms)]
             new = [g for g in live if g not in slot]
@@ -1241,7 +1245,8 @@ class HarmonicField:
                 else:
                     out.fill(0.0)
                 if g == 0:
-                    out += 2 * np.sin(np.pi * xs[None, :] * kb[:, None])
+                    sin = np.sin(np.pi * xs[None, :] * kb[:, None]) if sin is None else sin
+                    out += 2 * sin
         return [table[g][0] for g in slot], G
 
     def _mobius(self, taus, tu, eps, p):
@@ -1517,6 +1522,11 @@ def _points(t, xi):
     return tflat, xflat, tu, tid.ravel()
 
 
+def _constant_along(a: np.ndarray, axis: int) -> bool:
+    """``a`` (2-D) takes one value along ``axis``: a broadcast axis (stride 0) or length 1 without looking."""
+    return a.shape[axis] <= 1 or a.strides[axis] == 0 or bool(np.all(np.ptp(a, axis=axis) == 0))
+
+
 def _grid(t, x, ell):
     """``(tensor, xi, lo, hi)``: ``tensor = (axis, times, positions)`` when ``t`` varies along one axis of a 2-D grid
     only (``axis``) and ``xi = x/l(t)`` along the other (e.g. ``x = xi l(t)`` from ``xi[None, :]``, ``t[:, None]``:
@@ -1528,19 +1538,22 @@ def _grid(t, x, ell):
         return None, xi, float(np.min(xi)) if xi.size else 0.0, float(np.max(xi)) if xi.size else 0.0
     ellb = np.broadcast_to(ell, x.shape)
     rows = max(1, GRID_BLOCK // max(x.shape[1], 1))
+    # the axis t varies along (constant along the other: stride 0 when broadcast, else compared)
+    along = [ax for ax in (0, 1) if _constant_along(t, 1 - ax)]
     lo, hi, colmin, colmax, rows_ok, first_row, first_col = np.inf, -np.inf, None, None, True, None, []
     for r in range(0, x.shape[0], rows):
         blk = x[r:r + rows] / ellb[r:r + rows]
         bmin, bmax = np.min(blk, axis=0), np.max(blk, axis=0)
         colmin = bmin if colmin is None else np.minimum(colmin, bmin)
         colmax = bmax if colmax is None else np.maximum(colmax, bmax)
-        lo, hi = min(lo, float(np.min(bmin))), max(hi, float(np.max(bmax)))
-        rows_ok = rows_ok and bool(np.all(np.ptp(blk, axis=1) <= 1e-14))
+        if 1 in along and 0 not in along:          # rows of one position each (times along axis 1)
+            rows_ok = rows_ok and bool(np.all(np.ptp(blk, axis=1) <= 1e-14))
+            first_col.append(blk[:, 0].copy())
         first_row = blk[0].copy() if first_row is None else first_row
-        first_col.append(blk[:, 0].copy())
+    lo, hi = float(np.min(colmin)), float(np.max(colmax))
     tensor = None
-    for ax in (0, 1):
-        if np.all(np.ptp(t, axis=1 - ax) == 0) and (np.all(colmax - colmin <= 1e-14) if ax == 0 else rows_ok):
+    for ax in along:
+        if np.all(colmax - colmin <= 1e-14) if ax == 0 else (rows_ok and first_col):
             tu = t[:, 0] if ax == 0 else t[0]
             xs = first_row if ax == 0 else np.concatenate(first_col)
             if np.unique(tu).size == tu.size:
