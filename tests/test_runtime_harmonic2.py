@@ -567,13 +567,13 @@ def test_truncation_weights_of_later_modes_are_their_own(hfield, monkeypatch):
 
 def test_first_order_start_of_the_truncation_gives_the_doubling_s_field(hfield, monkeypatch):
     """The truncation's start from the first-order chain's exact amplitudes (_first_order_modes) passes the same
-    test (modes above 3N/4 below tol/4) at a smaller N than the doubling from max(64, 2 J + 16), keeps the same
-    modes and gives its field to 1e-12 (README-like data in 12 modes at alpha = 3, eps = 0.02)."""
+    test (modes above N - N/MARGIN below tol/4) at a smaller N than the doubling from max(64, 2 J + 16), keeps the
+    same modes and gives its field to 1e-12 (the README's data in 32 modes at alpha = 3, eps = 0.02)."""
     v, eps = _vals(3.0), 0.02
     t = np.linspace(0, 1 / eps, 150)
     x = _positions(np.linspace(0, 1, 41), t, eps, v)
     T = t[:, None] + 0 * x
-    a = 1.0 / np.arange(1, 13) ** 2
+    a = 1.0 / np.arange(1, 33) ** 2
     got = hfield(x, T, eps, v, a, [0.0], None, x.shape)
     started = hfield.modes_used
     monkeypatch.setattr(H2.HarmonicField, "_first_order_modes", lambda self, *args: (0, args[-1]))
@@ -656,6 +656,28 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
     scattered = hfield(x, T, eps, v, [1.0, 0.5], [0.0], None, x.shape)
     assert not lefts                      # the tensor path's modal matrix was not built
     assert np.max(np.abs(scattered - tensor)) <= 1e-12 * np.max(np.abs(tensor))
+
+
+@pytest.mark.parametrize("alpha, eps, J", [(2.5, 0.02, 1), (3.0, 0.005, 1), (3.0, 0.02, 32), (2.2, 0.04, 8)])
+def test_the_truncation_margin_leaves_the_kept_modes_exact(hfield, alpha, eps, J):
+    """The truncated chain (its modes above N - N/MARGIN below a quarter of the tolerance) gives the kept modes'
+    amplitudes of the chain on 2N modes to 1e-2 of the tolerance TRUNCATION eps^2 sum|A_k(0)| (weighted as the
+    tail, max over tau in [0, 1]): the truncation's error is the modes it drops, not the margin."""
+    v = _vals(alpha)
+    k = np.arange(1.0, J + 1)
+    a0 = np.asarray(hfield.initial(k, 1 / k**2, 0 * k, eps, **v), dtype=complex)
+    a0 /= np.max(np.abs(a0))
+    taus = np.linspace(0.0, 1.0, 400)
+    tc, n = hfield.truncated(a0, taus, eps, v, 2, None, False)
+    N = hfield.modes_used[0]
+    assert N - N // H2.MARGIN >= n
+    C0 = np.zeros(2 * N, complex)
+    C0[:J] = a0
+    ref = H2.TruncatedChain(hfield.banded(2 * N, eps, v, 2), None, C0, "u")
+    w = hfield._weights(n, eps, v, 2)
+    err = np.max(np.sum(np.abs(tc(taus, rows=n) - ref(taus, rows=n)) * w[:, None], axis=0))
+    tol = H2.TRUNCATION * eps**2 * np.sum(np.abs(a0))
+    assert err <= 1e-2 * tol, (err, tol)
 
 
 def test_the_growth_of_the_truncation_is_clamped_to_max_modes(hfield, monkeypatch):

@@ -29,7 +29,7 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   slower, when a check fails).  Then ``C_k = (i^k/d_k) (Q y)_k`` with ``y_j = c_j e^{lambda_j tau}`` plus
   the conjugate-coupling terms on the few eigenvectors with mode-1 content: two real products per block of
   times (:meth:`TruncatedChain.blocks`).  Outside the band ``|alpha| > 2`` the amplitudes decay
-  geometrically in ``k``: ``N`` is doubled from a start until the modes above ``3N/4`` carry at
+  geometrically in ``k``: ``N`` is doubled from a start until the modes above ``7N/8`` (:data:`MARGIN`) carry at
   most a quarter of ``tol = TRUNCATION eps^2 sum_k |A_k(0)|`` of the field (weights ``2(1 + eps sum_s
   max|P_{k,s}|)``, at up to 64 sampled tau per unit tau; :data:`MAX_MODES` at most), and only the modes
   with the tail beyond them above ``tol/2`` are summed (:meth:`HarmonicField.truncated`).  The start is the ``N``
@@ -99,6 +99,11 @@ from .spectral import exp_flow
 __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "Banded", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
            "free_wave_data", "sine_coefficients"]
 
+#: the truncated chain's margin: its modes above ``N - N/MARGIN`` must carry at most a quarter of the tolerance.  The
+#: error this leaves in the kept modes (against the chain on twice as many modes, weighted as the tail), measured on
+#: alpha = 2.2, 2.5, 3, 5, eps = 0.04, 0.02, 0.005, data in 1 and 32 modes: at most 3.4e-4 of the tolerance with
+#: MARGIN = 8 (1e-5 with 4, 1.7e-3 with 16); tested by ``test_the_truncation_margin_leaves_the_kept_modes_exact``
+MARGIN = 8
 #: the largest tail (radians) of the free waves' Möbius-angle series on tensor grids; smaller when the table's
 #: error bound asks for it (:meth:`FreeWaveTable.angle_error`: the series then costs at most a quarter of it)
 ANGLE_TAIL = 1e-8
@@ -902,7 +907,7 @@ class HarmonicField:
         """``(TruncatedChain, n)``: the modes that matter for ``C`` at ``taus``: ``N`` grown (by 1.25 after a predicted
         start, then doubled; clamped to ``MAX_MODES``, refused only when ``MAX_MODES`` itself fails, and data in
         more than ``MAX_MODES`` modes refused before any chain is built) from a start until the
-        modes above ``3N/4`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
+        modes above ``N - N/MARGIN`` hold at most a quarter of the tolerance ``tol = TRUNCATION eps^2 sum|A(0)|``
         (weighted by :meth:`_weights`, at up to 64 sampled tau per unit tau); then only the modes
         ``k <= n`` with the weighted tail beyond ``n`` below ``tol/2`` are kept (``modes``: ``N`` fixed, all
         kept).  ``self.modes_used = (N, n)``.  The start: ``max(64, 2 J + 16)``, or the ``N`` at which the
@@ -941,7 +946,7 @@ class HarmonicField:
             if w.size < N:                          # the weights of the new modes only
                 w = np.concatenate([w, self._weights(N, eps, p, order, start=w.size)])
             tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w[:N])[::-1])[::-1]   # tail[n] = sum_{k>n}
-            if tail[(3 * N) // 4] <= tol / 4:
+            if tail[N - N // MARGIN] <= tol / 4:
                 break
             if N >= MAX_MODES:          # MAX_MODES itself was tried (a doubling is clamped to it)
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -956,7 +961,7 @@ class HarmonicField:
         return tc, n
 
     def _first_order_modes(self, a0, sample, eps, p, order, tol, N0, w):
-        """``(N, w)``: the smallest multiple of 8 with ``3N/4`` past the mode ``n1`` beyond which the first-order
+        """``(N, w)``: the smallest multiple of 8 with ``N - N/MARGIN`` past the mode ``n1`` beyond which the first-order
         chain's exact amplitudes (its closed mode sum, :meth:`.chain.Chain.direct`, on ``K`` modes, ``K`` doubled
         from ``max(2 N0, 10 J)`` until the tail is resolved) hold at most ``tol/4`` (weighted as in :meth:`truncated`), at the
         six sampled tau where its Möbius map is farthest from a rotation (largest ``|B/A|``) and the last; ``w``
@@ -979,7 +984,10 @@ class HarmonicField:
             tail = np.cumsum((amp * w[:K])[::-1])[::-1]
             if np.all(np.isfinite(tail)) and tail[-1] <= tol / 4:
                 n1 = int(np.argmax(tail <= tol / 4))
-                return 8 * int(np.ceil(4 * n1 / 3 / 8 + 1e-12)), w
+                N = 8 * int(np.ceil(n1 * MARGIN / (MARGIN - 1) / 8 + 1e-12))
+                while N - N // MARGIN < n1:             # the floor of N/MARGIN
+                    N += 8
+                return N, w
             K *= 2
         return 0, w
 
@@ -1538,8 +1546,9 @@ def _grid(t, x, ell):
         return None, xi, float(np.min(xi)) if xi.size else 0.0, float(np.max(xi)) if xi.size else 0.0
     ellb = np.broadcast_to(ell, x.shape)
     rows = max(1, GRID_BLOCK // max(x.shape[1], 1))
-    # the axis t varies along (constant along the other: stride 0 when broadcast, else compared)
-    along = [ax for ax in (0, 1) if _constant_along(t, 1 - ax)]
+    # the axis t varies along (constant along the other: stride 0 when broadcast, else compared; axis 0 first,
+    # axis 1 only when t is not constant along axis 1)
+    along = [0] if _constant_along(t, 1) else [1] if _constant_along(t, 0) else []
     lo, hi, colmin, colmax, rows_ok, first_row, first_col = np.inf, -np.inf, None, None, True, None, []
     for r in range(0, x.shape[0], rows):
         blk = x[r:r + rows] / ellb[r:r + rows]
