@@ -368,6 +368,26 @@ def test_blocks_of_the_truncated_chain_equal_its_parts(hfield, monkeypatch):
                 assert np.max(np.abs(f[:, None] * (X + 1j * Y) - f0[:, None] * (X0 + 1j * Y0))) <= 1e-13 * scale
 
 
+def test_trig_tables_by_products_equal_sin_and_cos():
+    """_trig_table: sin(w k xi), cos(w k xi) of consecutive modes from the products e^{i w m b xi} e^{i w j xi}
+    equal numpy's sin and cos to 4 ulp of the largest argument w k xi (modes up to 1000, w = pi and 2.5: each
+    value is determined only to the rounding of its argument), the same numbers for a mode in any block
+    (exactly), and other modes (not consecutive integers, few) by sin and cos themselves."""
+    xs = np.linspace(0.0, 1.0, 37)
+    for w in (np.pi, 2.5):
+        kb = np.arange(1.0, 1001.0)
+        s, c = H2._trig_table(w, kb, xs)
+        ang = np.multiply.outer(w * kb, xs)
+        ulp = 4 * np.spacing(np.max(ang))
+        assert np.max(np.abs(s - np.sin(ang))) < ulp and np.max(np.abs(c - np.cos(ang))) < ulp
+        assert np.max(np.abs(s[:50] - np.sin(ang[:50]))) < 4 * np.spacing(np.max(ang[:50]))
+        s2, c2 = H2._trig_table(w, kb[333:377], xs)
+        assert np.array_equal(s2, s[333:377]) and np.array_equal(c2, c[333:377])
+    odd = np.array([1.0, 2.5, 4.0, 7.0] * 5)
+    s, c = H2._trig_table(np.pi, odd, xs)
+    assert np.array_equal(s, np.sin(np.multiply.outer(np.pi * odd, xs)))
+
+
 def test_exp_table_on_uniform_grids():
     """exp_table: c_j e^{lam_j tau} by coarse x fine products on a uniform grid equals the direct exponential
     to 1e-13 (|lam tau| up to 2e3), also with Re lam != 0; a non-uniform grid takes the direct path."""

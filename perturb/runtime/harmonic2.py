@@ -460,7 +460,12 @@ class TruncatedChain:
         if T >= 64:
             h = (taus[-1] - taus[0]) / (T - 1)
             if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
-                fine = _exp_direct(lam, h * np.arange(min(step, T)))
+                # e^{lam r h}, r = 0..width-1, as powers of e^{lam h} (2 sqrt(width) ulp; see _trig_table)
+                width = min(step, T)
+                fine = np.empty((L, width), dtype=complex)
+                fine[:, 0] = 1.0
+                if width > 1:
+                    fine[:, 1:] = _powers(_exp_direct(lam, np.array([h]))[:, 0], width - 1).T
         width = min(step, T)
         B, Eb, Xb, Yb = (np.empty((L + nS, width)), np.empty((L, width), dtype=complex), np.empty((rows, width)),
                          np.empty((rows, width)))
@@ -484,11 +489,39 @@ class TruncatedChain:
         return part
 
 
+def _trig_table(w: float, kb: np.ndarray, xs: np.ndarray, b: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """``(sin(w k xi), cos(w k xi))`` on the grid of the modes ``kb`` (rows) and positions ``xs`` (columns).  For
+    consecutive integer modes as ``e^{i w k xi} = e^{i w m b xi} e^{i w j xi}``, ``k = m b + j``, ``0 <= j < b``: both
+    factors by ``cos`` and ``sin``, one complex product per entry (``sin`` and ``cos`` of a float cost some 20 ns
+    each here, a complex product 2 ns; the same numbers whichever block of modes ``k`` is in, to an ulp of the
+    direct values); else by ``sin`` and ``cos``."""
+    J = kb.size
+    k0 = kb[0] if J else 0.0
+    if J < 2 * b or k0 < 0 or k0 != np.round(k0) or not np.array_equal(kb, k0 + np.arange(J)):
+        ang = np.multiply.outer(w * kb, xs)
+        return np.sin(ang), np.cos(ang)
+    k0 = int(k0)
+    m0, m1 = k0 // b, (k0 + J - 1) // b
+    coarse = _cis(np.multiply.outer((w * b) * np.arange(m0, m1 + 1), xs))
+    fine = _cis(np.multiply.outer(w * np.arange(b), xs))
+    E = np.multiply(coarse[:, None, :], fine[None, :, :]).reshape(-1, xs.size)[k0 - m0 * b:k0 - m0 * b + J]
+    return np.ascontiguousarray(E.imag), np.ascontiguousarray(E.real)
+
+
+def _cis(arg: np.ndarray) -> np.ndarray:
+    """``e^{i arg}`` for real ``arg``: ``cos`` and ``sin`` written into the parts of one complex array (the complex
+    ``exp`` and ``cos + 1j sin`` cost several times more)."""
+    out = np.empty(np.shape(arg), dtype=complex)
+    np.cos(arg, out=out.real)
+    np.sin(arg, out=out.imag)
+    return out
+
+
 def _exp_direct(lam: np.ndarray, ts: np.ndarray) -> np.ndarray:
     """``e^{lam tau}`` at the times ``ts``: ``(len(lam), len(ts))`` by ``cos``, ``sin`` (and ``exp`` of ``Re lam`` where
     it is not zero)."""
     arg = np.outer(lam.imag, ts)
-    out = np.cos(arg) + 1j * np.sin(arg)
+    out = _cis(arg)
     if np.any(lam.real != 0):
         out *= np.exp(np.outer(lam.real, ts))
     return out
@@ -772,8 +805,7 @@ class HarmonicField:
         the tables gave it (``table_w = pi``), else None."""
         shape, S = (kb.size, xs.size), None
         if self.tables is not None:                 # two trigonometric tables for all the parts
-            ang = np.multiply.outer(self.table_w * kb, xs)
-            sin, cos = np.sin(ang), np.cos(ang)
+            sin, cos = _trig_table(self.table_w, kb, xs)
             V = [np.broadcast_to(np.asarray(v, dtype=float), shape)
                  for v in self.tables(kb[:, None], xs[None, :], sin, cos, eps, **p)]
             S = sin if self.table_w == np.pi else None
@@ -1129,7 +1161,7 @@ class HarmonicField:
             # on a uniform grid of phi (to 1e-14 of its largest value, as exp_table) e^{i k phi} for a block is
             # e^{i k phi_0} e^{i k r h}: one table of the second factor and one complex product per entry
             dphi = _uniform_step(phi)
-            fine = None if dphi is None else np.exp(1j * dphi * np.outer(kk, np.arange(nmax)))
+            fine = None if dphi is None else _powers(_cis(dphi * np.arange(nmax)), Nl)   # e^{i k r h}, k = 1..Nl
             for r in range(0, tu.size, step):
                 sl = slice(r, min(r + step, tu.size))
                 n = sl.stop - sl.start
@@ -1140,7 +1172,7 @@ class HarmonicField:
                     F = _powers(rot[sl], Nl, out=Fb[:, :n])
                     F *= f[:, None]
                 else:
-                    F = np.multiply((f * np.exp(1j * phi[sl.start] * kk))[:, None], fine[:, :n], out=Fb[:Nl, :n])
+                    F = np.multiply((f * _cis(phi[sl.start] * kk))[:, None], fine[:, :n], out=Fb[:Nl, :n])
                 re = stack[direct[0] * Nl:(direct[0] + 1) * Nl] if 0 in direct else reb[:, :n]
                 im = stack[direct[1] * Nl:(direct[1] + 1) * Nl] if 1 in direct else imb[:, :n]
                 tmp = tmpb[:, :n]
