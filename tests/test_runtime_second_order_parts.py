@@ -2,6 +2,8 @@
 point-by-point sum of the printed ``P_1`` and free-wave expressions, on tensor grids and scattered
 points, and the IR's split (``perturb.ir.field.trig_parts``) is exact or refused."""
 
+import sys
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -76,3 +78,50 @@ def test_by_parts_equals_the_pointwise_sum(second, a, b, v):
     for f, s in zip(fast, slow):
         assert np.max(np.abs(s)) > 1e-3                       # a field that is not trivially zero
         assert np.max(np.abs(f - s)) <= 1e-12 * np.max(np.abs(s))
+
+
+def test_phi_table_interpolates_within_its_bound():
+    """PhiTable: Phi(z) = sgn(z) g(|z|) + i(|z|), 2-periodic, by cubic Hermite on Q cells whose nodes include the
+    kinks z = 0, +-1: against the exact function at random points, at the nodes and kinks and beyond [-1, 1]
+    (periodicity), within h^4/384 max|Phi''''| (that bound computed here from the fourth derivatives on a fine
+    grid), and the bound is met with a margin that is not vacuous."""
+    from perturb.runtime.field import PhiTable
+
+    s_ = sp.Symbol("s")
+    g = s_ * (1 - s_) * sp.sin(3 * sp.pi * s_) + sp.Rational(3, 10) * sp.sin(7 * sp.pi * s_)
+    i = s_**2 * sp.cos(5 * sp.pi * s_) + sp.Rational(1, 10)
+    fs = [sp.lambdify(s_, e, "numpy") for e in (g, g.diff(s_), i, i.diff(s_))]
+    d4 = [sp.lambdify(s_, e.diff(s_, 4), "numpy") for e in (g, i)]
+    grid = np.linspace(0, 1, 20001)
+    bound4 = 1.01 * (np.max(np.abs(d4[0](grid))) + np.max(np.abs(d4[1](grid))))
+    table = PhiTable(lambda s: [f(s) + 0 * s for f in fs], 4096, bound4)
+
+    def exact(z):
+        w = np.mod(z + 1.0, 2.0) - 1.0
+        return np.sign(w) * fs[0](np.abs(w)) + fs[2](np.abs(w))
+
+    rng = np.random.default_rng(11)
+    z = np.concatenate([rng.uniform(-3, 3, 20000), np.linspace(-1, 1, 4097)[1:-1], [0.0, 1e-300, -1e-300, 2.0 - 1e-15]])
+    err = np.max(np.abs(table(z) - exact(z)))
+    assert err <= table.bound, (err, table.bound)
+    assert table.bound < 1e-9 and err > 1e-3 * table.bound
+
+
+def test_phi_table_gives_the_exact_series_and_falls_back_past_its_cells(second, monkeypatch):
+    """The linear string's free waves from the table (the default) equal the exact series (the table off: more
+    cells than PHI_CELLS_MAX would be needed) to 1e-12, and the table's bound is recorded (free_bound)."""
+    import perturb.runtime.field as F
+
+    eps, p = 0.02, {"v": 1.0, "mu": 0.8, "l0": 0.5}
+    a, b = 1 / np.arange(1, 33) ** 2, np.zeros(32)
+    xi = np.linspace(0.0, 1.0, 97)
+    t = np.linspace(0.0, 1 / eps, 61)
+    X = xi[None, :] * (0.5 + eps * t)[:, None]
+    T = np.broadcast_to(t[:, None], X.shape)
+    fast = second(X, T, eps, p, a, b, None, X.shape)
+    assert 0 < second.free_bound < 1e-9
+    monkeypatch.setattr(sys.modules[type(second).__module__], "PHI_CELLS_MAX", 512)
+    exact = second(X, T, eps, p, a, b, None, X.shape)
+    assert second.free_bound == 0.0
+    assert np.max(np.abs(fast - exact)) <= 1e-12 * np.max(np.abs(exact))
+    assert F.PHI_CELLS_MAX >= 1 << 15

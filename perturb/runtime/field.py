@@ -51,6 +51,11 @@ BLOCK_BYTES = 1 << 26
 #: times per block of the free waves on a tensor grid: a dozen (positions x times) arrays live at once,
 #: kept in the cache (at 256 positions 1.5 MiB; blocks of BLOCK_BYTES ran 1.3-1.5x slower on this host)
 PHI_TIMES = 64
+#: the free waves' table (:class:`PhiTable`): its interpolation error bound at most this times the sum of the
+#: coefficients' magnitudes (about the rounding of the exact series), in at most PHI_CELLS_MAX cells (else the
+#: exact series point by point)
+PHI_TABLE_TOL = 1e-12
+PHI_CELLS_MAX = 1 << 18
 #: the largest number of modes of a converged chain sum (modes=None)
 MAX_MODES = 32768
 #: the closed mode sum is evaluated where 1 - |C e^{phi tau}/D| exceeds this (about 45 ulp), i.e. while
@@ -456,6 +461,107 @@ def check_order(fname: str, order, highest: int) -> int:
     return int(order)
 
 
+def _trig_table(w: float, kb: np.ndarray, xs: np.ndarray, b: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """``(sin(w k xi), cos(w k xi))`` on the grid of the modes ``kb`` (rows) and positions ``xs`` (columns).  For
+    consecutive integer modes as ``e^{i w k xi} = e^{i w m b xi} e^{i w j xi}``, ``k = m b + j``, ``0 <= j < b``: both
+    factors by ``cos`` and ``sin``, one complex product per entry (``sin`` and ``cos`` of a float cost some 20 ns
+    each here, a complex product 2 ns; the same numbers whichever block of modes ``k`` is in, to an ulp of the
+    direct values); else by ``sin`` and ``cos``."""
+    J = kb.size
+    k0 = kb[0] if J else 0.0
+    if J < 2 * b or k0 < 0 or k0 != np.round(k0) or not np.array_equal(kb, k0 + np.arange(J)):
+        ang = np.multiply.outer(w * kb, xs)
+        return np.sin(ang), np.cos(ang)
+    k0 = int(k0)
+    m0, m1 = k0 // b, (k0 + J - 1) // b
+    coarse = _cis(np.multiply.outer((w * b) * np.arange(m0, m1 + 1), xs))
+    fine = _cis(np.multiply.outer(w * np.arange(b), xs))
+    E = np.multiply(coarse[:, None, :], fine[None, :, :]).reshape(-1, xs.size)[k0 - m0 * b:k0 - m0 * b + J]
+    return np.ascontiguousarray(E.imag), np.ascontiguousarray(E.real)
+
+
+def _cis(arg: np.ndarray) -> np.ndarray:
+    """``e^{i arg}`` for real ``arg``: ``cos`` and ``sin`` written into the parts of one complex array (the complex
+    ``exp`` and ``cos + 1j sin`` cost several times more)."""
+    out = np.empty(np.shape(arg), dtype=complex)
+    np.cos(arg, out=out.real)
+    np.sin(arg, out=out.imag)
+    return out
+
+
+def _powers_shape(M: int) -> tuple[int, int]:
+    """``(m, b)`` of :func:`_powers`: ``b = ceil(sqrt(M))`` powers ``z^1..z^b`` and ``m = ceil(M/b)`` powers of ``z^b``."""
+    b = max(1, int(np.ceil(np.sqrt(M))))
+    return -(-M // b), b
+
+
+def _powers(z: np.ndarray, M: int, out: np.ndarray | None = None) -> np.ndarray:
+    """``z^m``, ``m = 1..M``: ``(M, len(z))``, ``z^{m b + j} = (z^b)^m z^j`` (``j = 1..b``, ``b ~ sqrt(M)``) from
+    two running products of ``b`` and ``M/b`` steps (relative error below ``2 sqrt(M)`` ulp; ``2 sqrt(M)`` row
+    operations instead of ``M``).  ``out``: a complex buffer of ``m b`` rows (:func:`_powers_shape`), filled."""
+    m, b = _powers_shape(M)
+    low = np.empty((b, z.size), dtype=complex)          # z^1 .. z^b
+    low[0] = z
+    for j in range(1, b):
+        np.multiply(low[j - 1], z, out=low[j])
+    high = np.empty((m, z.size), dtype=complex)         # z^0, z^b, .., z^{(m-1) b}
+    high[0] = 1.0
+    for i in range(1, m):
+        np.multiply(high[i - 1], low[b - 1], out=high[i])
+    out = np.empty((m * b, z.size), dtype=complex) if out is None else out
+    view = out.reshape(m, b, z.size)                     # a view for a buffer's leading columns (checked)
+    np.multiply(high[:, None, :], low[None, :, :], out=view)
+    if not np.may_share_memory(view, out):
+        out[...] = view.reshape(out.shape)
+    return out[:M]
+
+
+class PhiTable:
+    r"""``Phi(z) = sgn(z) g(|z|) + i(|z|)`` on ``[-1, 1)``, 2-periodic, by cubic Hermite interpolation on ``Q`` cells
+    of width ``h = 2/Q`` (``Q`` a power of two: ``z = 0`` and ``z = +-1``, where ``Phi`` has kinks, are nodes, so
+    that every cell lies on one entire piece ``+-g + i``).  ``gi(s)`` gives ``(g, g', i, i')`` at the points
+    ``s`` in ``[0, 1]``; per cell the one-sided values and slopes of its piece, ``Phi' = g'(s) + sgn i'(s)``.  The
+    error is at most ``h^4/384 max|Phi^(4)|`` (:attr:`bound`, from the caller's bound ``d4`` of ``Phi^(4)``).
+    Lookup: the cell ``floor((z + 1)/h) mod Q``, one gather of its four cubic coefficients, Horner."""
+
+    def __init__(self, gi: Callable, Q: int, d4: float = 0.0) -> None:
+        if Q < 4 or Q & (Q - 1):
+            raise ValueError(f"PhiTable: Q = {Q} must be a power of two >= 4")
+        h = 2.0 / Q
+        half = Q // 2
+        s = np.arange(half + 1) * h                          # |z| at the nodes
+        g, dg, i, di = (np.asarray(v, dtype=float) for v in gi(s))
+        # cells m = 0..Q-1 on [z_m, z_m+1], z_m = -1 + m h: the cells m < half have sgn -1 (s from 1 to 0), the
+        # others sgn +1 (s from 0 to 1)
+        m = np.arange(Q)
+        neg = m < half
+        sa = np.where(neg, half - m, m - half)               # the node index of s at the cell's left end
+        sb = np.where(neg, sa - 1, sa + 1)
+        sgn = np.where(neg, -1.0, 1.0)
+        y0, y1 = sgn * g[sa] + i[sa], sgn * g[sb] + i[sb]
+        d0, d1 = (dg[sa] + sgn * di[sa]) * h, (dg[sb] + sgn * di[sb]) * h   # slopes per cell
+        self.coef = np.stack([y0, d0, 3 * (y1 - y0) - 2 * d0 - d1, 2 * (y0 - y1) + d0 + d1], axis=1)
+        self.Q, self.h = Q, h
+        self.bound = h**4 / 384 * d4
+
+    def __call__(self, z: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``Phi(z)`` (``z`` any real array; not modified)."""
+        c = np.add(z, 1.0)
+        c *= 1.0 / self.h
+        jf = np.floor(c)
+        c -= jf
+        j = jf.astype(np.intp)
+        j &= self.Q - 1
+        a = np.take(self.coef, j, axis=0, mode="clip")      # j in [0, Q): "clip" only skips the bounds check
+        out = np.multiply(a[..., 3], c, out=out)
+        out += a[..., 2]
+        out *= c
+        out += a[..., 1]
+        out *= c
+        out += a[..., 0]
+        return out
+
+
 class SecondOrderField:
     r"""The O(eps) field ``w_1`` of a string to O(eps^2), ``u_2 = u_leading(Ahat) + eps w_1`` with
 
@@ -476,6 +582,7 @@ class SecondOrderField:
         self.name, self.length, self.phase, self.initial = name, length, phase, initial
         self.exponent, self.p1, self.free, self.shift = exponent, p1, free, shift
         self.parts = parts
+        self.free_bound = None          # after a call by parts: the free waves' table bound in w_1 (PhiTable)
 
     def __call__(self, x, t, eps, p: dict, a, b, modes, shape) -> np.ndarray:
         fname = self.name
@@ -532,8 +639,11 @@ class SecondOrderField:
 
         each inner sum a sine or cosine series: a matrix product on a tensor grid of times and
         positions, else over a table of ``f(w k xi)`` built by the recurrence ``f_{k+1} = 2 cos f_k - f_{k-1}`` in blocks
-        of points sorted by time; the free waves ``Phi`` likewise, with constant coefficients.  No
-        trigonometric function is evaluated per mode and point."""
+        of points sorted by time.  The free waves ``Phi`` (a fixed 2-periodic function: constant coefficients) from a
+        :class:`PhiTable` of the fewest cells whose bound ``h^4/384 max|Phi''''|`` is :data:`PHI_TABLE_TOL` of the
+        coefficients' size (``Phi''''`` bounded term by term, ``sum_k |c_k| (|w| k + j)^4``; ``free_bound`` records
+        twice the table's bound, the error in ``w_1``), else (more than :data:`PHI_CELLS_MAX` cells) the same series
+        point by point.  No trigonometric function is evaluated per mode and point."""
         p1_keys, p1_parts, disp_keys, anti_keys, free_parts, w = self.parts
         K = a.size
         ks = np.arange(1.0, K + 1)
@@ -668,9 +778,71 @@ class SecondOrderField:
             cs, cc = part["sin"][j][:, None], part["cos"][j][:, None]
             return lc @ (cs * st + cc * ct), ls @ (cs * ct - cc * st)
 
+        # g and i (Phi = sign g + i; free_cols: odd -> g, even -> i) and their slopes as polynomials in s whose
+        # coefficients are sine and cosine series: per kind f one product of the stacked coefficient vectors with the
+        # table f(w k s) (values) and one with f' (slopes), then Horner in s
+        degree_gi = max([j for cols in free_cols.values() for j, _, _ in cols] + [0])
+        gi_cols = {f: (np.stack([c for _, _, c in cols]), [(j, odd) for j, odd, _ in cols])
+                   for f, cols in free_cols.items() if cols}
+
+        def gi(s):  # (g, g', i, i') at the points s, in blocks
+            out = np.empty((4, s.size))
+            step_ = max(64, (1 << 15) // max(K, 1))     # cache-sized blocks (fresh pages cost ~5 us each here)
+            for r0 in range(0, s.size, step_):
+                sb = s[r0:r0 + step_]
+                # V[j, part]: the series of power j; part 0, 1: g, g' (from the values and slopes), 2, 3: i, i'
+                V = np.zeros((degree_gi + 1, 4, sb.size))
+                if any(f != "1" for f in gi_cols):
+                    E = _powers(_cis(w * sb), K)             # e^{i w k s}, k = 1..K
+                    tab = {"sin": np.ascontiguousarray(E.imag), "cos": np.ascontiguousarray(E.real)}
+                    del E
+                for f, (mat, keys) in gi_cols.items():
+                    if f == "1":
+                        vals, dvals = mat.sum(axis=1)[:, None] + 0 * sb, None
+                    else:
+                        vals = mat @ tab[f]
+                        dvals = (mat * (w * ks)) @ tab["cos"] if f == "sin" else -((mat * (w * ks)) @ tab["sin"])
+                    for n_, (j, odd) in enumerate(keys):
+                        row = 0 if odd else 2
+                        V[j, row] += vals[n_]
+                        if dvals is not None:
+                            V[j, row + 1] += dvals[n_]
+                        if j:                              # d/ds s^j = j s^(j-1): into the slope of power j - 1
+                            V[j - 1, row + 1] += j * vals[n_]
+                acc_ = V[degree_gi].copy()
+                for j in range(degree_gi - 1, -1, -1):     # Horner in s
+                    acc_ *= sb
+                    acc_ += V[j]
+                out[:, r0:r0 + sb.size] = acc_
+            return out
+
+        # Phi'''' <= sum over the terms of sum_k |c_k| (|w| k + j)^4 (s <= 1), the coefficients' size S = sum |c_k|:
+        # the table of the fewest cells (a power of two) whose bound h^4/384 Phi'''' is PHI_TABLE_TOL S at most
+        d4 = sum(float(np.sum(np.abs(c) * (abs(float(w)) * ks * (f != "1") + j) ** 4))
+                 for f, cols in free_cols.items() for j, _, c in cols)
+        size_c = sum(float(np.sum(np.abs(c))) for cols in free_cols.values() for _, _, c in cols)
+        cells = 1024
+        while cells <= PHI_CELLS_MAX and (2.0 / cells) ** 4 / 384 * d4 > PHI_TABLE_TOL * size_c:
+            cells *= 2
+        table = PhiTable(gi, cells, d4) if cells <= PHI_CELLS_MAX and size_c > 0 else None
+        self.free_bound = 2 * table.bound if table is not None else 0.0
+
+        def phi_table_tensor(theta, xs):  # Phi(theta_t + xi_j) - Phi(theta_t - xi_j) from the table, (xi, t)
+            out_ = np.empty((xs.size, theta.size))
+            for r0 in range(0, theta.size, PHI_TIMES):
+                th = theta[r0:r0 + PHI_TIMES]
+                blk = out_[:, r0:r0 + th.size]
+                z = np.add.outer(xs, th)
+                table(z, out=blk)
+                np.subtract(th[None, :], xs[:, None], out=z)
+                blk -= table(z)
+            return out_
+
         xb, tb_ = np.broadcast_arrays(x, t)
         with np.errstate(divide="ignore", invalid="ignore"):
-            xi_all = xb / (self.length(tb_, eps, **p) + 0 * tb_)
+            # l(t) on the distinct layout of t only (a broadcast t repeats its values along stride-0 axes)
+            tc = tb_[tuple(slice(None) if st or n == 1 else slice(0, 1) for st, n in zip(tb_.strides, tb_.shape))]
+            xi_all = xb / (self.length(tc, eps, **p) + 0 * tc)
         tensor = _tensor_axis(tb_, xi_all)
         nparts = len(p1_keys) + 2
         if tensor is not None:
@@ -700,7 +872,9 @@ class SecondOrderField:
                         val += sum(C[i].sum(axis=0) for i in p1_ones[j])[None, :]
                     acc = val if acc is None else acc * xs[:, None] + val
                 theta = self.phase(1.0, tt, eps, **p) / np.pi + self.shift(eps * tt, eps, **p) + 0 * tt
-                if periodic:
+                if table is not None:
+                    acc += phi_table_tensor(theta, xs)
+                elif periodic:
                     acc += phi_tensor(theta, xs, tables)
                 else:
                     acc += (phi(theta[None, :] + xs[:, None]) - phi(theta[None, :] - xs[:, None])).reshape(acc.shape)
@@ -718,7 +892,10 @@ class SecondOrderField:
             tables = trig_tables(w * xs)
             val = series(p1_keys, C, xs, tables)
             theta = self.phase(1.0, tt, eps, **p) / np.pi + self.shift(eps * tt, eps, **p) + 0 * tt
-            out[where] = val + phi(theta + xs) - phi(theta - xs)
+            if table is not None:
+                out[where] = val + table(theta + xs) - table(theta - xs)
+            else:
+                out[where] = val + phi(theta + xs) - phi(theta - xs)
         return out.reshape(shape)
 
 
@@ -752,7 +929,7 @@ def _tensor_axis(t, theta):
     (a tensor grid of times and angles, e.g. ``x = xi l(t)`` from ``xi[:, None], t[None, :]``)."""
     if t.ndim != 2 or t.size < 4096:
         return None
-    for axis in (0, 1):
+    for axis in sorted((0, 1), key=lambda ax: t.strides[ax] != 0):   # a broadcast (stride-0) axis first
         if ((t.strides[axis] == 0 or np.all(np.ptp(t, axis=axis) == 0))
                 and np.all(np.ptp(theta, axis=1 - axis) <= 1e-14)):
             tu = t[0] if axis == 0 else t[:, 0]

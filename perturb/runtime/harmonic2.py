@@ -93,7 +93,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .field import check_data, check_modes
+from .field import _cis, _powers, _powers_shape, _trig_table, check_data, check_modes
 from .spectral import exp_flow
 
 __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "Banded", "FreeWaveTable", "HarmonicField", "TruncatedChain", "exp_table",
@@ -487,34 +487,6 @@ class TruncatedChain:
             b[L:] = E.real[S]
             return pd, X, np.matmul(QY, b, out=Yb[:, :n])
         return part
-
-
-def _trig_table(w: float, kb: np.ndarray, xs: np.ndarray, b: int = 8) -> tuple[np.ndarray, np.ndarray]:
-    """``(sin(w k xi), cos(w k xi))`` on the grid of the modes ``kb`` (rows) and positions ``xs`` (columns).  For
-    consecutive integer modes as ``e^{i w k xi} = e^{i w m b xi} e^{i w j xi}``, ``k = m b + j``, ``0 <= j < b``: both
-    factors by ``cos`` and ``sin``, one complex product per entry (``sin`` and ``cos`` of a float cost some 20 ns
-    each here, a complex product 2 ns; the same numbers whichever block of modes ``k`` is in, to an ulp of the
-    direct values); else by ``sin`` and ``cos``."""
-    J = kb.size
-    k0 = kb[0] if J else 0.0
-    if J < 2 * b or k0 < 0 or k0 != np.round(k0) or not np.array_equal(kb, k0 + np.arange(J)):
-        ang = np.multiply.outer(w * kb, xs)
-        return np.sin(ang), np.cos(ang)
-    k0 = int(k0)
-    m0, m1 = k0 // b, (k0 + J - 1) // b
-    coarse = _cis(np.multiply.outer((w * b) * np.arange(m0, m1 + 1), xs))
-    fine = _cis(np.multiply.outer(w * np.arange(b), xs))
-    E = np.multiply(coarse[:, None, :], fine[None, :, :]).reshape(-1, xs.size)[k0 - m0 * b:k0 - m0 * b + J]
-    return np.ascontiguousarray(E.imag), np.ascontiguousarray(E.real)
-
-
-def _cis(arg: np.ndarray) -> np.ndarray:
-    """``e^{i arg}`` for real ``arg``: ``cos`` and ``sin`` written into the parts of one complex array (the complex
-    ``exp`` and ``cos + 1j sin`` cost several times more)."""
-    out = np.empty(np.shape(arg), dtype=complex)
-    np.cos(arg, out=out.real)
-    np.sin(arg, out=out.imag)
-    return out
 
 
 def _exp_direct(lam: np.ndarray, ts: np.ndarray) -> np.ndarray:
@@ -1453,33 +1425,6 @@ def _free_cells(table: FreeWaveTable, U: np.ndarray, V: np.ndarray) -> np.ndarra
     np.add(U, V, out=cells)
     out -= table.at_cells(cells)
     return out
-
-
-def _powers_shape(M: int) -> tuple[int, int]:
-    """``(m, b)`` of :func:`_powers`: ``b = ceil(sqrt(M))`` powers ``z^1..z^b`` and ``m = ceil(M/b)`` powers of ``z^b``."""
-    b = max(1, int(np.ceil(np.sqrt(M))))
-    return -(-M // b), b
-
-
-def _powers(z: np.ndarray, M: int, out: np.ndarray | None = None) -> np.ndarray:
-    """``z^m``, ``m = 1..M``: ``(M, len(z))``, ``z^{m b + j} = (z^b)^m z^j`` (``j = 1..b``, ``b ~ sqrt(M)``) from
-    two running products of ``b`` and ``M/b`` steps (relative error below ``2 sqrt(M)`` ulp; ``2 sqrt(M)`` row
-    operations instead of ``M``).  ``out``: a complex buffer of ``m b`` rows (:func:`_powers_shape`), filled."""
-    m, b = _powers_shape(M)
-    low = np.empty((b, z.size), dtype=complex)          # z^1 .. z^b
-    low[0] = z
-    for j in range(1, b):
-        np.multiply(low[j - 1], z, out=low[j])
-    high = np.empty((m, z.size), dtype=complex)         # z^0, z^b, .., z^{(m-1) b}
-    high[0] = 1.0
-    for i in range(1, m):
-        np.multiply(high[i - 1], low[b - 1], out=high[i])
-    out = np.empty((m * b, z.size), dtype=complex) if out is None else out
-    view = out.reshape(m, b, z.size)                     # a view for a buffer's leading columns (checked)
-    np.multiply(high[:, None, :], low[None, :, :], out=view)
-    if not np.may_share_memory(view, out):
-        out[...] = view.reshape(out.shape)
-    return out[:M]
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
