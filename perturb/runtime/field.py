@@ -384,7 +384,7 @@ class StringField:
         tb = tu[index][None, :]
         with np.errstate(divide="ignore", invalid="ignore"):
             phase = self.phase(k, tb, eps, **pk) + 0 * tb
-        coef = 2 * np.real(amp * np.exp(1j * phase))
+        coef = 2 * np.real(amp * (np.exp(1j * phase) if np.iscomplexobj(phase) else _cis(phase)))
         size = np.max(np.abs(coef), axis=1) if coef.size else np.zeros(0)
         keep = np.nonzero(size > 1e-17 * (np.max(size) if size.size else 0.0))[0]
         return coef[: keep[-1] + 1 if keep.size else 0]
@@ -548,6 +548,10 @@ class PhiTable:
         """``Phi(z)`` (``z`` any real array; not modified)."""
         c = np.add(z, 1.0)
         c *= 1.0 / self.h
+        return self.at_cells(c, out)
+
+    def at_cells(self, c: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``Phi`` at the cell coordinates ``c = (z + 1)/h`` (overwritten)."""
         jf = np.floor(c)
         c -= jf
         j = jf.astype(np.intp)
@@ -827,16 +831,15 @@ class SecondOrderField:
         table = PhiTable(gi, cells, d4) if cells <= PHI_CELLS_MAX and size_c > 0 else None
         self.free_bound = 2 * table.bound if table is not None else 0.0
 
-        def phi_table_tensor(theta, xs):  # Phi(theta_t + xi_j) - Phi(theta_t - xi_j) from the table, (xi, t)
-            out_ = np.empty((xs.size, theta.size))
+        def phi_table_tensor(theta, xs, acc):  # acc += Phi(theta_t + xi_j) - Phi(theta_t - xi_j), (xi, t)
+            # in table cells: (theta -+ xi + 1)/h = (theta + 1)/h -+ xi/h, one sum per point
+            xh, th_all = xs * (1.0 / table.h), (theta + 1.0) * (1.0 / table.h)
             for r0 in range(0, theta.size, PHI_TIMES):
-                th = theta[r0:r0 + PHI_TIMES]
-                blk = out_[:, r0:r0 + th.size]
-                z = np.add.outer(xs, th)
-                table(z, out=blk)
-                np.subtract(th[None, :], xs[:, None], out=z)
-                blk -= table(z)
-            return out_
+                th = th_all[r0:r0 + PHI_TIMES]
+                blk = acc[:, r0:r0 + th.size]
+                blk += table.at_cells(np.add.outer(xh, th))
+                blk -= table.at_cells(np.add.outer(-xh, th))
+            return acc
 
         xb, tb_ = np.broadcast_arrays(x, t)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -873,7 +876,7 @@ class SecondOrderField:
                     acc = val if acc is None else acc * xs[:, None] + val
                 theta = self.phase(1.0, tt, eps, **p) / np.pi + self.shift(eps * tt, eps, **p) + 0 * tt
                 if table is not None:
-                    acc += phi_table_tensor(theta, xs)
+                    phi_table_tensor(theta, xs, acc)
                 elif periodic:
                     acc += phi_tensor(theta, xs, tables)
                 else:
