@@ -87,7 +87,7 @@ def best_of(fn, repeat: int = 7) -> tuple[float, object]:
 
 
 def table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: float,
-          tols: tuple[float, ...]) -> None:
+          tols: tuple[float, ...], before: str | None = None) -> None:
     import generated.vertical_string_linear as linear
 
     assert linear.ORDER == 2, "generated/vertical_string_linear.py is not of order 2: run perturb regen"
@@ -95,10 +95,29 @@ def table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray, eps: fl
     t = np.linspace(0.0, 1 / eps, NT)
     ell = p["l0"] + eps * p["v"] * t
     X, T = xi[None, :] * ell[:, None], t[:, None]
-    gen = {}
-    for order in (2, 1):
-        gen[order] = best_of(lambda o=order: linear.u(X, T, eps=eps, a=a, b=b, order=o, **p))
-    compare(title, p, a, b, eps, gen, lambda tol: solve_string(*paper_case_i(eps, **p), a, b, t, xi, tol=tol), tols)
+    gen, old = {}, None
+    if before is not None:
+        mod = before_module(before, "vertical_string_linear")
+        got = interleaved({"after": lambda: linear.u(X, T, eps=eps, a=a, b=b, order=2, **p),
+                           "before": lambda: mod.u(X, T, eps=eps, a=a, b=b, order=2, **p)})
+        gen[2], old = got["after"], got["before"]
+        gen[1] = best_of(lambda: linear.u(X, T, eps=eps, a=a, b=b, order=1, **p))
+    else:
+        for order in (2, 1):
+            gen[order] = best_of(lambda o=order: linear.u(X, T, eps=eps, a=a, b=b, order=o, **p))
+    refs = compare(title, p, a, b, eps, gen, lambda tol: solve_string(*paper_case_i(eps, **p), a, b, t, xi, tol=tol),
+                   tols)
+    if old is not None:
+        before_row(before, refs, old, gen)
+
+
+def before_row(before: str, refs: list, old: tuple, gen: dict) -> None:
+    """The before/after line of a table: the evaluator at ``before`` and now, against the same reference."""
+    t_ref = min(t_r for _, t_r, _ in refs)
+    diff = np.max(np.abs(old[1] - gen[2][1])) / np.max(np.abs(old[1]))
+    print(f"before ({before}): order 2 {old[0] * 1e3:.1f} ms, {t_ref / old[0]:.0f}x; after {gen[2][0] * 1e3:.1f} ms, "
+          f"{t_ref / gen[2][0]:.0f}x (speed-up {old[0] / gen[2][0]:.2f}); max|u_after - u_before|/max|u_before| "
+          f"= {diff:.1e}")
 
 
 def compare(title: str, p: dict, a, b, eps: float, gen: dict, solve, tols) -> list:
@@ -149,11 +168,18 @@ def harmonic_evaluator(p: dict[str, float], a: np.ndarray, b: np.ndarray):
     return "runtime.harmonic2 from the records", lambda X, T, eps, order: u(X, T, eps, order=order)
 
 
-@functools.cache
-def before_module(rev: str):
-    """``generated.vertical_string_harmonic`` at the git revision ``rev``, imported from a temporary copy of that
-    revision's ``generated/`` (package ``generated_before``)."""
+def before_module(rev: str, name: str = "vertical_string_harmonic"):
+    """``generated.<name>`` at the git revision ``rev``, imported from a temporary copy of that revision's
+    ``generated/`` (package ``generated_before``)."""
     import importlib
+
+    _before_package(rev)
+    return importlib.import_module(f"generated_before.{name}")
+
+
+@functools.cache
+def _before_package(rev: str) -> None:
+    """Extract ``generated/`` at ``rev`` to a temporary directory as the package ``generated_before``."""
     import subprocess
     import tarfile
     import tempfile
@@ -167,7 +193,6 @@ def before_module(rev: str):
         tf.extractall(tmp, filter="data")
     (tmp / "generated").rename(tmp / "generated_before")
     sys.path.insert(0, str(tmp))
-    return importlib.import_module("generated_before.vertical_string_harmonic")
 
 
 def interleaved(fns: dict, repeat: int = 7) -> dict:
@@ -201,19 +226,15 @@ def harmonic_table(title: str, p: dict[str, float], a: np.ndarray, b: np.ndarray
     refs = compare(f"{title} ({label})", p, a, b, eps, gen,
                    lambda tol: solve_string(L, Ld, P, a, b, t, xi, tol=tol), tols)
     if old is not None:
-        t_ref = min(t_r for _, t_r, _ in refs)
-        diff = np.max(np.abs(old[1] - gen[2][1])) / np.max(np.abs(old[1]))
-        print(f"before ({before}): order 2 {old[0] * 1e3:.1f} ms, {t_ref / old[0]:.0f}x; after {gen[2][0] * 1e3:.1f} ms, "
-              f"{t_ref / gen[2][0]:.0f}x (speed-up {old[0] / gen[2][0]:.2f}); max|u_after - u_before|/max|u_before| "
-              f"= {diff:.1e}")
+        before_row(before, refs, old, gen)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--harmonic-only", action="store_true", help="only the harmonic string's two tables")
     ap.add_argument("--harmonic-mode1", action="store_true", help="only the harmonic string's mode-1 table")
-    ap.add_argument("--before", metavar="REV", help="also time the order-2 evaluator of generated/ at the git "
-                    "revision REV, interleaved with the present one (a before/after row)")
+    ap.add_argument("--before", metavar="REV", help="also time the order-2 evaluators of generated/ at the git "
+                    "revision REV, interleaved with the present ones (a before/after row per table)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")   # times up to the validity time 1/eps
     eps = 0.02
@@ -229,9 +250,9 @@ def main(argv=None) -> None:
         return
     a = 1.0 / np.arange(1, K + 1) ** 2
     table("extending cable, the README's grid", {"v": 1.0, "mu": 1.0, "l0": 0.5}, a, np.zeros(1), eps,
-          (1e-6, 1e-7))
+          (1e-6, 1e-7), before)
     table("retracting cable, multi-mode data with b != 0", {"v": -0.5, "mu": 0.7, "l0": 0.8},
-          np.array([0.3, 0.5]), np.array([0.2, 0.0, 0.1]), eps, (1e-7,))
+          np.array([0.3, 0.5]), np.array([0.2, 0.0, 0.1]), eps, (1e-7,), before)
 
 
 if __name__ == "__main__":
