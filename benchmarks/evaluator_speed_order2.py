@@ -37,13 +37,22 @@ P_{k,s} in real and imaginary parts through f.cse, the free waves' angles summed
 of a block at once (near cells found eight at a time): the README's data 117.9 -> 89.2 ms (1.32x; 94x -> 124x
 against a reference of 11.1 s, load 1.8-2.3), mode 1 41.6 -> 36.5 ms (174x -> 198x); the field the same to 4.7e-15
 (relative, max over the grid).  Other runs of the same window: 1.30-1.36x (references 7.6-17.7 s: 86-126x); in
-CPU time (alternating calls, one process) 1.5x.  Not the 130x with margin: what is left is the modal product (3 x
-217 rows x 256 positions x 2000 times, ~19 ms) and the amplitudes' products (~9 ms), both at the BLAS peak, the
-free-wave lookups (2 x 512k, ~13-15 ms), the eigh of N = 296 (~8 ms) and the printed P_{k,s} (4 trigonometric
-tables of 217 x 256 points, ~4 ms; a factored record of P_{k,s} in the IR would let the runtime build them from
-one sin/cos table).
+CPU time (alternating calls, one process) 1.5x.
 
-``--before REV`` adds, to the harmonic tables, the order-2 evaluator of ``generated/`` at the git revision ``REV``
+Then (session 7, ``--before 09c2825``, all four tables, the evaluators interleaved; profiled with py-spy): P_{k,s}
+printed in the two tables sin(k pi xi), cos(k pi xi) (``perturb.ir.field.trig_tables``) instead of four trigonometric
+tables; every trigonometric table by products (``sin``/``cos`` of a float cost ~20 ns here, a complex product ~2
+ns); the truncation's margin N/8 instead of N/4 (README data: N = 256 instead of 296, the same 217 kept modes;
+``harmonic2.MARGIN``); the Möbius angles' series to the tail its share of the table's bound allows (39 instead of
+66 harmonics; ``harmonic2.ANGLE_TAIL``); the free-wave lookups without bounds checks and accumulated in place; and
+for the linear string the free waves from a cubic Hermite table of the 2-periodic Phi (``field.PhiTable``, bound
+h^4/384 max|Phi''''| at most 1e-12 of the coefficients) instead of the series summed per point.  One run at
+12:00 (load ~1, a review running): the README's data 96.6 -> 78.9 ms (108x -> 133x against 10.5 s), mode 1
+40.2 -> 36.3 ms (220x -> 244x), the extending cable 71.0 -> 43.1 ms (148x -> 245x), the retracting one 60.6 ->
+28.7 ms (116x -> 245x); the fields the same to 1.1e-9 (harmonic: the angle series' tail, within its bound) and
+4.6e-15 (linear).
+
+``--before REV`` adds, to every table, the order-2 evaluator of ``generated/`` at the git revision ``REV``
 (extracted with ``git archive`` to a temporary directory and imported as a package of its own), timed in the same
 window, interleaved with the present one (best of 7 each), with its ratio and the largest relative difference of
 the two fields: a before/after table from one run.

@@ -39,7 +39,7 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   (``|alpha| <= 2``) the first-order chain carries the energy to modes ``~ e^{2 lambda tau}``: refused unless
   ``band=True``, then the same check decides ``N`` (it refuses by name when it is not met).  The mode
   spreading of the elliptic flow is multiplicative (mode ``j`` reaches modes ``~ j/ln(1/|C/D|)``), so data
-  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps 217 of N = 296;
+  in many modes need many: a_k = 1/k^2 in 32 modes at alpha = 3, eps = 0.02 keeps 217 of N = 256;
 * the modal sum on a tensor grid grouped by its time factors (:meth:`HarmonicField._modal_groups`: ``re``,
   ``im cos phi``, ``re sin phi`` against the rows of ``sin(k pi xi)`` and the real and imaginary parts of
   ``P_{k,s}``, printed by the generated module in real arithmetic): one matrix product per block of times;
@@ -50,7 +50,8 @@ exp(tau (M_1 + eps M_2)) A(0)`` only the data's finite modes.  Then, with ``phi 
   ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``, ``Re w > 0``
   (an arithmetic atan: half-angle steps and the Taylor series, :func:`_atan_small`; on a tensor grid
   ``atan = arg(1 + rho e^{i(psi -+ pi xi)}) = Im sum_m (-1)^{m+1} rho^m e^{im(psi -+ pi xi)}/m``,
-  ``rho = |B|/|A| < 1``, as two matrix products over the harmonics of ``pi xi``, tail bound 1e-13,
+  ``rho = |B|/|A| < 1``, as two matrix products over the harmonics of ``pi xi``, tail bound :data:`ANGLE_TAIL`
+  or less (a quarter of the table's bound at most, :meth:`FreeWaveTable.angle_error`),
   :func:`_atan_series`), and only ``Im S_B`` on the circle is needed (:class:`FreeWaveTable`), evaluated in
   blocks of :data:`FREE_BLOCK` points.
 
