@@ -646,6 +646,39 @@ def test_the_angle_series_tail_costs_what_the_bound_says(hfield, monkeypatch):
     assert 1e-14 < diff <= share, (diff, share)
 
 
+def test_angle_error_bounds_the_change_of_the_free_waves_and_is_not_loose():
+    """FreeWaveTable.angle_error(delta) bounds |Im S_B(e^{i(Theta + d)}) - Im S_B(e^{i Theta})| for |d| <= delta, with
+    S_B evaluated exactly (the closed tail E by _tail_sum, the R part by its sum): near the logarithmic points
+    zeta = +-1 (the closed tail's log) the largest change is more than half the bound, and an R part alone
+    (c_e = c_o = 0) changes by more than zero, so neither term can be dropped or scaled down unnoticed."""
+    M = H2.FREE_MODES
+    n = np.arange(1, 41)
+    R = np.zeros(M, complex)
+    R[:40] = (0.3 + 0.2j) / n**3
+    zero = np.zeros(M, complex)
+    # (R, c_e, c_o, the share of the bound the largest change must exceed): each log point alone (a real c: its
+    # log is in Im E), the R part alone, all together
+    for R_, ce_, co_, share in ((zero, 0.4 + 0j, 0j, 0.4), (zero, 0j, -0.3 + 0j, 0.4), (R, 0j, 0j, 1e-3),
+                                (R, 0.4j, -0.25 + 0.1j, 1e-3)):
+        tab = H2.FreeWaveTable(R_, ce_, co_)
+
+        def exact(theta, R_=R_, ce_=ce_, co_=co_):
+            z = np.exp(1j * theta)
+            part = np.imag(np.exp(1j * np.outer(theta, n)) @ R_[:40])
+            return part + np.imag(ce_ * H2._tail_sum(z) + co_ * H2._tail_sum(-z))
+
+        for delta in (1e-6, 1e-3, 3e-2):
+            worst = 0.0
+            for center in (0.0, np.pi, 1.0):             # the log points zeta = 1, -1 and a smooth place
+                th = center + delta * np.linspace(-1.0, 1.0, 41)
+                d = delta * np.linspace(-1.0, 1.0, 41)
+                change = np.abs(exact(np.add.outer(th, d).ravel()) - np.repeat(exact(th), d.size))
+                worst = max(worst, float(np.max(change)))
+            bound = tab.angle_error(delta)
+            assert worst <= bound, (delta, worst, bound)
+            assert worst > share * bound, (delta, worst, bound)
+
+
 def test_data_of_any_size_give_the_scaled_field(hfield):
     """The field is linear in the data: data of size 1e-305 or 1e300 give the field of unit data times that
     size (the tolerances are relative; data below 1e-300 once met an absolute floor, review F2)."""
@@ -681,8 +714,9 @@ def test_tensor_grid_past_the_block_budget_goes_through_the_scattered_path(hfiel
 @pytest.mark.parametrize("alpha, eps, J", [(2.5, 0.02, 1), (3.0, 0.005, 1), (3.0, 0.02, 32), (2.2, 0.04, 8)])
 def test_the_truncation_margin_leaves_the_kept_modes_exact(hfield, alpha, eps, J):
     """The truncated chain (its modes above N - N/MARGIN below a quarter of the tolerance) gives the kept modes'
-    amplitudes of the chain on 2N modes to 1e-2 of the tolerance TRUNCATION eps^2 sum|A_k(0)| (weighted as the
-    tail, max over tau in [0, 1]): the truncation's error is the modes it drops, not the margin."""
+    amplitudes of the chain on 2N modes to 1e-3 of the tolerance TRUNCATION eps^2 sum|A_k(0)| (weighted as the
+    tail, max over tau in [0, 1]; measured at most 3.4e-4 with MARGIN = 8, 1.7e-3 with 16): the truncation's error
+    is the modes it drops, not the margin."""
     v = _vals(alpha)
     k = np.arange(1.0, J + 1)
     a0 = np.asarray(hfield.initial(k, 1 / k**2, 0 * k, eps, **v), dtype=complex)
@@ -697,7 +731,7 @@ def test_the_truncation_margin_leaves_the_kept_modes_exact(hfield, alpha, eps, J
     w = hfield._weights(n, eps, v, 2)
     err = np.max(np.sum(np.abs(tc(taus, rows=n) - ref(taus, rows=n)) * w[:, None], axis=0))
     tol = H2.TRUNCATION * eps**2 * np.sum(np.abs(a0))
-    assert err <= 1e-2 * tol, (err, tol)
+    assert err <= 1e-3 * tol, (err, tol)
 
 
 def test_the_growth_of_the_truncation_is_clamped_to_max_modes(hfield, monkeypatch):

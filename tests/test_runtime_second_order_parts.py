@@ -44,6 +44,8 @@ def test_trig_tables_expand_the_shifted_harmonics_and_refuse_other_forms():
     assert trig_tables((sp.sin(sp.pi * k * xi + k),), xi, k) is None                         # a k term outside k xi
     assert trig_tables((sp.sin(sp.pi * k),), xi, k) is None                                  # no xi
     assert trig_tables((xi**2 + 1,), xi, k) is None                                          # nothing to tabulate
+    for other in (sp.tan(sp.pi * k * xi), sp.sinh(sp.pi * k * xi), sp.exp(k * xi), xi**k):  # other functions of k xi
+        assert trig_tables((other + sp.sin(sp.pi * k * xi),), xi, k) is None
 
 
 @pytest.fixture(scope="module")

@@ -74,9 +74,11 @@ form: ``E(zeta) = sum_n zeta^n/(n(n+1)) = 1 + (1 - zeta) log(1 - zeta)/zeta``.
 FREE_MODES, ``h = 2 pi/Q``, ``R_3 = max_n n^3 |R_n|``): truncation ``R_3/(2 M^2)``, interpolation of the
 ``R`` part ``h^2/8 sum_n n^2 |R_n| <= h^2 R_3 (1 + ln M)/8``, of ``E`` outside the near cells
 ``(|c_e| + |c_o|) h/(8 NEAR)``: with the defaults about ``2e-7 R_3 + 7.5e-7 (|c_e| + |c_o|)`` in ``S_B``
-(``R_3 = 4.5``, ``|c_o| = 1`` for mode-1 data at alpha = 3: 1.6e-6), twice that times ``eps`` in the field
-(:meth:`FreeWaveTable.bound` returns the first, ``HarmonicField.free_bound`` the second after a call): at
-``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
+(``R_3 = 4.5``, ``|c_o| = 1`` for mode-1 data at alpha = 3: 1.6e-6), twice that times ``eps`` in the field (the
+table is built for ``eps Im S_B``, so :meth:`FreeWaveTable.bound` already carries the ``eps``; two lookups per
+point), plus on a tensor grid the Möbius-angle series' share ``2 angle_error(2 tail)``, at most a quarter of the
+table's share (:data:`ANGLE_TAIL`, :meth:`FreeWaveTable.angle_error`); ``HarmonicField.free_bound`` holds the sum
+after a call: at ``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
 
 On a tensor grid the Möbius angles are summed directly in table cells (:func:`_cell_series`, :func:`_cell_sums`)
 and both lookups of a block are done at once in buffers reused block by block (:meth:`FreeWaveTable.difference`).
@@ -103,7 +105,8 @@ __all__ = ["FREE_MODES", "MAX_MODES", "NEAR", "Banded", "FreeWaveTable", "Harmon
 #: the truncated chain's margin: its modes above ``N - N/MARGIN`` must carry at most a quarter of the tolerance.  The
 #: error this leaves in the kept modes (against the chain on twice as many modes, weighted as the tail), measured on
 #: alpha = 2.2, 2.5, 3, 5, eps = 0.04, 0.02, 0.005, data in 1 and 32 modes: at most 3.4e-4 of the tolerance with
-#: MARGIN = 8 (1e-5 with 4, 1.7e-3 with 16); tested by ``test_the_truncation_margin_leaves_the_kept_modes_exact``
+#: MARGIN = 8 (1e-5 with 4, 1.7e-3 with 16); ``test_the_truncation_margin_leaves_the_kept_modes_exact`` asserts 1e-3
+#: (it fails at MARGIN = 16)
 MARGIN = 8
 #: the largest tail (radians) of the free waves' Möbius-angle series on tensor grids; smaller when the table's
 #: error bound asks for it (:meth:`FreeWaveTable.angle_error`: the series then costs at most a quarter of it)
@@ -951,7 +954,7 @@ class HarmonicField:
             if w.size < N:                          # the weights of the new modes only
                 w = np.concatenate([w, self._weights(N, eps, p, order, start=w.size)])
             tail = np.cumsum((np.max(np.abs(tc(sample)), axis=1) * w[:N])[::-1])[::-1]   # tail[n] = sum_{k>n}
-            if tail[N - N // MARGIN] <= tol / 4:
+            if tail[N - max(N // MARGIN, 1)] <= tol / 4:
                 break
             if N >= MAX_MODES:          # MAX_MODES itself was tried (a doubling is clamped to it)
                 why = (" (inside the band the first-order chain carries the energy to modes ~ e^{2 lambda tau})"
@@ -990,7 +993,7 @@ class HarmonicField:
             if np.all(np.isfinite(tail)) and tail[-1] <= tol / 4:
                 n1 = int(np.argmax(tail <= tol / 4))
                 N = 8 * int(np.ceil(n1 * MARGIN / (MARGIN - 1) / 8 + 1e-12))
-                while N - N // MARGIN < n1:             # the floor of N/MARGIN
+                while N - max(N // MARGIN, 1) < n1:     # the floor of N/MARGIN
                     N += 8
                 return N, w
             K *= 2
@@ -1109,7 +1112,7 @@ class HarmonicField:
             rot = np.exp(1j * phi)
             series = _atan_series(mob, xs, tol=atan_tol) if order == 2 else None
             if series is not None:                      # the series' share of the bound
-                self.free_bound += 2 * 2 * table.angle_error(2 * atan_tol) * size
+                self.free_bound += 2 * table.angle_error(2 * atan_tol) * size
             cells = _cell_series(series, table, mob[3], xs) if series is not None else None
             # the angle series' left factors for windows of times (BLOCK_BYTES each), several blocks at a time
             window, AU, AV = slice(0, 0), None, None

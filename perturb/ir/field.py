@@ -181,7 +181,11 @@ def trig_tables(exprs: tuple, xi: sp.Symbol, k: sp.Symbol, checks: int = 3) -> t
     if w is None:
         return None
     out = tuple(sp.expand(e.xreplace(rep)) for e in exprs)
-    if any(t.has(k) for e in out for t in e.atoms(sp.sin, sp.cos)):
+    # no function of xi and k is left (another trigonometric or hyperbolic function, an exponential, ...): the
+    # coefficients of the tables are rational in k and functions of xi alone
+    if any(f.has(k) and f.has(xi) for e in out for f in e.atoms(sp.Function)):
+        return None
+    if any(p_.exp.has(k) and p_.base.has(xi) or p_.exp.has(xi) and p_.base.has(k) for e in out for p_ in e.atoms(sp.Pow)):
         return None
     out = tuple(_collect_tables(e) for e in out)
     back = {TABLE_SIN: sp.sin(w * k * xi), TABLE_COS: sp.cos(w * k * xi)}

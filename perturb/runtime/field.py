@@ -465,8 +465,9 @@ def _trig_table(w: float, kb: np.ndarray, xs: np.ndarray, b: int = 8) -> tuple[n
     """``(sin(w k xi), cos(w k xi))`` on the grid of the modes ``kb`` (rows) and positions ``xs`` (columns).  For
     consecutive integer modes as ``e^{i w k xi} = e^{i w m b xi} e^{i w j xi}``, ``k = m b + j``, ``0 <= j < b``: both
     factors by ``cos`` and ``sin``, one complex product per entry (``sin`` and ``cos`` of a float cost some 20 ns
-    each here, a complex product 2 ns; the same numbers whichever block of modes ``k`` is in, to an ulp of the
-    direct values); else by ``sin`` and ``cos``."""
+    each here, a complex product 2 ns; the same numbers whichever block of modes ``k`` is in; within a few ulp of
+    the largest argument ``w k xi`` of the direct values, which its rounding already leaves undetermined); else
+    by ``sin`` and ``cos``."""
     J = kb.size
     k0 = kb[0] if J else 0.0
     if J < 2 * b or k0 < 0 or k0 != np.round(k0) or not np.array_equal(kb, k0 + np.arange(J)):
