@@ -46,11 +46,12 @@ ns); the truncation's margin N/8 instead of N/4 (README data: N = 256 instead of
 ``harmonic2.MARGIN``); the Möbius angles' series to the tail its share of the table's bound allows (39 instead of
 66 harmonics; ``harmonic2.ANGLE_TAIL``); the free-wave lookups without bounds checks and accumulated in place; and
 for the linear string the free waves from a cubic Hermite table of the 2-periodic Phi (``field.PhiTable``, bound
-h^4/384 max|Phi''''| at most 1e-12 of the coefficients) instead of the series summed per point.  One run at
-12:00 (load ~1, a review running): the README's data 96.6 -> 78.9 ms (108x -> 133x against 10.5 s), mode 1
-40.2 -> 36.3 ms (220x -> 244x), the extending cable 71.0 -> 43.1 ms (148x -> 245x), the retracting one 60.6 ->
-28.7 ms (116x -> 245x); the fields the same to 1.1e-9 (harmonic: the angle series' tail, within its bound) and
-4.6e-15 (linear).
+h^4/384 max|Phi''''| at most 1e-12 of the coefficients) instead of the series summed per point.  Three runs
+(12:00 with a review running, 12:12 and 12:13): the README's data 96.6 -> 78.9, 87.7 -> 70.8, 92.7 -> 77.5 ms
+(1.20-1.24x; 133x, 125x, 125x), mode 1 1.11-1.20x (244x, 114x, 191x: the mode-1 reference took 6.0-8.9 s), the
+extending cable 71.0 -> 43.1, 72.2 -> 45.7, 75.3 -> 48.1 ms (1.56-1.65x; 245x, 209x, 208x), the retracting one
+1.95-2.12x (245x, 238x, 257x); the fields the same to 1.1e-9 (harmonic: the angle series' tail, within its
+bound) and 4.6e-15 (linear).
 
 ``--before REV`` adds, to every table, the order-2 evaluator of ``generated/`` at the git revision ``REV``
 (extracted with ``git archive`` to a temporary directory and imported as a package of its own), timed in the same
