@@ -461,16 +461,14 @@ class TruncatedChain:
         QY = np.ascontiguousarray(np.hstack([self._Qc[:rows], self._Qd[:rows]]))
         fine = None
         T = taus.size
-        if T >= 64:
-            h = (taus[-1] - taus[0]) / (T - 1)
-            if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
-                # e^{lam r h}, r = 0..width-1, as powers of e^{lam h} (2 sqrt(width) ulp; see _trig_table)
-                width = min(step, T)
-                fine = np.empty((L, width), dtype=complex)
-                fine[:, 0] = 1.0
-                if width > 1:
-                    fine[:, 1:] = _powers(_exp_direct(lam, np.array([h]))[:, 0], width - 1).T
         width = min(step, T)
+        h = _uniform_step(taus)
+        if h is not None:
+            # e^{lam r h}, r = 0..width-1, as powers of e^{lam h} (2 sqrt(width) ulp; see _trig_table)
+            fine = np.empty((L, width), dtype=complex)
+            fine[:, 0] = 1.0
+            if width > 1:
+                fine[:, 1:] = _powers(_exp_direct(lam, np.array([h]))[:, 0], width - 1).T
         B, Eb, Xb, Yb = (np.empty((L + nS, width)), np.empty((L, width), dtype=complex), np.empty((rows, width)),
                          np.empty((rows, width)))
         pd = self._pd[:rows]
@@ -505,7 +503,7 @@ def _exp_direct(lam: np.ndarray, ts: np.ndarray) -> np.ndarray:
 
 def _uniform_step(ts: np.ndarray) -> float | None:
     """The step ``h`` of ``ts`` when ``ts_n = ts_0 + n h`` to 1e-14 of its largest value (at least 64 values), else
-    None (the test of :func:`exp_table`)."""
+    None (the test of :func:`exp_table`, :meth:`TruncatedChain.blocks` and the phases of a tensor grid)."""
     T = ts.size
     if T < 64:
         return None
@@ -527,14 +525,13 @@ def exp_table(lam: np.ndarray, c: np.ndarray, taus: np.ndarray) -> np.ndarray:
     def direct(ts):
         return _exp_direct(lam, ts)
 
-    if T >= 64:
-        h = (taus[-1] - taus[0]) / (T - 1)
-        if np.max(np.abs(taus - (taus[0] + h * np.arange(T)))) <= 1e-14 * max(float(np.max(np.abs(taus))), 1e-300):
-            b = int(np.ceil(np.sqrt(T)))
-            m = -(-T // b)
-            coarse = direct(taus[0] + h * b * np.arange(m)) * c[:, None]
-            fine = direct(h * np.arange(b))
-            return (coarse[:, :, None] * fine[:, None, :]).reshape(lam.size, m * b)[:, :T]
+    h = _uniform_step(taus)
+    if h is not None:
+        b = int(np.ceil(np.sqrt(T)))
+        m = -(-T // b)
+        coarse = direct(taus[0] + h * b * np.arange(m)) * c[:, None]
+        fine = direct(h * np.arange(b))
+        return (coarse[:, :, None] * fine[:, None, :]).reshape(lam.size, m * b)[:, :T]
     return direct(taus) * c[:, None]
 
 
