@@ -423,6 +423,72 @@ def _random_table(seed: int) -> H2.FreeWaveTable:
     return H2.FreeWaveTable(B, 0.1j, -0.2j)
 
 
+# references for the tensor path's free waves (the runtime sums the angles in table cells by _cell_rows and looks
+# both up at once by FreeWaveTable.difference): the angle series summed apart, the cells summed per block, and the
+# two lookups one after the other
+
+
+def _free_series(table, ac, bs, base, xs):
+    """``HarmonicField._free`` on a tensor grid (times with the angles ``base``, positions ``xs``) with the Möbius
+    angles from the series of ``_atan_series`` (``ac``, ``bs``: its two sums, not modified):
+    ``Theta_+- = base +- pi xi + 2 (ac -+ bs)``."""
+    scale = table.Q / (2 * np.pi)
+    rot = (base * scale)[:, None]
+    half = (xs * (np.pi * scale))[None, :]
+    plus = ac - bs
+    plus *= 2 * scale
+    plus += rot
+    plus += half
+    out = table.at_cells(plus)
+    minus = ac + bs
+    minus *= 2 * scale
+    minus += rot
+    minus -= half
+    out -= table.at_cells(minus)
+    return out
+
+
+def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
+    """``(sum_m Im W_m cos(m pi xi), sum_m Re W_m sin(m pi xi))`` of :func:`_atan_series` at the times ``sl``:
+    ``(times, positions)`` twice."""
+    M, cosb, sinb = series
+    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
+    W = H2._powers(z, M)
+    W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
+    W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
+    return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
+
+
+def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
+    """``(U, V)`` at the times ``sl``, ``(times, positions)`` in table cells: ``U = rot + 2 scale sum_m Im W_m cos(m pi
+    xi)``, ``V = 2 scale sum_m Re W_m sin(m pi xi) - scale pi xi`` (:func:`_angle_sums`, one matrix product each), so
+    that ``Theta_+ = U - V`` and ``Theta_- = U + V`` (:func:`_free_series`).  ``|W_m| < 1e-30`` set to
+    zero (only where ``min |z|^M`` is that small)."""
+    M, cu, sv, rot = cells
+    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
+    W = H2._powers(z, M)                           # z^m; W_m = -z^m/m, the -1/m in cu and sv (_cell_series)
+    if z.size and float(np.min(np.abs(z))) ** M < 1e-30:
+        m = np.arange(1.0, M + 1)[:, None]
+        W[np.abs(W) < 1e-30 * m] = 0              # no subnormal numbers in the products (rho ~ 0 near tau = 0)
+    n = W.shape[1]
+    A = np.empty((n, M + 1))
+    A[:, :M] = W.imag.T
+    A[:, M] = rot[sl]
+    U = A @ cu
+    A[:, :M] = W.real.T
+    A[:, M] = 1.0
+    return U, A @ sv
+
+
+def _free_cells(table: H2.FreeWaveTable, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``Im[S_B(e^{i Theta_+}) - S_B(e^{i Theta_-})]`` from the cells ``Theta_+- = U -+ V`` of :func:`_cell_sums`."""
+    cells = U - V
+    out = table.at_cells(cells)
+    np.add(U, V, out=cells)
+    out -= table.at_cells(cells)
+    return out
+
+
 def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
     """On a tensor grid the free waves' Möbius angles come from the harmonic series of arg(1 + rho e^{ix})
     (_atan_series); they equal the elementwise arithmetic atan (_free) to 1e-11, at alpha = 3 and near the band
@@ -433,8 +499,8 @@ def test_free_waves_by_the_angle_series_equal_the_elementwise_atan(hfield):
         v, eps = _vals(alpha), 0.02
         tu = np.linspace(0.0, 1 / eps, 211)
         mob = hfield._mobius(eps * tu, tu, eps, v)
-        ac, bs = H2._angle_sums(mob, slice(0, tu.size), H2._atan_series(mob, xs))
-        got = hfield._free_series(tab, ac, bs, mob[3], xs)
+        ac, bs = _angle_sums(mob, slice(0, tu.size), H2._atan_series(mob, xs))
+        got = _free_series(tab, ac, bs, mob[3], xs)
         want = hfield._free(tab, [m[:, None] for m in mob], xs[None, :])
         assert np.max(np.abs(got - want)) < 1e-11
     assert H2._atan_series(mob, xs, limit=10) is None
@@ -452,14 +518,14 @@ def test_free_waves_in_table_cells_equal_the_angle_series(hfield):
         mob = hfield._mobius(eps * tu, tu, eps, v)
         series = H2._atan_series(mob, xs)
         sl = slice(17, 190)
-        want = hfield._free_series(tab, *H2._angle_sums(mob, sl, series), mob[3][sl], xs)
+        want = _free_series(tab, *_angle_sums(mob, sl, series), mob[3][sl], xs)
         cells = H2._cell_series(series, tab, mob[3], xs)
-        U, V = H2._cell_sums(mob, sl, cells)
+        U, V = _cell_sums(mob, sl, cells)
         AU, AV = H2._cell_rows(mob, cells)             # the left factors at every time: the same sums
         assert np.array_equal(AU[sl] @ cells[1], U) and np.array_equal(AV[sl] @ cells[2], V)
         AW, _ = H2._cell_rows(mob, cells, slice(10, 200))  # a window of times: its rows
         assert np.array_equal(AW, AU[10:200])
-        got = H2._free_cells(tab, U, V)
+        got = _free_cells(tab, U, V)
         assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
         work = tab.workspace(U.size)                   # both lookups at once, in reused buffers: the same numbers
         assert np.array_equal(tab.difference(U, V, work), got)

@@ -80,7 +80,7 @@ point), plus on a tensor grid the Möbius-angle series' share ``2 angle_error(2 
 table's share (:data:`ANGLE_TAIL`, :meth:`FreeWaveTable.angle_error`); ``HarmonicField.free_bound`` holds the sum
 after a call: at ``eps = 0.005`` some 1e-8, three orders below ``eps^2``.
 
-On a tensor grid the Möbius angles are summed directly in table cells (:func:`_cell_series`, :func:`_cell_sums`)
+On a tensor grid the Möbius angles are summed directly in table cells (:func:`_cell_series`, :func:`_cell_rows`)
 and both lookups of a block are done at once in buffers reused block by block (:meth:`FreeWaveTable.difference`).
 
 Memory: blocks of times (tensor grids of ``xi`` and ``t``, :data:`TIME_BLOCK_BYTES` of temporaries, the block's
@@ -286,7 +286,7 @@ class FreeWaveTable:
 
     def difference(self, U: np.ndarray, V: np.ndarray, work: dict, positive: bool = False,
                    out: np.ndarray | None = None, add_to: np.ndarray | None = None) -> np.ndarray:
-        """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_sums`; ``U``, ``V`` not modified),
+        """``at_cells(U - V) - at_cells(U + V)`` (the free waves from :func:`_cell_rows`; ``U``, ``V`` not modified),
         both lookups at once in the buffers ``work`` of :meth:`workspace`: no temporaries per block.
         ``positive``: ``U -+ V > 0`` is known (then the cell is the truncation, no ``floor``); ``out``: a contiguous
         array of ``U.size`` entries for the result; ``add_to``: an array of ``U``'s shape the result is added to
@@ -1285,26 +1285,6 @@ class HarmonicField:
         return np.abs(mA) ** 2, gam.real, gam.imag, arg_rot + 2 * np.angle(mA), np.abs(mB)
 
     @staticmethod
-    def _free_series(table, ac, bs, base, xs):
-        """:meth:`_free` on a tensor grid (times with the angles ``base``, positions ``xs``) with the Möbius
-        angles from the series of :func:`_atan_series` (``ac``, ``bs``: its two sums, not modified):
-        ``Theta_+- = base +- pi xi + 2 (ac -+ bs)``."""
-        scale = table.Q / (2 * np.pi)
-        rot = (base * scale)[:, None]
-        half = (xs * (np.pi * scale))[None, :]
-        plus = ac - bs
-        plus *= 2 * scale
-        plus += rot
-        plus += half
-        out = table.at_cells(plus)
-        minus = ac + bs
-        minus *= 2 * scale
-        minus += rot
-        minus -= half
-        out -= table.at_cells(minus)
-        return out
-
-    @staticmethod
     def _free(table, mob, xs):
         """``Im[S_B(w+) - S_B(w-)]``, ``w+- = Phi(e^{i(arg rot +- pi xi)})`` (per-time arrays ``mob``, module
         docstring): ``arg Phi(u) = arg u + 2 arg A + 2 atan(Im w/Re w)``, ``w = conj(A)(A + B conj(u))``."""
@@ -1335,7 +1315,7 @@ def _atan_series(mob, xs, limit: int = 192, tol: float = 1e-13):
     ``w = conj(A)(A + B conj(u)) = |A|^2 (1 + rho e^{i(psi -+ pi xi)})``, ``rho e^{i psi} = gam/|A|^2``,
     ``rho = |B|/|A| < 1``, and ``arg(1 + z) = Im sum_{m >= 1} (-1)^{m+1} z^m/m``: ``atan_+- =
     sum_m [Im W_m cos(m pi xi) -+ Re W_m sin(m pi xi)]``, ``W_m = (-1)^{m+1} (rho e^{i psi})^m/m`` (two matrix
-    products per block of times, :func:`_angle_sums`).  ``M`` from the tail bound
+    products per block of times, in table cells: :func:`_cell_series`, :func:`_cell_rows`).  ``M`` from the tail bound
     ``rho^{M+1}/((M+1)(1 - rho)) <= tol`` at the largest ``rho`` (radians; the caller balances it against the
     free-wave table's bound, :meth:`FreeWaveTable.angle_error`); None when ``M`` would exceed ``limit`` (then
     the elementwise atan of :meth:`HarmonicField._free`).  Returns ``(M, cos, sin)``, ``(M, positions)``."""
@@ -1352,19 +1332,8 @@ def _atan_series(mob, xs, limit: int = 192, tol: float = 1e-13):
     return M, np.cos(ang), np.sin(ang)
 
 
-def _angle_sums(mob, sl: slice, series) -> tuple[np.ndarray, np.ndarray]:
-    """``(sum_m Im W_m cos(m pi xi), sum_m Re W_m sin(m pi xi))`` of :func:`_atan_series` at the times ``sl``:
-    ``(times, positions)`` twice."""
-    M, cosb, sinb = series
-    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
-    W = _powers(z, M)
-    W /= -np.arange(1.0, M + 1)[:, None]                        # (-1)^{m+1} (rho e^{i psi})^m/m
-    W[np.abs(W) < 1e-30] = 0                      # no subnormal numbers in the products (rho ~ 0 near tau = 0)
-    return np.ascontiguousarray(W.imag.T) @ cosb, np.ascontiguousarray(W.real.T) @ sinb
-
-
 def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray):
-    """:func:`_atan_series` for :func:`_cell_sums`: ``(M, cu, sv, rot)``, the harmonics scaled to table cells
+    """:func:`_atan_series` for :func:`_cell_rows`: ``(M, cu, sv, rot)``, the harmonics scaled to table cells
     (``2 Q/(2 pi)`` per radian of ``atan``) with one more row each, ones and ``-pi xi`` in cells, for the parts
     of the angles without ``atan``: the times' ``rot = (base Q/(2 pi)) mod Q`` (exact: ``Q`` is a power of two)."""
     M, cosb, sinb = series
@@ -1377,31 +1346,12 @@ def _cell_series(series, table: FreeWaveTable, base: np.ndarray, xs: np.ndarray)
     return M, cu, sv, np.mod(base * scale, table.Q) + 2 * table.Q
 
 
-def _cell_sums(mob, sl: slice, cells) -> tuple[np.ndarray, np.ndarray]:
-    """``(U, V)`` at the times ``sl``, ``(times, positions)`` in table cells: ``U = rot + 2 scale sum_m Im W_m cos(m pi
-    xi)``, ``V = 2 scale sum_m Re W_m sin(m pi xi) - scale pi xi`` (:func:`_angle_sums`, one matrix product each), so
-    that ``Theta_+ = U - V`` and ``Theta_- = U + V`` (:meth:`HarmonicField._free_series`).  ``|W_m| < 1e-30`` set to
-    zero (only where ``min |z|^M`` is that small)."""
-    M, cu, sv, rot = cells
-    z = -(mob[1][sl] + 1j * mob[2][sl]) / mob[0][sl]            # -rho e^{i psi}
-    W = _powers(z, M)                           # z^m; W_m = -z^m/m, the -1/m in cu and sv (_cell_series)
-    if z.size and float(np.min(np.abs(z))) ** M < 1e-30:
-        m = np.arange(1.0, M + 1)[:, None]
-        W[np.abs(W) < 1e-30 * m] = 0              # no subnormal numbers in the products (rho ~ 0 near tau = 0)
-    n = W.shape[1]
-    A = np.empty((n, M + 1))
-    A[:, :M] = W.imag.T
-    A[:, M] = rot[sl]
-    U = A @ cu
-    A[:, :M] = W.real.T
-    A[:, M] = 1.0
-    return U, A @ sv
-
-
 def _cell_rows(mob, cells, window: slice | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The left factors of :func:`_cell_sums` at the times ``window`` (default all), ``(times, M + 1)`` twice:
-    ``U = AU[sl] @ cu``, ``V = AV[sl] @ sv`` for a block ``sl`` of the window (the same numbers as
-    :func:`_cell_sums`)."""
+    """The left factors ``(AU, AV)`` of the Möbius angles in table cells at the times ``window`` (default all),
+    ``(times, M + 1)`` twice: for a block ``sl`` of the window ``U = AU[sl] @ cu = rot + 2 scale sum_m Im W_m cos(m pi
+    xi)`` and ``V = AV[sl] @ sv = 2 scale sum_m Re W_m sin(m pi xi) - scale pi xi`` (:func:`_cell_series`), so that
+    ``Theta_+ = U - V`` and ``Theta_- = U + V``; ``|W_m| < 1e-30`` set to zero (only where ``min |z|^M`` is that
+    small: no subnormal numbers in the products)."""
     M, rot = cells[0], cells[3]
     window = slice(0, rot.size) if window is None else window
     T = window.stop - window.start
@@ -1417,15 +1367,6 @@ def _cell_rows(mob, cells, window: slice | None = None) -> tuple[np.ndarray, np.
         AU[sl, :M], AV[sl, :M] = W.imag.T, W.real.T
     AU[:, M], AV[:, M] = rot[window], 1.0
     return AU, AV
-
-
-def _free_cells(table: FreeWaveTable, U: np.ndarray, V: np.ndarray) -> np.ndarray:
-    """``Im[S_B(e^{i Theta_+}) - S_B(e^{i Theta_-})]`` from the cells ``Theta_+- = U -+ V`` of :func:`_cell_sums`."""
-    cells = U - V
-    out = table.at_cells(cells)
-    np.add(U, V, out=cells)
-    out -= table.at_cells(cells)
-    return out
 
 
 def _atan_small(t: np.ndarray, steps: int) -> np.ndarray:
